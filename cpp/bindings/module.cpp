@@ -1,0 +1,26 @@
+// The pyskin._core extension: one bind_* function per concept, and the translation of the
+// core's ParseError into pyskin.ParseError.
+#include <pybind11/pybind11.h>
+
+#include "parse_error.h"
+
+namespace py = pybind11;
+
+void bind_matrix_stack(py::module_& m);
+void bind_model(py::module_& m);
+
+PYBIND11_MODULE(_core, m) {
+    m.doc() = "pyskin's C++ core (GLM). Use the `pyskin` package; this module is private.";
+    py::register_exception_translator([](std::exception_ptr p) {
+        try {
+            if (p) std::rethrow_exception(p);
+        } catch (const pyskin::ParseError& e) {
+            py::object cls = py::module_::import("pyskin.errors").attr("ParseError");
+            py::object line = e.line() ? py::object(py::int_(e.line())) : py::object(py::none());
+            py::object err = cls(e.path(), line, e.reason());
+            PyErr_SetObject(cls.ptr(), err.ptr());
+        }
+    });
+    bind_matrix_stack(m);
+    bind_model(m);
+}

@@ -1,0 +1,63 @@
+// Model: a skeleton, a bind-pose mesh and its weights, loaded together and checked against
+// each other, plus the current pose.
+#pragma once
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "mesh.h"
+#include "skeleton.h"
+#include "skinning.h"
+#include "weights.h"
+
+namespace pyskin {
+
+class Model {
+public:
+    Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats = {});
+
+    const Skeleton& skeleton() const { return skeleton_; }
+    const Mesh& mesh() const { return mesh_; }
+    const Weights& weights() const { return weights_; }
+    const WeightStats& weight_stats() const { return stats_; }
+    const std::vector<glm::vec3>& bind_normals() const { return bind_normals_; }
+    std::size_t num_joints() const { return skeleton_.num_joints(); }
+    std::size_t num_vertices() const { return mesh_.vertices.size(); }
+    std::size_t num_faces() const { return mesh_.faces.size(); }
+
+    // Pose. Angles in radians; j out of range -> std::out_of_range, non-finite ->
+    // std::invalid_argument. A failed call leaves the pose unchanged.
+    const Pose& pose() const { return pose_; }
+    void set_rotation(long long j, float rx, float ry, float rz);
+    void set_pose(const float* rotations);  // (J, 3)
+    void set_root_translation(const glm::vec3& t);
+    void reset_pose();
+
+    // Joint-to-world for the current pose.
+    const std::vector<glm::mat4>& joint_to_world() const;
+
+    // Skins the current pose: out_positions (V, 3), out_normals (V, 3) or null.
+    void skin(Method method, float* out_positions, float* out_normals, int threads = 0) const;
+
+private:
+    void update() const;
+
+    Skeleton skeleton_;
+    Mesh mesh_;
+    Weights weights_;
+    WeightStats stats_;
+    std::vector<glm::vec3> bind_normals_;
+    Pose pose_;
+    // Derived from the pose, refreshed lazily.
+    mutable bool dirty_ = true;
+    mutable std::vector<glm::mat4> j2w_;
+    mutable std::vector<glm::mat4> skinning_;
+    mutable JointBlend blend_[2];
+    mutable bool blend_ready_[2] = {false, false};
+};
+
+// Loads the three files and checks that they agree (row count = vertex count, J-1 columns).
+Model load_model(const std::string& skel_path, const std::string& obj_path, const std::string& attach_path,
+                 bool normalize = true);
+
+}  // namespace pyskin

@@ -1,0 +1,99 @@
+#include "skeleton.h"
+
+#include <stdexcept>
+#include <utility>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "matrix_stack.h"
+#include "text_reader.h"
+
+namespace pyskin {
+
+glm::mat4 euler_xyz(float rx, float ry, float rz) {
+    const glm::mat4 I(1.0f);
+    return glm::rotate(I, rx, glm::vec3(1, 0, 0)) * glm::rotate(I, ry, glm::vec3(0, 1, 0)) *
+           glm::rotate(I, rz, glm::vec3(0, 0, 1));
+}
+
+Skeleton::Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local)
+    : parents_(std::move(parents)), rest_local_(std::move(rest_local)) {
+    const std::size_t J = parents_.size();
+    if (J == 0 || rest_local_.size() != J) throw std::invalid_argument("Skeleton: need one rest transform per joint");
+    if (parents_[0] != -1) throw std::invalid_argument("Skeleton: joint 0 must be the root (parent -1)");
+    children_.assign(J, {});
+    for (std::size_t j = 1; j < J; ++j) {
+        if (parents_[j] < 0 || static_cast<std::size_t>(parents_[j]) >= j)
+            throw std::invalid_argument("Skeleton: parent of joint " + std::to_string(j) + " must be in [0, j)");
+        children_[parents_[j]].push_back(static_cast<int>(j));
+    }
+    joint_to_world(rest_pose(), bind_j2w_);
+    bind_w2j_.resize(J);
+    for (std::size_t j = 0; j < J; ++j) bind_w2j_[j] = glm::inverse(bind_j2w_[j]);
+}
+
+void Skeleton::joint_to_world(const Pose& pose, std::vector<glm::mat4>& out) const {
+    const std::size_t J = num_joints();
+    if (pose.rotations.size() != J) throw std::invalid_argument("Skeleton: pose has the wrong number of joints");
+    out.resize(J);
+    // Iterative depth-first walk (a deep chain must not overflow the C++ stack).
+    MatrixStack stack;
+    std::vector<std::pair<int, std::size_t>> todo;  // (joint, next child to visit)
+    auto enter = [&](int j) {
+        const glm::vec3& a = pose.rotations[j];
+        glm::mat4 local = rest_local_[j] * euler_xyz(a.x, a.y, a.z);
+        if (j == 0) local[3] += glm::vec4(pose.root_translation, 0.0f);
+        stack.push(local);
+        out[j] = stack.top();
+        todo.emplace_back(j, 0);
+    };
+    enter(0);
+    while (!todo.empty()) {
+        auto& [j, next] = todo.back();
+        if (next < children_[j].size()) {
+            int child = children_[j][next++];
+            enter(child);
+        } else {
+            stack.pop();
+            todo.pop_back();
+        }
+    }
+}
+
+void Skeleton::skinning_matrices(const Pose& pose, std::vector<glm::mat4>& out) const {
+    joint_to_world(pose, out);
+    for (std::size_t j = 0; j < out.size(); ++j) out[j] = out[j] * bind_w2j_[j];
+}
+
+Skeleton load_skel(const std::string& path) {
+    TextReader in(path);
+    std::vector<int> parents;
+    std::vector<glm::mat4> rest;
+    std::size_t root_line = 0;
+    while (in.next_line()) {
+        const auto& t = in.tokens();
+        if (t.size() != 4) in.fail("expected 4 values (x y z parent), got " + std::to_string(t.size()));
+        const float x = in.to_float(t[0], "x"), y = in.to_float(t[1], "y"), z = in.to_float(t[2], "z");
+        const long long parent = in.to_int(t[3], "the parent index");
+        const long long j = static_cast<long long>(parents.size());
+        if (parent == -1) {
+            if (j != 0)
+                in.fail(root_line ? "second root (parent -1) at joint " + std::to_string(j) + "; the root is joint 0, on line " + std::to_string(root_line)
+                                  : "joint " + std::to_string(j) + " has parent -1, but the root must be the first joint");
+            root_line = in.line_number();
+        } else if (j == 0) {
+            in.fail("the first joint must be the root (parent -1), got parent " + std::to_string(parent));
+        } else if (parent < -1) {
+            in.fail("parent " + std::to_string(parent) + " of joint " + std::to_string(j) + " is invalid (use -1 for the root)");
+        } else if (parent >= j) {
+            in.fail("parent " + std::to_string(parent) + " of joint " + std::to_string(j) + " must be smaller than " +
+                    std::to_string(j) + " (parents come before their children)");
+        }
+        parents.push_back(static_cast<int>(parent));
+        rest.push_back(glm::translate(glm::mat4(1.0f), glm::vec3(x, y, z)));
+    }
+    if (parents.empty()) in.fail_file("no joints in the file");
+    return Skeleton(std::move(parents), std::move(rest));
+}
+
+}  // namespace pyskin

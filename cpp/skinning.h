@@ -1,0 +1,46 @@
+// Skinning: linear blend skinning (the SSD of 6.837) and dual quaternion skinning (Kavan et
+// al. 2008) of positions and normals, for one pose or a batch of poses.
+//   LBS: p' = sum_j w_j M_j p, n' = normalize(cof(A) n) with A the blended 3x3.
+//   DQS: blend unit dual quaternions (signs flipped towards the largest-weight influence),
+//        normalise, apply the rigid transform to p and n.
+// M_j = T_j * inverse(B_j) are the skinning matrices (Skeleton::skinning_matrices).
+#pragma once
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <glm/mat4x4.hpp>
+#include <glm/vec3.hpp>
+
+#include "skeleton.h"
+#include "weights.h"
+
+namespace pyskin {
+
+enum class Method { LBS, DQS };
+
+Method parse_method(const std::string& name);  // "lbs" or "dqs"; std::invalid_argument otherwise
+
+// Per-joint data ready for blending, computed once per pose.
+struct JointBlend {
+    std::vector<float> affine;  // (J, 12): rows 0..2 of M_j, row-major 3x4 (LBS)
+    std::vector<float> dual;    // (J, 8): q0 (w, x, y, z) then qe (w, x, y, z) (DQS)
+};
+
+void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrices, JointBlend& out);
+
+// Skins vertices [begin, end) of the bind positions/normals into out_positions/out_normals
+// ((V, 3) float each; out_normals may be null, and then normals may be null too).
+void skin_range(Method method, const Weights& weights, const JointBlend& blend, const float* positions,
+                const float* normals, std::size_t begin, std::size_t end, float* out_positions, float* out_normals);
+
+// One pose, split over threads by vertex.
+void skin(Method method, const Weights& weights, const JointBlend& blend, const float* positions, const float* normals,
+          float* out_positions, float* out_normals, int threads);
+
+// N poses (N, J, 3) radians with a shared root translation, into out (N, V, 3). Threads go over
+// poses when there are enough of them, and over vertices otherwise.
+void skin_batch(Method method, const Skeleton& skeleton, const Weights& weights, const float* positions,
+                const float* poses, std::size_t num_poses, const glm::vec3& root_translation, float* out, int threads);
+
+}  // namespace pyskin
