@@ -1,0 +1,24 @@
+"""pyskin: hierarchical skeletons and skeletal subspace deformation with a C++ core.
+
+>>> import pyskin
+>>> model = pyskin.load_model("data/humanoid")
+>>> model.set_rotation(3, 0.0, 0.0, 0.5)      # radians, R = Rx @ Ry @ Rz
+>>> verts = model.skin("lbs")                 # (V, 3) float32
+
+``pyskin.reference`` is an independent pure-Python implementation with the same names.
+"""
+from ._core import MatrixStack
+from .errors import ParseError
+from .model import METHODS, Model, load_model, model_paths, save_obj, skin_batch
+
+__all__ = [
+    "METHODS",
+    "MatrixStack",
+    "Model",
+    "ParseError",
+    "load_model",
+    "model_paths",
+    "save_obj",
+    "skin_batch",
+]
+__version__ = "0.1.0"

@@ -1,0 +1,82 @@
+"""Array checks at the Python/C++ boundary.
+
+Inputs are converted when that is lossless or expected (any real dtype for angles, any
+layout), and refused with ``ValueError`` naming what was given otherwise. Output arrays
+(``out=``) are never converted: they must already be float32, C-contiguous and of the
+exact shape, because the result is written into them.
+"""
+from __future__ import annotations
+
+from typing import Optional, Sequence
+
+import numpy as np
+
+__all__ = ["real_array", "index_array", "out_array", "joint_index", "finite_scalar"]
+
+
+def _shape_str(shape: Sequence[Optional[int]]) -> str:
+    dims = ["N" if d is None else str(d) for d in shape]
+    return "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
+
+
+def _check_shape(arr: np.ndarray, shape: Sequence[Optional[int]], what: str) -> None:
+    if arr.ndim != len(shape) or any(w is not None and g != w for g, w in zip(arr.shape, shape)):
+        raise ValueError(f"{what} must have shape {_shape_str(shape)}, got {arr.shape}")
+
+
+def real_array(value, shape: Sequence[Optional[int]], what: str, *, finite: bool = True) -> np.ndarray:
+    """Return ``value`` as a C-contiguous float32 array of ``shape`` (None = any size).
+
+    Raises ValueError for a wrong shape, a non-real dtype, or (with ``finite``) NaN/inf.
+    """
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "fiu":
+        raise ValueError(f"{what} must hold real numbers, got dtype {arr.dtype}")
+    _check_shape(arr, shape, what)
+    out = np.ascontiguousarray(arr, dtype=np.float32)
+    if finite and not np.isfinite(out).all():
+        bad = "too large for float32" if np.isfinite(arr).all() else "NaN or infinite"
+        raise ValueError(f"{what} must be finite, got a value that is {bad}")
+    return out
+
+
+def index_array(value, shape: Sequence[Optional[int]], what: str) -> np.ndarray:
+    """Return ``value`` as a C-contiguous int32 array; refuses non-integers and overflow."""
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "iu":
+        raise ValueError(f"{what} must hold integers, got dtype {arr.dtype}")
+    _check_shape(arr, shape, what)
+    if arr.size and (arr.min() < np.iinfo(np.int32).min or arr.max() > np.iinfo(np.int32).max):
+        raise ValueError(f"{what} has values that do not fit in int32")
+    return np.ascontiguousarray(arr, dtype=np.int32)
+
+
+def out_array(out, shape: Sequence[int], what: str = "out") -> np.ndarray:
+    """Check a caller-provided output: float32, C-contiguous, writeable, exact shape."""
+    if not isinstance(out, np.ndarray):
+        raise ValueError(f"{what} must be a numpy array, got {type(out).__name__}")
+    _check_shape(out, shape, what)
+    if out.dtype != np.float32:
+        raise ValueError(f"{what} must be float32, got {out.dtype}")
+    if not out.flags.c_contiguous or not out.flags.writeable:
+        raise ValueError(f"{what} must be C-contiguous and writeable")
+    return out
+
+
+def joint_index(j, num_joints: int) -> int:
+    """Return ``j`` as an int in [0, num_joints); IndexError otherwise (negatives too)."""
+    try:
+        i = int(j.__index__())
+    except AttributeError:
+        raise TypeError(f"joint index must be an integer, got {type(j).__name__}") from None
+    if not 0 <= i < num_joints:
+        raise IndexError(f"joint index {i} out of range for a skeleton of {num_joints} joints")
+    return i
+
+
+def finite_scalar(x, what: str) -> float:
+    """Return ``x`` as a float; ValueError when it is NaN or infinite."""
+    v = float(x)
+    if not np.isfinite(v) or abs(v) > np.finfo(np.float32).max:
+        raise ValueError(f"{what} must be finite, got {x!r}")
+    return v

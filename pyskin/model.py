@@ -1,0 +1,283 @@
+"""Models: load a .skel/.obj/.attach triple, pose it, and skin it with the C++ core."""
+from __future__ import annotations
+
+import errno
+import os
+from pathlib import Path
+from typing import Dict, Optional, Tuple, Union
+
+import numpy as np
+
+from . import _core
+from ._checks import finite_scalar, index_array, joint_index, out_array, real_array
+
+__all__ = ["Model", "load_model", "skin_batch", "save_obj", "model_paths", "METHODS"]
+
+PathLike = Union[str, "os.PathLike[str]"]
+METHODS = ("lbs", "dqs")
+_SUFFIXES = (".skel", ".obj", ".attach")
+
+
+def _method(method: str) -> str:
+    if method not in METHODS:
+        raise ValueError(f"method must be 'lbs' or 'dqs', got {method!r}")
+    return method
+
+
+def _threads(threads: Optional[int]) -> int:
+    if threads is None:
+        return 0
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise ValueError(f"threads must be None or a positive integer, got {threads!r}")
+    return int(threads)
+
+
+def model_paths(path: PathLike) -> Dict[str, Path]:
+    """The three files of a model: ``path`` is their common stem or any one of them.
+
+    Returns ``{"skel": ..., "obj": ..., "attach": ...}``; raises FileNotFoundError naming the
+    first file that is missing.
+    """
+    p = Path(os.fspath(path))
+    stem = p.with_suffix("") if p.suffix in _SUFFIXES else p
+    paths = {s[1:]: stem.with_name(stem.name + s) for s in _SUFFIXES}
+    for f in paths.values():
+        if not f.is_file():
+            err = FileNotFoundError(f"model file not found: {f}")
+            err.errno, err.filename = errno.ENOENT, str(f)
+            raise err
+    return paths
+
+
+class Model:
+    """A skeleton, its bind-pose mesh and skinning weights, and a current pose.
+
+    Conventions (docs/conventions.md): angles in radians, R = Rx @ Ry @ Rz replaces the
+    upper-left 3x3 of a joint's local transform (its translation is kept); 4x4 transforms
+    are row-major and act on column vectors.
+    """
+
+    def __init__(self, core: "_core.Model", name: str = "model", paths: Optional[Dict[str, Path]] = None):
+        self._core = core
+        self.name = name
+        self.paths = dict(paths or {})
+        self._cache: Dict[str, np.ndarray] = {}
+
+    def _const(self, key: str) -> np.ndarray:
+        arr = self._cache.get(key)
+        if arr is None:
+            arr = getattr(self._core, key)()
+            arr.setflags(write=False)
+            self._cache[key] = arr
+        return arr
+
+    def __repr__(self) -> str:
+        return (f"<pyskin.Model {self.name!r}: {self.num_joints} joints, "
+                f"{self.num_vertices} vertices, {self.num_faces} faces>")
+
+    # -- sizes and bind data (read-only arrays) --------------------------------------------
+    @property
+    def num_joints(self) -> int:
+        """J, the number of joints (the root included)."""
+        return self._core.num_joints
+
+    @property
+    def num_vertices(self) -> int:
+        """V, the number of mesh vertices."""
+        return self._core.num_vertices
+
+    @property
+    def num_faces(self) -> int:
+        """F, the number of triangles (polygons are fan-triangulated)."""
+        return self._core.num_faces
+
+    @property
+    def parents(self) -> np.ndarray:
+        """(J,) int32: each joint's parent, -1 for the root; parents[j] < j."""
+        return self._const("parents")
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """(J, 3) float32: each joint's translation relative to its parent (.skel x y z)."""
+        return self._const("offsets")
+
+    @property
+    def bind_vertices(self) -> np.ndarray:
+        """(V, 3) float32: the bind-pose mesh."""
+        return self._const("bind_vertices")
+
+    @property
+    def bind_normals(self) -> np.ndarray:
+        """(V, 3) float32: area-weighted unit vertex normals of the bind mesh (0 if unused)."""
+        return self._const("bind_normals")
+
+    @property
+    def faces(self) -> np.ndarray:
+        """(F, 3) int32: zero-based vertex indices of each triangle."""
+        return self._const("faces")
+
+    def weights_dense(self) -> np.ndarray:
+        """(V, J) float32 weights, the root column (always 0) included."""
+        return self._core.weights_dense()
+
+    def weights_sparse(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """CSR weights: offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32."""
+        return self._core.weights_sparse()
+
+    @property
+    def max_influences(self) -> int:
+        """The largest number of joints that move one vertex."""
+        return self._core.max_influences()
+
+    @property
+    def rows_renormalised(self) -> int:
+        """How many .attach rows did not sum to 1 (within 1e-6) and were rescaled on load."""
+        return self._core.rows_renormalised()
+
+    @property
+    def max_row_error(self) -> float:
+        """The largest |row sum - 1| in the .attach file, before normalisation."""
+        return self._core.max_row_error()
+
+    def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
+        """(min (3,), max (3,)) of the bind vertices."""
+        v = self.bind_vertices
+        return v.min(axis=0), v.max(axis=0)
+
+    def extent(self) -> float:
+        """The diagonal of the bind mesh's bounding box."""
+        lo, hi = self.bounds()
+        return float(np.linalg.norm(hi - lo))
+
+    # -- pose -------------------------------------------------------------------------------
+    @property
+    def pose(self) -> np.ndarray:
+        """(J, 3) float64 copy of the Euler angles (rx, ry, rz) in radians."""
+        return self._core.pose().astype(np.float64)
+
+    @pose.setter
+    def pose(self, rotations) -> None:
+        self.set_pose(rotations)
+
+    @property
+    def root_translation(self) -> np.ndarray:
+        """(3,) float64 copy of the translation added to the root."""
+        return self._core.root_translation().reshape(3).astype(np.float64)
+
+    def set_rotation(self, j: int, rx: float, ry: float, rz: float) -> None:
+        """Set joint ``j``'s Euler angles in radians, R = Rx(rx) @ Ry(ry) @ Rz(rz).
+
+        IndexError if j is out of range (negatives too); ValueError if an angle is not finite.
+        """
+        j = joint_index(j, self.num_joints)
+        self._core.set_rotation(j, finite_scalar(rx, "rx"), finite_scalar(ry, "ry"), finite_scalar(rz, "rz"))
+
+    def set_pose(self, rotations) -> None:
+        """Set every joint's angles from a (J, 3) array of radians."""
+        self._core.set_pose(real_array(rotations, (self.num_joints, 3), "pose"))
+
+    def set_root_translation(self, t) -> None:
+        """Set the (3,) translation added to the root's own."""
+        x, y, z = real_array(t, (3,), "root translation")
+        self._core.set_root_translation(float(x), float(y), float(z))
+
+    def reset_pose(self) -> None:
+        """Zero every rotation and the root translation (the bind pose)."""
+        self._core.reset_pose()
+
+    # -- transforms -------------------------------------------------------------------------
+    def joint_to_world(self) -> np.ndarray:
+        """(J, 4, 4) float32: T_j for the current pose."""
+        return self._core.joint_to_world()
+
+    def bind_joint_to_world(self) -> np.ndarray:
+        """(J, 4, 4) float32: B_j, joint-to-world in the bind pose."""
+        return self._core.bind_joint_to_world()
+
+    def bind_world_to_joint(self) -> np.ndarray:
+        """(J, 4, 4) float32: inverse(B_j), world-to-joint in the bind pose."""
+        return self._core.bind_world_to_joint()
+
+    # -- skinning ---------------------------------------------------------------------------
+    def skin(self, method: str = "lbs", out: Optional[np.ndarray] = None) -> np.ndarray:
+        """Skinned positions for the current pose: (V, 3) float32.
+
+        method: "lbs" (linear blend, p' = sum_j w_j T_j inv(B_j) p) or "dqs" (dual quaternion).
+        out: optional (V, 3) float32 C-contiguous array to write into (and return).
+        """
+        _method(method)
+        if out is None:
+            out = np.empty((self.num_vertices, 3), np.float32)
+        else:
+            out_array(out, (self.num_vertices, 3))
+        self._core.skin(method, out, None, 0)
+        return out
+
+    def skin_normals(self, method: str = "lbs", out: Optional[np.ndarray] = None) -> np.ndarray:
+        """Skinned unit normals for the current pose: (V, 3) float32 (see skin_with_normals)."""
+        return self.skin_with_normals(method, out_normals=out)[1]
+
+    def skin_with_normals(self, method: str = "lbs", out: Optional[np.ndarray] = None,
+                          out_normals: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
+        """Positions and unit normals, (V, 3) float32 each, in one pass.
+
+        LBS normals use the cofactor (inverse transpose) of the blended 3x3; DQS normals the
+        blended rotation.
+        """
+        _method(method)
+        shape = (self.num_vertices, 3)
+        out = np.empty(shape, np.float32) if out is None else out_array(out, shape)
+        out_normals = np.empty(shape, np.float32) if out_normals is None else out_array(out_normals, shape, "out_normals")
+        self._core.skin(method, out, out_normals, 0)
+        return out, out_normals
+
+    def copy(self) -> "Model":
+        """An independent copy (pose included)."""
+        return Model(self._core.copy(), self.name, self.paths)
+
+
+def load_model(path: PathLike, normalize: bool = True) -> Model:
+    """Load ``path``.skel, ``path``.obj and ``path``.attach.
+
+    path: the common stem (``data/foo``) or any one of the three files.
+    normalize: divide each weight row by its sum (default), so the bind pose reproduces the
+        bind mesh; False keeps the raw weights.
+    Raises FileNotFoundError for a missing file and pyskin.ParseError (a ValueError with
+    ``.path`` and ``.line``) for a malformed one; nothing is half-built.
+    """
+    paths = model_paths(path)
+    core = _core.load_model(str(paths["skel"]), str(paths["obj"]), str(paths["attach"]), bool(normalize))
+    return Model(core, paths["skel"].stem, paths)
+
+
+def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] = None,
+               out: Optional[np.ndarray] = None) -> np.ndarray:
+    """Skin N poses at once: poses (N, J, 3) radians -> (N, V, 3) float32 positions.
+
+    Uses the model's root translation and leaves its pose unchanged. The work is spread
+    over ``threads`` threads (None: one per core) with the GIL released; results do not
+    depend on the number of threads. out: optional (N, V, 3) float32 array to fill.
+    Memory: the output plus O(V + J) per thread.
+    """
+    _method(method)
+    p = real_array(poses, (None, model.num_joints, 3), "poses")
+    shape = (p.shape[0], model.num_vertices, 3)
+    if out is None:
+        try:
+            out = np.empty(shape, np.float32)
+        except (MemoryError, ValueError) as e:
+            nbytes = shape[0] * shape[1] * shape[2] * 4
+            raise MemoryError(f"skin_batch: cannot allocate the output {shape} float32 ({nbytes / 2**30:.1f} GiB)") from e
+    else:
+        out_array(out, shape)
+    _core.skin_batch(model._core, p, method, _threads(threads), out)
+    return out
+
+
+def save_obj(path: PathLike, vertices, faces) -> None:
+    """Write ``v x y z`` lines for (V, 3) vertices and 1-based ``f a b c`` lines for (F, 3) faces."""
+    v = real_array(vertices, (None, 3), "vertices")
+    f = index_array(faces, (None, 3), "faces")
+    if f.size and (f.min() < 0 or f.max() >= len(v)):
+        raise ValueError(f"faces index vertices 0..{len(v) - 1}, got values in [{f.min()}, {f.max()}]")
+    _core.save_obj(os.fspath(path), v, f)
