@@ -128,12 +128,6 @@ public:
                        const glm::mat4& view, const glm::mat4& proj,
                        const SkeletonStyle& style, const RenderSettings& settings);
 
-    // A post-transform vertex: clip position and the colour to interpolate.
-    struct Vertex {
-        glm::vec4 clip;
-        glm::vec3 color;  // 0..255 scale
-    };
-
 private:
     // Shared pipeline: transform, light, clip and rasterise.
     void draw_triangles(Framebuffer& fb, const float* positions, const float* normals,
@@ -142,11 +136,13 @@ private:
                         const glm::mat4& model, const glm::mat4& view, const glm::mat4& proj,
                         const RenderSettings& settings);
 
-    std::vector<Vertex> vertices_;       // per input vertex, after transform
-    std::vector<glm::vec3> eye_positions_;
-    std::vector<std::uint8_t> outcodes_;
-    std::vector<float> scratch_positions_;  // skeleton geometry in world space
-    std::vector<float> scratch_normals_;
+    // Per-vertex scratch (grown, never shrunk): clip position, eye position, outcode, and the
+    // colours of the front and back side (0..255 scale; the albedo for flat shading).
+    std::vector<glm::vec4> clip_;
+    std::vector<glm::vec3> eye_;
+    std::vector<std::uint8_t> outcode_;
+    std::vector<glm::vec3> front_;
+    std::vector<glm::vec3> back_;
 };
 
 }  // namespace pyskin

@@ -1,7 +1,6 @@
 """Models: load a .skel/.obj/.attach triple, pose it, and skin it with the C++ core."""
 from __future__ import annotations
 
-import errno
 import os
 from pathlib import Path
 from typing import Dict, Optional, Tuple, Union
@@ -43,9 +42,7 @@ def model_paths(path: PathLike) -> Dict[str, Path]:
     paths = {s[1:]: stem.with_name(stem.name + s) for s in _SUFFIXES}
     for f in paths.values():
         if not f.is_file():
-            err = FileNotFoundError(f"model file not found: {f}")
-            err.errno, err.filename = errno.ENOENT, str(f)
-            raise err
+            raise FileNotFoundError(f"model file not found: {f}")
     return paths
 
 
