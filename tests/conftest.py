@@ -1,0 +1,58 @@
+"""Shared fixtures: the two backends, model writers, and the bundled/course data paths."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pyskin
+import pyskin.reference
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data"
+SHARED = ROOT.parent / "shared" / "data" / "mit6837"
+
+BACKENDS = {"core": pyskin, "reference": pyskin.reference}
+
+
+@pytest.fixture(params=sorted(BACKENDS), ids=sorted(BACKENDS))
+def backend(request):
+    """Each test using this runs once with the C++ core and once with the reference."""
+    return BACKENDS[request.param]
+
+
+@pytest.fixture
+def shared_model_dir() -> Path:
+    if not (SHARED / "Model1.skel").is_file():
+        pytest.skip(f"course models not found at {SHARED}")
+    return SHARED
+
+
+def write_model(directory: Path, name: str, skel: str, obj: str, attach: str) -> Path:
+    """Write name.skel/.obj/.attach into directory and return the stem."""
+    stem = directory / name
+    for suffix, text in ((".skel", skel), (".obj", obj), (".attach", attach)):
+        (directory / (name + suffix)).write_text(text)
+    return stem
+
+
+def random_model_text(rng: np.random.Generator, num_joints: int, num_vertices: int, num_faces: int,
+                      max_influences: int = 4):
+    """Text of a random but valid model: a random tree, random mesh, sparse random weights."""
+    skel = []
+    for j in range(num_joints):
+        parent = -1 if j == 0 else int(rng.integers(0, j))
+        x, y, z = rng.normal(0.0, 0.3, 3) if j else rng.normal(0.0, 0.1, 3)
+        skel.append(f"{x:.6f} {y:.6f} {z:.6f} {parent}")
+    verts = rng.normal(0.0, 0.5, (num_vertices, 3))
+    faces = np.stack([rng.choice(num_vertices, 3, replace=False) for _ in range(num_faces)])
+    obj = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in verts] + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    attach = []
+    for _ in range(num_vertices):
+        row = np.zeros(num_joints - 1)
+        k = int(rng.integers(1, min(max_influences, num_joints - 1) + 1))
+        idx = rng.choice(num_joints - 1, k, replace=False)
+        row[idx] = rng.uniform(0.05, 1.0, k)
+        attach.append(" ".join(f"{w:.5f}" for w in row))
+    return "\n".join(skel) + "\n", "\n".join(obj) + "\n", "\n".join(attach) + "\n"
