@@ -1,0 +1,56 @@
+"""The pyskin command line, run in a subprocess like a user would."""
+import math
+import subprocess
+import sys
+
+import numpy as np
+from numpy.testing import assert_allclose
+
+import pyskin
+from conftest import DATA
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "pyskin.cli", *map(str, args)], capture_output=True, text=True)
+
+
+def test_help_lists_commands():
+    r = run("--help")
+    assert r.returncode == 0
+    assert "info" in r.stdout and "pose" in r.stdout
+
+
+def test_info_reports_counts_and_weights():
+    r = run("info", DATA / "humanoid")
+    assert r.returncode == 0, r.stderr
+    m = pyskin.load_model(DATA / "humanoid")
+    assert f"joints: {m.num_joints}, vertices: {m.num_vertices}, triangles: {m.num_faces}" in r.stdout
+    assert f"influences per vertex: max {m.max_influences}" in r.stdout
+    assert "unused joints:" in r.stdout
+
+
+def test_pose_writes_the_posed_mesh(tmp_path):
+    out = tmp_path / "posed.obj"
+    r = run("pose", DATA / "arm", "--rot", "2=90,0,0", "--method", "dqs", "-o", out)
+    assert r.returncode == 0, r.stderr
+    m = pyskin.load_model(DATA / "arm")
+    m.set_rotation(2, math.pi / 2, 0, 0)
+    expected = m.skin("dqs")
+    lines = [l.split() for l in out.read_text().splitlines() if l.startswith("v ")]
+    assert_allclose(np.array([[float(x) for x in l[1:]] for l in lines]), expected, atol=1e-6)
+
+
+def test_bad_input_gives_one_line_and_nonzero_exit(tmp_path):
+    (tmp_path / "bad.skel").write_text("0 0 0 -1\n1 1 1 7\n")
+    (tmp_path / "bad.obj").write_text("v 0 0 0\n")
+    (tmp_path / "bad.attach").write_text("1\n")
+    r = run("info", tmp_path / "bad")
+    assert r.returncode == 1
+    assert r.stderr.strip().count("\n") == 0
+    assert f"{tmp_path / 'bad.skel'}:2:" in r.stderr
+    r = run("pose", DATA / "arm", "--rot", "9=0,0,1", "-o", tmp_path / "x.obj")
+    assert r.returncode == 1 and "joint index 9" in r.stderr
+    r = run("pose", DATA / "arm", "--rot", "2=oops", "-o", tmp_path / "x.obj")
+    assert r.returncode == 2 and "J=rx,ry,rz" in r.stderr
+    r = run("info", tmp_path / "missing")
+    assert r.returncode == 1 and "not found" in r.stderr
