@@ -1,6 +1,7 @@
 #include "skinning.h"
 
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include <glm/gtc/quaternion.hpp>
@@ -18,10 +19,12 @@ Method parse_method(const std::string& name) {
 void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& out) {
     const std::size_t J = M.size();
     if (method == Method::LBS) {
-        out.affine.resize(J * 12);
+        out.affine.resize(J * 16);
         for (std::size_t j = 0; j < J; ++j)
-            for (int r = 0; r < 3; ++r)
-                for (int c = 0; c < 4; ++c) out.affine[j * 12 + r * 4 + c] = M[j][c][r];  // glm is m[col][row]
+            for (int c = 0; c < 4; ++c) {
+                for (int r = 0; r < 3; ++r) out.affine[j * 16 + c * 4 + r] = M[j][c][r];  // glm is m[col][row]
+                out.affine[j * 16 + c * 4 + 3] = 0.0f;
+            }
         return;
     }
     out.dual.resize(J * 8);
@@ -49,27 +52,40 @@ inline void normalize3(float* n) {
     }
 }
 
+// Four floats in one SIMD register (SSE on x86-64, NEON on arm64): GCC/Clang vector extension.
+typedef float f4 __attribute__((vector_size(16)));
+
+inline f4 load4(const float* p) {
+    f4 v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+
 void lbs_range(const Weights& w, const float* affine, const float* P, const float* N, std::size_t begin,
                std::size_t end, float* outP, float* outN) {
     const std::uint32_t* off = w.offsets.data();
     const std::int32_t* jt = w.joints.data();
     const float* wt = w.weights.data();
     for (std::size_t i = begin; i < end; ++i) {
-        float a[12] = {0};
+        // A = sum_k w_k M_k, kept as its 4 columns (x, y, z, 0).
+        f4 c0 = {0, 0, 0, 0}, c1 = c0, c2 = c0, c3 = c0;
         for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
-            const float* m = affine + 12 * static_cast<std::size_t>(jt[k]);
+            const float* m = affine + 16 * static_cast<std::size_t>(jt[k]);
             const float s = wt[k];
-            for (int e = 0; e < 12; ++e) a[e] += s * m[e];
+            c0 += s * load4(m);
+            c1 += s * load4(m + 4);
+            c2 += s * load4(m + 8);
+            c3 += s * load4(m + 12);
         }
-        const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
-        outP[3 * i + 0] = a[0] * x + a[1] * y + a[2] * z + a[3];
-        outP[3 * i + 1] = a[4] * x + a[5] * y + a[6] * z + a[7];
-        outP[3 * i + 2] = a[8] * x + a[9] * y + a[10] * z + a[11];
+        const f4 p = c0 * P[3 * i] + c1 * P[3 * i + 1] + c2 * P[3 * i + 2] + c3;
+        outP[3 * i + 0] = p[0];
+        outP[3 * i + 1] = p[1];
+        outP[3 * i + 2] = p[2];
         if (outN) {
-            // Columns of A3: a0 = (a[0], a[4], a[8]), a1 = (a[1], a[5], a[9]), a2 = (a[2], a[6], a[10]).
-            const glm::vec3 c0(a[0], a[4], a[8]), c1(a[1], a[5], a[9]), c2(a[2], a[6], a[10]);
-            const glm::vec3 n = N[3 * i] * glm::cross(c1, c2) + N[3 * i + 1] * glm::cross(c2, c0) +
-                                N[3 * i + 2] * glm::cross(c0, c1);
+            // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
+            const glm::vec3 a0(c0[0], c0[1], c0[2]), a1(c1[0], c1[1], c1[2]), a2(c2[0], c2[1], c2[2]);
+            const glm::vec3 n = N[3 * i] * glm::cross(a1, a2) + N[3 * i + 1] * glm::cross(a2, a0) +
+                                N[3 * i + 2] * glm::cross(a0, a1);
             float* o = outN + 3 * i;
             o[0] = n.x; o[1] = n.y; o[2] = n.z;
             normalize3(o);

@@ -23,7 +23,7 @@ Method parse_method(const std::string& name);  // "lbs" or "dqs"; std::invalid_a
 
 // Per-joint data ready for blending, computed once per pose.
 struct JointBlend {
-    std::vector<float> affine;  // (J, 12): rows 0..2 of M_j, row-major 3x4 (LBS)
+    std::vector<float> affine;  // (J, 16): the 4 columns of M_j's rows 0..2, each padded to 4 floats (LBS)
     std::vector<float> dual;    // (J, 8): q0 (w, x, y, z) then qe (w, x, y, z) (DQS)
 };
 
