@@ -1,0 +1,385 @@
+"""A skinned model: skeleton + mesh + weights + the current pose."""
+from __future__ import annotations
+
+import copy as _copy
+import errno
+import operator
+import os
+from pathlib import Path
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+
+from .matrix_stack import MatrixStack
+from .parsers import PathLike, load_attach, load_obj, load_skel
+from .skinning import METHODS, check_method, dqs, lbs
+from .transforms import rotation_matrix
+
+__all__ = ["METHODS", "Model", "load_model", "model_paths", "skin_batch"]
+
+_SUFFIXES = (".skel", ".obj", ".attach")
+# The C++ core stores angles and translations as float32, so both backends refuse values
+# that float32 cannot hold, like NaN and infinity.
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def _real_array(value, shape, what: str) -> np.ndarray:
+    """``value`` as float64 of ``shape`` (None = any size); ValueError naming what is wrong."""
+    a = np.asarray(value)
+    if a.dtype.kind not in "fiu":
+        raise ValueError(f"{what} must hold real numbers, got dtype {a.dtype}")
+    if a.ndim != len(shape) or any(w is not None and g != w for g, w in zip(a.shape, shape)):
+        want = "(" + ", ".join("N" if d is None else str(d) for d in shape) + ("," if len(shape) == 1 else "") + ")"
+        raise ValueError(f"{what} must have shape {want}, got {a.shape}")
+    a = a.astype(np.float64)
+    if not np.all(np.abs(a) <= _FLOAT32_MAX):  # also catches NaN
+        raise ValueError(f"{what} must be finite (and fit in float32)")
+    return a
+
+
+def _area_weighted_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(V, 3): per vertex, the normalised sum of (v1-v0) x (v2-v0) over its faces."""
+    normals = np.zeros_like(vertices)
+    if len(faces):
+        v0, v1, v2 = (vertices[faces[:, k]] for k in range(3))
+        face_normals = np.cross(v1 - v0, v2 - v0)
+        for k in range(3):
+            np.add.at(normals, faces[:, k], face_normals)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+
+
+def _check_out(out, shape) -> np.ndarray:
+    if not isinstance(out, np.ndarray) or out.dtype != np.float32 or out.shape != shape:
+        got = f"{out.dtype} {out.shape}" if isinstance(out, np.ndarray) else type(out).__name__
+        raise ValueError(f"out must be a float32 array of shape {shape}, got {got}")
+    if not out.flags.c_contiguous or not out.flags.writeable:
+        raise ValueError("out must be C-contiguous and writeable")
+    return out
+
+
+class Model:
+    """A skeleton, a triangle mesh bound to it, per-vertex weights and a current pose.
+
+    Usually made by :func:`load_model`. All transforms are (4, 4), row-major, acting on
+    column vectors. Rotations are Euler angles in radians with ``R = Rx @ Ry @ Rz``.
+
+    Args:
+        offsets: (J, 3) rest translation of each joint relative to its parent.
+        parents: (J,) parent indices; ``parents[0] == -1`` and ``parents[j] < j``.
+        vertices: (V, 3) bind-pose positions (stored as float32).
+        faces: (F, 3) zero-based triangle indices (stored as int32).
+        weights: (V, J) dense weights, root column included (stored as float32).
+        name: a label, normally the file stem.
+    """
+
+    def __init__(self, offsets, parents, vertices, faces, weights, name: str = "model") -> None:
+        offsets = np.array(offsets, dtype=np.float64)
+        parents = np.array(parents, dtype=np.int64)
+        if offsets.ndim != 2 or offsets.shape[1] != 3 or len(offsets) == 0:
+            raise ValueError(f"offsets must have shape (J, 3) with J >= 1, got {offsets.shape}")
+        num_joints = len(offsets)
+        if parents.shape != (num_joints,):
+            raise ValueError(f"parents must have shape ({num_joints},), got {parents.shape}")
+        if parents[0] != -1 or np.any(parents[1:] < 0) or np.any(parents >= np.arange(num_joints)):
+            raise ValueError("parents must have parents[0] == -1 and 0 <= parents[j] < j for j > 0")
+        vertices = np.array(vertices, dtype=np.float32)
+        if vertices.ndim != 2 or vertices.shape[1] != 3:
+            raise ValueError(f"vertices must have shape (V, 3), got {vertices.shape}")
+        faces = np.array(faces)
+        if faces.size == 0:
+            faces = faces.reshape(0, 3).astype(np.int32)
+        if faces.ndim != 2 or faces.shape[1] != 3:
+            raise ValueError(f"faces must have shape (F, 3), got {faces.shape}")
+        if not np.issubdtype(faces.dtype, np.integer):
+            raise ValueError(f"faces must be integers, got dtype {faces.dtype}")
+        if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
+            raise ValueError("face indices out of range")
+        weights = np.array(weights, dtype=np.float32)
+        if weights.shape != (len(vertices), num_joints):
+            raise ValueError(f"weights must have shape ({len(vertices)}, {num_joints}), got {weights.shape}")
+        if not np.all(np.isfinite(weights)) or np.any(weights < 0):
+            raise ValueError("weights must be finite and >= 0")
+
+        self.name = str(name)
+        self.paths: Dict[str, Path] = {}
+        sums = weights.astype(np.float64).sum(axis=1)
+        self._rows_renormalised = 0
+        self._max_row_error = float(np.abs(sums - 1.0).max(initial=0.0))
+        self._offsets = offsets
+        self._parents = parents.astype(np.int32)
+        self._vertices = vertices
+        self._faces = faces.astype(np.int32)
+        self._weights = weights
+        # Skinning works in float64 on exactly the stored (float32) data.
+        self._p64 = vertices.astype(np.float64)
+        self._w64 = weights.astype(np.float64)
+        self._normals = _area_weighted_normals(self._p64, self._faces).astype(np.float32)
+        self._n64 = self._normals.astype(np.float64)
+        self._children: List[List[int]] = [[] for _ in range(num_joints)]
+        for j in range(1, num_joints):
+            self._children[int(parents[j])].append(j)
+        self._pose = np.zeros((num_joints, 3))
+        self._root_translation = np.zeros(3)
+        bind = self._walk(np.zeros((num_joints, 3)), np.zeros(3))
+        self._bind = bind
+        self._bind_inv = np.linalg.inv(bind)
+
+    # ---- read-only data (copies, so the model cannot be changed by accident) ----
+    @property
+    def num_joints(self) -> int:
+        return len(self._offsets)
+
+    @property
+    def num_vertices(self) -> int:
+        return len(self._vertices)
+
+    @property
+    def num_faces(self) -> int:
+        return len(self._faces)
+
+    @property
+    def parents(self) -> np.ndarray:
+        """(J,) int32 parent indices, -1 for the root."""
+        return self._parents.copy()
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """(J, 3) float64 rest translations relative to the parent."""
+        return self._offsets.copy()
+
+    @property
+    def bind_vertices(self) -> np.ndarray:
+        """(V, 3) float32 bind-pose positions."""
+        return self._vertices.copy()
+
+    @property
+    def faces(self) -> np.ndarray:
+        """(F, 3) int32 zero-based triangles."""
+        return self._faces.copy()
+
+    @property
+    def bind_normals(self) -> np.ndarray:
+        """(V, 3) float32 area-weighted unit vertex normals of the bind pose (0 if none)."""
+        return self._normals.copy()
+
+    def weights_dense(self) -> np.ndarray:
+        """(V, J) float32 weights, root column (all zeros for loaded models) included."""
+        return self._weights.copy()
+
+    def weights_sparse(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """CSR weights without zeros: offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32."""
+        rows, joints = np.nonzero(self._weights)  # row-major order: joints ascending per row
+        offsets = np.zeros(self.num_vertices + 1, dtype=np.uint32)
+        offsets[1:] = np.cumsum(np.bincount(rows, minlength=self.num_vertices))
+        return offsets, joints.astype(np.int32), self._weights[rows, joints]
+
+    @property
+    def max_influences(self) -> int:
+        """The largest number of joints with a nonzero weight on one vertex."""
+        return int(np.count_nonzero(self._weights, axis=1).max(initial=0))
+
+    @property
+    def rows_renormalised(self) -> int:
+        """How many .attach rows did not sum to 1 (within 1e-6) and were rescaled on load."""
+        return self._rows_renormalised
+
+    @property
+    def max_row_error(self) -> float:
+        """The largest |row sum - 1| of the weights as read, before normalisation."""
+        return self._max_row_error
+
+    def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
+        """(min (3,), max (3,)) float32 of the bind vertices."""
+        return self._vertices.min(axis=0), self._vertices.max(axis=0)
+
+    def extent(self) -> float:
+        """The diagonal of the bind mesh's bounding box."""
+        lo, hi = self.bounds()
+        return float(np.linalg.norm(hi.astype(np.float64) - lo))
+
+    # ---- pose ----
+    @property
+    def pose(self) -> np.ndarray:
+        """(J, 3) float64 copy of the per-joint Euler angles (rx, ry, rz), radians."""
+        return self._pose.copy()
+
+    @pose.setter
+    def pose(self, poses) -> None:
+        self.set_pose(poses)
+
+    @property
+    def root_translation(self) -> np.ndarray:
+        """(3,) float64 copy of the translation added to the root joint."""
+        return self._root_translation.copy()
+
+    def set_rotation(self, j: int, rx: float, ry: float, rz: float) -> None:
+        """Set joint j's rotation to ``Rx(rx) @ Ry(ry) @ Rz(rz)`` (radians)."""
+        j = operator.index(j)
+        if not 0 <= j < self.num_joints:
+            raise IndexError(f"joint index {j} out of range [0, {self.num_joints})")
+        angles = np.array([float(rx), float(ry), float(rz)])
+        if not np.all(np.abs(angles) <= _FLOAT32_MAX):  # also catches NaN
+            raise ValueError(f"rotation angles must be finite, got {angles.tolist()}")
+        self._pose[j] = angles
+
+    def set_pose(self, poses) -> None:
+        """Set every joint's rotation from a (J, 3) array of Euler angles in radians."""
+        self._pose = self._check_pose(poses)
+
+    def set_root_translation(self, t) -> None:
+        """Set the (3,) translation added to the root joint's rest translation."""
+        self._root_translation = _real_array(t, (3,), "root translation")
+
+    def reset_pose(self) -> None:
+        """All rotations zero and root translation zero (the bind pose)."""
+        self._pose = np.zeros((self.num_joints, 3))
+        self._root_translation = np.zeros(3)
+
+    def _check_pose(self, poses) -> np.ndarray:
+        return _real_array(poses, (self.num_joints, 3), "pose")
+
+    # ---- transforms ----
+    def _walk(self, pose: np.ndarray, root_translation: np.ndarray) -> np.ndarray:
+        """(J, 4, 4) joint-to-world by a depth-first walk with a MatrixStack."""
+        num_joints = self.num_joints
+        local = np.tile(np.eye(4), (num_joints, 1, 1))
+        for j in range(num_joints):
+            local[j, :3, :3] = rotation_matrix(*pose[j])
+            local[j, :3, 3] = self._offsets[j]
+        local[0, :3, 3] += root_translation
+        world = np.empty((num_joints, 4, 4))
+        stack = MatrixStack()
+        # Iterative form of: visit(j): push(L_j); world[j] = top; visit children; pop.
+        todo = [(0, False)]
+        while todo:
+            j, leaving = todo.pop()
+            if leaving:
+                stack.pop()
+                continue
+            stack.push(local[j])
+            world[j] = stack.top()
+            todo.append((j, True))
+            todo.extend((c, False) for c in reversed(self._children[j]))
+        return world
+
+    def joint_to_world(self) -> np.ndarray:
+        """(J, 4, 4) float64 ``T_j`` for the current pose."""
+        return self._walk(self._pose, self._root_translation)
+
+    def bind_joint_to_world(self) -> np.ndarray:
+        """(J, 4, 4) float64 ``B_j``: the walk with zero rotations and zero root translation."""
+        return self._bind.copy()
+
+    def bind_world_to_joint(self) -> np.ndarray:
+        """(J, 4, 4) float64 ``inv(B_j)``."""
+        return self._bind_inv.copy()
+
+    def _skinning_matrices(self, pose, root_translation) -> np.ndarray:
+        return self._walk(pose, root_translation) @ self._bind_inv
+
+    # ---- skinning ----
+    def skin(self, method: str = "lbs", out: Optional[np.ndarray] = None) -> np.ndarray:
+        """(V, 3) float32 skinned positions for the current pose ("lbs" or "dqs").
+
+        If ``out`` (float32 (V, 3), C-contiguous) is given it is filled and returned.
+        """
+        method = check_method(method)
+        if out is not None:
+            _check_out(out, (self.num_vertices, 3))
+        M = self._skinning_matrices(self._pose, self._root_translation)
+        positions = (lbs if method == "lbs" else dqs)(M, self._w64, self._p64)
+        if out is None:
+            return np.ascontiguousarray(positions, dtype=np.float32)
+        out[...] = positions
+        return out
+
+    def skin_normals(self, method: str = "lbs", out: Optional[np.ndarray] = None) -> np.ndarray:
+        """(V, 3) float32 unit normals for the current pose ("lbs" or "dqs").
+
+        LBS: ``normalize(cof(A3) @ n)`` of the blended 3x3; DQS: ``normalize(rotate(b0, n))``.
+        """
+        return self.skin_with_normals(method, out_normals=out)[1]
+
+    def skin_with_normals(
+        self, method: str = "lbs", out: Optional[np.ndarray] = None,
+        out_normals: Optional[np.ndarray] = None,
+    ) -> Tuple[np.ndarray, np.ndarray]:
+        """Positions and unit normals, (V, 3) float32 each, for the current pose."""
+        method = check_method(method)
+        shape = (self.num_vertices, 3)
+        out = np.empty(shape, np.float32) if out is None else _check_out(out, shape)
+        out_normals = np.empty(shape, np.float32) if out_normals is None else _check_out(out_normals, shape)
+        M = self._skinning_matrices(self._pose, self._root_translation)
+        out[...], out_normals[...] = (lbs if method == "lbs" else dqs)(M, self._w64, self._p64, self._n64)
+        return out, out_normals
+
+    def copy(self) -> "Model":
+        """An independent copy, current pose included."""
+        return _copy.deepcopy(self)
+
+    def __repr__(self) -> str:
+        return (f"Model(name={self.name!r}, num_joints={self.num_joints}, "
+                f"num_vertices={self.num_vertices}, num_faces={self.num_faces})")
+
+
+def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None) -> np.ndarray:
+    """Skin many poses at once: (N, J, 3) radians -> (N, V, 3) float32 positions.
+
+    Uses the model's root translation; the model's own pose is not changed. ``threads``
+    (None or a positive int) is checked like the C++ backend's and otherwise ignored. ``out``, if given, must be a
+    float32 (N, V, 3) C-contiguous array; it is filled and returned.
+    """
+    method = check_method(method)
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
+                                or threads < 1):
+        raise ValueError(f"threads must be None or a positive integer, got {threads!r}")
+    p = _real_array(poses, (None, model.num_joints, 3), "poses")
+    result_shape = (len(p), model.num_vertices, 3)
+    if out is None:
+        out = np.empty(result_shape, dtype=np.float32)
+    else:
+        _check_out(out, result_shape)
+    skin = lbs if method == "lbs" else dqs
+    for n, pose in enumerate(p):
+        M = model._skinning_matrices(pose, model._root_translation)
+        out[n] = skin(M, model._w64, model._p64)
+    return out
+
+
+def model_paths(path: PathLike) -> Dict[str, Path]:
+    """The three files of a model: ``path`` is their common stem or any one of them.
+
+    Returns ``{"skel": ..., "obj": ..., "attach": ...}``; raises FileNotFoundError naming the
+    first file that is missing.
+    """
+    s = os.fspath(path)
+    for suffix in _SUFFIXES:
+        if s.endswith(suffix):
+            s = s[: -len(suffix)]
+            break
+    paths = {suffix[1:]: Path(s + suffix) for suffix in _SUFFIXES}
+    for p in paths.values():
+        if not p.is_file():
+            raise FileNotFoundError(errno.ENOENT, "model file not found", str(p))
+    return paths
+
+
+def load_model(path: PathLike, normalize: bool = True) -> Model:
+    """Load ``stem.skel``, ``stem.obj`` and ``stem.attach`` into a :class:`Model`.
+
+    ``path`` is the common stem (``data/foo``) or any one of the three files. A missing
+    file raises FileNotFoundError naming it; a bad file raises ParseError. ``normalize``
+    divides each weight row by its sum; False keeps the raw weights.
+    """
+    paths = model_paths(path)
+    offsets, parents = load_skel(paths["skel"])
+    vertices, faces = load_obj(paths["obj"])
+    raw = load_attach(paths["attach"], len(offsets), len(vertices), normalize=False)
+    sums = raw.sum(axis=1)
+    weights = raw / sums[:, None] if normalize else raw
+    model = Model(offsets, parents, vertices, faces, weights, name=paths["skel"].name[: -len(".skel")])
+    model.paths = paths
+    model._max_row_error = float(np.abs(sums - 1.0).max())
+    model._rows_renormalised = int(np.count_nonzero(np.abs(sums - 1.0) > 1e-6)) if normalize else 0
+    return model

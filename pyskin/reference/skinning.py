@@ -1,0 +1,86 @@
+"""Linear blend skinning and dual quaternion skinning as pure functions (float64 numpy).
+
+Shapes: M (J, 4, 4) skinning matrices ``T_j @ inv(B_j)``; W (V, J) weights;
+P, N (V, 3) bind positions and normals.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .transforms import matrix_to_quaternion, quaternion_multiply, quaternion_rotate
+
+__all__ = ["check_method", "lbs", "dqs", "dual_quaternions"]
+
+METHODS = ("lbs", "dqs")
+
+
+def check_method(method) -> str:
+    """Return ``method`` as "lbs" or "dqs"; anything else raises ValueError."""
+    if isinstance(method, str) and method in METHODS:
+        return str(method)
+    raise ValueError(f"unknown skinning method {method!r}; expected 'lbs' or 'dqs'")
+
+
+def _normalize_rows(n: np.ndarray) -> np.ndarray:
+    """Rows divided by their length; zero rows stay zero."""
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+
+
+def lbs(M: np.ndarray, W: np.ndarray, P: np.ndarray, N: np.ndarray = None):
+    """Linear blend skinning.
+
+    ``A_v = sum_j W[v, j] M_j``; ``p' = A_v @ [p, 1]``; ``n' = normalize(cof(A3) @ n)``
+    with cof(A3) = columns (a1 x a2, a2 x a0, a0 x a1) of A3 = [a0 a1 a2].
+
+    Returns (V, 3) float64 positions, and normals too when ``N`` is given.
+    """
+    A = np.einsum("vj,jab->vab", W, M[:, :3, :])  # (V, 3, 4): blended affine rows
+    positions = np.einsum("vab,vb->va", A[:, :, :3], P) + A[:, :, 3]
+    if N is None:
+        return positions
+    a0, a1, a2 = A[:, :, 0], A[:, :, 1], A[:, :, 2]
+    cofactor_normals = (
+        np.cross(a1, a2) * N[:, 0:1] + np.cross(a2, a0) * N[:, 1:2] + np.cross(a0, a1) * N[:, 2:3]
+    )
+    return positions, _normalize_rows(cofactor_normals)
+
+
+def dual_quaternions(M: np.ndarray):
+    """Unit dual quaternions of rigid (J, 4, 4) transforms.
+
+    Returns (q0, qe), each (J, 4) in (w, x, y, z) order: q0 the rotation of M_j and
+    ``qe = 0.5 * (0, t) * q0`` with t the translation of M_j.
+    """
+    q0 = np.array([matrix_to_quaternion(m[:3, :3]) for m in M]).reshape(-1, 4)
+    t = np.concatenate([np.zeros((len(M), 1)), M[:, :3, 3]], axis=1)
+    qe = 0.5 * quaternion_multiply(t, q0)
+    return q0, qe
+
+
+def dqs(M: np.ndarray, W: np.ndarray, P: np.ndarray, N: np.ndarray = None):
+    """Dual quaternion skinning (Kavan et al. 2008).
+
+    The pivot of a vertex is its largest-weight influence (ties: lowest joint index);
+    influences with ``dot(q0_j, q0_pivot) < 0`` are negated, then
+    ``b = sum_j w_j q_j``, both parts divided by ``|b0|``, ``p' = rotate(b0, p) + t`` with
+    ``t = 2 vec(be * conj(b0))``, and ``n' = normalize(rotate(b0, n))``.
+
+    Returns (V, 3) float64 positions, and normals too when ``N`` is given.
+    """
+    q0, qe = dual_quaternions(M)
+    pivot = np.argmax(W, axis=1)  # first maximum = lowest joint index on ties
+    signs = np.where((q0 @ q0.T)[pivot] < 0.0, -1.0, 1.0)  # (V, J); zero weights add nothing
+    signed = W * signs
+    b0 = signed @ q0
+    be = signed @ qe
+    length = np.linalg.norm(b0, axis=1, keepdims=True)
+    b0 = b0 / length
+    be = be / length
+    w0, v0 = b0[:, :1], b0[:, 1:]
+    we, ve = be[:, :1], be[:, 1:]
+    translation = 2.0 * (w0 * ve - we * v0 + np.cross(v0, ve))  # 2 vec(be * conj(b0))
+    positions = quaternion_rotate(b0, P) + translation
+    if N is None:
+        return positions
+    return positions, _normalize_rows(quaternion_rotate(b0, N))
