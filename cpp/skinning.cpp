@@ -161,7 +161,8 @@ void skin(Method method, const Weights& weights, const JointBlend& blend, const 
 }
 
 void skin_batch(Method method, const Skeleton& skeleton, const Weights& weights, const float* positions,
-                const float* poses, std::size_t num_poses, const glm::vec3& root_translation, float* out, int threads) {
+                const float* normals, const float* poses, std::size_t num_poses, const glm::vec3& root_translation,
+                float* out, float* out_normals, int threads) {
     const std::size_t J = skeleton.num_joints();
     const std::size_t V = weights.num_vertices();
     const int t = resolve_threads(threads);
@@ -178,7 +179,8 @@ void skin_batch(Method method, const Skeleton& skeleton, const Weights& weights,
             JointBlend blend;
             for (std::size_t n = b; n < e; ++n) {
                 prepare(n, pose, mats, blend);
-                skin_range(method, weights, blend, positions, nullptr, 0, V, out + n * V * 3, nullptr);
+                skin_range(method, weights, blend, positions, normals, 0, V, out + n * V * 3,
+                           out_normals ? out_normals + n * V * 3 : nullptr);
             }
         });
         return;
@@ -188,7 +190,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const Weights& weights,
     JointBlend blend;
     for (std::size_t n = 0; n < num_poses; ++n) {
         prepare(n, pose, mats, blend);
-        skin(method, weights, blend, positions, nullptr, out + n * V * 3, nullptr, t);
+        skin(method, weights, blend, positions, normals, out + n * V * 3, out_normals ? out_normals + n * V * 3 : nullptr, t);
     }
 }
 

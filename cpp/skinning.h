@@ -38,9 +38,11 @@ void skin_range(Method method, const Weights& weights, const JointBlend& blend, 
 void skin(Method method, const Weights& weights, const JointBlend& blend, const float* positions, const float* normals,
           float* out_positions, float* out_normals, int threads);
 
-// N poses (N, J, 3) radians with a shared root translation, into out (N, V, 3). Threads go over
-// poses when there are enough of them, and over vertices otherwise.
+// N poses (N, J, 3) radians with a shared root translation, into out (N, V, 3), and the
+// normals into out_normals (N, V, 3) unless it is null. Threads go over poses when there are
+// enough of them, and over vertices otherwise. Memory: O(J) per thread besides the outputs.
 void skin_batch(Method method, const Skeleton& skeleton, const Weights& weights, const float* positions,
-                const float* poses, std::size_t num_poses, const glm::vec3& root_translation, float* out, int threads);
+                const float* normals, const float* poses, std::size_t num_poses, const glm::vec3& root_translation,
+                float* out, float* out_normals, int threads);
 
 }  // namespace pyskin

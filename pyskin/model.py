@@ -247,28 +247,34 @@ def load_model(path: PathLike, normalize: bool = True) -> Model:
     return Model(core, paths["skel"].stem, paths)
 
 
+def _alloc(shape: Tuple[int, int, int], what: str) -> np.ndarray:
+    try:
+        return np.empty(shape, np.float32)
+    except (MemoryError, ValueError) as e:
+        nbytes = shape[0] * shape[1] * shape[2] * 4
+        raise MemoryError(f"skin_batch: cannot allocate {what} {shape} float32 ({nbytes / 2**30:.1f} GiB)") from e
+
+
 def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] = None,
-               out: Optional[np.ndarray] = None) -> np.ndarray:
+               out: Optional[np.ndarray] = None, normals: bool = False,
+               out_normals: Optional[np.ndarray] = None):
     """Skin N poses at once: poses (N, J, 3) radians -> (N, V, 3) float32 positions.
 
     Uses the model's root translation and leaves its pose unchanged. The work is spread
     over ``threads`` threads (None: one per core) with the GIL released; results do not
     depend on the number of threads. out: optional (N, V, 3) float32 array to fill.
-    Memory: the output plus O(V + J) per thread.
+    normals: also return the skinned normals, as ``(positions, normals)``; out_normals is
+    their optional (N, V, 3) float32 array. Memory: the outputs plus O(J) per thread.
     """
     _method(method)
     p = real_array(poses, (None, model.num_joints, 3), "poses")
     shape = (p.shape[0], model.num_vertices, 3)
-    if out is None:
-        try:
-            out = np.empty(shape, np.float32)
-        except (MemoryError, ValueError) as e:
-            nbytes = shape[0] * shape[1] * shape[2] * 4
-            raise MemoryError(f"skin_batch: cannot allocate the output {shape} float32 ({nbytes / 2**30:.1f} GiB)") from e
-    else:
-        out_array(out, shape)
-    _core.skin_batch(model._core, p, method, _threads(threads), out)
-    return out
+    out = _alloc(shape, "the output") if out is None else out_array(out, shape)
+    if normals or out_normals is not None:
+        normals = True
+        out_normals = _alloc(shape, "the normals") if out_normals is None else out_array(out_normals, shape, "out_normals")
+    _core.skin_batch(model._core, p, method, _threads(threads), out, out_normals)
+    return (out, out_normals) if normals else out
 
 
 def save_obj(path: PathLike, vertices, faces) -> None:

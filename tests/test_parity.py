@@ -36,7 +36,11 @@ def check_parity(stem, poses, methods=("lbs", "dqs")):
             assert_allclose(n_core[ok], n_py[ok], atol=1e-4, err_msg=method)
     batch = np.asarray(poses)
     for method in methods:
-        assert_allclose(pyskin.skin_batch(core, batch, method), ref.skin_batch(py, batch, method), atol=tol)
+        p_core, n_core = pyskin.skin_batch(core, batch, method, normals=True)
+        p_py, n_py = ref.skin_batch(py, batch, method, normals=True)
+        assert_allclose(p_core, p_py, atol=tol)
+        ok = np.linalg.norm(n_py, axis=2) > 0.5
+        assert_allclose(n_core[ok], n_py[ok], atol=1e-4)
 
 
 @pytest.mark.parametrize("name", ["humanoid", "arm"])

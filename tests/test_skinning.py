@@ -94,12 +94,15 @@ def test_batch_equals_loop_of_single_poses(backend, chain):
     poses = rng.uniform(-1.5, 1.5, (5, 4, 3))
     m.set_root_translation([0.2, 0.0, -0.1])
     for method in ("lbs", "dqs"):
-        batch = backend.skin_batch(m, poses, method)
-        singles = []
+        batch, batch_normals = backend.skin_batch(m, poses, method, normals=True)
+        assert_allclose(backend.skin_batch(m, poses, method), batch, atol=0)
+        singles, normals = [], []
         for p in poses:
             m.set_pose(p)
             singles.append(m.skin(method))
+            normals.append(m.skin_normals(method))
         assert_allclose(batch, np.stack(singles), atol=1e-6)
+        assert_allclose(batch_normals, np.stack(normals), atol=1e-6)
         m.reset_pose()
         m.set_root_translation([0.2, 0.0, -0.1])
     assert_allclose(m.pose, 0.0)  # skin_batch leaves the model's pose alone

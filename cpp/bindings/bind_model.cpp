@@ -75,19 +75,27 @@ void skin(const Model& model, const std::string& method, FloatArray out_position
     model.skin(pyskin::parse_method(method), out_positions.mutable_data(), normals, threads);
 }
 
-void skin_batch(const Model& model, const FloatArray& poses, const std::string& method, int threads, FloatArray out) {
+void skin_batch(const Model& model, const FloatArray& poses, const std::string& method, int threads, FloatArray out,
+                py::object out_normals) {
     const auto J = static_cast<py::ssize_t>(model.num_joints());
     const auto V = static_cast<py::ssize_t>(model.num_vertices());
     require_shape(poses, {-1, J, 3}, "poses");
     const py::ssize_t N = poses.shape(0);
     require_shape(out, {N, V, 3}, "out");
+    float* normals = nullptr;
+    FloatArray n;
+    if (!out_normals.is_none()) {
+        n = out_normals.cast<FloatArray>();
+        require_shape(n, {N, V, 3}, "out_normals");
+        normals = n.mutable_data();
+    }
     const pyskin::Method m = pyskin::parse_method(method);
     const glm::vec3 root = model.pose().root_translation;
     const float* p = poses.data();
     float* o = out.mutable_data();
     py::gil_scoped_release release;
-    pyskin::skin_batch(m, model.skeleton(), model.weights(), &model.mesh().vertices[0].x, p,
-                       static_cast<std::size_t>(N), root, o, threads);
+    pyskin::skin_batch(m, model.skeleton(), model.weights(), &model.mesh().vertices[0].x, &model.bind_normals()[0].x, p,
+                       static_cast<std::size_t>(N), root, o, normals, threads);
 }
 
 Model load_model(const std::string& skel, const std::string& obj, const std::string& attach, bool normalize) {
@@ -135,6 +143,6 @@ void bind_model(py::module_& m) {
         .def("copy", [](const Model& s) { return Model(s); });
     m.def("load_model", &load_model, py::arg("skel"), py::arg("obj"), py::arg("attach"), py::arg("normalize"));
     m.def("skin_batch", &skin_batch, py::arg("model"), py::arg("poses"), py::arg("method"), py::arg("threads"),
-          py::arg("out"));
+          py::arg("out"), py::arg("out_normals"));
     m.def("save_obj", &save_obj, py::arg("path"), py::arg("vertices"), py::arg("faces"));
 }

@@ -323,12 +323,14 @@ class Model:
                 f"num_vertices={self.num_vertices}, num_faces={self.num_faces})")
 
 
-def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None) -> np.ndarray:
+def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None, normals: bool = False,
+               out_normals=None):
     """Skin many poses at once: (N, J, 3) radians -> (N, V, 3) float32 positions.
 
     Uses the model's root translation; the model's own pose is not changed. ``threads``
     (None or a positive int) is checked like the C++ backend's and otherwise ignored. ``out``, if given, must be a
-    float32 (N, V, 3) C-contiguous array; it is filled and returned.
+    float32 (N, V, 3) C-contiguous array; it is filled and returned. With ``normals`` (or an
+    ``out_normals`` array) the skinned normals are returned too, as ``(positions, normals)``.
     """
     method = check_method(method)
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
@@ -340,11 +342,20 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None)
         out = np.empty(result_shape, dtype=np.float32)
     else:
         _check_out(out, result_shape)
+    want_normals = normals or out_normals is not None
+    if want_normals:
+        if out_normals is None:
+            out_normals = np.empty(result_shape, dtype=np.float32)
+        else:
+            _check_out(out_normals, result_shape)
     skin = lbs if method == "lbs" else dqs
     for n, pose in enumerate(p):
         M = model._skinning_matrices(pose, model._root_translation)
-        out[n] = skin(M, model._w64, model._p64)
-    return out
+        if want_normals:
+            out[n], out_normals[n] = skin(M, model._w64, model._p64, model._n64)
+        else:
+            out[n] = skin(M, model._w64, model._p64)
+    return (out, out_normals) if want_normals else out
 
 
 def model_paths(path: PathLike) -> Dict[str, Path]:
