@@ -11,7 +11,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-__all__ = ["real_array", "index_array", "out_array", "joint_index", "finite_scalar"]
+__all__ = ["check_shape", "real_array", "index_array", "out_array", "joint_index", "finite_scalar"]
 
 
 def _shape_str(shape: Sequence[Optional[int]]) -> str:
@@ -19,7 +19,7 @@ def _shape_str(shape: Sequence[Optional[int]]) -> str:
     return "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
 
 
-def _check_shape(arr: np.ndarray, shape: Sequence[Optional[int]], what: str) -> None:
+def check_shape(arr: np.ndarray, shape: Sequence[Optional[int]], what: str) -> None:
     if arr.ndim != len(shape) or any(w is not None and g != w for g, w in zip(arr.shape, shape)):
         raise ValueError(f"{what} must have shape {_shape_str(shape)}, got {arr.shape}")
 
@@ -32,7 +32,7 @@ def real_array(value, shape: Sequence[Optional[int]], what: str, *, finite: bool
     arr = np.asarray(value)
     if arr.dtype.kind not in "fiu":
         raise ValueError(f"{what} must hold real numbers, got dtype {arr.dtype}")
-    _check_shape(arr, shape, what)
+    check_shape(arr, shape, what)
     out = np.ascontiguousarray(arr, dtype=np.float32)
     if finite and not np.isfinite(out).all():
         bad = "too large for float32" if np.isfinite(arr).all() else "NaN or infinite"
@@ -45,7 +45,7 @@ def index_array(value, shape: Sequence[Optional[int]], what: str) -> np.ndarray:
     arr = np.asarray(value)
     if arr.dtype.kind not in "iu":
         raise ValueError(f"{what} must hold integers, got dtype {arr.dtype}")
-    _check_shape(arr, shape, what)
+    check_shape(arr, shape, what)
     if arr.size and (arr.min() < np.iinfo(np.int32).min or arr.max() > np.iinfo(np.int32).max):
         raise ValueError(f"{what} has values that do not fit in int32")
     return np.ascontiguousarray(arr, dtype=np.int32)
@@ -55,7 +55,7 @@ def out_array(out, shape: Sequence[int], what: str = "out") -> np.ndarray:
     """Check a caller-provided output: float32, C-contiguous, writeable, exact shape."""
     if not isinstance(out, np.ndarray):
         raise ValueError(f"{what} must be a numpy array, got {type(out).__name__}")
-    _check_shape(out, shape, what)
+    check_shape(out, shape, what)
     if out.dtype != np.float32:
         raise ValueError(f"{what} must be float32, got {out.dtype}")
     if not out.flags.c_contiguous or not out.flags.writeable:

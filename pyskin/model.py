@@ -8,7 +8,7 @@ from typing import Dict, Optional, Tuple, Union
 import numpy as np
 
 from . import _core
-from ._checks import finite_scalar, index_array, joint_index, out_array, real_array
+from ._checks import check_shape, finite_scalar, index_array, joint_index, out_array, real_array
 
 __all__ = ["Model", "load_model", "skin_batch", "save_obj", "model_paths", "METHODS"]
 
@@ -247,11 +247,35 @@ def load_model(path: PathLike, normalize: bool = True) -> Model:
     return Model(core, paths["skel"].stem, paths)
 
 
+def _available_memory() -> Optional[int]:
+    """Bytes of memory available for new allocations, or None where it cannot be told."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
 def _alloc(shape: Tuple[int, int, int], what: str) -> np.ndarray:
+    """np.empty((N, V, 3), float32), refused up front when it cannot fit in memory.
+
+    Checking first matters: with overcommit, an allocation larger than what is free may
+    succeed and only fail (killing the process) when it is written.
+    """
+    nbytes = int(np.prod(shape, dtype=np.float64)) * 4
+    available = _available_memory()
+    if available is not None and nbytes > available:
+        raise MemoryError(f"skin_batch: {what} {shape} float32 needs {nbytes / 2**30:.1f} GiB, "
+                          f"but only {available / 2**30:.1f} GiB is available; pass fewer poses or an out= array")
     try:
         return np.empty(shape, np.float32)
     except (MemoryError, ValueError) as e:
-        nbytes = shape[0] * shape[1] * shape[2] * 4
         raise MemoryError(f"skin_batch: cannot allocate {what} {shape} float32 ({nbytes / 2**30:.1f} GiB)") from e
 
 
@@ -267,9 +291,11 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
     their optional (N, V, 3) float32 array. Memory: the outputs plus O(J) per thread.
     """
     _method(method)
-    p = real_array(poses, (None, model.num_joints, 3), "poses")
-    shape = (p.shape[0], model.num_vertices, 3)
+    poses = np.asarray(poses)
+    check_shape(poses, (None, model.num_joints, 3), "poses")
+    shape = (poses.shape[0], model.num_vertices, 3)
     out = _alloc(shape, "the output") if out is None else out_array(out, shape)
+    p = real_array(poses, (None, model.num_joints, 3), "poses")
     if normals or out_normals is not None:
         normals = True
         out_normals = _alloc(shape, "the normals") if out_normals is None else out_array(out_normals, shape, "out_normals")

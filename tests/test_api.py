@@ -152,3 +152,12 @@ def test_copy_is_independent():
     c.set_rotation(2, 0.0, 0.0, 1.0)
     assert_allclose(m.skin(), m.bind_vertices, atol=1e-6)
     assert not np.allclose(c.skin(), m.bind_vertices, atol=1e-3)
+
+
+def test_batch_refuses_an_output_that_cannot_fit_before_allocating():
+    m = pyskin.load_model(DATA / "humanoid")
+    # 10**6 poses of this model would need about 160 GiB; the poses themselves are a
+    # broadcast view, so nothing big is allocated by the test either.
+    poses = np.broadcast_to(np.zeros((1, m.num_joints, 3), np.float32), (10**6, m.num_joints, 3))
+    with pytest.raises(MemoryError, match="GiB"):
+        pyskin.skin_batch(m, poses)
