@@ -29,7 +29,8 @@ target_include_directories(pyskin_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
 target_link_libraries(pyskin_core PUBLIC glm::glm Threads::Threads)
 target_compile_definitions(pyskin_core PUBLIC GLM_ENABLE_EXPERIMENTAL GLM_FORCE_CXX17)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(pyskin_core PRIVATE -Wall -Wextra -O3)
+  # No errno from sqrt and no FP traps: lets the SoA loops vectorise; results are unchanged.
+  target_compile_options(pyskin_core PRIVATE -Wall -Wextra -O3 -fno-math-errno -fno-trapping-math)
 endif()
 
 option(PYSKIN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

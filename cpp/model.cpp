@@ -6,7 +6,8 @@
 namespace pyskin {
 
 Model::Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats)
-    : skeleton_(std::move(skeleton)), mesh_(std::move(mesh)), weights_(std::move(weights)), stats_(stats),
+    : skeleton_(std::move(skeleton)), mesh_(std::move(mesh)), weights_(std::move(weights)),
+      layout_(make_blend_layout(weights_)), stats_(stats),
       pose_(skeleton_.rest_pose()) {
     if (weights_.num_vertices() != mesh_.vertices.size() || weights_.num_joints != skeleton_.num_joints())
         throw std::invalid_argument("Model: weights do not match the mesh and skeleton");
@@ -70,7 +71,7 @@ void Model::skin(Method method, float* out_positions, float* out_normals, int th
         prepare_blend(method, skinning_, blend_[m]);
         blend_ready_[m] = true;
     }
-    pyskin::skin(method, weights_, blend_[m], &mesh_.vertices[0].x, &bind_normals_[0].x, out_positions, out_normals,
+    pyskin::skin(method, layout_, blend_[m], &mesh_.vertices[0].x, &bind_normals_[0].x, out_positions, out_normals,
                  threads);
 }
 

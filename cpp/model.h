@@ -19,6 +19,7 @@ public:
     const Skeleton& skeleton() const { return skeleton_; }
     const Mesh& mesh() const { return mesh_; }
     const Weights& weights() const { return weights_; }
+    const BlendLayout& blend_layout() const { return layout_; }
     const WeightStats& weight_stats() const { return stats_; }
     const std::vector<glm::vec3>& bind_normals() const { return bind_normals_; }
     std::size_t num_joints() const { return skeleton_.num_joints(); }
@@ -45,6 +46,7 @@ private:
     Skeleton skeleton_;
     Mesh mesh_;
     Weights weights_;
+    BlendLayout layout_;
     WeightStats stats_;
     std::vector<glm::vec3> bind_normals_;
     Pose pose_;

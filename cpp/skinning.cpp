@@ -1,5 +1,6 @@
 #include "skinning.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -38,6 +39,55 @@ void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& o
         d[0] = q.w; d[1] = q.x; d[2] = q.y; d[3] = q.z;
         d[4] = ew;  d[5] = ev.x; d[6] = ev.y; d[7] = ev.z;
     }
+    // The sign flip towards a vertex's pivot depends only on the pair of joints.
+    out.sign.resize(J * J);
+    for (std::size_t i = 0; i < J; ++i)
+        for (std::size_t j = 0; j < J; ++j) {
+            const float* a = &out.dual[i * 8];
+            const float* b = &out.dual[j * 8];
+            out.sign[i * J + j] = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] < 0.0f ? -1.0f : 1.0f;
+        }
+}
+
+BlendLayout make_blend_layout(const Weights& w) {
+    constexpr std::size_t L = BlendLayout::kLanes;
+    BlendLayout out;
+    out.num_vertices = w.num_vertices();
+    out.num_joints = w.num_joints;
+    // Vertices by influence count (stable: ascending index within a count).
+    std::vector<std::vector<std::int32_t>> by_count;
+    for (std::size_t i = 0; i < out.num_vertices; ++i) {
+        const std::size_t c = w.offsets[i + 1] - w.offsets[i];
+        if (c >= by_count.size()) by_count.resize(c + 1);
+        by_count[c].push_back(static_cast<std::int32_t>(i));
+    }
+    out.offset.push_back(0);
+    for (std::size_t c = 0; c < by_count.size(); ++c) {
+        const auto& verts = by_count[c];
+        for (std::size_t first = 0; first < verts.size(); first += L) {
+            out.count.push_back(static_cast<std::uint32_t>(c));
+            const std::size_t base = out.joints.size();
+            out.joints.resize(base + c * L, 0);
+            out.weights.resize(base + c * L, 0.0f);
+            for (std::size_t lane = 0; lane < L; ++lane) {
+                const bool real = first + lane < verts.size();
+                const std::int32_t v = real ? verts[first + lane] : -1;
+                out.vertex.push_back(v);
+                std::int32_t pivot = 0;
+                if (real) {
+                    float largest = -1.0f;
+                    for (std::uint32_t k = w.offsets[v], e = 0; k < w.offsets[v + 1]; ++k, ++e) {
+                        out.joints[base + e * L + lane] = w.joints[k];
+                        out.weights[base + e * L + lane] = w.weights[k];
+                        if (w.weights[k] > largest) largest = w.weights[k], pivot = w.joints[k];  // ties: lowest joint
+                    }
+                }
+                out.pivot.push_back(pivot);
+            }
+            out.offset.push_back(static_cast<std::uint32_t>(out.joints.size()));
+        }
+    }
+    return out;
 }
 
 namespace {
@@ -52,88 +102,134 @@ inline void normalize3(float* n) {
     }
 }
 
-// Four floats in one SIMD register (SSE on x86-64, NEON on arm64): GCC/Clang vector extension.
+// SIMD registers through the GCC/Clang vector extension: SSE on x86-64 (AVX2 + FMA in the
+// x86-64-v3 clone below), NEON on arm64.
 typedef float f4 __attribute__((vector_size(16)));
+typedef float f8 __attribute__((vector_size(32)));
 
-inline f4 load4(const float* p) {
-    f4 v;
+inline f8 load8(const float* p) {
+    f8 v;
     std::memcpy(&v, p, sizeof v);
     return v;
 }
 
-void lbs_range(const Weights& w, const float* affine, const float* P, const float* N, std::size_t begin,
-               std::size_t end, float* outP, float* outN) {
-    const std::uint32_t* off = w.offsets.data();
-    const std::int32_t* jt = w.joints.data();
-    const float* wt = w.weights.data();
-    for (std::size_t i = begin; i < end; ++i) {
-        // A = sum_k w_k M_k, kept as its 4 columns (x, y, z, 0).
-        f4 c0 = {0, 0, 0, 0}, c1 = c0, c2 = c0, c3 = c0;
-        for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
-            const float* m = affine + 16 * static_cast<std::size_t>(jt[k]);
-            const float s = wt[k];
-            c0 += s * load4(m);
-            c1 += s * load4(m + 4);
-            c2 += s * load4(m + 8);
-            c3 += s * load4(m + 12);
-        }
-        const f4 p = c0 * P[3 * i] + c1 * P[3 * i + 1] + c2 * P[3 * i + 2] + c3;
-        outP[3 * i + 0] = p[0];
-        outP[3 * i + 1] = p[1];
-        outP[3 * i + 2] = p[2];
-        if (outN) {
-            // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
-            const glm::vec3 a0(c0[0], c0[1], c0[2]), a1(c1[0], c1[1], c1[2]), a2(c2[0], c2[1], c2[2]);
-            const glm::vec3 n = N[3 * i] * glm::cross(a1, a2) + N[3 * i + 1] * glm::cross(a2, a0) +
-                                N[3 * i + 2] * glm::cross(a0, a1);
-            float* o = outN + 3 * i;
-            o[0] = n.x; o[1] = n.y; o[2] = n.z;
-            normalize3(o);
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+// One build runs everywhere, and picks the AVX2/FMA version at load time where the CPU has it.
+#define PYSKIN_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define PYSKIN_CLONES
+#endif
+
+constexpr std::size_t kLanes = BlendLayout::kLanes;
+
+PYSKIN_CLONES
+void lbs_chunks(const BlendLayout& L, const float* affine, const float* P, const float* N, std::size_t begin,
+                std::size_t end, float* outP, float* outN) {
+    for (std::size_t c = begin; c < end; ++c) {
+        const std::uint32_t count = L.count[c];
+        const std::int32_t* jt = L.joints.data() + L.offset[c];
+        const float* wt = L.weights.data() + L.offset[c];
+        // A = sum_k w_k M_k per lane, kept as its columns: a01 = (c0 | c1), a23 = (c2 | c3).
+        f8 a01[kLanes], a23[kLanes];
+        for (std::size_t l = 0; l < kLanes; ++l) a01[l] = a23[l] = f8{0, 0, 0, 0, 0, 0, 0, 0};
+        for (std::uint32_t k = 0; k < count; ++k)
+            for (std::size_t l = 0; l < kLanes; ++l) {
+                const float* m = affine + 16 * static_cast<std::size_t>(jt[k * kLanes + l]);
+                const float s = wt[k * kLanes + l];
+                a01[l] += s * load8(m);
+                a23[l] += s * load8(m + 8);
+            }
+        for (std::size_t l = 0; l < kLanes; ++l) {
+            const std::int32_t v = L.vertex[c * kLanes + l];
+            if (v < 0) continue;
+            const std::size_t i = static_cast<std::size_t>(v);
+            const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
+            const f8 xy = {x, x, x, x, y, y, y, y}, z1 = {z, z, z, z, 1, 1, 1, 1};
+            const f8 r = a01[l] * xy + a23[l] * z1;  // (c0 x + c2 z | c1 y + c3)
+            outP[3 * i + 0] = r[0] + r[4];
+            outP[3 * i + 1] = r[1] + r[5];
+            outP[3 * i + 2] = r[2] + r[6];
+            if (outN) {
+                // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
+                const f8& p = a01[l];
+                const f8& q = a23[l];
+                const glm::vec3 c0(p[0], p[1], p[2]), c1(p[4], p[5], p[6]), c2(q[0], q[1], q[2]);
+                const glm::vec3 n = N[3 * i] * glm::cross(c1, c2) + N[3 * i + 1] * glm::cross(c2, c0) +
+                                    N[3 * i + 2] * glm::cross(c0, c1);
+                float* o = outN + 3 * i;
+                o[0] = n.x; o[1] = n.y; o[2] = n.z;
+                normalize3(o);
+            }
         }
     }
 }
 
-void dqs_range(const Weights& w, const float* dual, const float* P, const float* N, std::size_t begin,
-               std::size_t end, float* outP, float* outN) {
-    const std::uint32_t* off = w.offsets.data();
-    const std::int32_t* jt = w.joints.data();
-    const float* wt = w.weights.data();
-    for (std::size_t i = begin; i < end; ++i) {
-        // Pivot: the influence with the largest weight (ties: the lowest joint, rows are ascending).
-        std::uint32_t pivot = off[i];
-        for (std::uint32_t k = off[i] + 1; k < off[i + 1]; ++k)
-            if (wt[k] > wt[pivot]) pivot = k;
-        const float* qp = dual + 8 * static_cast<std::size_t>(jt[pivot]);
-        float b[8] = {0};
-        for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
-            const float* q = dual + 8 * static_cast<std::size_t>(jt[k]);
-            const float d = q[0] * qp[0] + q[1] * qp[1] + q[2] * qp[2] + q[3] * qp[3];
-            const float s = d < 0.0f ? -wt[k] : wt[k];
-            for (int e = 0; e < 8; ++e) b[e] += s * q[e];
+// DQS in blocks of chunks: first blend each lane's dual quaternion, then turn the whole block
+// into rigid transforms in a loop with no branches over structure-of-arrays data, which the
+// compiler vectorises, then apply them.
+constexpr std::size_t kBlockChunks = 16;
+constexpr std::size_t kBlock = kBlockChunks * kLanes;
+
+PYSKIN_CLONES
+void dqs_chunks(const BlendLayout& L, const float* dual, const float* sign, const float* P, const float* N,
+                std::size_t begin, std::size_t end, float* outP, float* outN) {
+    const std::size_t J = L.num_joints;
+    alignas(32) float b[8][kBlock];   // the blended dual quaternions of one block, one row per component
+    alignas(32) float r[12][kBlock];  // their rigid transforms, rows 0..2 of a 3x4 matrix
+    for (std::size_t c0 = begin; c0 < end; c0 += kBlockChunks) {
+        const std::size_t nc = std::min(kBlockChunks, end - c0);
+        for (std::size_t cc = 0; cc < nc; ++cc) {
+            const std::size_t c = c0 + cc;
+            const std::uint32_t count = L.count[c];
+            const std::int32_t* jt = L.joints.data() + L.offset[c];
+            const float* wt = L.weights.data() + L.offset[c];
+            // Influences pointing away from the pivot's rotation are flipped (shortest path).
+            const float* flip[kLanes];
+            f8 acc[kLanes];
+            for (std::size_t l = 0; l < kLanes; ++l) {
+                flip[l] = sign + J * static_cast<std::size_t>(L.pivot[c * kLanes + l]);
+                acc[l] = f8{0, 0, 0, 0, 0, 0, 0, 0};
+            }
+            for (std::uint32_t k = 0; k < count; ++k)
+                for (std::size_t l = 0; l < kLanes; ++l) {
+                    const std::size_t j = static_cast<std::size_t>(jt[k * kLanes + l]);
+                    acc[l] += (wt[k * kLanes + l] * flip[l][j]) * load8(dual + 8 * j);
+                }
+            for (std::size_t l = 0; l < kLanes; ++l)
+                for (int e = 0; e < 8; ++e) b[e][cc * kLanes + l] = acc[l][e];
         }
-        const float len = std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2] + b[3] * b[3]);
-        const float inv = len > 0.0f ? 1.0f / len : 0.0f;
-        const float w0 = b[0] * inv, x = b[1] * inv, y = b[2] * inv, z = b[3] * inv;
-        const float we = b[4] * inv, ex = b[5] * inv, ey = b[6] * inv, ez = b[7] * inv;
-        // Rotation of the unit quaternion (w0, x, y, z).
-        const float r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - w0 * z), r02 = 2 * (x * z + w0 * y);
-        const float r10 = 2 * (x * y + w0 * z), r11 = 1 - 2 * (x * x + z * z), r12 = 2 * (y * z - w0 * x);
-        const float r20 = 2 * (x * z - w0 * y), r21 = 2 * (y * z + w0 * x), r22 = 1 - 2 * (x * x + y * y);
-        // t = 2 * vec(qe * conj(q0)) = 2 * (w0 * ve - we * v0 + v0 x ve)
-        const float tx = 2 * (w0 * ex - we * x + (y * ez - z * ey));
-        const float ty = 2 * (w0 * ey - we * y + (z * ex - x * ez));
-        const float tz = 2 * (w0 * ez - we * z + (x * ey - y * ex));
-        const float px = P[3 * i], py = P[3 * i + 1], pz = P[3 * i + 2];
-        outP[3 * i + 0] = r00 * px + r01 * py + r02 * pz + tx;
-        outP[3 * i + 1] = r10 * px + r11 * py + r12 * pz + ty;
-        outP[3 * i + 2] = r20 * px + r21 * py + r22 * pz + tz;
-        if (outN) {
-            const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
-            float* o = outN + 3 * i;
-            o[0] = r00 * nx + r01 * ny + r02 * nz;
-            o[1] = r10 * nx + r11 * ny + r12 * nz;
-            o[2] = r20 * nx + r21 * ny + r22 * nz;
-            normalize3(o);
+        const std::size_t n = nc * kLanes;
+        for (std::size_t v = 0; v < n; ++v) {
+            const float len2 = b[0][v] * b[0][v] + b[1][v] * b[1][v] + b[2][v] * b[2][v] + b[3][v] * b[3][v];
+            // len2 > 0 for real lanes: the pivot's own term has a positive weight and every other
+            // term was flipped to lean its way. The max() keeps padding lanes finite, branch-free.
+            const float inv = 1.0f / std::sqrt(std::max(len2, 1e-30f));
+            const float w0 = b[0][v] * inv, x = b[1][v] * inv, y = b[2][v] * inv, z = b[3][v] * inv;
+            const float we = b[4][v] * inv, ex = b[5][v] * inv, ey = b[6][v] * inv, ez = b[7][v] * inv;
+            r[0][v] = 1 - 2 * (y * y + z * z); r[1][v] = 2 * (x * y - w0 * z); r[2][v] = 2 * (x * z + w0 * y);
+            r[4][v] = 2 * (x * y + w0 * z); r[5][v] = 1 - 2 * (x * x + z * z); r[6][v] = 2 * (y * z - w0 * x);
+            r[8][v] = 2 * (x * z - w0 * y); r[9][v] = 2 * (y * z + w0 * x); r[10][v] = 1 - 2 * (x * x + y * y);
+            // t = 2 * vec(qe * conj(q0)) = 2 * (w0 * ve - we * v0 + v0 x ve)
+            r[3][v] = 2 * (w0 * ex - we * x + (y * ez - z * ey));
+            r[7][v] = 2 * (w0 * ey - we * y + (z * ex - x * ez));
+            r[11][v] = 2 * (w0 * ez - we * z + (x * ey - y * ex));
+        }
+        const std::int32_t* lane_vertex = L.vertex.data() + c0 * kLanes;
+        for (std::size_t v = 0; v < n; ++v) {
+            if (lane_vertex[v] < 0) continue;
+            const std::size_t i = static_cast<std::size_t>(lane_vertex[v]);
+            const float px = P[3 * i], py = P[3 * i + 1], pz = P[3 * i + 2];
+            outP[3 * i + 0] = r[0][v] * px + r[1][v] * py + r[2][v] * pz + r[3][v];
+            outP[3 * i + 1] = r[4][v] * px + r[5][v] * py + r[6][v] * pz + r[7][v];
+            outP[3 * i + 2] = r[8][v] * px + r[9][v] * py + r[10][v] * pz + r[11][v];
+            if (outN) {
+                const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
+                float* o = outN + 3 * i;
+                o[0] = r[0][v] * nx + r[1][v] * ny + r[2][v] * nz;
+                o[1] = r[4][v] * nx + r[5][v] * ny + r[6][v] * nz;
+                o[2] = r[8][v] * nx + r[9][v] * ny + r[10][v] * nz;
+                normalize3(o);
+            }
         }
     }
 }
@@ -143,28 +239,31 @@ constexpr std::size_t kMinVerticesPerThread = 8192;
 
 }  // namespace
 
-void skin_range(Method method, const Weights& weights, const JointBlend& blend, const float* positions,
-                const float* normals, std::size_t begin, std::size_t end, float* out_positions, float* out_normals) {
+void skin_chunks(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
+                 const float* normals, std::size_t begin, std::size_t end, float* out_positions, float* out_normals) {
     if (method == Method::LBS)
-        lbs_range(weights, blend.affine.data(), positions, normals, begin, end, out_positions, out_normals);
+        lbs_chunks(layout, blend.affine.data(), positions, normals, begin, end, out_positions, out_normals);
     else
-        dqs_range(weights, blend.dual.data(), positions, normals, begin, end, out_positions, out_normals);
+        dqs_chunks(layout, blend.dual.data(), blend.sign.data(), positions, normals, begin, end, out_positions,
+                   out_normals);
 }
 
-void skin(Method method, const Weights& weights, const JointBlend& blend, const float* positions, const float* normals,
-          float* out_positions, float* out_normals, int threads) {
-    const std::size_t V = weights.num_vertices();
-    const int t = static_cast<int>(std::min<std::size_t>(resolve_threads(threads), std::max<std::size_t>(1, V / kMinVerticesPerThread)));
-    parallel_for(V, t, [&](std::size_t b, std::size_t e, int) {
-        skin_range(method, weights, blend, positions, normals, b, e, out_positions, out_normals);
+void skin(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
+          const float* normals, float* out_positions, float* out_normals, int threads) {
+    const std::size_t V = layout.num_vertices;
+    const int t = static_cast<int>(
+        std::min<std::size_t>(resolve_threads(threads), std::max<std::size_t>(1, V / kMinVerticesPerThread)));
+    parallel_for(layout.num_chunks(), t, [&](std::size_t b, std::size_t e, int) {
+        skin_chunks(method, layout, blend, positions, normals, b, e, out_positions, out_normals);
     });
 }
 
-void skin_batch(Method method, const Skeleton& skeleton, const Weights& weights, const float* positions,
+void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* positions,
                 const float* normals, const float* poses, std::size_t num_poses, const glm::vec3& root_translation,
                 float* out, float* out_normals, int threads) {
     const std::size_t J = skeleton.num_joints();
-    const std::size_t V = weights.num_vertices();
+    const std::size_t V = layout.num_vertices;
+    const std::size_t C = layout.num_chunks();
     const int t = resolve_threads(threads);
     auto prepare = [&](std::size_t n, Pose& pose, std::vector<glm::mat4>& mats, JointBlend& blend) {
         const float* p = poses + n * J * 3;
@@ -179,8 +278,8 @@ void skin_batch(Method method, const Skeleton& skeleton, const Weights& weights,
             JointBlend blend;
             for (std::size_t n = b; n < e; ++n) {
                 prepare(n, pose, mats, blend);
-                skin_range(method, weights, blend, positions, normals, 0, V, out + n * V * 3,
-                           out_normals ? out_normals + n * V * 3 : nullptr);
+                skin_chunks(method, layout, blend, positions, normals, 0, C, out + n * V * 3,
+                            out_normals ? out_normals + n * V * 3 : nullptr);
             }
         });
         return;
@@ -190,7 +289,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const Weights& weights,
     JointBlend blend;
     for (std::size_t n = 0; n < num_poses; ++n) {
         prepare(n, pose, mats, blend);
-        skin(method, weights, blend, positions, normals, out + n * V * 3, out_normals ? out_normals + n * V * 3 : nullptr, t);
+        skin(method, layout, blend, positions, normals, out + n * V * 3, out_normals ? out_normals + n * V * 3 : nullptr, t);
     }
 }
 

@@ -6,6 +6,7 @@
 // M_j = T_j * inverse(B_j) are the skinning matrices (Skeleton::skinning_matrices).
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -21,27 +22,49 @@ enum class Method { LBS, DQS };
 
 Method parse_method(const std::string& name);  // "lbs" or "dqs"; std::invalid_argument otherwise
 
+// The weights rearranged for blending: vertices grouped by influence count, in chunks of
+// kLanes vertices that are blended side by side. Each chunk holds its count and, k-major,
+// the joints and weights of its lanes; padding lanes have vertex -1 and weight 0. Grouping by
+// count keeps the inner loop's trip count predictable, and the lanes are independent chains
+// of multiply-adds. Built once per model; the per-vertex results do not depend on it.
+struct BlendLayout {
+    static constexpr std::size_t kLanes = 4;
+    std::size_t num_vertices = 0;
+    std::size_t num_joints = 0;
+    std::vector<std::uint32_t> count;   // (C) influences per lane of each chunk
+    std::vector<std::uint32_t> offset;  // (C+1) start of each chunk in joints/weights
+    std::vector<std::int32_t> vertex;   // (C * kLanes) the vertex of each lane, or -1
+    std::vector<std::int32_t> pivot;    // (C * kLanes) the lane's largest-weight joint (DQS)
+    std::vector<std::int32_t> joints;   // (sum of count * kLanes)
+    std::vector<float> weights;         // (sum of count * kLanes)
+
+    std::size_t num_chunks() const { return count.size(); }
+};
+
+BlendLayout make_blend_layout(const Weights& weights);
+
 // Per-joint data ready for blending, computed once per pose.
 struct JointBlend {
     std::vector<float> affine;  // (J, 16): the 4 columns of M_j's rows 0..2, each padded to 4 floats (LBS)
     std::vector<float> dual;    // (J, 8): q0 (w, x, y, z) then qe (w, x, y, z) (DQS)
+    std::vector<float> sign;    // (J, J): -1 where dot(q0_i, q0_j) < 0, else 1 (DQS)
 };
 
 void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrices, JointBlend& out);
 
-// Skins vertices [begin, end) of the bind positions/normals into out_positions/out_normals
-// ((V, 3) float each; out_normals may be null, and then normals may be null too).
-void skin_range(Method method, const Weights& weights, const JointBlend& blend, const float* positions,
-                const float* normals, std::size_t begin, std::size_t end, float* out_positions, float* out_normals);
+// Skins chunks [begin, end) of the layout: bind positions/normals (V, 3) into
+// out_positions/out_normals (V, 3); out_normals may be null, and then normals may be too.
+void skin_chunks(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
+                 const float* normals, std::size_t begin, std::size_t end, float* out_positions, float* out_normals);
 
-// One pose, split over threads by vertex.
-void skin(Method method, const Weights& weights, const JointBlend& blend, const float* positions, const float* normals,
-          float* out_positions, float* out_normals, int threads);
+// One pose, split over threads by chunks of vertices.
+void skin(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
+          const float* normals, float* out_positions, float* out_normals, int threads);
 
 // N poses (N, J, 3) radians with a shared root translation, into out (N, V, 3), and the
 // normals into out_normals (N, V, 3) unless it is null. Threads go over poses when there are
 // enough of them, and over vertices otherwise. Memory: O(J) per thread besides the outputs.
-void skin_batch(Method method, const Skeleton& skeleton, const Weights& weights, const float* positions,
+void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* positions,
                 const float* normals, const float* poses, std::size_t num_poses, const glm::vec3& root_translation,
                 float* out, float* out_normals, int threads);
 

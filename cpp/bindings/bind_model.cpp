@@ -94,7 +94,7 @@ void skin_batch(const Model& model, const FloatArray& poses, const std::string& 
     const float* p = poses.data();
     float* o = out.mutable_data();
     py::gil_scoped_release release;
-    pyskin::skin_batch(m, model.skeleton(), model.weights(), &model.mesh().vertices[0].x, &model.bind_normals()[0].x, p,
+    pyskin::skin_batch(m, model.skeleton(), model.blend_layout(), &model.mesh().vertices[0].x, &model.bind_normals()[0].x, p,
                        static_cast<std::size_t>(N), root, o, normals, threads);
 }
 
