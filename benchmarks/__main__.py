@@ -1,0 +1,158 @@
+"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,gui]"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import pyskin
+
+from . import cases as cases_mod
+from . import skinning
+from .baselines import have_igl
+
+TARGETS = []  # (name, passed, detail)
+
+
+def target(name: str, passed: bool, detail: str) -> None:
+    TARGETS.append((name, passed, detail))
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} cores, {cpu}, Python {platform.python_version()}, numpy {np.__version__}"
+
+
+def table(rows, columns, fmt="{:>10}") -> None:
+    print("  " + " ".join(fmt.format(c) for c in columns))
+    for row in rows:
+        cells = []
+        for c in columns:
+            v = row.get(c, "")
+            cells.append(fmt.format(f"{v:.1f}" if isinstance(v, float) else v))
+        print("  " + " ".join(cells))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="fewer batch sizes, for a smoke run")
+    ap.add_argument("--json", type=Path, help="also write every figure to this JSON file")
+    ap.add_argument("--only", default="skin,load,frame,gui", help="comma-separated parts to run")
+    ap.add_argument("--threads", type=int, default=2, help="threads for the batch figures (default 2)")
+    args = ap.parse_args(argv)
+    parts = set(args.only.split(","))
+    rng = np.random.default_rng(0)
+    results = {"machine": machine(), "cases": {}}
+    print(f"pyskin {pyskin.__version__} benchmarks on {results['machine']}")
+    sizes = (1, 16, 256) if args.quick else skinning.BATCH_SIZES
+
+    with cases_mod.temp_dir() as tmp:
+        tmp = Path(tmp)
+        model1_stem, model1_desc = cases_mod.model1_stem(tmp)
+        for desc, stem in cases_mod.cases(tmp):
+            is_model1 = stem == model1_stem
+            print(f"\n== {desc}")
+            model = pyskin.load_model(stem)
+            print(f"   {model.num_vertices} vertices, {model.num_faces} triangles, {model.num_joints} joints, "
+                  f"max {model.max_influences} influences")
+            res = results["cases"][desc] = {}
+            if "load" in parts:
+                f = skinning.load_figures(stem)
+                res.update(f)
+                print(f"   load: {f['load_ms']:.1f} ms for {f['bytes'] / 1e6:.2f} MB "
+                      f"(reference {f['load_reference_ms']:.0f} ms, {f['load_speedup']:.0f}x)")
+                if is_model1:
+                    target("load a Model1-sized model <= 25 ms", f["load_ms"] <= 25, f"{f['load_ms']:.1f} ms")
+            if "skin" in parts:
+                f = skinning.one_pose_figures(model, rng)
+                res.update(f)
+                print(f"   one pose (set_pose + skin, Python call included): LBS {f['one_pose_lbs_ms']:.3f} ms, "
+                      f"DQS {f['one_pose_dqs_ms']:.3f} ms; numpy dense {f['one_pose_numpy_ms']:.3f} ms "
+                      f"-> {f['one_pose_speedup']:.1f}x")
+                if is_model1:
+                    target("one pose <= 0.15 ms and >= 15x numpy",
+                           f["one_pose_lbs_ms"] <= 0.15 and f["one_pose_speedup"] >= 15,
+                           f"{f['one_pose_lbs_ms']:.3f} ms, {f['one_pose_speedup']:.1f}x")
+                rows = skinning.batch_figures(model, rng, args.threads, sizes)
+                res["batch"] = rows
+                t = args.threads
+                print(f"   batch throughput, Mvert/s (t = threads; numpy = dense baseline):")
+                table(rows, ["N", "lbs_t1", f"lbs_t{t}", "dqs_t1", f"dqs_t{t}", "numpy"])
+                for row in rows:
+                    row["lbs_vs_numpy"] = row[f"lbs_t{t}"] / row["numpy"]
+                print("   LBS vs numpy: " + ", ".join(f"N={r['N']}: {r['lbs_vs_numpy']:.0f}x" for r in rows))
+                big = [r for r in rows if r["N"] == 256]
+                if is_model1 and big:
+                    r = big[0]
+                    target(f"batch LBS N=256 {t} threads >= 250 Mvert/s and >= 50x numpy",
+                           r[f"lbs_t{t}"] >= 250 and r["lbs_vs_numpy"] >= 50,
+                           f"{r[f'lbs_t{t}']:.0f} Mvert/s, {r['lbs_vs_numpy']:.0f}x")
+                    ratio = r[f"dqs_t{t}"] / r[f"lbs_t{t}"]
+                    target("DQS throughput >= 60% of LBS", ratio >= 0.6, f"{ratio:.0%}")
+                f = skinning.reference_figure(stem, rng)
+                res.update(f)
+                print(f"   vs pyskin.reference (N={f['reference_N']}): {f['core_mvert']:.1f} vs "
+                      f"{f['reference_mvert']:.2f} Mvert/s -> {f['reference_speedup']:.0f}x")
+                if is_model1:
+                    mem = skinning.memory_figure(stem)
+                    res["memory"] = mem
+                    print(f"   memory: a batch of 1024 adds {mem['extra_kib'] / 1024:.1f} MiB beyond its "
+                          f"{mem['output_kib'] / 1024:.0f} MiB output")
+                    target("batch memory = output + O(V + J)", mem["extra_kib"] < 16 * 1024,
+                           f"+{mem['extra_kib'] / 1024:.1f} MiB")
+            if "frame" in parts and hasattr(pyskin, "render"):
+                from .frame import frame_figures
+                f = frame_figures(model, rng)
+                res.update(f)
+                print(f"   offscreen frame 800x600: {f['frame_ms']:.2f} ms (skin + normals {f['frame_skin_ms']:.2f}, "
+                      f"raster {f['frame_raster_ms']:.2f}) for {f['frame_triangles']} triangles")
+                if is_model1:
+                    target("offscreen frame <= 6 ms", f["frame_ms"] <= 6, f"{f['frame_ms']:.2f} ms")
+
+        if "skin" in parts:
+            stems = {1: model1_stem, 2: cases_mod.write_model1_like(tmp, scale=2),
+                     4: cases_mod.write_model1_like(tmp, scale=4)}
+            rows = skinning.scaling_figures(stems, rng)
+            results["scaling"] = rows
+            print("\n== scaling (LBS, ns per vertex-pose; flat = linear in N and V)")
+            table(rows, ["V", "N", "ns_per_vertex_pose"], "{:>20}")
+            per = [r["ns_per_vertex_pose"] for r in rows]
+            spread = max(per) / min(per)
+            target("linear in N and V (ns per vertex-pose within 1.5x)", spread <= 1.5, f"spread {spread:.2f}x")
+
+    if "gui" in parts:
+        try:
+            from .gui import gui_figures
+        except ImportError as e:
+            print(f"\n== GUI frame: skipped ({e})")
+        else:
+            f = gui_figures()
+            results["gui"] = f
+            if f:
+                target("GUI >= 40 fps with pyskin's part <= 25%", f["fps"] >= 40 and f["pyskin_share"] <= 0.25,
+                       f"{f['fps']:.0f} fps, pyskin {f['pyskin_share']:.0%}")
+
+    print(f"\nlibigl: {'installed (not compared yet)' if have_igl() else 'not installed, not compared'}")
+    print("\n== targets")
+    for name, passed, detail in TARGETS:
+        print(f"  {'PASS' if passed else 'MISS'}  {name}: {detail}")
+    results["targets"] = [{"name": n, "pass": p, "detail": d} for n, p, d in TARGETS]
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
