@@ -1,20 +1,22 @@
-// parallel_for: splits [0, n) into contiguous chunks, one per thread. Each index is processed
+// parallel_for: splits [0, n) into contiguous chunks, one per thread, on a small persistent
+// pool of worker threads (so a 0.1 ms job can still use every core). Each index is processed
 // by exactly one call, so results never depend on the number of threads.
 #pragma once
 #include <algorithm>
 #include <cstddef>
 #include <exception>
-#include <thread>
+#include <functional>
 #include <vector>
 
 namespace pyskin {
 
 // threads <= 0 means one per hardware thread.
-inline int resolve_threads(int threads) {
-    if (threads > 0) return threads;
-    const unsigned hw = std::thread::hardware_concurrency();
-    return hw ? static_cast<int>(hw) : 1;
-}
+int resolve_threads(int threads);
+
+// Runs task(w) for w in [0, count) at once: w = 0 on the calling thread, the others on pool
+// workers. When the pool is already busy (another thread's job), every task runs here, in
+// order, so concurrent callers are always correct. Rethrows the first exception.
+void run_parallel(int count, const std::function<void(int)>& task);
 
 // fn(begin, end, worker) for chunks of [0, n). Runs inline when one thread suffices.
 template <class Fn>
@@ -24,21 +26,10 @@ void parallel_for(std::size_t n, int threads, Fn&& fn) {
         fn(std::size_t{0}, n, 0);
         return;
     }
-    std::vector<std::thread> pool;
-    std::vector<std::exception_ptr> errors(t);
-    pool.reserve(t - 1);
-    auto run = [&](std::size_t w) {
-        try {
-            fn(n * w / t, n * (w + 1) / t, static_cast<int>(w));
-        } catch (...) {
-            errors[w] = std::current_exception();
-        }
-    };
-    for (std::size_t w = 1; w < t; ++w) pool.emplace_back(run, w);
-    run(0);
-    for (auto& th : pool) th.join();
-    for (auto& e : errors)
-        if (e) std::rethrow_exception(e);
+    run_parallel(static_cast<int>(t), [&](int w) {
+        const std::size_t k = static_cast<std::size_t>(w);
+        fn(n * k / t, n * (k + 1) / t, w);
+    });
 }
 
 }  // namespace pyskin

@@ -235,7 +235,7 @@ void dqs_chunks(const BlendLayout& L, const float* dual, const float* sign, cons
 }
 
 // Below this many vertices a pose is skinned on one thread: starting threads costs more.
-constexpr std::size_t kMinVerticesPerThread = 8192;
+constexpr std::size_t kMinVerticesPerThread = 4096;
 
 }  // namespace
 

@@ -161,3 +161,28 @@ def test_batch_refuses_an_output_that_cannot_fit_before_allocating():
     poses = np.broadcast_to(np.zeros((1, m.num_joints, 3), np.float32), (10**6, m.num_joints, 3))
     with pytest.raises(MemoryError, match="GiB"):
         pyskin.skin_batch(m, poses)
+
+
+def _batch_in_child(stem, queue):
+    m = pyskin.load_model(stem)
+    poses = np.zeros((4, m.num_joints, 3))
+    poses[:, 2, 0] = 0.5
+    queue.put(pyskin.skin_batch(m, poses, threads=2)[3, :4].tolist())
+
+
+# Python 3.12+ warns that fork() in a threaded process may deadlock: that is what this tests.
+@pytest.mark.filterwarnings("ignore:.*fork.*:DeprecationWarning")
+def test_worker_threads_survive_fork():
+    import multiprocessing as mp
+
+    m = pyskin.load_model(DATA / "arm")
+    poses = np.zeros((4, 3, 3))
+    poses[:, 2, 0] = 0.5
+    expected = pyskin.skin_batch(m, poses, threads=2)[3, :4]  # the parent's pool is running
+    ctx = mp.get_context("fork")
+    queue = ctx.Queue()
+    child = ctx.Process(target=_batch_in_child, args=(DATA / "arm", queue))
+    child.start()
+    child.join(timeout=60)
+    assert child.exitcode == 0
+    assert_array_equal(np.array(queue.get(timeout=5), np.float32), expected)

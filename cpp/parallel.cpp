@@ -1,0 +1,128 @@
+#include "parallel.h"
+
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+#include <pthread.h>
+
+namespace pyskin {
+
+int resolve_threads(int threads) {
+    if (threads > 0) return threads;
+    const unsigned hw = std::thread::hardware_concurrency();
+    return hw ? static_cast<int>(hw) : 1;
+}
+
+namespace {
+
+// Workers sleep on a condition variable until a job is posted; a job is one generation.
+// The pool is created on first use and never destroyed (threads blocked at exit are simply
+// ended with the process); after fork() the child gets a fresh pool.
+class Pool {
+public:
+    void run(int count, const std::function<void(int)>& task) {
+        std::unique_lock<std::mutex> busy(busy_, std::try_to_lock);
+        if (!busy.owns_lock()) {  // someone else's job is running: do ours here, in order
+            for (int w = 0; w < count; ++w) task(w);
+            return;
+        }
+        grow(count - 1);
+        std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
+        {
+            std::lock_guard<std::mutex> lock(m_);
+            task_ = &task;
+            errors_ = &errors;
+            wanted_ = count - 1;
+            pending_ = count - 1;
+            ++generation_;
+        }
+        wake_.notify_all();
+        try {
+            task(0);
+        } catch (...) {
+            errors[0] = std::current_exception();
+        }
+        {
+            std::unique_lock<std::mutex> lock(m_);
+            done_.wait(lock, [&] { return pending_ == 0; });
+            task_ = nullptr;
+        }
+        for (auto& e : errors)
+            if (e) std::rethrow_exception(e);
+    }
+
+private:
+    void grow(int workers) {
+        while (static_cast<int>(threads_.size()) < workers) {
+            const int id = static_cast<int>(threads_.size()) + 1;
+            threads_.emplace_back([this, id] { loop(id); });
+            threads_.back().detach();
+        }
+    }
+
+    void loop(int id) {
+        unsigned long seen = 0;
+        for (;;) {
+            const std::function<void(int)>* task;
+            std::vector<std::exception_ptr>* errors;
+            {
+                std::unique_lock<std::mutex> lock(m_);
+                wake_.wait(lock, [&] { return generation_ != seen; });
+                seen = generation_;
+                if (id > wanted_) continue;  // this job needs fewer workers
+                task = task_;
+                errors = errors_;
+            }
+            try {
+                (*task)(id);
+            } catch (...) {
+                (*errors)[static_cast<std::size_t>(id)] = std::current_exception();
+            }
+            std::lock_guard<std::mutex> lock(m_);
+            if (--pending_ == 0) done_.notify_one();
+        }
+    }
+
+    std::mutex busy_;  // held by the thread whose job the pool is running
+    std::mutex m_;
+    std::condition_variable wake_, done_;
+    std::vector<std::thread> threads_;
+    const std::function<void(int)>* task_ = nullptr;
+    std::vector<std::exception_ptr>* errors_ = nullptr;
+    unsigned long generation_ = 0;
+    int wanted_ = 0;
+    int pending_ = 0;
+};
+
+std::atomic<Pool*> g_pool{nullptr};
+std::mutex g_pool_create;
+
+void forget_pool_in_child() { g_pool.store(nullptr); }  // the parent's workers do not exist here
+
+Pool& pool() {
+    Pool* p = g_pool.load(std::memory_order_acquire);
+    if (p) return *p;
+    std::lock_guard<std::mutex> lock(g_pool_create);
+    p = g_pool.load();
+    if (!p) {
+        static bool registered = (pthread_atfork(nullptr, nullptr, forget_pool_in_child), true);
+        (void)registered;
+        p = new Pool();  // never deleted, see the class comment
+        g_pool.store(p, std::memory_order_release);
+    }
+    return *p;
+}
+
+}  // namespace
+
+void run_parallel(int count, const std::function<void(int)>& task) {
+    if (count <= 1) {
+        if (count == 1) task(0);
+        return;
+    }
+    pool().run(count, task);
+}
+
+}  // namespace pyskin
