@@ -32,7 +32,7 @@ enum class Shading : std::uint8_t {
 struct RenderSettings {
     Shading shading = Shading::Smooth;
     bool wireframe = false;         // draw the triangle edges over the surface
-    bool cull_back_faces = false;   // skip faces that are clockwise on screen (CCW = front)
+    bool cull_back_faces = false;   // skip faces that are clockwise in NDC (CCW = front, as in GL)
     glm::vec3 base_color{0.80f, 0.74f, 0.66f};  // used when no per-vertex colours are given
     glm::vec3 wire_color{0.08f, 0.08f, 0.10f};
     float wire_width = 0.75f;       // pixels from each edge; shared edges look ~2x as wide
@@ -97,6 +97,14 @@ private:
     std::vector<float> depth_;
 };
 
+namespace detail {
+// A vertex on the rasterizer's fixed-point grid: 1/16 pixel, x right, y down; NDC depth.
+struct FixedVertex {
+    std::int32_t x, y;
+    float z;
+};
+}  // namespace detail
+
 // Borrowed pointers to a triangle mesh (all arrays C-contiguous).
 struct MeshArrays {
     const float* positions = nullptr;  // (V, 3) world positions
@@ -136,13 +144,16 @@ private:
                         const glm::mat4& model, const glm::mat4& view, const glm::mat4& proj,
                         const RenderSettings& settings);
 
-    // Per-vertex scratch (grown, never shrunk): clip position, eye position, outcode, and the
-    // colours of the front and back side (0..255 scale; the albedo for flat shading).
+    // Per-vertex scratch (grown, never shrunk): clip and eye positions, the fixed-point
+    // screen position (valid where the outcode is 0), the clip outcode, and the colours of the
+    // front and back side (0..255 scale; the albedo for flat shading).
     std::vector<glm::vec4> clip_;
     std::vector<glm::vec3> eye_;
+    std::vector<detail::FixedVertex> fixed_;
     std::vector<std::uint8_t> outcode_;
     std::vector<glm::vec3> front_;
     std::vector<glm::vec3> back_;
+    std::vector<std::uint32_t> back_faces_;  // faces showing their back, drawn last
 };
 
 }  // namespace pyskin

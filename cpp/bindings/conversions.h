@@ -39,6 +39,17 @@ inline glm::mat4 to_mat4(const py::array_t<double, py::array::c_style>& a) {
     return m;
 }
 
+// (J, 4, 4) row-major -> J GLM matrices.
+inline std::vector<glm::mat4> to_mat4s(const FloatArray& a) {
+    require_shape(a, {-1, 4, 4}, "transforms");
+    std::vector<glm::mat4> out(static_cast<std::size_t>(a.shape(0)));
+    const float* p = a.data();
+    for (std::size_t j = 0; j < out.size(); ++j)
+        for (int row = 0; row < 4; ++row)
+            for (int col = 0; col < 4; ++col) out[j][col][row] = p[16 * j + 4 * row + col];
+    return out;
+}
+
 inline void write_mat4(const glm::mat4& m, float* out) {
     for (int row = 0; row < 4; ++row)
         for (int col = 0; col < 4; ++col) out[row * 4 + col] = m[col][row];

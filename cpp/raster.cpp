@@ -1,0 +1,604 @@
+// Software rasterizer; see raster.h for the conventions.
+#include "raster.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+
+namespace pyskin {
+
+namespace {
+
+constexpr int kSubpixelBits = 4;                 // 1/16 pixel vertex precision
+constexpr int kSubpixel = 1 << kSubpixelBits;
+constexpr float kGuardBandPixels = 8192.0f;      // keeps fixed-point edge products in int64
+
+// Outcode bits: which clip planes a vertex is outside of.
+enum ClipBit : std::uint8_t {
+    kNear = 1u << 0,
+    kRight = 1u << 1,
+    kLeft = 1u << 2,
+    kTop = 1u << 3,
+    kBottom = 1u << 4,
+};
+constexpr int kNumClipPlanes = 5;
+
+// Edge mask bits, named by the vertex OPPOSITE the edge (bit 0 = edge v1-v2, ...).
+constexpr unsigned kAllEdges = 0x7u;
+
+using detail::FixedVertex;
+
+// A vertex during clipping: homogeneous clip position and the colours of both sides.
+struct ClipVertex {
+    glm::vec4 clip;
+    glm::vec3 front;
+    glm::vec3 back;
+};
+
+// Light parameters resolved once per draw call.
+struct Lighting {
+    glm::vec3 key_dir, fill_dir, key_color, fill_color, ambient;
+    float specular, shininess;
+
+    explicit Lighting(const RenderSettings& s)
+        : key_dir(glm::normalize(s.key_direction)),
+          fill_dir(glm::normalize(s.fill_direction)),
+          key_color(s.key_color),
+          fill_color(s.fill_color),
+          ambient(s.ambient),
+          specular(s.specular),
+          shininess(s.shininess) {}
+
+    // Colour (0..255 scale) of a surface with unit normal n at eye position p.
+    glm::vec3 shade(const glm::vec3& n, const glm::vec3& p, const glm::vec3& albedo) const {
+        glm::vec3 light = ambient + key_color * std::max(0.0f, glm::dot(n, key_dir)) +
+                          fill_color * std::max(0.0f, glm::dot(n, fill_dir));
+        glm::vec3 c = albedo * light;
+        if (specular > 0.0f) {
+            const float len = glm::length(p);
+            const glm::vec3 v = len > 0.0f ? -p / len : glm::vec3(0.0f, 0.0f, 1.0f);
+            const glm::vec3 h = glm::normalize(key_dir + v);
+            const float nh = glm::dot(n, h);
+            // Schlick's rational stand-in for pow(nh, shininess): same look, no libm call.
+            if (nh > 0.0f) c += key_color * (specular * nh / (shininess - shininess * nh + nh));
+        }
+        return glm::clamp(c, 0.0f, 1.0f) * 255.0f;
+    }
+};
+
+inline glm::vec3 load3(const float* a, std::size_t i) {
+    return glm::vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
+}
+
+inline std::uint32_t pack_rgba(float r, float g, float b) {
+    const auto R = static_cast<std::uint32_t>(r + 0.5f);
+    const auto G = static_cast<std::uint32_t>(g + 0.5f);
+    const auto B = static_cast<std::uint32_t>(b + 0.5f);
+    return R | (G << 8) | (B << 16) | 0xFF000000u;
+}
+
+// Rounds to the fixed-point grid. floor(x + 0.5) via an offset truncation: deterministic, so
+// a vertex shared by two triangles snaps to the same point (the guard band keeps x > -2^20).
+inline std::int32_t snap(float v) {
+    constexpr double kOffset = 1048576.0;
+    return static_cast<std::int32_t>(static_cast<double>(v) * kSubpixel + 0.5 + kOffset) -
+           static_cast<std::int32_t>(kOffset);
+}
+
+inline float clamp255(float v) { return std::min(255.0f, std::max(0.0f, v)); }
+
+// Parameters shared by every triangle of one draw call.
+struct RasterParams {
+    bool draw_front;  // draw triangles that show their front (CCW in NDC)
+    bool draw_back;
+    float wire_width;
+    glm::vec3 wire_color;  // 0..255 scale
+};
+
+inline FixedVertex to_fixed(const glm::vec4& clip, int W, int H) {
+    const float inv_w = 1.0f / clip.w;
+    return FixedVertex{snap((clip.x * inv_w * 0.5f + 0.5f) * static_cast<float>(W)),
+                       snap((0.5f - clip.y * inv_w * 0.5f) * static_cast<float>(H)),
+                       clip.z * inv_w};
+}
+
+// Twice the signed area on the y-down grid. Negative means counter-clockwise in NDC (y up),
+// OpenGL's front face.
+inline std::int64_t signed_area2(const FixedVertex& a, const FixedVertex& b, const FixedVertex& c) {
+    return std::int64_t(b.x - a.x) * (c.y - a.y) - std::int64_t(b.y - a.y) * (c.x - a.x);
+}
+
+// Fills a triangle with positive winding (area2 > 0) using the top-left rule and the depth
+// test. Colours are per vertex, 0..255. edge_mask bit k: draw the wire on the edge opposite
+// vertex k.
+template <bool kWire>
+void fill_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& v1,
+                   const FixedVertex& v2, std::int64_t area2, const glm::vec3& c0,
+                   const glm::vec3& c1, const glm::vec3& c2, unsigned edge_mask,
+                   const RasterParams& params) {
+    const int W = fb.width();
+    const int H = fb.height();
+    const int min_px = std::max(0, std::min({v0.x, v1.x, v2.x}) >> kSubpixelBits);
+    const int max_px = std::min(W - 1, std::max({v0.x, v1.x, v2.x}) >> kSubpixelBits);
+    const int min_py = std::max(0, std::min({v0.y, v1.y, v2.y}) >> kSubpixelBits);
+    const int max_py = std::min(H - 1, std::max({v0.y, v1.y, v2.y}) >> kSubpixelBits);
+    if (min_px > max_px || min_py > max_py) return;
+
+    // Edge k runs between the two vertices other than k: E_12 weighs v0, E_20 v1, E_01 v2.
+    // E_ab(p) = (bx - ax)(py - ay) - (by - ay)(px - ax); one pixel right adds -(by - ay) * 16,
+    // one pixel down adds (bx - ax) * 16.
+    const std::int32_t dx[3] = {v2.x - v1.x, v0.x - v2.x, v1.x - v0.x};
+    const std::int32_t dy[3] = {v2.y - v1.y, v0.y - v2.y, v1.y - v0.y};
+    const FixedVertex* start[3] = {&v1, &v2, &v0};
+    const std::int32_t sx = (min_px << kSubpixelBits) + kSubpixel / 2;
+    const std::int32_t sy = (min_py << kSubpixelBits) + kSubpixel / 2;
+    std::int64_t step_x[3], step_y[3], row[3];
+    for (int k = 0; k < 3; ++k) {
+        step_x[k] = -std::int64_t(dy[k]) * kSubpixel;
+        step_y[k] = std::int64_t(dx[k]) * kSubpixel;
+        // Top-left rule (positive winding, y down): "top" is dy == 0 && dx > 0, "left" is
+        // dy < 0. A sample exactly on any other edge belongs to the neighbour (bias -1).
+        const bool top_left = dy[k] < 0 || (dy[k] == 0 && dx[k] > 0);
+        row[k] = std::int64_t(dx[k]) * (sy - start[k]->y) - std::int64_t(dy[k]) * (sx - start[k]->x) -
+                 (top_left ? 0 : 1);
+    }
+
+    const float inv_area = 1.0f / static_cast<float>(area2);
+    const float z0 = v0.z, dz1 = v1.z - v0.z, dz2 = v2.z - v0.z;
+    const glm::vec3 dc1 = c1 - c0, dc2 = c2 - c0;
+
+    // Wireframe: distance in pixels from the sample to each drawn edge. An edge that is not
+    // drawn (inside a clipped polygon) gets scale 0 and a far offset.
+    float ws[3] = {0.0f, 0.0f, 0.0f}, wo[3] = {0.0f, 0.0f, 0.0f};
+    if (kWire) {
+        for (int k = 0; k < 3; ++k) {
+            const float len = std::sqrt(float(dx[k]) * float(dx[k]) + float(dy[k]) * float(dy[k]));
+            if ((edge_mask & (1u << k)) && len > 0.0f) {
+                ws[k] = 1.0f / (len * kSubpixel);
+            } else {
+                wo[k] = 1e6f;
+            }
+        }
+    }
+
+    std::uint32_t* color = fb.color();
+    float* depth = fb.depth();
+    for (int py = min_py; py <= max_py; ++py) {
+        std::int64_t e0 = row[0], e1 = row[1], e2 = row[2];
+        row[0] += step_y[0];
+        row[1] += step_y[1];
+        row[2] += step_y[2];
+        std::uint32_t* crow = color + static_cast<std::size_t>(py) * W;
+        float* zrow = depth + static_cast<std::size_t>(py) * W;
+        int px = min_px;
+        // The covered samples of a row are contiguous: skip to the first, stop after the last.
+        for (; px <= max_px && (e0 | e1 | e2) < 0; ++px) {
+            e0 += step_x[0];
+            e1 += step_x[1];
+            e2 += step_x[2];
+        }
+        for (; px <= max_px && (e0 | e1 | e2) >= 0; ++px) {
+            const float l1 = static_cast<float>(e1) * inv_area;
+            const float l2 = static_cast<float>(e2) * inv_area;
+            const float z = z0 + l1 * dz1 + l2 * dz2;
+            if (z < zrow[px]) {  // early depth rejection: colour only what is visible
+                zrow[px] = z;
+                float r = c0.r + l1 * dc1.r + l2 * dc2.r;
+                float g = c0.g + l1 * dc1.g + l2 * dc2.g;
+                float b = c0.b + l1 * dc1.b + l2 * dc2.b;
+                if (kWire) {
+                    const float d = std::min({float(e0) * ws[0] + wo[0], float(e1) * ws[1] + wo[1],
+                                              float(e2) * ws[2] + wo[2]});
+                    const float a = std::min(1.0f, std::max(0.0f, params.wire_width + 0.5f - d));
+                    r += a * (params.wire_color.r - r);
+                    g += a * (params.wire_color.g - g);
+                    b += a * (params.wire_color.b - b);
+                }
+                crow[px] = pack_rgba(clamp255(r), clamp255(g), clamp255(b));
+            }
+            e0 += step_x[0];
+            e1 += step_x[1];
+            e2 += step_x[2];
+        }
+    }
+}
+
+// Orients a triangle, drops it if its side is not drawn in this pass, asks `shade(front,
+// colors[3])` for the colours of the side that shows, and fills it.
+template <bool kWire, class ShadeFn>
+void submit_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& v1,
+                     const FixedVertex& v2, unsigned edge_mask, const RasterParams& params,
+                     ShadeFn&& shade) {
+    const std::int64_t area2 = signed_area2(v0, v1, v2);
+    if (area2 == 0) return;
+    const bool front = area2 < 0;
+    if (front ? !params.draw_front : !params.draw_back) return;
+    glm::vec3 c[3];
+    shade(front, c);
+    if (front) {  // make the winding positive: v1 and v2 trade places, and so do edges 1 and 2
+        const unsigned mask = (edge_mask & 1u) | ((edge_mask & 2u) << 1) | ((edge_mask & 4u) >> 1);
+        fill_triangle<kWire>(fb, v0, v2, v1, -area2, c[0], c[2], c[1], mask, params);
+    } else {
+        fill_triangle<kWire>(fb, v0, v1, v2, area2, c[0], c[1], c[2], edge_mask, params);
+    }
+}
+
+// Signed distance of a clip-space point to clip plane i (>= 0 inside).
+inline float plane_distance(const glm::vec4& c, int plane, float gx, float gy) {
+    switch (plane) {
+        case 0: return c.z + c.w;
+        case 1: return gx * c.w - c.x;
+        case 2: return gx * c.w + c.x;
+        case 3: return gy * c.w - c.y;
+        default: return gy * c.w + c.y;
+    }
+}
+
+inline std::uint8_t outcode(const glm::vec4& c, float gx, float gy) {
+    std::uint8_t code = 0;
+    if (c.z < -c.w) code |= kNear;
+    if (c.x > gx * c.w) code |= kRight;
+    if (c.x < -gx * c.w) code |= kLeft;
+    if (c.y > gy * c.w) code |= kTop;
+    if (c.y < -gy * c.w) code |= kBottom;
+    return code;
+}
+
+template <bool kWire>
+void clip_and_raster(Framebuffer& fb, const std::array<ClipVertex, 3>& tri, std::uint8_t code_or,
+                     float gx, float gy, const RasterParams& params) {
+    // Sutherland-Hodgman in homogeneous space. edge[i] says whether the polygon edge from
+    // vertex i to vertex i+1 is part of an original triangle edge (for the wireframe).
+    constexpr int kMax = 3 + kNumClipPlanes;
+    ClipVertex poly[kMax], next[kMax];
+    bool edge[kMax], next_edge[kMax];
+    int n = 3;
+    for (int i = 0; i < 3; ++i) {
+        poly[i] = tri[i];
+        edge[i] = true;
+    }
+    for (int plane = 0; plane < kNumClipPlanes && n >= 3; ++plane) {
+        if (!(code_or & (1u << plane))) continue;
+        int m = 0;
+        for (int i = 0; i < n; ++i) {
+            const ClipVertex& a = poly[i];
+            const ClipVertex& b = poly[(i + 1) % n];
+            const float da = plane_distance(a.clip, plane, gx, gy);
+            const float db = plane_distance(b.clip, plane, gx, gy);
+            const bool a_in = da >= 0.0f, b_in = db >= 0.0f;
+            if (a_in) {
+                next[m] = a;
+                next_edge[m++] = edge[i];  // a -> b, or a -> the exit point
+            }
+            if (a_in != b_in) {
+                const float t = da / (da - db);
+                next[m] = ClipVertex{a.clip + t * (b.clip - a.clip), a.front + t * (b.front - a.front),
+                                     a.back + t * (b.back - a.back)};
+                next_edge[m++] = a_in ? false : edge[i];  // along the plane, or entry -> b
+            }
+        }
+        n = m;
+        std::copy(next, next + m, poly);
+        std::copy(next_edge, next_edge + m, edge);
+    }
+    if (n < 3) return;
+    const int W = fb.width(), H = fb.height();
+    FixedVertex s[kMax];
+    for (int i = 0; i < n; ++i) s[i] = to_fixed(poly[i].clip, W, H);
+    for (int i = 1; i + 1 < n; ++i) {
+        unsigned mask = 0;
+        if (edge[i]) mask |= 1u;                        // v_i -> v_{i+1}: opposite v0
+        if (i + 1 == n - 1 && edge[n - 1]) mask |= 2u;  // v_{i+1} -> v0: opposite v_i
+        if (i == 1 && edge[0]) mask |= 4u;              // v0 -> v_1: opposite v_{i+1}
+        const ClipVertex *p0 = &poly[0], *p1 = &poly[i], *p2 = &poly[i + 1];
+        submit_triangle<kWire>(fb, s[0], s[i], s[i + 1], mask, params,
+                               [&](bool front, glm::vec3* c) {
+                                   c[0] = front ? p0->front : p0->back;
+                                   c[1] = front ? p1->front : p1->back;
+                                   c[2] = front ? p2->front : p2->back;
+                               });
+    }
+}
+
+// Unit sphere (radius 1) as a UV grid: positions, normals and faces.
+struct UnitMesh {
+    std::vector<float> positions;
+    std::vector<float> normals;
+    std::vector<std::int32_t> faces;
+};
+
+const UnitMesh& unit_sphere() {
+    static const UnitMesh mesh = [] {
+        constexpr int kSlices = 18, kStacks = 12;
+        constexpr float kPi = 3.14159265358979f;
+        UnitMesh m;
+        for (int i = 0; i <= kStacks; ++i) {
+            const float theta = kPi * static_cast<float>(i) / kStacks;
+            for (int j = 0; j <= kSlices; ++j) {
+                const float phi = 2.0f * kPi * static_cast<float>(j) / kSlices;
+                const float x = std::sin(theta) * std::cos(phi), y = std::cos(theta),
+                            z = std::sin(theta) * std::sin(phi);
+                m.positions.insert(m.positions.end(), {x, y, z});
+                m.normals.insert(m.normals.end(), {x, y, z});
+            }
+        }
+        for (int i = 0; i < kStacks; ++i) {
+            for (int j = 0; j < kSlices; ++j) {
+                const int a = i * (kSlices + 1) + j, b = a + kSlices + 1;
+                // Counter-clockwise seen from outside.
+                if (i > 0) m.faces.insert(m.faces.end(), {a, a + 1, b});
+                if (i + 1 < kStacks) m.faces.insert(m.faces.end(), {a + 1, b + 1, b});
+            }
+        }
+        return m;
+    }();
+    return mesh;
+}
+
+// The cube [-0.5, 0.5]^3 with one normal per face (24 vertices, 12 triangles).
+const UnitMesh& unit_cube() {
+    static const UnitMesh mesh = [] {
+        UnitMesh m;
+        for (int axis = 0; axis < 3; ++axis) {
+            for (int sign = -1; sign <= 1; sign += 2) {
+                const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+                const auto base = static_cast<std::int32_t>(m.positions.size() / 3);
+                const float corners[4][2] = {{-0.5f, -0.5f}, {0.5f, -0.5f}, {0.5f, 0.5f}, {-0.5f, 0.5f}};
+                for (const auto& c : corners) {
+                    float p[3], nrm[3] = {0.0f, 0.0f, 0.0f};
+                    p[axis] = 0.5f * sign;
+                    p[u] = c[0];
+                    p[v] = sign > 0 ? c[1] : -c[1];  // keep the winding outward on both sides
+                    nrm[axis] = static_cast<float>(sign);
+                    m.positions.insert(m.positions.end(), {p[0], p[1], p[2]});
+                    m.normals.insert(m.normals.end(), {nrm[0], nrm[1], nrm[2]});
+                }
+                m.faces.insert(m.faces.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+            }
+        }
+        return m;
+    }();
+    return mesh;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// Framebuffer
+
+Framebuffer::Framebuffer(int width, int height) { resize(width, height); }
+
+void Framebuffer::resize(int width, int height) {
+    if (width < 0 || height < 0) {
+        throw std::invalid_argument("Framebuffer size must be >= 0, got " + std::to_string(width) +
+                                    "x" + std::to_string(height));
+    }
+    width_ = width;
+    height_ = height;
+    color_.resize(num_pixels());
+    depth_.resize(num_pixels());
+}
+
+void Framebuffer::clear(const glm::vec3& top, const glm::vec3& bottom) {
+    for (int y = 0; y < height_; ++y) {
+        const float t = height_ > 1 ? static_cast<float>(y) / static_cast<float>(height_ - 1) : 0.0f;
+        const glm::vec3 c = glm::clamp(top + t * (bottom - top), 0.0f, 1.0f) * 255.0f;
+        const std::uint32_t packed = pack_rgba(c.r, c.g, c.b);
+        std::fill_n(color_.begin() + static_cast<std::ptrdiff_t>(y) * width_, width_, packed);
+    }
+    clear_depth();
+}
+
+void Framebuffer::clear_depth() { std::fill(depth_.begin(), depth_.end(), 1.0f); }
+
+void Framebuffer::read_rgba8(std::uint8_t* out) const {
+    std::copy_n(reinterpret_cast<const std::uint8_t*>(color_.data()), num_pixels() * 4, out);
+}
+
+void Framebuffer::read_rgba_f32(float* out) const {
+    // A plain multiply vectorises (a lookup table would gather byte by byte).
+    const auto* bytes = reinterpret_cast<const std::uint8_t*>(color_.data());
+    const std::size_t n = num_pixels() * 4;
+    constexpr float kScale = 1.0f / 255.0f;
+    for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<float>(bytes[i]) * kScale;
+}
+
+// ---------------------------------------------------------------------------------------
+// Rasterizer
+
+void Rasterizer::draw_mesh(Framebuffer& fb, const MeshArrays& mesh, const glm::mat4& view,
+                           const glm::mat4& proj, const RenderSettings& settings) {
+    const std::int32_t* f = mesh.faces;
+    const auto V = static_cast<std::int64_t>(mesh.num_vertices);
+    for (std::size_t i = 0; i < mesh.num_faces * 3; ++i) {
+        if (f[i] < 0 || f[i] >= V) {
+            throw std::invalid_argument("face " + std::to_string(i / 3) + " has vertex index " +
+                                        std::to_string(f[i]) + ", outside [0, " +
+                                        std::to_string(V) + ")");
+        }
+    }
+    draw_triangles(fb, mesh.positions, mesh.normals, mesh.colors, mesh.faces, mesh.num_vertices,
+                   mesh.num_faces, glm::mat4(1.0f), view, proj, settings);
+}
+
+void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const float* normals,
+                                const float* colors, const std::int32_t* faces,
+                                std::size_t num_vertices, std::size_t num_faces,
+                                const glm::mat4& model, const glm::mat4& view,
+                                const glm::mat4& proj, const RenderSettings& settings) {
+    const int W = fb.width(), H = fb.height();
+    if (W == 0 || H == 0 || num_faces == 0) return;
+
+    const Lighting lighting(settings);
+    const bool smooth = settings.shading == Shading::Smooth && normals != nullptr;
+    const glm::mat4 model_view = view * model;
+    const glm::mat3 normal_matrix = glm::transpose(glm::inverse(glm::mat3(model_view)));
+    const float gx = kGuardBandPixels / static_cast<float>(W);
+    const float gy = kGuardBandPixels / static_cast<float>(H);
+
+    // Vertex stage. The scratch buffers grow only when a bigger mesh comes along.
+    if (clip_.size() < num_vertices) {
+        clip_.resize(num_vertices);
+        eye_.resize(num_vertices);
+        fixed_.resize(num_vertices);
+        outcode_.resize(num_vertices);
+        front_.resize(num_vertices);
+        back_.resize(num_vertices);
+    }
+    for (std::size_t i = 0; i < num_vertices; ++i) {
+        const glm::vec4 eye = model_view * glm::vec4(load3(positions, i), 1.0f);
+        clip_[i] = proj * eye;
+        eye_[i] = glm::vec3(eye);
+        outcode_[i] = outcode(clip_[i], gx, gy);
+        if (outcode_[i] == 0) fixed_[i] = to_fixed(clip_[i], W, H);
+        const glm::vec3 albedo = colors ? load3(colors, i) : settings.base_color;
+        if (smooth) {
+            // Both sides are lit, so an open mesh seen from behind is shaded too.
+            glm::vec3 n = normal_matrix * load3(normals, i);
+            const float len = glm::length(n);
+            if (len > 0.0f) n /= len;
+            front_[i] = lighting.shade(n, eye_[i], albedo);
+            if (!settings.cull_back_faces) back_[i] = lighting.shade(-n, eye_[i], albedo);
+        } else {
+            front_[i] = albedo;  // lit per face below
+        }
+    }
+
+    // Front faces first, then the back faces collected on the way: on a closed mesh the back
+    // faces are hidden and fail the early depth test in a well-predicted branch.
+    const RasterParams front_only{true, false, settings.wire_width,
+                                  glm::clamp(settings.wire_color, 0.0f, 1.0f) * 255.0f};
+    RasterParams back_only = front_only, both_sides = front_only;
+    back_only.draw_front = false;
+    back_only.draw_back = true;
+    both_sides.draw_back = !settings.cull_back_faces;
+    const bool defer_back = !settings.cull_back_faces;
+    back_faces_.clear();  // keeps its capacity
+
+    auto draw_face = [&](auto wire_tag, std::size_t t, const RasterParams& params) {
+        constexpr bool kWire = decltype(wire_tag)::value;
+        const std::int32_t i0 = faces[3 * t], i1 = faces[3 * t + 1], i2 = faces[3 * t + 2];
+        const std::uint8_t c0 = outcode_[i0], c1 = outcode_[i1], c2 = outcode_[i2];
+        if (c0 & c1 & c2) return;  // entirely outside one plane
+        const bool clipped = (c0 | c1 | c2) != 0;
+        if (!clipped && params.draw_front && defer_back &&
+            signed_area2(fixed_[i0], fixed_[i1], fixed_[i2]) > 0) {
+            back_faces_.push_back(static_cast<std::uint32_t>(t));
+            return;
+        }
+
+        // Flat shading: one colour per face from the eye-space face normal.
+        glm::vec3 face_normal(0.0f), centroid(0.0f), albedo(0.0f);
+        if (!smooth) {
+            const glm::vec3& p0 = eye_[i0];
+            face_normal = glm::cross(eye_[i1] - p0, eye_[i2] - p0);
+            const float len = glm::length(face_normal);
+            if (!(len > 0.0f)) return;  // degenerate in 3D
+            face_normal /= len;
+            centroid = (p0 + eye_[i1] + eye_[i2]) / 3.0f;
+            albedo = (front_[i0] + front_[i1] + front_[i2]) / 3.0f;
+        }
+        auto shade_side = [&](bool front, glm::vec3* c) {
+            if (smooth) {
+                const std::vector<glm::vec3>& side = front ? front_ : back_;
+                c[0] = side[i0];
+                c[1] = side[i1];
+                c[2] = side[i2];
+            } else {
+                c[0] = c[1] = c[2] =
+                    lighting.shade(front ? face_normal : -face_normal, centroid, albedo);
+            }
+        };
+
+        if (!clipped) {
+            submit_triangle<kWire>(fb, fixed_[i0], fixed_[i1], fixed_[i2], kAllEdges, params,
+                                   shade_side);
+        } else {
+            // Rare: clip once and draw whichever sides the pieces show.
+            glm::vec3 f[3], bk[3];
+            shade_side(true, f);
+            shade_side(false, bk);
+            const std::array<ClipVertex, 3> tri{ClipVertex{clip_[i0], f[0], bk[0]},
+                                                ClipVertex{clip_[i1], f[1], bk[1]},
+                                                ClipVertex{clip_[i2], f[2], bk[2]}};
+            clip_and_raster<kWire>(fb, tri, c0 | c1 | c2, gx, gy,
+                                   params.draw_front ? both_sides : params);
+        }
+    };
+    auto run = [&](auto wire_tag) {
+        for (std::size_t t = 0; t < num_faces; ++t) draw_face(wire_tag, t, front_only);
+        for (const std::uint32_t t : back_faces_) draw_face(wire_tag, t, back_only);
+    };
+    if (settings.wireframe) {
+        run(std::true_type{});
+    } else {
+        run(std::false_type{});
+    }
+}
+
+void Rasterizer::draw_skeleton(Framebuffer& fb, const glm::mat4* joint_to_world,
+                               const std::int32_t* parents, std::size_t num_joints,
+                               const glm::mat4& view, const glm::mat4& proj,
+                               const SkeletonStyle& style, const RenderSettings& settings) {
+    for (std::size_t j = 0; j < num_joints; ++j) {
+        if (parents[j] < -1 || parents[j] >= static_cast<std::int64_t>(num_joints)) {
+            throw std::invalid_argument("joint " + std::to_string(j) + " has parent " +
+                                        std::to_string(parents[j]) + ", outside [-1, " +
+                                        std::to_string(num_joints) + ")");
+        }
+    }
+    if (style.on_top) fb.clear_depth();
+
+    RenderSettings s = settings;
+    s.shading = Shading::Smooth;
+    s.wireframe = false;
+    s.cull_back_faces = true;  // spheres and boxes are closed and wound outward
+
+    // Bones: the unit cube, translated by 0.5 along z, scaled to (w, w, L), rotated so that z
+    // points from the parent to the child, placed in the parent's frame.
+    const UnitMesh& cube = unit_cube();
+    s.base_color = style.bone_color;
+    for (std::size_t j = 0; j < num_joints; ++j) {
+        const int p = parents[j];
+        if (p < 0) continue;
+        const glm::mat4& Tp = joint_to_world[p];
+        const glm::vec3 d = glm::vec3(glm::inverse(Tp) * joint_to_world[j][3]);
+        const float L = glm::length(d);
+        if (!(L > 0.0f)) continue;
+        const glm::vec3 z = d / L;
+        const glm::vec3 helper = std::abs(z.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0);
+        const glm::vec3 x = glm::normalize(glm::cross(helper, z));
+        const glm::vec3 y = glm::cross(z, x);
+        glm::mat4 rotate(1.0f);
+        rotate[0] = glm::vec4(x, 0.0f);
+        rotate[1] = glm::vec4(y, 0.0f);
+        rotate[2] = glm::vec4(z, 0.0f);
+        glm::mat4 scale(1.0f);
+        scale[0][0] = style.bone_width;
+        scale[1][1] = style.bone_width;
+        scale[2][2] = L;
+        glm::mat4 translate(1.0f);
+        translate[3] = glm::vec4(0.0f, 0.0f, 0.5f, 1.0f);
+        const glm::mat4 model = Tp * rotate * scale * translate;
+        draw_triangles(fb, cube.positions.data(), cube.normals.data(), nullptr, cube.faces.data(),
+                       cube.positions.size() / 3, cube.faces.size() / 3, model, view, proj, s);
+    }
+
+    // Joints: spheres, the selected one larger and in the highlight colour.
+    const UnitMesh& sphere = unit_sphere();
+    for (std::size_t j = 0; j < num_joints; ++j) {
+        const bool selected = static_cast<int>(j) == style.selected_joint;
+        const float r = style.joint_radius * (selected ? 1.4f : 1.0f);
+        glm::mat4 model(r);
+        model[3] = joint_to_world[j][3];
+        s.base_color = selected ? style.selected_color : style.joint_color;
+        draw_triangles(fb, sphere.positions.data(), sphere.normals.data(), nullptr,
+                       sphere.faces.data(), sphere.positions.size() / 3, sphere.faces.size() / 3,
+                       model, view, proj, s);
+    }
+}
+
+}  // namespace pyskin
