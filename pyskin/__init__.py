@@ -8,16 +8,21 @@
 ``pyskin.reference`` is an independent pure-Python implementation with the same names.
 """
 from ._core import MatrixStack
+from .camera import Camera
 from .errors import ParseError
 from .model import METHODS, Model, load_model, model_paths, save_obj, skin_batch
+from .render import Renderer, render
 
 __all__ = [
     "METHODS",
+    "Camera",
     "MatrixStack",
     "Model",
     "ParseError",
+    "Renderer",
     "load_model",
     "model_paths",
+    "render",
     "save_obj",
     "skin_batch",
 ]

@@ -1,4 +1,4 @@
-"""The ``pyskin`` command line: ``info``, ``pose`` (and ``render`` when available)."""
+"""The ``pyskin`` command line: ``info``, ``pose`` and ``render``."""
 from __future__ import annotations
 
 import argparse
@@ -9,6 +9,7 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from .model import Model, load_model, save_obj
+from .render import add_render_parser
 
 __all__ = ["main", "parse_rotation", "apply_rotations", "weight_report"]
 
@@ -86,12 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="output .obj path")
     p.set_defaults(func=_pose)
 
-    try:
-        from .render import add_render_parser
-    except ImportError:  # the renderer is optional until its extension part is built
-        pass
-    else:
-        add_render_parser(sub)
+    add_render_parser(sub)
     return parser
 
 

@@ -1,0 +1,370 @@
+"""Headless rendering with the C++ software rasterizer: images, heat maps and ``pyskin render``.
+
+>>> import pyskin
+>>> model = pyskin.load_model("data/humanoid")
+>>> model.set_rotation(5, 0.0, 0.0, -0.8)
+>>> img = pyskin.render(model, 640, 480, show_skeleton=True)   # (480, 640, 4) uint8
+
+Images are RGBA, row 0 at the top. Cameras follow pyskin.camera (OpenGL conventions).
+
+Skeleton size: the 6.837 course draws joints as spheres of radius 0.025 and bones as boxes
+0.025 wide, for models whose bind-mesh bounding box has a diagonal of about 1.12 (the
+course's Model1). pyskin keeps that look at any scale: both sizes are multiplied by
+``skeleton_scale(model) = bbox_diagonal(bind vertices) / COURSE_EXTENT``.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import _core
+from ._checks import index_array, real_array
+from .camera import Camera
+
+__all__ = [
+    "COURSE_EXTENT",
+    "JOINT_RADIUS",
+    "BONE_WIDTH",
+    "BACKGROUND",
+    "Renderer",
+    "Shading",
+    "RenderSettings",
+    "SkeletonStyle",
+    "render",
+    "default_camera",
+    "skeleton_scale",
+    "skeleton_style",
+    "render_settings",
+    "is_closed_mesh",
+    "heat_colormap",
+    "weight_colors",
+    "influence_colors",
+    "INFLUENCE_PALETTE",
+    "add_render_parser",
+    "run_render",
+]
+
+Shading = _core.Shading
+RenderSettings = _core.RenderSettings
+SkeletonStyle = _core.SkeletonStyle
+
+COURSE_EXTENT = 1.12
+"""Bounding-box diagonal of the 6.837 course models, the scale at which JOINT_RADIUS applies."""
+JOINT_RADIUS = 0.025
+BONE_WIDTH = 0.025
+BACKGROUND = ((0.34, 0.36, 0.41), (0.13, 0.13, 0.15))
+"""(top, bottom) RGB of the background gradient."""
+
+_SHADINGS = {"smooth": Shading.SMOOTH, "flat": Shading.FLAT}
+
+
+class Renderer:
+    """A framebuffer and a rasterizer that persist between frames.
+
+    Drawing at an unchanged size allocates nothing in C++. Every array is checked here
+    before it reaches C++: a wrong shape raises ValueError naming the shape.
+    """
+
+    def __init__(self, width: int, height: int) -> None:
+        w, h = _check_size(width, height)
+        self._fb = _core.Framebuffer(w, h)
+        self._raster = _core.Rasterizer()
+
+    @property
+    def width(self) -> int:
+        return self._fb.width
+
+    @property
+    def height(self) -> int:
+        return self._fb.height
+
+    @property
+    def aspect(self) -> float:
+        return self._fb.width / max(self._fb.height, 1)
+
+    def resize(self, width: int, height: int) -> None:
+        """Change the size (free when unchanged). The picture is undefined until cleared."""
+        self._fb.resize(*_check_size(width, height))
+
+    def clear(self, top=BACKGROUND[0], bottom=BACKGROUND[1]) -> None:
+        """Fill with a vertical gradient (RGB in [0, 1], top row to bottom row); reset depth."""
+        self._fb.clear(_rgb(top, "top"), _rgb(bottom, "bottom"))
+
+    def draw_mesh(self, positions, faces, view, proj, *, normals=None, colors=None,
+                  settings: Optional[RenderSettings] = None) -> None:
+        """Draw a triangle mesh with the z-buffer.
+
+        positions: (V, 3) float world positions. faces: (F, 3) int vertex indices.
+        normals: (V, 3) float, or None to shade flat. colors: (V, 3) RGB in [0, 1], or None
+        for settings.base_color. view, proj: (4, 4) row-major (Camera.view_matrix() and
+        Camera.projection_matrix(aspect)). A face index outside [0, V) raises ValueError.
+        """
+        p = real_array(positions, (None, 3), "positions")
+        f = index_array(faces, (None, 3), "faces")
+        n = None if normals is None else real_array(normals, (len(p), 3), "normals")
+        c = None if colors is None else real_array(colors, (len(p), 3), "colors")
+        self._raster.draw_mesh(self._fb, p, f, n, c, _mat4(view, "view"), _mat4(proj, "proj"),
+                               settings if settings is not None else RenderSettings())
+
+    def draw_skeleton(self, joint_to_world, parents, view, proj, style: Optional[SkeletonStyle] = None,
+                      settings: Optional[RenderSettings] = None) -> None:
+        """Draw a sphere per joint and a box per bone (see the module docstring for sizes).
+
+        joint_to_world: (J, 4, 4) row-major joint-to-world transforms. parents: (J,) int,
+        -1 for the root. style.on_top (default True) keeps the skeleton in front of the mesh.
+        """
+        par = index_array(parents, (None,), "parents")
+        t = real_array(joint_to_world, (len(par), 4, 4), "joint_to_world")
+        self._raster.draw_skeleton(self._fb, t, par, _mat4(view, "view"), _mat4(proj, "proj"),
+                                   style if style is not None else SkeletonStyle(),
+                                   settings if settings is not None else RenderSettings())
+
+    def read_rgba8(self, out: Optional[np.ndarray] = None) -> np.ndarray:
+        """The picture as (H, W, 4) uint8 RGBA, row 0 at the top (into ``out`` if given)."""
+        shape = (self.height, self.width, 4)
+        if out is None:
+            out = np.empty(shape, np.uint8)
+        else:
+            _check_out(out, shape, np.uint8)
+        self._fb.read_rgba8(out)
+        return out
+
+    def read_rgba_f32(self, out: np.ndarray) -> np.ndarray:
+        """Write the picture as float32 RGBA in [0, 1] into ``out`` (H*W*4 items, any shape:
+        a Dear PyGui raw texture buffer is flat) and return it."""
+        if not isinstance(out, np.ndarray) or out.dtype != np.float32:
+            raise ValueError(f"out must be a float32 numpy array, got {getattr(out, 'dtype', type(out))}")
+        if out.size != self.height * self.width * 4 or not out.flags.c_contiguous or not out.flags.writeable:
+            raise ValueError(f"out must be writeable and C-contiguous with {self.height}*{self.width}*4 "
+                             f"items, got shape {out.shape}")
+        self._fb.read_rgba_f32(out)
+        return out
+
+    def read_depth(self) -> np.ndarray:
+        """(H, W) float32 NDC depth, 1.0 where nothing was drawn."""
+        out = np.empty((self.height, self.width), np.float32)
+        self._fb.read_depth(out)
+        return out
+
+
+# -- model rendering ---------------------------------------------------------------------------
+
+def default_camera(model, aspect: float = 4.0 / 3.0) -> Camera:
+    """A 3/4 front view (30 degrees to the model's left, 12 degrees above) framing the bind mesh."""
+    cam = Camera(yaw=math.radians(30.0), pitch=math.radians(12.0))
+    v = np.asarray(model.bind_vertices)
+    cam.fit(v.min(axis=0), v.max(axis=0), aspect)
+    return cam
+
+
+def skeleton_scale(model) -> float:
+    """bbox diagonal of the bind vertices / COURSE_EXTENT (1 for the course models)."""
+    v = np.asarray(model.bind_vertices)
+    return float(np.linalg.norm(v.max(axis=0) - v.min(axis=0))) / COURSE_EXTENT
+
+
+def skeleton_style(model, selected_joint: Optional[int] = None, on_top: bool = True) -> SkeletonStyle:
+    """The course's joint spheres and bone boxes, scaled with the model (see skeleton_scale)."""
+    style = SkeletonStyle()
+    s = skeleton_scale(model)
+    style.joint_radius = JOINT_RADIUS * s
+    style.bone_width = BONE_WIDTH * s
+    style.selected_joint = -1 if selected_joint is None else int(selected_joint)
+    style.on_top = bool(on_top)
+    return style
+
+
+def is_closed_mesh(faces) -> bool:
+    """True if the (F, 3) faces form closed, consistently wound surfaces: every directed edge
+    (a, b) occurs exactly once and so does (b, a). From outside such a mesh no back face is
+    ever visible, so culling them changes nothing in the picture and halves the work."""
+    f = index_array(faces, (None, 3), "faces").astype(np.int64)
+    if f.size == 0:
+        return False
+    a = f.reshape(-1)
+    b = f[:, [1, 2, 0]].reshape(-1)
+    n = int(a.max()) + 1
+    edges = np.sort(a * n + b)
+    if np.any(edges[1:] == edges[:-1]):
+        return False  # an edge used twice in the same direction
+    return bool(np.array_equal(edges, np.sort(b * n + a)))
+
+
+def render_settings(shading: str = "smooth", wireframe: bool = False, vertex_colors: bool = False,
+                    cull_back_faces: bool = False) -> RenderSettings:
+    """RenderSettings for a shading name ("smooth" or "flat"). With vertex colours (heat
+    maps) the lighting is softened so the colours stay readable. cull_back_faces: only for
+    closed meshes (is_closed_mesh), where it saves time without changing the picture."""
+    if shading not in _SHADINGS:
+        raise ValueError(f"shading must be 'smooth' or 'flat', got {shading!r}")
+    s = RenderSettings()
+    s.shading = _SHADINGS[shading]
+    s.cull_back_faces = bool(cull_back_faces)
+    s.wireframe = bool(wireframe)
+    s.wire_width = 0.4  # ~1 px lines: each of the two faces along an edge draws half
+    if vertex_colors:
+        s.ambient = (0.45, 0.45, 0.45)
+        s.key_color = (0.55, 0.55, 0.55)
+        s.fill_color = (0.15, 0.15, 0.15)
+        s.specular = 0.08
+    return s
+
+
+def render(model, width: int, height: int, camera: Optional[Camera] = None, *, method: str = "lbs",
+           show_mesh: bool = True, show_skeleton: bool = False, wireframe: bool = False,
+           shading: str = "smooth", colors=None, selected_joint: Optional[int] = None,
+           out: Optional[np.ndarray] = None) -> np.ndarray:
+    """Render a model in its current pose: (height, width, 4) uint8 RGBA, row 0 at the top.
+
+    camera: None for default_camera(model). method: "lbs" or "dqs". show_mesh/show_skeleton
+    choose what is drawn (the skeleton is drawn in front of the mesh). wireframe draws the
+    triangle edges over the mesh. shading: "smooth" or "flat". colors: (V, 3) RGB in [0, 1]
+    per vertex (see weight_colors, influence_colors). selected_joint: index drawn highlighted.
+    out: optional (height, width, 4) uint8 C-contiguous array to fill and return.
+    """
+    w, h = _check_size(width, height)
+    cam = camera if camera is not None else default_camera(model, w / h)
+    r = Renderer(w, h)
+    r.clear()
+    view, proj = cam.view_matrix(), cam.projection_matrix(w / h)
+    if show_mesh:
+        positions, normals = model.skin_with_normals(method)
+        r.draw_mesh(positions, model.faces, view, proj, normals=normals, colors=colors,
+                    settings=render_settings(shading, wireframe, colors is not None, is_closed_mesh(model.faces)))
+    if show_skeleton:
+        if selected_joint is not None and not 0 <= int(selected_joint) < model.num_joints:
+            raise IndexError(f"selected joint {selected_joint} out of range for {model.num_joints} joints")
+        r.draw_skeleton(model.joint_to_world(), model.parents, view, proj,
+                        skeleton_style(model, selected_joint, on_top=show_mesh))
+    return r.read_rgba8(out)
+
+
+# -- per-vertex colours ------------------------------------------------------------------------
+
+_HEAT_STOPS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+_HEAT_RGB = np.array([
+    [0.24, 0.30, 0.58],   # 0: slate blue (no influence)
+    [0.15, 0.50, 0.85],
+    [0.30, 0.78, 0.45],
+    [0.96, 0.80, 0.22],
+    [0.88, 0.18, 0.12],   # 1: red (full influence)
+])
+
+INFLUENCE_PALETTE = np.array([
+    [0.45, 0.45, 0.45],   # 0 influences (should not happen)
+    [0.20, 0.40, 0.85],   # 1
+    [0.25, 0.75, 0.40],   # 2
+    [0.95, 0.80, 0.20],   # 3
+    [0.95, 0.45, 0.15],   # 4
+    [0.85, 0.15, 0.35],   # 5 or more
+], np.float32)
+"""RGB per influence count (row k = k influences; the last row is for that many or more)."""
+
+
+def heat_colormap(values) -> np.ndarray:
+    """Map values in [0, 1] (clipped) to (N, 3) float32 RGB: dark blue -> cyan -> green ->
+    yellow -> red."""
+    v = np.clip(np.asarray(values, np.float64).reshape(-1), 0.0, 1.0)
+    rgb = np.stack([np.interp(v, _HEAT_STOPS, _HEAT_RGB[:, k]) for k in range(3)], axis=1)
+    return rgb.astype(np.float32)
+
+
+def weight_colors(model, joint: int) -> np.ndarray:
+    """(V, 3) float32 heat map of each vertex's weight for ``joint`` (IndexError if out of range)."""
+    if not 0 <= int(joint) < model.num_joints:
+        raise IndexError(f"joint {joint} out of range for {model.num_joints} joints")
+    return heat_colormap(np.asarray(model.weights_dense())[:, int(joint)])
+
+
+def influence_colors(model) -> np.ndarray:
+    """(V, 3) float32: each vertex coloured by its number of non-zero weights
+    (INFLUENCE_PALETTE)."""
+    counts = np.count_nonzero(np.asarray(model.weights_dense()) > 0.0, axis=1)
+    return INFLUENCE_PALETTE[np.minimum(counts, len(INFLUENCE_PALETTE) - 1)].copy()
+
+
+# -- command line ------------------------------------------------------------------------------
+
+def _parse_size(text: str) -> Tuple[int, int]:
+    w, sep, h = text.lower().partition("x")
+    try:
+        if not sep:
+            raise ValueError
+        size = int(w), int(h)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH such as 800x600, got {text!r}") from None
+    if not (1 <= size[0] <= 16384 and 1 <= size[1] <= 16384):
+        raise argparse.ArgumentTypeError(f"width and height must be in 1..16384, got {text!r}")
+    return size
+
+
+def add_render_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``pyskin render MODEL -o out.png ...`` on an argparse subparsers object."""
+    from .cli import parse_rotation
+
+    p = subparsers.add_parser("render", help="pose a model and render it to a PNG (software rasterizer)")
+    p.add_argument("model", help="model stem or any of its .skel/.obj/.attach files")
+    p.add_argument("-o", "--output", required=True, help="output .png path")
+    p.add_argument("--size", type=_parse_size, default=(800, 600), metavar="WxH",
+                   help="image size in pixels (default 800x600)")
+    p.add_argument("--rot", action="append", type=parse_rotation, default=[], metavar="J=rx,ry,rz",
+                   help="rotate joint J by Euler angles in degrees (R = Rx Ry Rz); repeatable")
+    p.add_argument("--method", choices=["lbs", "dqs"], default="lbs", help="skinning method (default lbs)")
+    p.add_argument("--skeleton", action="store_true", help="draw the skeleton over the mesh")
+    p.add_argument("--wire", action="store_true", help="draw the triangle edges")
+    p.add_argument("--flat", action="store_true", help="flat shading (one colour per face)")
+    p.add_argument("--weights", type=int, metavar="J", help="colour by the weights of joint J")
+    p.set_defaults(func=run_render)
+    return p
+
+
+def run_render(args: argparse.Namespace) -> int:
+    """Body of ``pyskin render``: returns the exit code."""
+    from .cli import apply_rotations
+    from .model import load_model
+
+    try:
+        from PIL import Image
+    except ImportError:
+        raise OSError("pyskin render needs Pillow to write PNG files (pip install pillow)") from None
+    model = load_model(args.model)
+    apply_rotations(model, args.rot)
+    colors = None if args.weights is None else weight_colors(model, args.weights)
+    w, h = args.size
+    img = render(model, w, h, method=args.method, show_skeleton=args.skeleton, wireframe=args.wire,
+                 shading="flat" if args.flat else "smooth", colors=colors)
+    Image.fromarray(img, "RGBA").save(args.output)
+    print(f"wrote {args.output} ({w}x{h}, {model.name}, {args.method})")
+    return 0
+
+
+# -- helpers -----------------------------------------------------------------------------------
+
+def _check_size(width, height) -> Tuple[int, int]:
+    try:
+        w, h = int(width), int(height)
+    except (TypeError, ValueError):
+        raise ValueError(f"width and height must be integers, got {width!r} x {height!r}") from None
+    if w != width or h != height or w < 1 or h < 1:
+        raise ValueError(f"width and height must be positive integers, got {width!r} x {height!r}")
+    return w, h
+
+
+def _rgb(value, what: str) -> Tuple[float, float, float]:
+    c = real_array(value, (3,), what)
+    return float(c[0]), float(c[1]), float(c[2])
+
+
+def _mat4(value, what: str) -> np.ndarray:
+    return np.ascontiguousarray(real_array(value, (4, 4), what), dtype=np.float64)
+
+
+def _check_out(out, shape: Sequence[int], dtype) -> None:
+    if not isinstance(out, np.ndarray) or out.dtype != dtype or out.shape != tuple(shape):
+        raise ValueError(f"out must be a {np.dtype(dtype).name} array of shape {tuple(shape)}, got "
+                         f"{getattr(out, 'dtype', type(out).__name__)} {getattr(out, 'shape', '')}")
+    if not out.flags.c_contiguous or not out.flags.writeable:
+        raise ValueError("out must be C-contiguous and writeable")
