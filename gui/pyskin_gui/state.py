@@ -1,0 +1,469 @@
+"""The posing app's state, as plain Python: no Dear PyGui here, so it is tested headless.
+
+* ``ModelLibrary``: the bundled models (found in the data directory) and every model loaded
+  so far, each remembering its own pose.
+* ``AppState``: the current model and pose, the selected joint, what is displayed and how,
+  the camera, and a revision counter the view compares to decide when to re-render.
+* Pose JSON: ``pose_to_json`` / ``pose_from_json`` (validated; a pose for a different
+  number of joints is refused with a clear message).
+
+Angles are radians everywhere in this module; only the widgets show degrees.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+from typing import Callable, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+import pyskin
+from pyskin.camera import Camera
+from pyskin.render import default_camera, influence_colors, weight_colors
+
+__all__ = [
+    "DisplayMode",
+    "ColorMode",
+    "Method",
+    "Shading",
+    "PoseFileError",
+    "ModelEntry",
+    "ModelLibrary",
+    "AppState",
+    "data_dir",
+    "joint_depths",
+    "joint_label",
+    "pose_to_json",
+    "pose_from_json",
+    "POSE_FORMAT",
+    "HUMANOID_JOINT_NAMES",
+]
+
+PathLike = Union[str, "os.PathLike[str]"]
+POSE_FORMAT = "pyskin-pose"
+POSE_VERSION = 1
+
+HUMANOID_JOINT_NAMES = (
+    "root", "spine", "neck", "head",
+    "l_clavicle", "l_shoulder", "l_elbow", "l_wrist",
+    "r_clavicle", "r_shoulder", "r_elbow", "r_wrist",
+    "l_hip", "l_knee", "l_ankle", "r_hip", "r_knee", "r_ankle",
+)
+"""Names of the bundled humanoid's joints (data/README.md); .skel files carry no names."""
+
+
+class DisplayMode(Enum):
+    """What the viewport shows."""
+    MESH = "mesh"
+    SKELETON = "skeleton"
+    BOTH = "both"            # the mesh with the skeleton drawn over it
+    WIREFRAME = "wireframe"  # the mesh with its triangle edges
+
+    @property
+    def shows_mesh(self) -> bool:
+        return self is not DisplayMode.SKELETON
+
+    @property
+    def shows_skeleton(self) -> bool:
+        return self in (DisplayMode.SKELETON, DisplayMode.BOTH)
+
+
+class ColorMode(Enum):
+    """How the mesh is coloured."""
+    SURFACE = "surface"        # one material colour
+    WEIGHTS = "weights"        # heat map of the selected joint's weights
+    INFLUENCES = "influences"  # number of joints that move each vertex
+
+
+class Method(Enum):
+    """Skinning method (the values are pyskin's method names)."""
+    LBS = "lbs"
+    DQS = "dqs"
+
+
+class Shading(Enum):
+    SMOOTH = "smooth"
+    FLAT = "flat"
+
+
+class PoseFileError(ValueError):
+    """A pose JSON file that cannot be applied to the current model."""
+
+
+def data_dir() -> Path:
+    """The bundled models' directory: $PYSKIN_DATA if set, else the repository's data/."""
+    env = os.environ.get("PYSKIN_DATA")
+    if env:
+        return Path(env)
+    return Path(pyskin.__file__).resolve().parents[1] / "data"
+
+
+def joint_depths(parents: Sequence[int]) -> List[int]:
+    """Depth of every joint in the tree (root 0); parents come before children."""
+    depth: List[int] = []
+    for j, p in enumerate(parents):
+        depth.append(0 if p < 0 else depth[p] + 1)
+    return depth
+
+
+def joint_label(j: int, names: Optional[Sequence[str]] = None) -> str:
+    """'Joint 5' or 'Joint 5  l_shoulder' when names are known."""
+    return f"Joint {j}" + (f"  {names[j]}" if names and j < len(names) else "")
+
+
+# -- pose JSON ----------------------------------------------------------------------------------
+
+def pose_to_json(model_name: str, rotations: np.ndarray, root_translation: np.ndarray) -> str:
+    """Serialise a pose: rotations (J, 3) radians (R = Rx Ry Rz) and the root translation (3,)."""
+    rot = np.asarray(rotations, np.float64)
+    doc = {
+        "format": POSE_FORMAT,
+        "version": POSE_VERSION,
+        "model": model_name,
+        "num_joints": int(rot.shape[0]),
+        "angle_unit": "radians",
+        "rotations": [[float(a) for a in row] for row in rot],
+        "root_translation": [float(t) for t in np.asarray(root_translation, np.float64).reshape(3)],
+    }
+    return json.dumps(doc, indent=1)
+
+
+def pose_from_json(text: str, num_joints: int) -> Tuple[np.ndarray, np.ndarray]:
+    """Parse and check a pose for a model of ``num_joints`` joints.
+
+    Returns (rotations (J, 3) float64 radians, root_translation (3,) float64).
+    Raises PoseFileError with a message saying what is wrong (not JSON, not a pose, wrong
+    joint count, non-finite or non-numeric values).
+    """
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise PoseFileError(f"not a JSON file ({e.msg} at line {e.lineno})") from None
+    if not isinstance(doc, dict) or doc.get("format") != POSE_FORMAT:
+        raise PoseFileError(f"not a pyskin pose file (expected \"format\": \"{POSE_FORMAT}\")")
+    if doc.get("version") != POSE_VERSION:
+        raise PoseFileError(f"unsupported pose file version {doc.get('version')!r} (this app reads {POSE_VERSION})")
+    if doc.get("angle_unit", "radians") != "radians":
+        raise PoseFileError(f"angle_unit must be \"radians\", got {doc.get('angle_unit')!r}")
+    rotations = _number_rows(doc.get("rotations"), 3, "rotations")
+    if len(rotations) != num_joints or doc.get("num_joints", len(rotations)) != len(rotations):
+        raise PoseFileError(f"the pose has {len(rotations)} joints but the model has {num_joints}; "
+                            f"it was saved for {doc.get('model', 'another model')!r}")
+    root = _number_rows([doc.get("root_translation", [0.0, 0.0, 0.0])], 3, "root_translation")[0]
+    return rotations, root
+
+
+def _number_rows(value, width: int, what: str) -> np.ndarray:
+    if not isinstance(value, list) or not all(isinstance(r, list) and len(r) == width for r in value):
+        raise PoseFileError(f"{what} must be a list of [x, y, z] lists")
+    if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for r in value for x in r):
+        raise PoseFileError(f"{what} must hold numbers only")
+    arr = np.array(value, np.float64).reshape(len(value), width)
+    if not np.isfinite(arr).all():
+        raise PoseFileError(f"{what} must be finite")
+    return arr
+
+
+# -- models -------------------------------------------------------------------------------------
+
+@dataclass
+class ModelEntry:
+    """A model the app knows about. ``model`` is None until first loaded; the pose lives here
+    so that switching away and back keeps it."""
+    name: str
+    path: Path
+    bundled: bool
+    model: Optional["pyskin.Model"] = None
+    rotations: Optional[np.ndarray] = None        # (J, 3) radians
+    root_translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    camera: Optional[Camera] = None
+    auto_fit: bool = True   # refit when the view's shape changes, until the user moves the camera
+
+    @property
+    def label(self) -> str:
+        return f"{self.name} (bundled)" if self.bundled else f"{self.name}  [{self.path.parent}]"
+
+
+Loader = Callable[[PathLike], "pyskin.Model"]
+
+
+class ModelLibrary:
+    """The bundled models plus every model loaded so far, in a stable order."""
+
+    def __init__(self, bundled_dir: Optional[Path] = None, loader: Loader = pyskin.load_model) -> None:
+        self._loader = loader
+        self.entries: List[ModelEntry] = []
+        directory = data_dir() if bundled_dir is None else Path(bundled_dir)
+        if directory.is_dir():
+            for skel in sorted(directory.glob("*.skel")):
+                stem = skel.with_suffix("")
+                if all(stem.with_name(stem.name + s).is_file() for s in (".obj", ".attach")):
+                    self.entries.append(ModelEntry(stem.name, stem.resolve(), bundled=True))
+
+    @staticmethod
+    def _stem(path: PathLike) -> Path:
+        p = Path(os.fspath(path)).expanduser()
+        return (p.with_suffix("") if p.suffix in (".skel", ".obj", ".attach") else p).resolve()
+
+    def find(self, path: PathLike) -> Optional[ModelEntry]:
+        stem = self._stem(path)
+        return next((e for e in self.entries if e.path == stem), None)
+
+    def find_name(self, name: str) -> Optional[ModelEntry]:
+        return next((e for e in self.entries if e.bundled and e.name == name), None)
+
+    def ensure_loaded(self, entry: ModelEntry) -> ModelEntry:
+        """Load the entry's model if needed; raises (ParseError, OSError) and leaves it unloaded."""
+        if entry.model is None:
+            model = self._loader(entry.path)
+            entry.model = model
+            entry.rotations = np.zeros((model.num_joints, 3))
+            entry.root_translation = np.zeros(3)
+        return entry
+
+    def load(self, path: PathLike) -> ModelEntry:
+        """The entry for ``path`` (a stem or any of its three files), loading it if new.
+
+        Raises FileNotFoundError or pyskin.ParseError; a failed load adds nothing.
+        """
+        existing = self.find(path)
+        if existing is not None:
+            return self.ensure_loaded(existing)
+        stem = self._stem(path)
+        model = self._loader(stem)
+        entry = ModelEntry(stem.name, stem, bundled=False, model=model,
+                           rotations=np.zeros((model.num_joints, 3)))
+        self.entries.append(entry)
+        return entry
+
+
+# -- the app ------------------------------------------------------------------------------------
+
+class AppState:
+    """Everything the view shows. Every change bumps ``revision``.
+
+    The view renders when ``revision`` differs from the one it last drew, so an idle app
+    does not re-render.
+    """
+
+    def __init__(self, library: ModelLibrary, aspect: float = 4.0 / 3.0) -> None:
+        self.library = library
+        self.entry: Optional[ModelEntry] = None
+        self.selected_joint: Optional[int] = None
+        self.display = DisplayMode.MESH
+        self.color_mode = ColorMode.SURFACE
+        self.method = Method.LBS
+        self.shading = Shading.SMOOTH
+        self.aspect = aspect
+        self.revision = 0
+        self._colors_key: Optional[tuple] = None
+        self._colors: Optional[np.ndarray] = None
+
+    def touch(self) -> None:
+        """Note that something visible changed."""
+        self.revision += 1
+
+    # -- model ------------------------------------------------------------------------------
+    @property
+    def model(self) -> "pyskin.Model":
+        if self.entry is None or self.entry.model is None:
+            raise RuntimeError("no model loaded")
+        return self.entry.model
+
+    @property
+    def camera(self) -> Camera:
+        assert self.entry is not None and self.entry.camera is not None
+        return self.entry.camera
+
+    @property
+    def joint_names(self) -> Optional[Sequence[str]]:
+        """Joint names when known (the bundled humanoid), else None."""
+        if self.entry is not None and self.entry.bundled and self.entry.name == "humanoid" \
+                and self.model.num_joints == len(HUMANOID_JOINT_NAMES):
+            return HUMANOID_JOINT_NAMES
+        return None
+
+    def open_model(self, path: PathLike) -> ModelEntry:
+        """Load ``path`` (or reuse it if already loaded) and make it current.
+
+        On any error (FileNotFoundError, ParseError, ...) the exception propagates and the
+        current model, pose and selection are left exactly as they were.
+        """
+        return self._activate(self.library.load(path))
+
+    def switch_to(self, entry: ModelEntry) -> ModelEntry:
+        """Make a library entry current (loading it on first use); same error rule."""
+        return self._activate(self.library.ensure_loaded(entry))
+
+    def _activate(self, entry: ModelEntry) -> ModelEntry:
+        if entry is self.entry:
+            return entry
+        if entry.camera is None:
+            entry.camera = default_camera(entry.model, self.aspect)
+        self.entry = entry
+        if entry.auto_fit:
+            self._fit_posed()
+        self.selected_joint = None
+        if self.color_mode is ColorMode.WEIGHTS:
+            self.color_mode = ColorMode.SURFACE
+        self._apply_pose()
+        self.touch()
+        return entry
+
+    # -- pose -------------------------------------------------------------------------------
+    @property
+    def rotations(self) -> np.ndarray:
+        """(J, 3) float64 radians of the current model (a copy)."""
+        assert self.entry is not None and self.entry.rotations is not None
+        return self.entry.rotations.copy()
+
+    @property
+    def root_translation(self) -> np.ndarray:
+        assert self.entry is not None
+        return self.entry.root_translation.copy()
+
+    def set_angle(self, joint: int, axis: int, radians: float) -> None:
+        """Set one Euler angle (axis 0, 1, 2 = x, y, z) of one joint."""
+        j = self._joint(joint)
+        if axis not in (0, 1, 2):
+            raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
+        if not math.isfinite(radians):
+            raise ValueError(f"angle must be finite, got {radians!r}")
+        rot = self.entry.rotations
+        if rot[j, axis] == radians:
+            return
+        rot[j, axis] = radians
+        self.model.set_rotation(j, *rot[j])
+        self.touch()
+
+    def reset_joint(self, joint: int) -> None:
+        j = self._joint(joint)
+        self.entry.rotations[j] = 0.0
+        self.model.set_rotation(j, 0.0, 0.0, 0.0)
+        self.touch()
+
+    def set_root_translation(self, axis: int, value: float) -> None:
+        if axis not in (0, 1, 2) or not math.isfinite(value):
+            raise ValueError(f"bad root translation component {axis!r} = {value!r}")
+        self.entry.root_translation[axis] = value
+        self.model.set_root_translation(self.entry.root_translation)
+        self.touch()
+
+    def reset_pose(self) -> None:
+        """Zero every rotation and the root translation."""
+        self.entry.rotations[:] = 0.0
+        self.entry.root_translation[:] = 0.0
+        self._apply_pose()
+        self.touch()
+
+    def _apply_pose(self) -> None:
+        self.model.set_pose(self.entry.rotations)
+        self.model.set_root_translation(self.entry.root_translation)
+
+    def _joint(self, joint: int) -> int:
+        j = int(joint)
+        if not 0 <= j < self.model.num_joints:
+            raise IndexError(f"joint {joint} out of range for {self.model.num_joints} joints")
+        return j
+
+    # -- pose files -------------------------------------------------------------------------
+    def pose_json(self) -> str:
+        return pose_to_json(self.entry.name, self.entry.rotations, self.entry.root_translation)
+
+    def save_pose(self, path: PathLike) -> None:
+        Path(path).write_text(self.pose_json() + "\n")
+
+    def load_pose(self, path: PathLike) -> None:
+        """Apply a pose file. Raises PoseFileError (or OSError); the pose is unchanged then."""
+        text = Path(path).read_text()
+        try:
+            rotations, root = pose_from_json(text, self.model.num_joints)
+        except PoseFileError as e:
+            raise PoseFileError(f"{path}: {e}") from None
+        self.entry.rotations[:] = rotations
+        self.entry.root_translation[:] = root
+        self._apply_pose()
+        self.touch()
+
+    def export_obj(self, path: PathLike) -> None:
+        """Write the posed (skinned with the current method) mesh as OBJ."""
+        pyskin.save_obj(path, self.model.skin(self.method.value), self.model.faces)
+
+    # -- view options -----------------------------------------------------------------------
+    def select(self, joint: Optional[int]) -> None:
+        j = None if joint is None else self._joint(joint)
+        if j != self.selected_joint:
+            self.selected_joint = j
+            self.touch()
+
+    def set_display(self, mode: DisplayMode) -> None:
+        self._set("display", DisplayMode(mode))
+
+    def set_color_mode(self, mode: ColorMode) -> None:
+        self._set("color_mode", ColorMode(mode))
+
+    def set_method(self, method: Method) -> None:
+        self._set("method", Method(method))
+
+    def set_shading(self, shading: Shading) -> None:
+        self._set("shading", Shading(shading))
+
+    def _set(self, name: str, value) -> None:
+        if getattr(self, name) != value:
+            setattr(self, name, value)
+            self.touch()
+
+    def vertex_colors(self) -> Optional[np.ndarray]:
+        """(V, 3) float32 colours for the colour mode, or None (cached until they change).
+
+        The weight heat map needs a selected joint; without one the surface colour is used.
+        """
+        if self.color_mode is ColorMode.SURFACE or (self.color_mode is ColorMode.WEIGHTS
+                                                    and self.selected_joint is None):
+            return None
+        key = (id(self.entry), self.color_mode, self.selected_joint)
+        if key != self._colors_key:
+            self._colors = (weight_colors(self.model, self.selected_joint)
+                            if self.color_mode is ColorMode.WEIGHTS else influence_colors(self.model))
+            self._colors_key = key
+        return self._colors
+
+    # -- camera -----------------------------------------------------------------------------
+    # Until the user orbits, pans or zooms, the camera refits whenever the view changes shape
+    # (so the first window layout frames the model); F (fit) turns that back on.
+    def orbit(self, dyaw: float, dpitch: float) -> None:
+        self.camera.orbit(dyaw, dpitch)
+        self.entry.auto_fit = False
+        self.touch()
+
+    def pan(self, dx: float, dy: float) -> None:
+        self.camera.pan(dx, dy)
+        self.entry.auto_fit = False
+        self.touch()
+
+    def zoom(self, factor: float) -> None:
+        self.camera.zoom(factor)
+        self.entry.auto_fit = False
+        self.touch()
+
+    def fit(self) -> None:
+        """Frame the posed mesh (the skinned vertices' bounding box)."""
+        self._fit_posed()
+        self.entry.auto_fit = True
+        self.touch()
+
+    def _fit_posed(self) -> None:
+        v = self.model.skin(self.method.value)
+        self.camera.fit(v.min(axis=0), v.max(axis=0), self.aspect)
+
+    def set_aspect(self, aspect: float) -> None:
+        """The view's width / height changed."""
+        if aspect > 0 and aspect != self.aspect:
+            self.aspect = aspect
+            if self.entry is not None and self.entry.auto_fit:
+                self._fit_posed()
+            self.touch()

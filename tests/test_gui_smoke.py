@@ -1,0 +1,128 @@
+"""The posing app under a real (virtual) display, each run in its own process.
+
+Dear PyGui allows one context per process, so every run is a subprocess. The display is
+$DISPLAY when set, else an Xvfb started here; the tests skip only if there is neither.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import DATA
+
+PIL = pytest.importorskip("PIL.Image")
+
+WINDOW = (1000, 700)
+
+
+@pytest.fixture(scope="module")
+def display():
+    if os.environ.get("DISPLAY"):
+        yield os.environ["DISPLAY"]
+        return
+    xvfb = shutil.which("Xvfb")
+    if xvfb is None:
+        pytest.skip("no DISPLAY and no Xvfb binary")
+    read, write = os.pipe()
+    proc = subprocess.Popen([xvfb, "-displayfd", str(write), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+                            pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(write)
+    with os.fdopen(read) as f:
+        number = f.readline().strip()
+    if not number:
+        proc.kill()
+        pytest.fail("Xvfb did not report a display number")
+    try:
+        yield f":{number}"
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
+def run_app(args, display, timeout=180):
+    env = dict(os.environ, DISPLAY=display)
+    env.pop("WAYLAND_DISPLAY", None)
+    return subprocess.run([sys.executable, "-m", "pyskin_gui.app", *map(str, args)], env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def load_rgb(path: Path) -> np.ndarray:
+    return np.asarray(PIL.open(path).convert("RGB")).astype(int)
+
+
+def write_bad_model(directory: Path) -> None:
+    (directory / "bad.skel").write_text("0 0 0 -1\n0 1 0 0\n")
+    (directory / "bad.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n")   # index 9: error
+    (directory / "bad.attach").write_text("1\n1\n1\n")
+
+
+def test_slider_moves_the_arm_and_a_bad_file_keeps_the_model(display, tmp_path):
+    write_bad_model(tmp_path)
+    r = run_app(["--test-hook", "smoke", "--test-dir", tmp_path, "--size", "x".join(map(str, WINDOW))], display)
+    assert r.returncode == 0, r.stderr
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["model"] == "humanoid"
+
+    # The slider callback reached the model (degrees in the widget, radians inside).
+    assert report["slider_value"] == pytest.approx(-70.0) and report["input_value"] == pytest.approx(-70.0)
+    assert report["pose_5"] == pytest.approx([0.0, 0.0, np.radians(-70.0)], abs=1e-6)
+
+    # The captured frames changed where the arm was and went, and nowhere else in the view.
+    before, after = load_rgb(tmp_path / "before.png"), load_rgb(tmp_path / "after.png")
+    assert before.shape == after.shape == (WINDOW[1], WINDOW[0], 3)
+    x0, y0, vw, vh = report["image_rect"]
+    changed = (before != after).any(axis=2)[y0:y0 + vh, x0:x0 + vw]
+    boxes = np.array([report["arm_before"], report["arm_after"]]) - [x0, y0, x0, y0]
+    arm = np.zeros_like(changed)
+    for bx0, by0, bx1, by1 in boxes:
+        arm[max(0, int(by0) - 3):int(by1) + 4, max(0, int(bx0) - 3):int(bx1) + 4] = True
+    assert changed[arm].sum() > 400, "the arm did not move on screen"
+    assert changed[~arm].sum() <= 0.01 * changed.sum(), "pixels changed away from the arm"
+    # The other arm (the image's left half) did not move at all.
+    assert not changed[:, : vw // 2 - 40].any()
+
+    # The bad file: an error dialog with the ParseError message, and the humanoid kept.
+    assert report["open_bad_returned"] is False
+    assert report["error_dialog_shown"] and report["error_dialog_visible"]
+    assert "bad.obj:5" in report["error_text"], report["error_text"]
+    assert report["model_after_error"] == "humanoid"
+    assert report["pose_5_after_error"] == pytest.approx(report["pose_5"])
+    assert report["joint_widgets_after_error"] == 18
+    # The modal dialog is on screen: it dims the window behind it.
+    error = load_rgb(tmp_path / "error.png")
+    dimmed = (error.sum(axis=2) < after.sum(axis=2) - 15).mean()
+    assert dimmed > 0.5
+
+    # Growing the window by 100 x 50 grows the view and its texture by as much.
+    w0, h0 = report["view_size_before_resize"]
+    assert report["view_size_after_resize"] == [w0 + 100, h0 + 50]
+    assert report["image_size_after_resize"] == [w0 + 100, h0 + 50]
+    assert report["texture_items_after_resize"] == (w0 + 100) * (h0 + 50) * 4
+
+
+def test_frames_and_screenshot_then_exit_zero(display, tmp_path):
+    shot = tmp_path / "shot.png"
+    r = run_app([DATA / "arm", "--frames", 5, "--screenshot", shot, "--size", "900x600", "--display", "both"], display)
+    assert r.returncode == 0, r.stderr
+    img = load_rgb(shot)
+    assert img.shape == (600, 900, 3)
+    # The view (right of the 370 px panel) shows the model over the gradient: warm mesh
+    # pixels and yellow joint spheres are both present.
+    view = img[60:560, 400:880]
+    mesh = (view[..., 0] > 150) & (abs(view[..., 0] - view[..., 1]) < 40) & (view[..., 2] < view[..., 0])
+    joints = (view[..., 0] > 180) & (view[..., 1] > 140) & (view[..., 2] < 90)
+    assert mesh.sum() > 2000 and joints.sum() > 50
+
+
+def test_no_display_prints_one_line_and_exits_2():
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    r = subprocess.run([sys.executable, "-m", "pyskin_gui.app"], env=env, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    assert r.stdout == "" and len(r.stderr.strip().splitlines()) == 1 and "no display" in r.stderr

@@ -1,0 +1,241 @@
+"""The posing app's logic without a display: pose state, pose JSON, model switching, viewport."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import pyskin
+from conftest import DATA, write_model
+from pyskin_gui.state import (HUMANOID_JOINT_NAMES, AppState, ColorMode, DisplayMode, Method, ModelLibrary,
+                              PoseFileError, data_dir, joint_depths, pose_from_json, pose_to_json)
+from pyskin_gui.viewport import Viewport
+
+SMALL_SKEL = "0 0 0 -1\n0 1 0 0\n0 1 0 1\n"
+SMALL_OBJ = "v 0 0 0\nv 1 0 0\nv 0 2 0\nv 1 2 0\nf 1 2 3\nf 2 4 3\n"
+SMALL_ATTACH = "1 0\n1 0\n0 1\n0 1\n"
+
+
+@pytest.fixture
+def state():
+    s = AppState(ModelLibrary(DATA))
+    s.switch_to(s.library.find_name("humanoid"))
+    return s
+
+
+def test_library_lists_the_bundled_models_and_honours_pyskin_data(monkeypatch, tmp_path):
+    names = [e.name for e in ModelLibrary(DATA).entries]
+    assert names == ["arm", "humanoid"]
+    write_model(tmp_path, "tiny", SMALL_SKEL, SMALL_OBJ, SMALL_ATTACH)
+    (tmp_path / "incomplete.skel").write_text(SMALL_SKEL)   # no .obj/.attach: not listed
+    monkeypatch.setenv("PYSKIN_DATA", str(tmp_path))
+    assert data_dir() == tmp_path
+    assert [e.name for e in ModelLibrary().entries] == ["tiny"]
+
+
+def test_angles_reach_the_model_and_bump_the_revision(state):
+    rev = state.revision
+    state.set_angle(5, 2, -0.7)
+    state.set_angle(5, 0, 0.25)
+    assert state.revision == rev + 2
+    state.set_angle(5, 0, 0.25)                      # unchanged: no re-render
+    assert state.revision == rev + 2
+    expected = np.zeros((18, 3))
+    expected[5] = [0.25, 0.0, -0.7]
+    assert_allclose(state.model.pose, expected, atol=1e-7)
+    assert_allclose(state.rotations, expected)
+    state.set_root_translation(1, 0.3)
+    assert_allclose(state.model.root_translation, [0, 0.3, 0], atol=1e-7)
+    state.reset_joint(5)
+    assert_allclose(state.model.pose[5], 0.0)
+    with pytest.raises(IndexError):
+        state.set_angle(18, 0, 0.1)
+    with pytest.raises(ValueError):
+        state.set_angle(3, 0, math.inf)
+    state.reset_pose()
+    assert not state.model.pose.any() and not state.model.root_translation.any()
+
+
+def test_pose_json_round_trip(state, tmp_path):
+    rng = np.random.default_rng(4)
+    rot = rng.uniform(-3, 3, (18, 3))
+    for j, row in enumerate(rot):
+        for a in range(3):
+            state.set_angle(j, a, float(row[a]))
+    for a, t in enumerate([0.1, -0.2, 0.35]):
+        state.set_root_translation(a, t)
+    path = tmp_path / "pose.json"
+    state.save_pose(path)
+    doc = json.loads(path.read_text())
+    assert doc["format"] == "pyskin-pose" and doc["num_joints"] == 18 and doc["model"] == "humanoid"
+    state.reset_pose()
+    state.load_pose(path)
+    assert_allclose(state.rotations, rot, rtol=0, atol=0)       # JSON keeps float64 exactly
+    assert_allclose(state.root_translation, [0.1, -0.2, 0.35], rtol=0, atol=0)
+    assert_allclose(state.model.pose, rot, atol=1e-6)
+    assert_allclose(state.model.root_translation, [0.1, -0.2, 0.35], atol=1e-7)
+
+
+def test_a_pose_for_another_joint_count_is_refused_and_changes_nothing(state, tmp_path):
+    arm_pose = tmp_path / "arm.json"
+    arm_pose.write_text(pose_to_json("arm", np.full((3, 3), 0.5), np.zeros(3)))
+    state.set_angle(6, 1, 0.4)
+    before = state.rotations
+    with pytest.raises(PoseFileError, match=r"3 joints but the model has 18.*'arm'"):
+        state.load_pose(arm_pose)
+    assert_allclose(state.rotations, before)
+    assert_allclose(state.model.pose, before, atol=1e-7)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("{not json", "not a JSON file"),
+    ('{"format": "something-else"}', "not a pyskin pose file"),
+    ('{"format": "pyskin-pose", "version": 9}', "version"),
+    ('{"format": "pyskin-pose", "version": 1, "rotations": [[0, 0]]}', "list of"),
+    ('{"format": "pyskin-pose", "version": 1, "rotations": [[0, "a", 0]]}', "numbers"),
+    ('{"format": "pyskin-pose", "version": 1, "rotations": [[0, 1e999, 0]]}', "finite"),
+    ('{"format": "pyskin-pose", "version": 1, "rotations": [[0, 0, 0]], "root_translation": [1, 2]}', "list of"),
+    ('{"format": "pyskin-pose", "version": 1, "angle_unit": "degrees", "rotations": [[0, 0, 0]]}', "radians"),
+])
+def test_malformed_pose_files_are_refused_with_a_reason(text, message):
+    with pytest.raises(PoseFileError, match=message):
+        pose_from_json(text, 1)
+
+
+def test_switching_models_keeps_each_pose(state):
+    humanoid = state.entry
+    state.set_angle(5, 2, -1.0)
+    arm = state.switch_to(state.library.find_name("arm"))
+    assert state.model.num_joints == 3 and state.entry is arm
+    assert not state.model.pose.any()
+    state.set_angle(2, 0, 1.5)
+    state.switch_to(humanoid)
+    assert state.model is humanoid.model
+    assert state.model.pose[5, 2] == pytest.approx(-1.0)
+    state.switch_to(arm)
+    assert state.model.pose[2, 0] == pytest.approx(1.5)
+
+
+def test_opening_models_adds_them_once_and_a_bad_file_keeps_the_current_one(state, tmp_path):
+    stem = write_model(tmp_path, "tiny", SMALL_SKEL, SMALL_OBJ, SMALL_ATTACH)
+    entry = state.open_model(str(stem) + ".obj")
+    assert state.model.num_joints == 3 and not entry.bundled
+    assert state.open_model(stem) is entry                      # same file: not added again
+    assert [e.name for e in state.library.entries] == ["arm", "humanoid", "tiny"]
+
+    state.switch_to(state.library.find_name("humanoid"))
+    state.set_angle(5, 2, -0.5)
+    state.select(5)
+    bad = write_model(tmp_path, "bad", SMALL_SKEL, SMALL_OBJ.replace("f 2 4 3", "f 2 9 3"), SMALL_ATTACH)
+    current, rev = state.entry, state.revision
+    with pytest.raises(pyskin.ParseError) as err:
+        state.open_model(bad)
+    assert err.value.line == 6 and "bad.obj" in err.value.path
+    with pytest.raises(FileNotFoundError):
+        state.open_model(tmp_path / "missing")
+    assert state.entry is current and state.revision == rev and state.selected_joint == 5
+    assert state.model.pose[5, 2] == pytest.approx(-0.5)
+    assert [e.name for e in state.library.entries] == ["arm", "humanoid", "tiny"]
+
+
+def test_display_and_colour_modes(state):
+    assert DisplayMode.BOTH.shows_mesh and DisplayMode.BOTH.shows_skeleton
+    assert not DisplayMode.SKELETON.shows_mesh and not DisplayMode.WIREFRAME.shows_skeleton
+    state.set_color_mode(ColorMode.WEIGHTS)
+    assert state.vertex_colors() is None                         # no joint selected yet
+    state.select(5)
+    heat = state.vertex_colors()
+    w = state.model.weights_dense()[:, 5]
+    assert heat.shape == (state.model.num_vertices, 3)
+    assert heat[w > 0.99, 0].min() > heat[w == 0, 0].max()      # red where the joint rules
+    state.set_color_mode(ColorMode.INFLUENCES)
+    assert not np.array_equal(state.vertex_colors(), heat)
+    rev = state.revision
+    state.set_method(Method.DQS)
+    state.set_method(Method.DQS)
+    assert state.revision == rev + 1
+    assert state.joint_names == HUMANOID_JOINT_NAMES
+    assert joint_depths(state.model.parents)[:8] == [0, 1, 2, 3, 2, 3, 4, 5]
+
+
+def test_camera_refits_to_the_view_shape_until_the_user_moves_it(state):
+    def fills(aspect, w=400):
+        h = int(round(w / aspect))
+        px = state.camera.project(state.model.skin(), w, h)
+        assert px.min() >= -0.5 and px[:, 0].max() <= w + 0.5 and px[:, 1].max() <= h + 0.5
+        span = (px.max(axis=0) - px.min(axis=0)) / [w, h]
+        return span.max() > 0.75     # framed: it spans most of the width or the height
+    state.set_aspect(0.6)      # a tall, narrow view: the T pose's arms must still fit
+    assert fills(0.6)
+    state.set_aspect(2.5)
+    assert fills(2.5)
+    state.zoom(2.0)            # the user took over: resizing no longer moves the camera
+    distance = state.camera.distance
+    state.set_aspect(1.0)
+    assert state.camera.distance == distance
+    state.fit()
+    state.set_aspect(0.8)
+    assert fills(0.8)
+
+
+def test_camera_actions_and_fit(state):
+    rev = state.revision
+    cam = state.camera
+    state.orbit(0.2, 0.1)
+    state.zoom(1.5)
+    state.pan(0.1, 0.0)
+    assert state.revision == rev + 3
+    state.fit()
+    v = state.model.skin()
+    px = cam.project(v, 400, 300)
+    assert px[:, 0].min() >= 0 and px[:, 0].max() <= 400 and px[:, 1].min() >= 0 and px[:, 1].max() <= 300
+
+
+def test_export_obj_writes_the_posed_mesh(state, tmp_path):
+    state.set_angle(5, 2, -1.0)
+    state.set_method(Method.DQS)
+    out = tmp_path / "posed.obj"
+    state.export_obj(out)
+    rows = [l.split()[1:] for l in out.read_text().splitlines() if l.startswith("v ")]
+    assert_allclose(np.array(rows, float), state.model.skin("dqs"), atol=1e-5)
+
+
+def test_viewport_renders_only_on_change_and_follows_the_pose(state):
+    vp = Viewport(state, 160, 120)
+    assert vp.render() and not vp.render()                       # nothing changed: no work
+    first = vp.texture.copy()
+    assert_allclose(first.reshape(120, 160, 4), vp.image() / 255.0, atol=1e-7)
+    state.set_angle(5, 2, -1.0)
+    assert vp.render()
+    assert vp.frames_rendered == 2
+    changed = (first != vp.texture).reshape(120, 160, 4).any(axis=2)
+    ys, xs = np.nonzero(changed)
+    assert changed.sum() > 50
+    centre = state.camera.project([[0, 0.5, 0]], 160, 120)[0, 0]
+    assert np.median(xs) > centre                               # the left arm is on the image's right
+    assert vp.resize(200, 100) and not vp.resize(200, 100)
+    assert vp.texture.shape == (200 * 100 * 4,) and state.aspect == 2.0
+    assert vp.render() and vp.times.raster > 0.0
+    state.set_display(DisplayMode.SKELETON)
+    vp.render()
+    assert_allclose(vp.texture.reshape(100, 200, 4), vp.image() / 255.0, atol=1e-7)
+
+
+def test_viewport_marks_the_selected_joint_in_every_mode(state):
+    vp = Viewport(state, 240, 180)
+    def red(img):  # the highlight's hue, lit or in shade
+        r, g, b = (img[..., k].astype(int) for k in range(3))
+        return (r > 90) & (r > 2 * g) & (r > 2 * b)
+    for mode in DisplayMode:
+        state.set_display(mode)
+        state.select(None)
+        vp.render()
+        assert not red(vp.image()).any(), mode
+        state.select(6)
+        vp.render()
+        ys, xs = np.nonzero(red(vp.image()))
+        x, y = state.camera.project(state.model.joint_to_world()[6:7, :3, 3], 240, 180)[0]
+        assert len(xs) > 5 and abs(np.median(xs) - x) < 2 and abs(np.median(ys) - y) < 2, mode
