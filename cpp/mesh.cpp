@@ -28,6 +28,8 @@ std::int32_t corner_index(const TextReader& in, std::string_view corner, std::si
         std::string_view rest = corner.substr(first.size() + 1);
         std::size_t slash = rest.find('/');
         std::string_view vt = rest.substr(0, slash);
+        if (vt.empty() && slash == std::string_view::npos)  // "i/" is none of the four forms
+            in.fail("malformed face corner " + TextReader::quote(corner) + " (use i, i/j, i//k or i/j/k)");
         if (!vt.empty()) in.to_int(vt, "a texture index");
         if (slash != std::string_view::npos) {
             std::string_view vn = rest.substr(slash + 1);

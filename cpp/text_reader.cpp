@@ -62,9 +62,14 @@ std::string TextReader::quote(std::string_view token) {
     return out + "'";
 }
 
+// Drops one leading '+' (from_chars does not take it), but not from "+-1" or "++1".
+static std::string_view strip_plus(std::string_view t) {
+    if (t.size() >= 2 && t.front() == '+' && t[1] != '-' && t[1] != '+') t.remove_prefix(1);
+    return t;
+}
+
 float TextReader::to_float(std::string_view token, const char* what) const {
-    std::string_view t = token;
-    if (!t.empty() && t.front() == '+') t.remove_prefix(1);
+    const std::string_view t = strip_plus(token);
     float value = 0.0f;
     const char* first = t.data();
     const char* last = t.data() + t.size();
@@ -84,8 +89,7 @@ float TextReader::to_float(std::string_view token, const char* what) const {
 }
 
 long long TextReader::to_int(std::string_view token, const char* what) const {
-    std::string_view t = token;
-    if (!t.empty() && t.front() == '+') t.remove_prefix(1);
+    const std::string_view t = strip_plus(token);
     long long value = 0;
     auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), value);
     if (ec == std::errc::result_out_of_range) fail(std::string(what) + " " + quote(token) + " is out of range");

@@ -42,7 +42,7 @@ Weights load_attach(const std::string& path, std::size_t num_joints, std::size_t
         double sum = 0.0;
         for (std::size_t c = 0; c < columns; ++c) {
             const float x = in.to_float(t[c], "a weight");
-            if (x < 0.0f) in.fail("negative weight " + std::string(t[c]) + " for joint " + std::to_string(c + 1));
+            if (x < 0.0f) in.fail("negative weight " + TextReader::quote(t[c]) + " for joint " + std::to_string(c + 1));
             row[c] = x;
             sum += x;
         }

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import struct
 from typing import Iterator, List, Tuple, Union
 
 import numpy as np
@@ -21,39 +22,72 @@ __all__ = ["load_skel", "load_obj", "load_attach", "save_obj"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 
-_FLOAT_RE = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
-_INT_RE = re.compile(r"[+-]?\d+\Z")
+# re.ASCII: \d must not match other scripts' digits, which float() and int() would accept.
+_FLOAT_RE = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z", re.ASCII)
+_INT_RE = re.compile(r"[+-]?\d+\Z", re.ASCII)
+_WORD_RE = re.compile(r"\w+\Z", re.ASCII)
 _NONFINITE = {"nan", "inf", "infinity"}
 _SPACE_RE = re.compile(r"[ \t\r\f\v]+")
+_FLOAT32 = struct.Struct("<f")
+
+
+def _short(token: str) -> str:
+    """A token cut to 24 characters for messages (a token can be a megabyte long)."""
+    return token if len(token) <= 24 else token[:24] + "..."
+
+
+def _quote(token: str) -> str:
+    """A short printable rendering of a token for messages."""
+    return repr(token) if len(token) <= 24 else repr(token[:24]) + "..."
+
+
+def _parse_int(path: str, line: int, token: str, what: str) -> int:
+    """An integer token already matched by _INT_RE (int() refuses more than 4300 digits)."""
+    if len(token.lstrip("+-").lstrip("0")) > 18:
+        raise ParseError(path, line, f"{what} {_quote(token)} is out of range")
+    return int(token)
 
 
 def _read_lines(path: str) -> Iterator[Tuple[int, List[str]]]:
-    """Yield (1-based line number, tokens) for every non-blank, non-comment line."""
+    """Yield (1-based line number, tokens) for every non-blank, non-comment line.
+
+    The whole file is checked first. Only the part of a line before a '#' must be UTF-8: a
+    comment in another encoding (say, Latin-1 from an exporter) is skipped.
+    """
     with open(path, "rb") as f:
         data = f.read()
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        line = data.count(b"\n", 0, e.start) + 1
-        raise ParseError(path, line, f"not UTF-8 text (byte 0x{data[e.start]:02x})") from None
-    if text.startswith("\ufeff"):
-        text = text[1:]
-    for number, line in enumerate(text.split("\n"), start=1):
-        tokens = _SPACE_RE.split(line.split("#", 1)[0].strip(" \t\r\f\v"))
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    lines = []
+    for number, raw in enumerate(data.split(b"\n"), start=1):
+        raw = raw.split(b"#", 1)[0]
+        try:
+            lines.append(raw.decode("utf-8"))
+        except UnicodeDecodeError as e:
+            raise ParseError(path, number, f"not UTF-8 text (byte 0x{raw[e.start]:02x})") from None
+    for number, line in enumerate(lines, start=1):
+        tokens = _SPACE_RE.split(line.strip(" \t\r\f\v"))
         if tokens != [""]:
             yield number, tokens
 
 
 def _parse_float(path: str, line: int, token: str, what: str) -> float:
-    """A finite float from a decimal token such as ``-1.5e3``, or ParseError."""
+    """A finite float from a decimal token such as ``-1.5e3``, or ParseError.
+
+    The value is rounded to the nearest 32-bit float, as the model stores it: a value beyond
+    the float32 range is an error, and a tiny one becomes 0.
+    """
     if _FLOAT_RE.match(token):
         value = float(token)
-        if math.isfinite(value):
-            return value
-        raise ParseError(path, line, f"number {token!r} for {what} is out of range (not finite)")
+        if not math.isfinite(value):
+            raise ParseError(path, line, f"number {_quote(token)} for {what} is out of range (not finite)")
+        try:
+            return _FLOAT32.unpack(_FLOAT32.pack(value))[0]
+        except OverflowError:
+            raise ParseError(path, line, f"number {_quote(token)} for {what} is out of range for a 32-bit float") from None
     if token.lower().lstrip("+-") in _NONFINITE:
-        raise ParseError(path, line, f"non-finite value {token!r} for {what}")
-    raise ParseError(path, line, f"invalid number {token!r} for {what}")
+        raise ParseError(path, line, f"non-finite value {_quote(token)} for {what}")
+    raise ParseError(path, line, f"invalid number {_quote(token)} for {what}")
 
 
 def _parse_skel(path: str) -> Tuple[np.ndarray, np.ndarray]:
@@ -68,8 +102,8 @@ def _parse_skel(path: str) -> Tuple[np.ndarray, np.ndarray]:
             for tok, axis in zip(tokens[:3], "xyz")
         )
         if not _INT_RE.match(tokens[3]):
-            raise ParseError(path, line, f"parent {tokens[3]!r} of joint {j} is not an integer")
-        parent = int(tokens[3])
+            raise ParseError(path, line, f"parent {_quote(tokens[3])} of joint {j} is not an integer")
+        parent = _parse_int(path, line, tokens[3], f"parent of joint {j}")
         if parent == -1 and j > 0:
             raise ParseError(path, line, f"second root (parent -1) at joint {j}; the root is joint 0")
         if parent < -1:
@@ -109,8 +143,8 @@ def _parse_face_index(path: str, line: int, corner: str, num_vertices: int) -> i
         and (len(parts) < 3 or _INT_RE.match(parts[2]))
     )
     if not well_formed:
-        raise ParseError(path, line, f"invalid face corner {corner!r} (expected i, i/j, i//k or i/j/k)")
-    index = int(parts[0])
+        raise ParseError(path, line, f"invalid face corner {_quote(corner)} (expected i, i/j, i//k or i/j/k)")
+    index = _parse_int(path, line, parts[0], "face index")
     if index == 0:
         raise ParseError(path, line, "face index 0 is invalid (indices start at 1)")
     resolved = index - 1 if index > 0 else num_vertices + index
@@ -143,6 +177,8 @@ def _parse_obj(path: str) -> Tuple[np.ndarray, np.ndarray]:
             corners = [_parse_face_index(path, line, c, len(vertices)) for c in args]
             for k in range(1, len(corners) - 1):
                 faces.append((corners[0], corners[k], corners[k + 1]))
+        elif not _WORD_RE.match(keyword):
+            raise ParseError(path, line, f"not an OBJ statement: {_quote(keyword)} (is this a text .obj file?)")
         # Every other statement (vn, vt, o, g, s, usemtl, mtllib, l, p, ...) is skipped.
     if not vertices:
         raise ParseError(path, None, "no vertices (the file has no 'v' lines)")
@@ -188,7 +224,7 @@ def _parse_attach(
         ]
         for j, (tok, w) in enumerate(zip(tokens, row), start=1):
             if w < 0.0:
-                raise ParseError(path, line, f"negative weight {tok} for joint {j}")
+                raise ParseError(path, line, f"negative weight {_short(tok)} for joint {j}")
         if not sum(row) > 0.0:
             raise ParseError(path, line, "all weights are zero")
         rows.append(row)
