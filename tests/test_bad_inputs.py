@@ -1,0 +1,189 @@
+"""The catalogue of bad inputs in tests/bad_inputs/, run against both backends.
+
+Every malformed file must raise pyskin.ParseError naming the file, the line and the reason in
+words a person understands; every odd-but-valid file must load with the right values; a
+failed load must leave nothing half-built behind. catalogue.json lists the files.
+"""
+import json
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+
+import pyskin
+from conftest import DATA
+
+CATALOGUE_DIR = Path(__file__).resolve().parent / "bad_inputs"
+CATALOGUE = json.loads((CATALOGUE_DIR / "catalogue.json").read_text())
+MALFORMED = CATALOGUE["malformed"]
+VALID = CATALOGUE["valid"]
+SLOTS = ("skel", "obj", "attach")
+
+
+def assemble(tmp_path: Path, slot: str, source: Path, name: str = "m") -> Path:
+    """Copy source into tmp_path as name.<slot>, with the companion files in the other slots."""
+    for s in SLOTS:
+        src = source if s == slot else CATALOGUE_DIR / f"{CATALOGUE['companion']}.{s}"
+        shutil.copyfile(src, tmp_path / f"{name}.{s}")
+    return tmp_path / name
+
+
+def check_parse_error(err: pyskin.ParseError, path: Path, line, words) -> None:
+    """err names path and line, its reason contains one of words, and it reads as one short line."""
+    assert isinstance(err, ValueError)
+    assert err.path == str(path), str(err)
+    assert err.line == line, str(err)
+    words = [words] if isinstance(words, str) else words
+    assert any(w.lower() in err.reason.lower() for w in words), f"none of {words} in {err.reason!r}"
+    message = str(err)
+    assert message == (f"{path}:{line}: " if line is not None else f"{path}: ") + err.reason
+    # Readable: printable characters on one short line (binary input is escaped, huge tokens cut).
+    assert message.isprintable(), repr(message)
+    assert 10 <= len(err.reason) <= 200, repr(err.reason)
+
+
+def test_catalogue_is_complete():
+    listed = {e["file"] for e in MALFORMED + VALID} | {f"{CATALOGUE['companion']}.{s}" for s in SLOTS}
+    on_disk = {p.name for p in CATALOGUE_DIR.iterdir()} - {"catalogue.json"}
+    assert listed == on_disk
+    assert len(MALFORMED) >= 30
+    for slot in SLOTS:
+        assert sum(e["slot"] == slot for e in MALFORMED) >= 10, slot
+        assert any(e["slot"] == slot and (CATALOGUE_DIR / e["file"]).stat().st_size == 0 for e in MALFORMED), slot
+    for e in MALFORMED + VALID:
+        assert e["file"].endswith("." + e["slot"]), e
+
+
+def test_companion_model_loads(backend, tmp_path):
+    m = backend.load_model(assemble(tmp_path, "skel", CATALOGUE_DIR / "base.skel"))
+    assert (m.num_joints, m.num_vertices, m.num_faces) == (3, 4, 2)
+
+
+@pytest.mark.parametrize("entry", MALFORMED, ids=[e["file"] for e in MALFORMED])
+def test_malformed_file(backend, tmp_path, entry):
+    stem = assemble(tmp_path, entry["slot"], CATALOGUE_DIR / entry["file"])
+    with pytest.raises(pyskin.ParseError) as info:
+        backend.load_model(stem)
+    check_parse_error(info.value, tmp_path / f"m.{entry['slot']}", entry["line"], entry["word"])
+
+
+@pytest.mark.parametrize("entry", VALID, ids=[e["file"] for e in VALID])
+def test_odd_but_valid_file_loads(backend, tmp_path, entry):
+    m = backend.load_model(assemble(tmp_path, entry["slot"], CATALOGUE_DIR / entry["file"]))
+    expect = entry["expect"]
+    if entry["slot"] == "skel":
+        assert_array_equal(m.parents, expect["parents"])
+        assert_allclose(m.offsets, expect["offsets"], rtol=0, atol=0)
+    elif entry["slot"] == "obj":
+        assert_allclose(m.bind_vertices, expect["vertices"], rtol=0, atol=0)
+        assert_array_equal(m.faces, np.array(expect["faces"], np.int32).reshape(-1, 3))
+    else:
+        assert_allclose(m.weights_dense(), expect["weights"], rtol=1e-6, atol=0)
+
+
+# --- A line of a megabyte (generated, not committed) --------------------------------------
+
+MEGA = 1 << 20
+
+
+def mega_cases():
+    """(slot, text, line, word, loads): megabyte lines that must fail cleanly or load."""
+    skel = (CATALOGUE_DIR / "base.skel").read_text()
+    obj = (CATALOGUE_DIR / "base.obj").read_text()
+    attach = (CATALOGUE_DIR / "base.attach").read_text()
+    many = " ".join(["0.5"] * (MEGA // 4))        # 262144 tokens
+    digits = "1" * MEGA                           # one token of a million digits
+    tiny = "0." + "0" * MEGA + "1"                # a valid number that rounds to 0
+    return [
+        ("skel", "0 0 0 -1\n" + many + "\n0 1 0 1\n", 2, "4", False),
+        ("skel", "0 0 0 -1\n0 1 0 " + digits + "\n0 1 0 1\n", 2, "range", False),
+        ("skel", "0 0 0 -1\n0 " + digits + " 0 0\n0 1 0 1\n", 2, "range", False),
+        ("obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 " + digits + "\n", 5, "range", False),
+        ("obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 " + tiny + "\nf 1 2 3\n", None, None, True),
+        ("obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1" + " \t" * (MEGA // 2) + "2 3 4\n", None, None, True),
+        ("attach", "1 0\n" + many + "\n0 1\n0.25 0.75\n", 2, "2", False),
+        ("attach", "1 0\n0.5 -" + digits + "\n0 1\n0.25 0.75\n", 2, ["range", "negative"], False),
+        ("skel", "# " + "x" * MEGA + "\n" + skel, None, None, True),
+        ("obj", obj + "o " + "n" * MEGA + "\n", None, None, True),
+        ("attach", attach + "#" * MEGA, None, None, True),
+    ]
+
+
+@pytest.mark.parametrize("case", range(len(mega_cases())))
+def test_megabyte_line(backend, tmp_path, case):
+    slot, text, line, word, loads = mega_cases()[case]
+    source = tmp_path / f"big.{slot}"
+    source.write_text(text)
+    assert source.stat().st_size > MEGA
+    stem = assemble(tmp_path, slot, source)
+    start = time.perf_counter()
+    if loads:
+        m = backend.load_model(stem)
+        assert m.num_vertices == 4 and m.num_joints == 3
+        assert np.isfinite(m.bind_vertices).all()
+    else:
+        with pytest.raises(pyskin.ParseError) as info:
+            backend.load_model(stem)
+        check_parse_error(info.value, tmp_path / f"m.{slot}", line, word)
+    assert time.perf_counter() - start < 30.0
+
+
+# --- A failed load leaves nothing half-built -----------------------------------------------
+
+
+def test_failed_load_leaves_existing_model_unchanged(backend, tmp_path):
+    good = backend.load_model(DATA / "arm")
+    good.set_rotation(2, 0.0, 0.0, 0.7)
+    before = (good.pose.copy(), good.skin("lbs").copy(), good.weights_dense().copy(),
+              good.bind_vertices.copy(), good.faces.copy(), good.parents.copy())
+    for entry in MALFORMED[::7]:
+        with pytest.raises(pyskin.ParseError):
+            backend.load_model(assemble(tmp_path, entry["slot"], CATALOGUE_DIR / entry["file"]))
+    after = (good.pose, good.skin("lbs"), good.weights_dense(), good.bind_vertices, good.faces, good.parents)
+    for a, b in zip(before, after):
+        assert_array_equal(a, b)
+    assert good.num_joints == 3
+
+
+@pytest.mark.parametrize("slot", SLOTS)
+def test_same_path_loads_after_the_file_is_fixed(backend, tmp_path, slot):
+    bad = next(e for e in MALFORMED if e["slot"] == slot and e["line"] is not None)
+    stem = assemble(tmp_path, slot, CATALOGUE_DIR / bad["file"])
+    for _ in range(2):  # failing twice changes nothing either
+        with pytest.raises(pyskin.ParseError):
+            backend.load_model(stem)
+    shutil.copyfile(CATALOGUE_DIR / f"base.{slot}", tmp_path / f"m.{slot}")
+    m = backend.load_model(stem)
+    assert (m.num_joints, m.num_vertices, m.num_faces) == (3, 4, 2)
+    assert_allclose(m.weights_dense(), [[0, 1, 0], [0, 0.5, 0.5], [0, 0, 1], [0, 0.25, 0.75]], rtol=1e-6)
+    # Break it again: the next load fails, the model loaded in between is untouched.
+    shutil.copyfile(CATALOGUE_DIR / bad["file"], tmp_path / f"m.{slot}")
+    with pytest.raises(pyskin.ParseError):
+        backend.load_model(stem)
+    assert_allclose(m.skin("lbs"), m.bind_vertices, atol=1e-6)
+
+
+def test_parse_error_survives_pickling_with_its_fields(tmp_path):
+    import pickle
+
+    entry = next(e for e in MALFORMED if e["file"] == "skel_parent_minus2.skel")
+    with pytest.raises(pyskin.ParseError) as info:
+        pyskin.load_model(assemble(tmp_path, "skel", CATALOGUE_DIR / entry["file"]))
+    copy = pickle.loads(pickle.dumps(info.value))
+    assert (copy.path, copy.line, copy.reason, str(copy)) == (info.value.path, 2, info.value.reason, str(info.value))
+
+
+# --- skin_batch refuses an output it cannot allocate ---------------------------------------
+
+
+def test_skin_batch_refuses_a_huge_output_quickly():
+    # The C++ backend only: the reference converts the poses to float64 first (GBs here).
+    m = pyskin.load_model(DATA / "humanoid")
+    poses = np.zeros((10**7, m.num_joints, 3), np.float32)  # calloc'd: costs no memory untouched
+    start = time.perf_counter()
+    with pytest.raises((MemoryError, ValueError), match=r"10000000"):
+        pyskin.skin_batch(m, poses)  # the output would be 10**7 x 14262 x 3 float32 = 1.7 TB
+    assert time.perf_counter() - start < 10.0
