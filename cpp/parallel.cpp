@@ -1,6 +1,7 @@
 #include "parallel.h"
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
@@ -20,6 +21,8 @@ namespace {
 // Workers sleep on a condition variable until a job is posted; a job is one generation.
 // The pool is created on first use and never destroyed (threads blocked at exit are simply
 // ended with the process); after fork() the child gets a fresh pool.
+constexpr int kSpinMicros = 200;
+
 class Pool {
 public:
     void run(int count, const std::function<void(int)>& task) {
@@ -37,6 +40,7 @@ public:
             wanted_ = count - 1;
             pending_ = count - 1;
             ++generation_;
+            posted_.store(generation_, std::memory_order_release);
         }
         wake_.notify_all();
         try {
@@ -67,6 +71,11 @@ private:
         for (;;) {
             const std::function<void(int)>* task;
             std::vector<std::exception_ptr>* errors;
+            // Spin a little before sleeping: jobs come in bursts (a batch, a slider drag), and
+            // waking a sleeping thread costs about as much as a small job.
+            const auto spin_until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicros);
+            while (posted_.load(std::memory_order_acquire) == seen && std::chrono::steady_clock::now() < spin_until)
+                std::this_thread::yield();
             {
                 std::unique_lock<std::mutex> lock(m_);
                 wake_.wait(lock, [&] { return generation_ != seen; });
@@ -92,6 +101,7 @@ private:
     const std::function<void(int)>* task_ = nullptr;
     std::vector<std::exception_ptr>* errors_ = nullptr;
     unsigned long generation_ = 0;
+    std::atomic<unsigned long> posted_{0};  // generation_, readable without the lock
     int wanted_ = 0;
     int pending_ = 0;
 };

@@ -54,38 +54,44 @@ BlendLayout make_blend_layout(const Weights& w) {
     BlendLayout out;
     out.num_vertices = w.num_vertices();
     out.num_joints = w.num_joints;
-    // Vertices by influence count (stable: ascending index within a count).
-    std::vector<std::vector<std::int32_t>> by_count;
-    for (std::size_t i = 0; i < out.num_vertices; ++i) {
-        const std::size_t c = w.offsets[i + 1] - w.offsets[i];
-        if (c >= by_count.size()) by_count.resize(c + 1);
-        by_count[c].push_back(static_cast<std::int32_t>(i));
-    }
     out.offset.push_back(0);
-    for (std::size_t c = 0; c < by_count.size(); ++c) {
-        const auto& verts = by_count[c];
-        for (std::size_t first = 0; first < verts.size(); first += L) {
-            out.count.push_back(static_cast<std::uint32_t>(c));
-            const std::size_t base = out.joints.size();
-            out.joints.resize(base + c * L, 0);
-            out.weights.resize(base + c * L, 0.0f);
-            for (std::size_t lane = 0; lane < L; ++lane) {
-                const bool real = first + lane < verts.size();
-                const std::int32_t v = real ? verts[first + lane] : -1;
-                out.vertex.push_back(v);
-                std::int32_t pivot = 0;
-                if (real) {
-                    float largest = -1.0f;
-                    for (std::uint32_t k = w.offsets[v], e = 0; k < w.offsets[v + 1]; ++k, ++e) {
-                        out.joints[base + e * L + lane] = w.joints[k];
-                        out.weights[base + e * L + lane] = w.weights[k];
-                        if (w.weights[k] > largest) largest = w.weights[k], pivot = w.joints[k];  // ties: lowest joint
-                    }
-                }
-                out.pivot.push_back(pivot);
-            }
-            out.offset.push_back(static_cast<std::uint32_t>(out.joints.size()));
+    out.block.push_back(0);
+    std::vector<std::vector<std::int32_t>> by_count;
+    for (std::size_t b0 = 0; b0 < out.num_vertices; b0 += BlendLayout::kBlockVertices) {
+        const std::size_t b1 = std::min(out.num_vertices, b0 + BlendLayout::kBlockVertices);
+        // This block's vertices by influence count (stable: ascending index within a count).
+        for (auto& v : by_count) v.clear();
+        for (std::size_t i = b0; i < b1; ++i) {
+            const std::size_t c = w.offsets[i + 1] - w.offsets[i];
+            if (c >= by_count.size()) by_count.resize(c + 1);
+            by_count[c].push_back(static_cast<std::int32_t>(i));
         }
+        for (std::size_t c = 0; c < by_count.size(); ++c) {
+            const auto& verts = by_count[c];
+            for (std::size_t first = 0; first < verts.size(); first += L) {
+                out.count.push_back(static_cast<std::uint32_t>(c));
+                const std::size_t base = out.joints.size();
+                out.joints.resize(base + c * L, 0);
+                out.weights.resize(base + c * L, 0.0f);
+                for (std::size_t lane = 0; lane < L; ++lane) {
+                    const bool real = first + lane < verts.size();
+                    const std::int32_t v = real ? verts[first + lane] : -1;
+                    out.vertex.push_back(v);
+                    std::int32_t pivot = 0;
+                    if (real) {
+                        float largest = -1.0f;
+                        for (std::uint32_t k = w.offsets[v], e = 0; k < w.offsets[v + 1]; ++k, ++e) {
+                            out.joints[base + e * L + lane] = w.joints[k];
+                            out.weights[base + e * L + lane] = w.weights[k];
+                            if (w.weights[k] > largest) largest = w.weights[k], pivot = w.joints[k];  // ties: lowest
+                        }
+                    }
+                    out.pivot.push_back(pivot);
+                }
+                out.offset.push_back(static_cast<std::uint32_t>(out.joints.size()));
+            }
+        }
+        out.block.push_back(static_cast<std::uint32_t>(out.count.size()));
     }
     return out;
 }
@@ -253,8 +259,28 @@ void skin(Method method, const BlendLayout& layout, const JointBlend& blend, con
     const std::size_t V = layout.num_vertices;
     const int t = static_cast<int>(
         std::min<std::size_t>(resolve_threads(threads), std::max<std::size_t>(1, V / kMinVerticesPerThread)));
-    parallel_for(layout.num_chunks(), t, [&](std::size_t b, std::size_t e, int) {
-        skin_chunks(method, layout, blend, positions, normals, b, e, out_positions, out_normals);
+    if (t <= 1) {
+        skin_chunks(method, layout, blend, positions, normals, 0, layout.num_chunks(), out_positions, out_normals);
+        return;
+    }
+    // Threads take whole blocks of vertices (no shared cache lines in the output), as many as
+    // make their work (influences, plus a share per vertex for applying the blend) even.
+    const std::size_t C = layout.num_chunks();
+    const std::size_t B = layout.block.size() - 1;
+    auto work_before = [&](std::size_t b) {
+        const std::size_t c = layout.block[b];
+        return layout.offset[c] + 2 * BlendLayout::kLanes * c;
+    };
+    const std::size_t total = work_before(B);
+    std::vector<std::size_t> cut(static_cast<std::size_t>(t) + 1, C);
+    cut[0] = 0;
+    std::size_t b = 0;
+    for (int w = 1; w < t; ++w) {
+        while (b < B && work_before(b) * static_cast<std::size_t>(t) < total * static_cast<std::size_t>(w)) ++b;
+        cut[w] = layout.block[b];
+    }
+    run_parallel(t, [&](int w) {
+        skin_chunks(method, layout, blend, positions, normals, cut[w], cut[w + 1], out_positions, out_normals);
     });
 }
 

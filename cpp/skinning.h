@@ -29,6 +29,9 @@ Method parse_method(const std::string& name);  // "lbs" or "dqs"; std::invalid_a
 // of multiply-adds. Built once per model; the per-vertex results do not depend on it.
 struct BlendLayout {
     static constexpr std::size_t kLanes = 4;
+    // Vertices are grouped in blocks of kBlockVertices consecutive indices, sorted by count
+    // within a block: threads take whole blocks, so no two write the same cache lines.
+    static constexpr std::size_t kBlockVertices = 2048;
     std::size_t num_vertices = 0;
     std::size_t num_joints = 0;
     std::vector<std::uint32_t> count;   // (C) influences per lane of each chunk
@@ -37,6 +40,7 @@ struct BlendLayout {
     std::vector<std::int32_t> pivot;    // (C * kLanes) the lane's largest-weight joint (DQS)
     std::vector<std::int32_t> joints;   // (sum of count * kLanes)
     std::vector<float> weights;         // (sum of count * kLanes)
+    std::vector<std::uint32_t> block;   // (B+1) the first chunk of each block of vertices
 
     std::size_t num_chunks() const { return count.size(); }
 };
