@@ -9,12 +9,13 @@ from .timing import best_time
 
 
 def frame_figures(model, rng, width: int = 800, height: int = 600) -> Dict[str, float]:
-    from pyskin.render import Renderer, default_camera, render_settings
+    from pyskin.render import Renderer, default_camera, is_closed_mesh, render_settings
 
     r = Renderer(width, height)
     cam = default_camera(model, width / height)
     view, proj = cam.view_matrix(), cam.projection_matrix(width / height)
-    settings = render_settings("smooth")
+    # As the app draws it: back faces culled when the mesh is closed.
+    settings = render_settings("smooth", cull_back_faces=is_closed_mesh(model.faces))
     V = model.num_vertices
     pos = np.empty((V, 3), np.float32)
     nrm = np.empty((V, 3), np.float32)
@@ -39,6 +40,5 @@ def frame_figures(model, rng, width: int = 800, height: int = 600) -> Dict[str, 
     out = {"frame_ms": best_time(frame) * 1e3, "frame_skin_ms": best_time(skin) * 1e3,
            "frame_raster_ms": best_time(raster) * 1e3, "frame_triangles": model.num_faces,
            "coverage": float((image[..., 3] > 0).mean()) if image.shape[-1] == 4 else 0.0}
-    # Baseline in the same run: the same frame with pyskin.reference's skinning (pure numpy).
     model.reset_pose()
     return out
