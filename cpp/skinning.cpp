@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -108,58 +109,75 @@ inline void normalize3(float* n) {
     }
 }
 
-// SIMD registers through the GCC/Clang vector extension: SSE on x86-64 (AVX2 + FMA in the
-// x86-64-v3 clone below), NEON on arm64.
+// Eight floats of SIMD through the GCC/Clang vector extension, in two forms: one 256-bit
+// register (for the AVX2 + FMA build of the kernels) and a pair of 128-bit ones (SSE2 on any
+// x86-64, NEON on arm64), which compilers handle far better than a 256-bit type split up.
 typedef float f4 __attribute__((vector_size(16)));
 typedef float f8 __attribute__((vector_size(32)));
 
-inline f8 load8(const float* p) {
-    f8 v;
-    std::memcpy(&v, p, sizeof v);
-    return v;
-}
+#define PYSKIN_INLINE __attribute__((always_inline)) inline
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
-// One build runs everywhere, and picks the AVX2/FMA version at load time where the CPU has it.
-#define PYSKIN_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
-#else
-#define PYSKIN_CLONES
-#endif
+struct Wide8 {  // one 256-bit register
+    f8 v;
+    static PYSKIN_INLINE Wide8 zero() { return {f8{0, 0, 0, 0, 0, 0, 0, 0}}; }
+    static PYSKIN_INLINE Wide8 load(const float* p) {
+        Wide8 r;
+        std::memcpy(&r.v, p, sizeof r.v);
+        return r;
+    }
+    PYSKIN_INLINE void madd(float s, const Wide8& x) { v += s * x.v; }
+    PYSKIN_INLINE float operator[](int i) const { return v[i]; }
+};
+
+struct Pair8 {  // two 128-bit registers
+    f4 lo, hi;
+    static PYSKIN_INLINE Pair8 zero() { return {f4{0, 0, 0, 0}, f4{0, 0, 0, 0}}; }
+    static PYSKIN_INLINE Pair8 load(const float* p) {
+        Pair8 r;
+        std::memcpy(&r.lo, p, sizeof r.lo);
+        std::memcpy(&r.hi, p + 4, sizeof r.hi);
+        return r;
+    }
+    PYSKIN_INLINE void madd(float s, const Pair8& x) {
+        const f4 b = {s, s, s, s};
+        lo += b * x.lo;
+        hi += b * x.hi;
+    }
+    PYSKIN_INLINE float operator[](int i) const { return i < 4 ? lo[i] : hi[i - 4]; }
+};
 
 constexpr std::size_t kLanes = BlendLayout::kLanes;
 
-PYSKIN_CLONES
-void lbs_chunks(const BlendLayout& L, const float* affine, const float* P, const float* N, std::size_t begin,
+template <class V>
+PYSKIN_INLINE void lbs_chunks(const BlendLayout& L, const float* affine, const float* P, const float* N, std::size_t begin,
                 std::size_t end, float* outP, float* outN) {
     for (std::size_t c = begin; c < end; ++c) {
         const std::uint32_t count = L.count[c];
         const std::int32_t* jt = L.joints.data() + L.offset[c];
         const float* wt = L.weights.data() + L.offset[c];
         // A = sum_k w_k M_k per lane, kept as its columns: a01 = (c0 | c1), a23 = (c2 | c3).
-        f8 a01[kLanes], a23[kLanes];
-        for (std::size_t l = 0; l < kLanes; ++l) a01[l] = a23[l] = f8{0, 0, 0, 0, 0, 0, 0, 0};
+        V a01[kLanes], a23[kLanes];
+        for (std::size_t l = 0; l < kLanes; ++l) a01[l] = a23[l] = V::zero();
         for (std::uint32_t k = 0; k < count; ++k)
             for (std::size_t l = 0; l < kLanes; ++l) {
                 const float* m = affine + 16 * static_cast<std::size_t>(jt[k * kLanes + l]);
                 const float s = wt[k * kLanes + l];
-                a01[l] += s * load8(m);
-                a23[l] += s * load8(m + 8);
+                a01[l].madd(s, V::load(m));
+                a23[l].madd(s, V::load(m + 8));
             }
         for (std::size_t l = 0; l < kLanes; ++l) {
             const std::int32_t v = L.vertex[c * kLanes + l];
             if (v < 0) continue;
             const std::size_t i = static_cast<std::size_t>(v);
             const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
-            const f8 xy = {x, x, x, x, y, y, y, y}, z1 = {z, z, z, z, 1, 1, 1, 1};
-            const f8 r = a01[l] * xy + a23[l] * z1;  // (c0 x + c2 z | c1 y + c3)
-            outP[3 * i + 0] = r[0] + r[4];
-            outP[3 * i + 1] = r[1] + r[5];
-            outP[3 * i + 2] = r[2] + r[6];
+            const V& p01 = a01[l];
+            const V& p23 = a23[l];
+            outP[3 * i + 0] = p01[0] * x + p01[4] * y + p23[0] * z + p23[4];  // c0 x + c1 y + c2 z + c3
+            outP[3 * i + 1] = p01[1] * x + p01[5] * y + p23[1] * z + p23[5];
+            outP[3 * i + 2] = p01[2] * x + p01[6] * y + p23[2] * z + p23[6];
             if (outN) {
                 // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
-                const f8& p = a01[l];
-                const f8& q = a23[l];
-                const glm::vec3 c0(p[0], p[1], p[2]), c1(p[4], p[5], p[6]), c2(q[0], q[1], q[2]);
+                const glm::vec3 c0(p01[0], p01[1], p01[2]), c1(p01[4], p01[5], p01[6]), c2(p23[0], p23[1], p23[2]);
                 const glm::vec3 n = N[3 * i] * glm::cross(c1, c2) + N[3 * i + 1] * glm::cross(c2, c0) +
                                     N[3 * i + 2] * glm::cross(c0, c1);
                 float* o = outN + 3 * i;
@@ -176,8 +194,8 @@ void lbs_chunks(const BlendLayout& L, const float* affine, const float* P, const
 constexpr std::size_t kBlockChunks = 16;
 constexpr std::size_t kBlock = kBlockChunks * kLanes;
 
-PYSKIN_CLONES
-void dqs_chunks(const BlendLayout& L, const float* dual, const float* sign, const float* P, const float* N,
+template <class V>
+PYSKIN_INLINE void dqs_chunks(const BlendLayout& L, const float* dual, const float* sign, const float* P, const float* N,
                 std::size_t begin, std::size_t end, float* outP, float* outN) {
     const std::size_t J = L.num_joints;
     alignas(32) float b[8][kBlock];   // the blended dual quaternions of one block, one row per component
@@ -191,15 +209,15 @@ void dqs_chunks(const BlendLayout& L, const float* dual, const float* sign, cons
             const float* wt = L.weights.data() + L.offset[c];
             // Influences pointing away from the pivot's rotation are flipped (shortest path).
             const float* flip[kLanes];
-            f8 acc[kLanes];
+            V acc[kLanes];
             for (std::size_t l = 0; l < kLanes; ++l) {
                 flip[l] = sign + J * static_cast<std::size_t>(L.pivot[c * kLanes + l]);
-                acc[l] = f8{0, 0, 0, 0, 0, 0, 0, 0};
+                acc[l] = V::zero();
             }
             for (std::uint32_t k = 0; k < count; ++k)
                 for (std::size_t l = 0; l < kLanes; ++l) {
                     const std::size_t j = static_cast<std::size_t>(jt[k * kLanes + l]);
-                    acc[l] += (wt[k * kLanes + l] * flip[l][j]) * load8(dual + 8 * j);
+                    acc[l].madd(wt[k * kLanes + l] * flip[l][j], V::load(dual + 8 * j));
                 }
             for (std::size_t l = 0; l < kLanes; ++l)
                 for (int e = 0; e < 8; ++e) b[e][cc * kLanes + l] = acc[l][e];
@@ -240,6 +258,39 @@ void dqs_chunks(const BlendLayout& L, const float* dual, const float* sign, cons
     }
 }
 
+// The two builds of each kernel, and the choice between them, made once per process.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define PYSKIN_HAVE_AVX2_BUILD 1
+__attribute__((target("avx2,fma"))) void lbs_avx2(const BlendLayout& L, const float* affine, const float* P,
+                                                  const float* N, std::size_t b, std::size_t e, float* oP, float* oN) {
+    lbs_chunks<Wide8>(L, affine, P, N, b, e, oP, oN);
+}
+__attribute__((target("avx2,fma"))) void dqs_avx2(const BlendLayout& L, const float* dual, const float* sign,
+                                                  const float* P, const float* N, std::size_t b, std::size_t e,
+                                                  float* oP, float* oN) {
+    dqs_chunks<Wide8>(L, dual, sign, P, N, b, e, oP, oN);
+}
+bool cpu_has_avx2_fma() {
+    // PYSKIN_SIMD=generic forces the portable build, so tests can check it on any machine.
+    static const bool yes = [] {
+        const char* force = std::getenv("PYSKIN_SIMD");
+        if (force && std::string(force) == "generic") return false;
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    }();
+    return yes;
+}
+#endif
+
+void lbs_generic(const BlendLayout& L, const float* affine, const float* P, const float* N, std::size_t b,
+                 std::size_t e, float* oP, float* oN) {
+    lbs_chunks<Pair8>(L, affine, P, N, b, e, oP, oN);
+}
+void dqs_generic(const BlendLayout& L, const float* dual, const float* sign, const float* P, const float* N,
+                 std::size_t b, std::size_t e, float* oP, float* oN) {
+    dqs_chunks<Pair8>(L, dual, sign, P, N, b, e, oP, oN);
+}
+
 // Below this many vertices a pose is skinned on one thread: starting threads costs more.
 constexpr std::size_t kMinVerticesPerThread = 4096;
 
@@ -247,11 +298,26 @@ constexpr std::size_t kMinVerticesPerThread = 4096;
 
 void skin_chunks(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
                  const float* normals, std::size_t begin, std::size_t end, float* out_positions, float* out_normals) {
-    if (method == Method::LBS)
-        lbs_chunks(layout, blend.affine.data(), positions, normals, begin, end, out_positions, out_normals);
-    else
-        dqs_chunks(layout, blend.dual.data(), blend.sign.data(), positions, normals, begin, end, out_positions,
-                   out_normals);
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+    const bool avx2 = cpu_has_avx2_fma();
+#else
+    const bool avx2 = false;
+#endif
+    if (method == Method::LBS) {
+        const float* a = blend.affine.data();
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+        if (avx2) return lbs_avx2(layout, a, positions, normals, begin, end, out_positions, out_normals);
+#endif
+        lbs_generic(layout, a, positions, normals, begin, end, out_positions, out_normals);
+    } else {
+        const float* d = blend.dual.data();
+        const float* g = blend.sign.data();
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+        if (avx2) return dqs_avx2(layout, d, g, positions, normals, begin, end, out_positions, out_normals);
+#endif
+        dqs_generic(layout, d, g, positions, normals, begin, end, out_positions, out_normals);
+    }
+    (void)avx2;
 }
 
 void skin(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,

@@ -186,3 +186,40 @@ def test_worker_threads_survive_fork():
     child.join(timeout=60)
     assert child.exitcode == 0
     assert_array_equal(np.array(queue.get(timeout=5), np.float32), expected)
+
+
+_GENERIC_PROBE = r"""
+import sys, numpy as np, pyskin
+m = pyskin.load_model(sys.argv[1])
+poses = np.load(sys.argv[2])
+out = {}
+for method in ("lbs", "dqs"):
+    p, n = pyskin.skin_batch(m, poses, method, normals=True)
+    out[method + "_p"], out[method + "_n"] = p, n
+    m.set_pose(poses[1])
+    out[method + "_single"] = m.skin(method)
+np.savez(sys.argv[3], **out)
+"""
+
+
+def test_portable_kernels_match_the_simd_ones(tmp_path):
+    """PYSKIN_SIMD=generic forces the kernels built for any CPU (chosen once per process)."""
+    import os
+    import subprocess
+    import sys
+
+    m = pyskin.load_model(DATA / "humanoid")
+    poses = np.random.default_rng(9).uniform(-1, 1, (3, m.num_joints, 3))
+    np.save(tmp_path / "poses.npy", poses)
+    env = dict(os.environ, PYSKIN_SIMD="generic")
+    subprocess.run([sys.executable, "-c", _GENERIC_PROBE, str(DATA / "humanoid"), str(tmp_path / "poses.npy"),
+                    str(tmp_path / "out.npz")], check=True, env=env)
+    got = np.load(tmp_path / "out.npz")
+    tol = 1e-5 * m.extent()
+    for method in ("lbs", "dqs"):
+        p, n = pyskin.skin_batch(m, poses, method, normals=True)
+        assert_allclose(got[method + "_p"], p, atol=tol)
+        assert_allclose(got[method + "_n"], n, atol=1e-5)
+        m.set_pose(poses[1])
+        assert_allclose(got[method + "_single"], m.skin(method), atol=tol)
+        assert not np.allclose(got[method + "_single"], m.bind_vertices, atol=1e-3)
