@@ -288,16 +288,19 @@ def influence_colors(model) -> np.ndarray:
 
 # -- command line ------------------------------------------------------------------------------
 
-def _parse_size(text: str) -> Tuple[int, int]:
+def parse_size(text: str, smallest: Tuple[int, int] = (1, 1), example: str = "800x600") -> Tuple[int, int]:
+    """Parse a command-line size ``WxH``; argparse.ArgumentTypeError unless both are in
+    smallest..16384."""
     w, sep, h = text.lower().partition("x")
     try:
         if not sep:
             raise ValueError
         size = int(w), int(h)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WxH such as 800x600, got {text!r}") from None
-    if not (1 <= size[0] <= 16384 and 1 <= size[1] <= 16384):
-        raise argparse.ArgumentTypeError(f"width and height must be in 1..16384, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected WxH such as {example}, got {text!r}") from None
+    if not (smallest[0] <= size[0] <= 16384 and smallest[1] <= size[1] <= 16384):
+        raise argparse.ArgumentTypeError(f"width and height must be at least {smallest[0]}x{smallest[1]} "
+                                         f"and at most 16384, got {text!r}")
     return size
 
 
@@ -308,7 +311,7 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser("render", help="pose a model and render it to a PNG (software rasterizer)")
     p.add_argument("model", help="model stem or any of its .skel/.obj/.attach files")
     p.add_argument("-o", "--output", required=True, help="output .png path")
-    p.add_argument("--size", type=_parse_size, default=(800, 600), metavar="WxH",
+    p.add_argument("--size", type=parse_size, default=(800, 600), metavar="WxH",
                    help="image size in pixels (default 800x600)")
     p.add_argument("--rot", action="append", type=parse_rotation, default=[], metavar="J=rx,ry,rz",
                    help="rotate joint J by Euler angles in degrees (R = Rx Ry Rz); repeatable")

@@ -27,6 +27,7 @@ import dearpygui.dearpygui as dpg
 
 import pyskin
 from pyskin.cli import parse_rotation
+from pyskin.render import parse_size
 
 from .state import (AppState, ColorMode, DisplayMode, Method, ModelEntry, ModelLibrary, PoseFileError, Shading,
                     joint_label)
@@ -86,16 +87,7 @@ def display_problem() -> Optional[str]:
 
 
 def _size(text: str) -> Tuple[int, int]:
-    w, sep, h = text.lower().partition("x")
-    try:
-        if not sep:
-            raise ValueError
-        size = int(w), int(h)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WxH such as 1280x800, got {text!r}") from None
-    if size[0] < 400 or size[1] < 300:
-        raise argparse.ArgumentTypeError("the window must be at least 400x300")
-    return size
+    return parse_size(text, smallest=(400, 300), example="1280x800")
 
 
 def build_arg_parser() -> argparse.ArgumentParser:
