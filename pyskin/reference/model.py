@@ -223,9 +223,9 @@ class Model:
             raise ValueError(f"rotation angles must be finite, got {angles.tolist()}")
         self._pose[j] = angles
 
-    def set_pose(self, poses) -> None:
+    def set_pose(self, rotations) -> None:
         """Set every joint's rotation from a (J, 3) array of Euler angles in radians."""
-        self._pose = self._check_pose(poses)
+        self._pose = self._check_pose(rotations)
 
     def set_root_translation(self, t) -> None:
         """Set the (3,) translation added to the root joint's rest translation."""
