@@ -127,6 +127,16 @@ struct Wide8 {  // one 256-bit register
     }
     PYSKIN_INLINE void madd(float s, const Wide8& x) { v += s * x.v; }
     PYSKIN_INLINE float operator[](int i) const { return v[i]; }
+    PYSKIN_INLINE f4 low() const {
+        f4 r;
+        std::memcpy(&r, &v, sizeof r);
+        return r;
+    }
+    PYSKIN_INLINE f4 high() const {
+        f4 r;
+        std::memcpy(&r, reinterpret_cast<const char*>(&v) + sizeof r, sizeof r);
+        return r;
+    }
 };
 
 struct Pair8 {  // two 128-bit registers
@@ -144,6 +154,8 @@ struct Pair8 {  // two 128-bit registers
         hi += b * x.hi;
     }
     PYSKIN_INLINE float operator[](int i) const { return i < 4 ? lo[i] : hi[i - 4]; }
+    PYSKIN_INLINE f4 low() const { return lo; }
+    PYSKIN_INLINE f4 high() const { return hi; }
 };
 
 constexpr std::size_t kLanes = BlendLayout::kLanes;
@@ -172,9 +184,10 @@ PYSKIN_INLINE void lbs_chunks(const BlendLayout& L, const float* affine, const f
             const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
             const V& p01 = a01[l];
             const V& p23 = a23[l];
-            outP[3 * i + 0] = p01[0] * x + p01[4] * y + p23[0] * z + p23[4];  // c0 x + c1 y + c2 z + c3
-            outP[3 * i + 1] = p01[1] * x + p01[5] * y + p23[1] * z + p23[5];
-            outP[3 * i + 2] = p01[2] * x + p01[6] * y + p23[2] * z + p23[6];
+            const f4 r = p01.low() * x + p01.high() * y + p23.low() * z + p23.high();  // c0 x + c1 y + c2 z + c3
+            outP[3 * i + 0] = r[0];
+            outP[3 * i + 1] = r[1];
+            outP[3 * i + 2] = r[2];
             if (outN) {
                 // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
                 const glm::vec3 c0(p01[0], p01[1], p01[2]), c1(p01[4], p01[5], p01[6]), c2(p23[0], p23[1], p23[2]);
