@@ -160,42 +160,53 @@ struct Pair8 {  // two 128-bit registers
 
 constexpr std::size_t kLanes = BlendLayout::kLanes;
 
-template <class V>
-PYSKIN_INLINE void lbs_chunks(const BlendLayout& L, const float* affine, const float* P, const float* N, std::size_t begin,
-                std::size_t end, float* outP, float* outN) {
+// NP poses at once (1 or 2): two poses share the loads of each influence's joint and weight.
+// Each pose's sums run in the same order either way, so the results do not depend on NP.
+template <class V, int NP>
+PYSKIN_INLINE void lbs_chunks(const BlendLayout& L, const float* const* affine, const float* P, const float* N,
+                              std::size_t begin, std::size_t end, float* const* outP, float* const* outN) {
+    constexpr std::size_t LG = kLanes / NP;  // lanes per pass, so that NP * LG * 2 accumulators fit in registers
     for (std::size_t c = begin; c < end; ++c) {
         const std::uint32_t count = L.count[c];
         const std::int32_t* jt = L.joints.data() + L.offset[c];
         const float* wt = L.weights.data() + L.offset[c];
-        // A = sum_k w_k M_k per lane, kept as its columns: a01 = (c0 | c1), a23 = (c2 | c3).
-        V a01[kLanes], a23[kLanes];
-        for (std::size_t l = 0; l < kLanes; ++l) a01[l] = a23[l] = V::zero();
-        for (std::uint32_t k = 0; k < count; ++k)
-            for (std::size_t l = 0; l < kLanes; ++l) {
-                const float* m = affine + 16 * static_cast<std::size_t>(jt[k * kLanes + l]);
-                const float s = wt[k * kLanes + l];
-                a01[l].madd(s, V::load(m));
-                a23[l].madd(s, V::load(m + 8));
-            }
-        for (std::size_t l = 0; l < kLanes; ++l) {
-            const std::int32_t v = L.vertex[c * kLanes + l];
-            if (v < 0) continue;
-            const std::size_t i = static_cast<std::size_t>(v);
-            const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
-            const V& p01 = a01[l];
-            const V& p23 = a23[l];
-            const f4 r = p01.low() * x + p01.high() * y + p23.low() * z + p23.high();  // c0 x + c1 y + c2 z + c3
-            outP[3 * i + 0] = r[0];
-            outP[3 * i + 1] = r[1];
-            outP[3 * i + 2] = r[2];
-            if (outN) {
-                // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
-                const glm::vec3 c0(p01[0], p01[1], p01[2]), c1(p01[4], p01[5], p01[6]), c2(p23[0], p23[1], p23[2]);
-                const glm::vec3 n = N[3 * i] * glm::cross(c1, c2) + N[3 * i + 1] * glm::cross(c2, c0) +
-                                    N[3 * i + 2] * glm::cross(c0, c1);
-                float* o = outN + 3 * i;
-                o[0] = n.x; o[1] = n.y; o[2] = n.z;
-                normalize3(o);
+        for (std::size_t l0 = 0; l0 < kLanes; l0 += LG) {
+            // A = sum_k w_k M_k per pose and lane, kept as its columns: a01 = (c0 | c1), a23 = (c2 | c3).
+            V a01[NP][LG], a23[NP][LG];
+            for (int p = 0; p < NP; ++p)
+                for (std::size_t l = 0; l < LG; ++l) a01[p][l] = a23[p][l] = V::zero();
+            for (std::uint32_t k = 0; k < count; ++k)
+                for (std::size_t l = 0; l < LG; ++l) {
+                    const std::size_t off = 16 * static_cast<std::size_t>(jt[k * kLanes + l0 + l]);
+                    const float s = wt[k * kLanes + l0 + l];
+                    for (int p = 0; p < NP; ++p) {
+                        a01[p][l].madd(s, V::load(affine[p] + off));
+                        a23[p][l].madd(s, V::load(affine[p] + off + 8));
+                    }
+                }
+            for (std::size_t l = 0; l < LG; ++l) {
+                const std::int32_t v = L.vertex[c * kLanes + l0 + l];
+                if (v < 0) continue;
+                const std::size_t i = static_cast<std::size_t>(v);
+                const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
+                for (int p = 0; p < NP; ++p) {
+                    const V& p01 = a01[p][l];
+                    const V& p23 = a23[p][l];
+                    const f4 r = p01.low() * x + p01.high() * y + p23.low() * z + p23.high();  // c0 x + c1 y + c2 z + c3
+                    outP[p][3 * i + 0] = r[0];
+                    outP[p][3 * i + 1] = r[1];
+                    outP[p][3 * i + 2] = r[2];
+                    if (outN[p]) {
+                        // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
+                        const glm::vec3 c0(p01[0], p01[1], p01[2]), c1(p01[4], p01[5], p01[6]),
+                            c2(p23[0], p23[1], p23[2]);
+                        const glm::vec3 n = N[3 * i] * glm::cross(c1, c2) + N[3 * i + 1] * glm::cross(c2, c0) +
+                                            N[3 * i + 2] * glm::cross(c0, c1);
+                        float* o = outN[p] + 3 * i;
+                        o[0] = n.x; o[1] = n.y; o[2] = n.z;
+                        normalize3(o);
+                    }
+                }
             }
         }
     }
@@ -276,7 +287,11 @@ PYSKIN_INLINE void dqs_chunks(const BlendLayout& L, const float* dual, const flo
 #define PYSKIN_HAVE_AVX2_BUILD 1
 __attribute__((target("avx2,fma"))) void lbs_avx2(const BlendLayout& L, const float* affine, const float* P,
                                                   const float* N, std::size_t b, std::size_t e, float* oP, float* oN) {
-    lbs_chunks<Wide8>(L, affine, P, N, b, e, oP, oN);
+    lbs_chunks<Wide8, 1>(L, &affine, P, N, b, e, &oP, &oN);
+}
+__attribute__((target("avx2,fma"))) void lbs2_avx2(const BlendLayout& L, const float* const* affine, const float* P,
+                                                   const float* N, float* const* oP, float* const* oN) {
+    lbs_chunks<Wide8, 2>(L, affine, P, N, 0, L.num_chunks(), oP, oN);
 }
 __attribute__((target("avx2,fma"))) void dqs_avx2(const BlendLayout& L, const float* dual, const float* sign,
                                                   const float* P, const float* N, std::size_t b, std::size_t e,
@@ -297,7 +312,20 @@ bool cpu_has_avx2_fma() {
 
 void lbs_generic(const BlendLayout& L, const float* affine, const float* P, const float* N, std::size_t b,
                  std::size_t e, float* oP, float* oN) {
-    lbs_chunks<Pair8>(L, affine, P, N, b, e, oP, oN);
+    lbs_chunks<Pair8, 1>(L, &affine, P, N, b, e, &oP, &oN);
+}
+void lbs2_generic(const BlendLayout& L, const float* const* affine, const float* P, const float* N,
+                  float* const* oP, float* const* oN) {
+    lbs_chunks<Pair8, 2>(L, affine, P, N, 0, L.num_chunks(), oP, oN);
+}
+
+// Two poses of LBS over the whole layout (the batch path).
+void lbs_two_poses(const BlendLayout& L, const float* const* affine, const float* P, const float* N,
+                   float* const* oP, float* const* oN) {
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+    if (cpu_has_avx2_fma()) return lbs2_avx2(L, affine, P, N, oP, oN);
+#endif
+    lbs2_generic(L, affine, P, N, oP, oN);
 }
 void dqs_generic(const BlendLayout& L, const float* dual, const float* sign, const float* P, const float* N,
                  std::size_t b, std::size_t e, float* oP, float* oN) {
@@ -380,8 +408,20 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         parallel_for(num_poses, t, [&](std::size_t b, std::size_t e, int) {
             Pose pose{std::vector<glm::vec3>(J), root_translation};
             std::vector<glm::mat4> mats;
-            JointBlend blend;
-            for (std::size_t n = b; n < e; ++n) {
+            JointBlend blend, second;
+            std::size_t n = b;
+            if (method == Method::LBS) {
+                for (; n + 1 < e; n += 2) {  // LBS two poses at a time (same results as one at a time)
+                    prepare(n, pose, mats, blend);
+                    prepare(n + 1, pose, mats, second);
+                    const float* affine[2] = {blend.affine.data(), second.affine.data()};
+                    float* op[2] = {out + n * V * 3, out + (n + 1) * V * 3};
+                    float* on[2] = {out_normals ? out_normals + n * V * 3 : nullptr,
+                                    out_normals ? out_normals + (n + 1) * V * 3 : nullptr};
+                    lbs_two_poses(layout, affine, positions, normals, op, on);
+                }
+            }
+            for (; n < e; ++n) {
                 prepare(n, pose, mats, blend);
                 skin_chunks(method, layout, blend, positions, normals, 0, C, out + n * V * 3,
                             out_normals ? out_normals + n * V * 3 : nullptr);
