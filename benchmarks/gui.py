@@ -16,10 +16,10 @@ _LINE = re.compile(r"drag benchmark: (\d+) frames at (\d+)x(\d+): ([\d.]+) fps, 
                    r"skin ([\d.]+) ms, raster ([\d.]+) ms \((\d+)% of the frame\), gui\+upload ([\d.]+) ms")
 
 
-def _run(display: str, model: str, size: str) -> Optional[Dict[str, float]]:
+def _run(display: str, model: str, size: str, *extra: str) -> Optional[Dict[str, float]]:
     env = dict(os.environ, DISPLAY=display)
     r = subprocess.run([sys.executable, "-m", "pyskin_gui.app", model, "--size", size, "--test-hook", "drag",
-                        "--frames", "200"], capture_output=True, text=True, env=env, timeout=300)
+                        "--frames", "200", *extra], capture_output=True, text=True, env=env, timeout=300)
     m = _LINE.search(r.stdout)
     if not m:
         print(f"   (no result: {r.stdout[-300:]} {r.stderr[-300:]})")
@@ -43,11 +43,19 @@ def gui_figures() -> Optional[Dict[str, float]]:
         time.sleep(1.0)
         print(f"\n== GUI frame under Xvfb (llvmpipe), slider dragged, {os.path.basename(model)}")
         # The window size that gives an 800x600 view (the joint panel and bars take the rest).
+        sync = _run(display, model, "1193x688", "--sync-render")
+        if sync:
+            print(f"   baseline, drawn on the main thread (--sync-render): {sync['fps']:.1f} fps, "
+                  f"{sync['frame_ms']:.1f} ms per frame")
         f = _run(display, model, "1193x688")
         if f:
-            print(f"   view {f['view']}: {f['fps']:.1f} fps, {f['frame_ms']:.1f} ms per frame = skin {f['skin_ms']:.2f}"
-                  f" + raster {f['raster_ms']:.2f} + Dear PyGui frame and texture upload {f['gui_upload_ms']:.1f}"
-                  f" + the rest {f['rest_ms']:.1f} ms; pyskin's part {f['pyskin_share']:.0%}")
+            f["sync"] = sync
+            print(f"   as the app runs (the next picture drawn by a worker during Dear PyGui's frame):")
+            f["rest_ms"] = f["frame_ms"] - f["gui_upload_ms"]
+            print(f"   view {f['view']}: {f['fps']:.1f} fps, {f['frame_ms']:.1f} ms per frame = Dear PyGui frame and "
+                  f"texture upload {f['gui_upload_ms']:.1f} + the rest {f['rest_ms']:.1f} ms on the main thread; "
+                  f"skin {f['skin_ms']:.2f} + raster {f['raster_ms']:.2f} ms on the worker meanwhile "
+                  f"({f['pyskin_share']:.0%} of the frame)")
         return f
     finally:
         server.terminate()

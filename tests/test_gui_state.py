@@ -239,3 +239,24 @@ def test_viewport_marks_the_selected_joint_in_every_mode(state):
         ys, xs = np.nonzero(red(vp.image()))
         x, y = state.camera.project(state.model.joint_to_world()[6:7, :3, 3], 240, 180)[0]
         assert len(xs) > 5 and abs(np.median(xs) - x) < 2 and abs(np.median(ys) - y) < 2, mode
+
+
+def test_async_rendering_draws_the_state_of_its_moment(state):
+    sync, pipelined = Viewport(state, 160, 120), Viewport(state, 160, 120)
+    try:
+        state.set_angle(5, 2, -1.0)
+        assert pipelined.render_async() is False          # started on the worker, nothing shown yet
+        expected_before = (sync.render(), sync.texture.copy())[1]
+        state.set_angle(5, 2, 0.8)                         # the user moves on while it draws
+        pipelined.finish()
+        # The worker drew the pose of the moment it started, not the one set meanwhile.
+        assert_allclose(pipelined.texture, expected_before, atol=0)
+        assert pipelined.needs_render()
+        pipelined.render_async()                           # starts the newer picture
+        pipelined.finish()
+        sync.render()
+        assert_allclose(pipelined.texture, sync.texture, atol=0)
+        assert not (pipelined.texture == expected_before).all()
+        assert not pipelined.needs_render() and pipelined.render_async() is False
+    finally:
+        pipelined.close()

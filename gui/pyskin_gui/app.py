@@ -106,6 +106,9 @@ def build_arg_parser() -> argparse.ArgumentParser:
     p.add_argument("--rot", action="append", type=parse_rotation, default=[], metavar="J=rx,ry,rz",
                    help="rotate joint J by Euler angles in degrees at start (after --pose); repeatable")
     # Hidden hooks for the smoke test and the frame-rate benchmark.
+    p.add_argument("--sync-render", action="store_true",
+                   help="draw the view on the main thread (by default a worker draws the next picture "
+                        "while Dear PyGui draws the window)")
     p.add_argument("--test-hook", choices=["smoke", "drag"], help=argparse.SUPPRESS)
     p.add_argument("--test-dir", help=argparse.SUPPRESS)
     return p
@@ -120,6 +123,7 @@ class App:
         self.state = state
         self.window_size = window_size
         self.viewport = Viewport(state, window_size[0] - LEFT_WIDTH - 24, window_size[1] - 120)
+        self.async_render = True   # draw the next picture on a worker while Dear PyGui draws
         self.frame_ms = 0.0        # smoothed wall time per frame
         self.gui_ms = 0.0          # smoothed Dear PyGui frame (includes the texture upload)
         self._last_frame = time.perf_counter()
@@ -549,7 +553,7 @@ class App:
         self._poll_mouse()
         self._sync_size()
         self._apply_scroll()
-        rendered = self.viewport.render()
+        rendered = self.viewport.render_async() if self.async_render else self.viewport.render()
         self._idle_wait(rendered)
         t0 = time.perf_counter()
         dpg.render_dearpygui_frame()
@@ -583,6 +587,7 @@ class App:
 
     def capture(self, path: str) -> None:
         """Save the whole window to ``path`` (PNG); waits for the texture to be current."""
+        self.viewport.render()  # the picture of the current state, not one frame behind
         for _ in range(3):  # an in-place texture change shows up two frames later
             self.frame()
         dpg.output_frame_buffer(file=str(path))
@@ -595,6 +600,7 @@ class App:
         return int(x), int(y)
 
     def shutdown(self) -> None:
+        self.viewport.close()
         dpg.destroy_context()
 
 
@@ -737,6 +743,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         startup_error = str(e)
 
     app = App(state, args.size)
+    app.async_render = not args.sync_render
     app.build()
     if startup_error:
         app.show_error("Could not open what was asked for", startup_error)

@@ -7,8 +7,9 @@ revision or the size changed, and reports how long skinning and rasterizing took
 from __future__ import annotations
 
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -19,6 +20,25 @@ from .state import AppState, DisplayMode
 __all__ = ["FrameTimes", "Viewport", "MIN_SIZE"]
 
 MIN_SIZE = 16
+
+
+@dataclass(frozen=True)
+class _Frame:
+    """What one picture shows, copied from the state at one moment."""
+    key: tuple
+    model: object
+    pose: np.ndarray
+    root: np.ndarray
+    method: str
+    width: int
+    height: int
+    view: np.ndarray
+    proj: np.ndarray
+    show_mesh: bool
+    show_skeleton: bool
+    colors: Optional[np.ndarray]
+    settings: object
+    selected: Optional[int]
 
 
 @dataclass
@@ -42,8 +62,15 @@ class Viewport:
         self._drawn: Optional[tuple] = None
         self._model_id: Optional[int] = None
         self._closed = False
-        self._positions = np.zeros((0, 3), np.float32)
-        self._normals = np.zeros((0, 3), np.float32)
+        self._buffers: dict = {}
+        # The worker's own renderer, model copy and buffers (render_async).
+        self._pool: Optional[ThreadPoolExecutor] = None
+        self._job: Optional[Future] = None
+        self._submitted: Optional[tuple] = None
+        self._worker_renderer = Renderer(self.width, self.height)
+        self._worker_model = None
+        self._worker_source = None
+        self._worker_buffers: dict = {}
 
     @staticmethod
     def _clamp(width: int, height: int):
@@ -55,6 +82,7 @@ class Viewport:
         w, h = self._clamp(width, height)
         if (w, h) == (self.width, self.height):
             return False
+        self.finish()
         self.width, self.height = w, h
         self.renderer.resize(w, h)
         self.texture = np.zeros(w * h * 4, np.float32)
@@ -63,50 +91,122 @@ class Viewport:
         return True
 
     def needs_render(self) -> bool:
-        return self._drawn != (self.state.revision, self.width, self.height)
+        return self._drawn != self._key()
 
-    def render(self, force: bool = False) -> bool:
-        """Render into ``texture`` if anything changed (or ``force``); True if it did."""
-        if not force and not self.needs_render():
-            return False
+    def _key(self) -> tuple:
+        return (self.state.revision, self.width, self.height)
+
+    # -- one frame, in two halves: what to draw (main thread) and drawing it (any thread) ------
+
+    def _snapshot(self) -> _Frame:
+        """Everything a frame needs, copied from the state, so it can be drawn elsewhere."""
         state = self.state
         model = state.model
         if self._model_id != id(model):
-            self._positions = np.empty((model.num_vertices, 3), np.float32)
-            self._normals = np.empty((model.num_vertices, 3), np.float32)
             self._model_id = id(model)
             self._closed = is_closed_mesh(model.faces)
         cam = state.camera
-        view, proj = cam.view_matrix(), cam.projection_matrix(self.width / self.height)
-
-        t0 = time.perf_counter()
         mode = state.display
-        if mode.shows_mesh:
-            model.skin_with_normals(state.method.value, self._positions, self._normals)
-        t1 = time.perf_counter()
-        r = self.renderer
-        r.clear()
-        if mode.shows_mesh:
-            colors = state.vertex_colors()
-            settings = render_settings(state.shading.value, mode is DisplayMode.WIREFRAME, colors is not None,
-                                       cull_back_faces=self._closed)
-            r.draw_mesh(self._positions, model.faces, view, proj, normals=self._normals, colors=colors,
-                        settings=settings)
-        if mode.shows_skeleton:
-            r.draw_skeleton(model.joint_to_world(), model.parents, view, proj,
-                            skeleton_style(model, state.selected_joint, on_top=mode.shows_mesh))
-        elif state.selected_joint is not None:
-            # Mesh only: still mark the selected joint, with its sphere alone, on top.
-            j = state.selected_joint
-            r.draw_skeleton(model.joint_to_world()[j:j + 1], [-1], view, proj, skeleton_style(model, 0))
-        r.read_rgba_f32(self.texture)
-        t2 = time.perf_counter()
+        colors = state.vertex_colors() if mode.shows_mesh else None
+        return _Frame(
+            key=self._key(), model=model, pose=model.pose, root=model.root_translation,
+            method=state.method.value, width=self.width, height=self.height,
+            view=cam.view_matrix(), proj=cam.projection_matrix(self.width / self.height),
+            show_mesh=mode.shows_mesh, show_skeleton=mode.shows_skeleton, colors=colors,
+            settings=render_settings(state.shading.value, mode is DisplayMode.WIREFRAME, colors is not None,
+                                     cull_back_faces=self._closed),
+            selected=state.selected_joint)
 
-        self.times.skin = 1e3 * (t1 - t0)
-        self.times.raster = 1e3 * (t2 - t1)
+    @staticmethod
+    def _draw(f: _Frame, model, renderer: Renderer, buffers: dict) -> Tuple[float, float]:
+        """Skin ``model`` (posed as in ``f``) and rasterize into ``renderer``: (skin, raster) ms."""
+        if buffers.get("V") != model.num_vertices:
+            buffers.update(V=model.num_vertices, p=np.empty((model.num_vertices, 3), np.float32),
+                           n=np.empty((model.num_vertices, 3), np.float32))
+        t0 = time.perf_counter()
+        if f.show_mesh:
+            model.skin_with_normals(f.method, buffers["p"], buffers["n"])
+        t1 = time.perf_counter()
+        renderer.resize(f.width, f.height)
+        renderer.clear()
+        if f.show_mesh:
+            renderer.draw_mesh(buffers["p"], model.faces, f.view, f.proj, normals=buffers["n"], colors=f.colors,
+                               settings=f.settings)
+        if f.show_skeleton:
+            renderer.draw_skeleton(model.joint_to_world(), model.parents, f.view, f.proj,
+                                   skeleton_style(model, f.selected, on_top=f.show_mesh))
+        elif f.selected is not None:
+            # Mesh only: still mark the selected joint, with its sphere alone, on top.
+            j = f.selected
+            renderer.draw_skeleton(model.joint_to_world()[j:j + 1], [-1], f.view, f.proj, skeleton_style(model, 0))
+        t2 = time.perf_counter()
+        return 1e3 * (t1 - t0), 1e3 * (t2 - t1)
+
+    def _finish_frame(self, f: _Frame, renderer: Renderer, times: Tuple[float, float]) -> None:
+        t0 = time.perf_counter()
+        renderer.read_rgba_f32(self.texture)
+        self.times.skin, self.times.raster = times[0], times[1] + 1e3 * (time.perf_counter() - t0)
         self.frames_rendered += 1
-        self._drawn = (state.revision, self.width, self.height)
+        self._drawn = f.key
+
+    def render(self, force: bool = False) -> bool:
+        """Render into ``texture`` now if anything changed (or ``force``); True if it did."""
+        self.finish()
+        if not force and not self.needs_render():
+            return False
+        f = self._snapshot()
+        times = self._draw(f, f.model, self.renderer, self._buffers)
+        self._finish_frame(f, self.renderer, times)
         return True
+
+    # -- drawing on a worker thread while Dear PyGui draws the window ---------------------------
+
+    def render_async(self) -> bool:
+        """Pipelined rendering for the app's frame loop: take the picture a worker finished
+        (True if the texture changed), and start the next one if the state moved on. The
+        worker skins its own copy of the model, so callbacks may change the pose meanwhile;
+        the picture shown is at most one frame behind."""
+        updated = False
+        if self._job is not None and self._job.done():
+            f, times = self._job.result()
+            self._job = None
+            if f.key[1:] == (self.width, self.height):
+                self._finish_frame(f, self._worker_renderer, times)
+                updated = True
+        if self._job is None and self.needs_render() and self._submitted != self._key():
+            f = self._snapshot()
+            if self._worker_model is None or self._worker_source is not f.model:
+                self._worker_model, self._worker_source = f.model.copy(), f.model
+            model = self._worker_model
+            self._submitted = f.key
+            self._job = self._executor().submit(self._work, f, model)
+        return updated
+
+    def _work(self, f: _Frame, model) -> Tuple[_Frame, Tuple[float, float]]:
+        model.set_pose(f.pose)
+        model.set_root_translation(f.root)
+        return f, self._draw(f, model, self._worker_renderer, self._worker_buffers)
+
+    def _executor(self) -> ThreadPoolExecutor:
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="pyskin-render")
+        return self._pool
+
+    def finish(self) -> None:
+        """Wait for a picture the worker is drawing and take it (no-op without one)."""
+        if self._job is not None:
+            f, times = self._job.result()
+            self._job = None
+            if f.key[1:] == (self.width, self.height):
+                self._finish_frame(f, self._worker_renderer, times)
+        self._submitted = None
+
+    def close(self) -> None:
+        """Stop the worker thread (after its current picture)."""
+        self.finish()
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
 
     def image(self) -> np.ndarray:
         """The last rendered picture as (height, width, 4) uint8 RGBA."""
