@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "parse_error.h"
+
 namespace pyskin {
 
 Model::Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats)
@@ -78,6 +80,8 @@ void Model::skin(Method method, float* out_positions, float* out_normals, int th
 Model load_model(const std::string& skel_path, const std::string& obj_path, const std::string& attach_path,
                  bool normalize) {
     Skeleton skeleton = load_skel(skel_path);
+    if (skeleton.num_joints() < 2)
+        throw ParseError(skel_path, 0, "a skinned model needs at least 2 joints: the root carries no weight");
     Mesh mesh = load_obj(obj_path);
     WeightStats stats;
     Weights weights = load_attach(attach_path, skeleton.num_joints(), mesh.vertices.size(), normalize, &stats);

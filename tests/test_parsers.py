@@ -26,6 +26,7 @@ MALFORMED = [
     ("skel", "0 0 0 -1\n1 1 1 0.5\n1 0 0 1\n", 2, "0.5"),
     ("skel", "# comment\n\n0 0 1e999 -1\n1 0 0 0\n1 0 0 1\n", 3, "range"),
     ("skel", "\x00\xff\xfe\x01garbage\n", 1, ""),
+    ("skel", "0 0 0 -1\n", None, "2 joints"),
     ("obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n", 4, "0"),
     ("obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", 4, "4"),
     ("obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", 4, "3"),

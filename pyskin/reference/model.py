@@ -10,6 +10,8 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
+from pyskin.errors import ParseError
+
 from .matrix_stack import MatrixStack
 from .parsers import PathLike, load_attach, load_obj, load_skel
 from .skinning import METHODS, check_method, dqs, lbs
@@ -385,6 +387,9 @@ def load_model(path: PathLike, normalize: bool = True) -> Model:
     """
     paths = model_paths(path)
     offsets, parents = load_skel(paths["skel"])
+    if len(offsets) < 2:
+        raise ParseError(str(paths["skel"]), None,
+                         "a skinned model needs at least 2 joints: the root carries no weight")
     vertices, faces = load_obj(paths["obj"])
     raw = load_attach(paths["attach"], len(offsets), len(vertices), normalize=False)
     sums = raw.sum(axis=1)
