@@ -51,13 +51,14 @@ def index_array(value, shape: Sequence[Optional[int]], what: str) -> np.ndarray:
     return np.ascontiguousarray(arr, dtype=np.int32)
 
 
-def out_array(out, shape: Sequence[int], what: str = "out") -> np.ndarray:
-    """Check a caller-provided output: float32, C-contiguous, writeable, exact shape."""
+def out_array(out, shape: Sequence[int], what: str = "out", dtype=np.float32) -> np.ndarray:
+    """Check a caller-provided output: ``dtype`` (float32 by default), C-contiguous,
+    writeable, exact shape."""
     if not isinstance(out, np.ndarray):
         raise ValueError(f"{what} must be a numpy array, got {type(out).__name__}")
     check_shape(out, shape, what)
-    if out.dtype != np.float32:
-        raise ValueError(f"{what} must be float32, got {out.dtype}")
+    if out.dtype != dtype:
+        raise ValueError(f"{what} must be {np.dtype(dtype).name}, got {out.dtype}")
     if not out.flags.c_contiguous or not out.flags.writeable:
         raise ValueError(f"{what} must be C-contiguous and writeable")
     return out

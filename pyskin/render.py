@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import argparse
 import math
-from typing import Optional, Sequence, Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
 from . import _core
-from ._checks import index_array, real_array
+from ._checks import index_array, out_array, real_array
 from .camera import Camera
 
 __all__ = [
@@ -128,7 +128,7 @@ class Renderer:
         if out is None:
             out = np.empty(shape, np.uint8)
         else:
-            _check_out(out, shape, np.uint8)
+            out_array(out, shape, dtype=np.uint8)
         self._fb.read_rgba8(out)
         return out
 
@@ -363,11 +363,3 @@ def _rgb(value, what: str) -> Tuple[float, float, float]:
 
 def _mat4(value, what: str) -> np.ndarray:
     return np.ascontiguousarray(real_array(value, (4, 4), what), dtype=np.float64)
-
-
-def _check_out(out, shape: Sequence[int], dtype) -> None:
-    if not isinstance(out, np.ndarray) or out.dtype != dtype or out.shape != tuple(shape):
-        raise ValueError(f"out must be a {np.dtype(dtype).name} array of shape {tuple(shape)}, got "
-                         f"{getattr(out, 'dtype', type(out).__name__)} {getattr(out, 'shape', '')}")
-    if not out.flags.c_contiguous or not out.flags.writeable:
-        raise ValueError("out must be C-contiguous and writeable")
