@@ -64,13 +64,8 @@ void set_pose(Model& model, const FloatArray& rotations) {
 void skin(const Model& model, const std::string& method, FloatArray out_positions, py::object out_normals, int threads) {
     const auto V = static_cast<py::ssize_t>(model.num_vertices());
     require_shape(out_positions, {V, 3}, "out");
-    float* normals = nullptr;
     FloatArray n;
-    if (!out_normals.is_none()) {
-        n = out_normals.cast<FloatArray>();
-        require_shape(n, {V, 3}, "out_normals");
-        normals = n.mutable_data();
-    }
+    float* normals = optional_array(out_normals, {V, 3}, "out_normals", n) ? n.mutable_data() : nullptr;
     // The GIL stays held: the model's pose cache is shared, and one pose takes ~0.1 ms.
     model.skin(pyskin::parse_method(method), out_positions.mutable_data(), normals, threads);
 }
@@ -82,13 +77,8 @@ void skin_batch(const Model& model, const FloatArray& poses, const std::string& 
     require_shape(poses, {-1, J, 3}, "poses");
     const py::ssize_t N = poses.shape(0);
     require_shape(out, {N, V, 3}, "out");
-    float* normals = nullptr;
     FloatArray n;
-    if (!out_normals.is_none()) {
-        n = out_normals.cast<FloatArray>();
-        require_shape(n, {N, V, 3}, "out_normals");
-        normals = n.mutable_data();
-    }
+    float* normals = optional_array(out_normals, {N, V, 3}, "out_normals", n) ? n.mutable_data() : nullptr;
     const pyskin::Method m = pyskin::parse_method(method);
     const glm::vec3 root = model.pose().root_translation;
     const float* p = poses.data();

@@ -15,6 +15,7 @@
 namespace py = pybind11;
 using pyskin::bind::FloatArray;
 using pyskin::bind::IntArray;
+using pyskin::bind::optional_array;
 using pyskin::bind::require_shape;
 using pyskin::bind::to_mat4s;
 
@@ -43,16 +44,6 @@ void require_frame(const Array& out, const pyskin::Framebuffer& fb, const char* 
                               "; it must be writeable with " + std::to_string(fb.height()) + "*" +
                               std::to_string(fb.width()) + "*4 items");
     }
-}
-
-// (J, 4, 4) row-major -> J GLM matrices (column-major). Belongs next to to_mat4 in
-// conversions.h; kept here until that header grows a batch version.
-const float* optional_rows(const py::object& obj, py::ssize_t rows, const char* what,
-                           FloatArray& keep) {
-    if (obj.is_none()) return nullptr;
-    keep = obj.cast<FloatArray>();
-    require_shape(keep, {rows, 3}, what);
-    return keep.data();
 }
 
 }  // namespace
@@ -163,8 +154,8 @@ void bind_raster(py::module_& m) {
                 FloatArray keep_normals, keep_colors;
                 pyskin::MeshArrays mesh;
                 mesh.positions = positions.data();
-                mesh.normals = optional_rows(normals, V, "normals", keep_normals);
-                mesh.colors = optional_rows(colors, V, "colors", keep_colors);
+                mesh.normals = optional_array(normals, {V, 3}, "normals", keep_normals) ? keep_normals.data() : nullptr;
+                mesh.colors = optional_array(colors, {V, 3}, "colors", keep_colors) ? keep_colors.data() : nullptr;
                 mesh.faces = faces.data();
                 mesh.num_vertices = static_cast<std::size_t>(V);
                 mesh.num_faces = static_cast<std::size_t>(faces.shape(0));

@@ -30,6 +30,15 @@ inline void require_shape(const py::array& a, std::vector<py::ssize_t> shape, co
     if (!ok) throw py::value_error(std::string(what) + " has shape " + shape_of(a) + ", which is not the expected one");
 }
 
+// An optional float32 array argument: false for None, else ``keep`` holds it, checked to
+// have this shape (ValueError otherwise), and the caller takes data() or mutable_data().
+inline bool optional_array(const py::object& obj, std::vector<py::ssize_t> shape, const char* what, FloatArray& keep) {
+    if (obj.is_none()) return false;
+    keep = obj.cast<FloatArray>();
+    require_shape(keep, std::move(shape), what);
+    return true;
+}
+
 inline glm::mat4 to_mat4(const py::array_t<double, py::array::c_style>& a) {
     require_shape(a, {4, 4}, "matrix");
     auto r = a.unchecked<2>();
