@@ -112,7 +112,7 @@ def main(argv=None) -> int:
                           f"{mem['output_kib'] / 1024:.0f} MiB output")
                     target("batch memory = output + O(V + J)", mem["extra_kib"] < 16 * 1024,
                            f"+{mem['extra_kib'] / 1024:.1f} MiB")
-            if "frame" in parts and hasattr(pyskin, "render"):
+            if "frame" in parts:
                 from .frame import frame_figures
                 f = frame_figures(model, rng)
                 res.update(f)

@@ -39,6 +39,6 @@ def frame_figures(model, rng, width: int = 800, height: int = 600) -> Dict[str, 
 
     out = {"frame_ms": best_time(frame) * 1e3, "frame_skin_ms": best_time(skin) * 1e3,
            "frame_raster_ms": best_time(raster) * 1e3, "frame_triangles": model.num_faces,
-           "coverage": float((image[..., 3] > 0).mean()) if image.shape[-1] == 4 else 0.0}
+           "coverage": float((image[..., 3] > 0).mean())}
     model.reset_pose()
     return out
