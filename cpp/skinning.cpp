@@ -94,6 +94,16 @@ BlendLayout make_blend_layout(const Weights& w) {
         }
         out.block.push_back(static_cast<std::uint32_t>(out.count.size()));
     }
+    out.vertex_offset.assign(w.offsets.begin(), w.offsets.end());
+    out.influences.resize(w.joints.size());
+    out.vertex_pivot.assign(out.num_vertices, 0);
+    for (std::size_t i = 0; i < out.num_vertices; ++i) {
+        float largest = -1.0f;
+        for (std::uint32_t k = w.offsets[i]; k < w.offsets[i + 1]; ++k) {
+            out.influences[k] = {w.joints[k], w.weights[k]};
+            if (w.weights[k] > largest) largest = w.weights[k], out.vertex_pivot[i] = w.joints[k];  // ties: lowest
+        }
+    }
     return out;
 }
 
@@ -282,6 +292,168 @@ PYSKIN_INLINE void dqs_chunks(const BlendLayout& L, const float* dual, const flo
     }
 }
 
+// ---- The batch kernels: eight poses side by side, one per lane ----
+// Lane p of every vector belongs to pose p of a block of eight. A vertex's influences are read
+// once per block, every multiply-add does useful work for eight poses and no lane needs a
+// gather. Each pose's sums run in exactly the order of the one-pose kernels above (same
+// multiply-adds, same operands), so a vertex comes out bit for bit the same either way.
+// The 3 x 8 results of eight consecutive vertices are transposed into the (pose, vertex, xyz)
+// output with 4 x 4 shuffles.
+constexpr std::size_t kPoseLanes = 8;
+struct F8 {  // one lane per pose (a struct, so that std::vector keeps the alignment)
+    f8 v;
+};
+
+// Per-joint data of a block of eight poses, lane p from pose p (padding lanes repeat a pose).
+struct PoseBlock {
+    std::vector<F8> affine;  // (J, 12) e = 3c + r: column c, row r of M_j (LBS)
+    std::vector<F8> dual;    // (J, 8) as JointBlend::dual (DQS)
+    std::vector<F8> sign;    // (J, J) as JointBlend::sign (DQS)
+};
+
+PYSKIN_INLINE f8 sqrt8(f8 v) {
+    for (int i = 0; i < 8; ++i) v[i] = std::sqrt(v[i]);  // correctly rounded, like std::sqrt
+    return v;
+}
+
+PYSKIN_INLINE f4 load4(const float* p) {
+    f4 r;
+    std::memcpy(&r, p, sizeof r);
+    return r;
+}
+
+// buf[3 t + c][p] (component c of vertex first + t in pose p) -> out[p][3 (first + t) + c], for
+// t < count and the first `lanes` poses.
+PYSKIN_INLINE void write_tile(const float (*buf)[kPoseLanes], std::size_t count, std::size_t first,
+                              float* const* out, std::size_t lanes) {
+    if (count == kPoseLanes) {
+        for (std::size_t h = 0; h < kPoseLanes; h += 4)
+            for (std::size_t rb = 0; rb < 3 * kPoseLanes; rb += 4) {
+                const f4 r0 = load4(buf[rb] + h), r1 = load4(buf[rb + 1] + h);
+                const f4 r2 = load4(buf[rb + 2] + h), r3 = load4(buf[rb + 3] + h);
+                const f4 t0 = __builtin_shufflevector(r0, r1, 0, 4, 1, 5), t1 = __builtin_shufflevector(r0, r1, 2, 6, 3, 7);
+                const f4 t2 = __builtin_shufflevector(r2, r3, 0, 4, 1, 5), t3 = __builtin_shufflevector(r2, r3, 2, 6, 3, 7);
+                const f4 c[4] = {__builtin_shufflevector(t0, t2, 0, 1, 4, 5), __builtin_shufflevector(t0, t2, 2, 3, 6, 7),
+                                 __builtin_shufflevector(t1, t3, 0, 1, 4, 5), __builtin_shufflevector(t1, t3, 2, 3, 6, 7)};
+                for (std::size_t i = 0; i < 4 && h + i < lanes; ++i)
+                    std::memcpy(out[h + i] + 3 * first + rb, &c[i], sizeof(f4));
+            }
+        return;
+    }
+    for (std::size_t p = 0; p < lanes; ++p)
+        for (std::size_t t = 0; t < count; ++t)
+            for (std::size_t c = 0; c < 3; ++c) out[p][3 * (first + t) + c] = buf[3 * t + c][p];
+}
+
+PYSKIN_INLINE void store8(float* dst, const f8& v) { std::memcpy(dst, &v, sizeof v); }
+
+// LBS of vertices [v0, v1) for a block of poses; out[p] / outN[p] are pose p's (V, 3) arrays.
+template <bool kNormals>
+PYSKIN_INLINE void lbs_pose_lanes(const BlendLayout& L, const F8* A, const float* P, const float* N, std::size_t v0,
+                                  std::size_t v1, float* const* out, float* const* outN, std::size_t lanes) {
+    alignas(32) float bufP[3 * kPoseLanes][kPoseLanes];
+    alignas(32) float bufN[3 * kPoseLanes][kPoseLanes];
+    const BlendLayout::Influence* inf = L.influences.data();
+    for (std::size_t first = v0; first < v1; first += kPoseLanes) {
+        const std::size_t count = std::min(kPoseLanes, v1 - first);
+        for (std::size_t t = 0; t < count; ++t) {
+            const std::size_t i = first + t;
+            f8 a[12];
+            for (auto& e : a) e = f8{0, 0, 0, 0, 0, 0, 0, 0};
+            for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
+                const F8* m = A + 12 * static_cast<std::size_t>(inf[k].joint);
+                const float s = inf[k].weight;
+                for (int e = 0; e < 12; ++e) a[e] += s * m[e].v;
+            }
+            const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
+            for (int r = 0; r < 3; ++r) store8(bufP[3 * t + r], a[r] * x + a[3 + r] * y + a[6 + r] * z + a[9 + r]);
+            if (kNormals) {
+                // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), as in lbs_chunks.
+                const f8 *c0 = a, *c1 = a + 3, *c2 = a + 6;
+                auto cross = [](const f8* u, const f8* w, f8* o) {
+                    o[0] = u[1] * w[2] - w[1] * u[2];
+                    o[1] = u[2] * w[0] - w[2] * u[0];
+                    o[2] = u[0] * w[1] - w[0] * u[1];
+                };
+                f8 k12[3], k20[3], k01[3];
+                cross(c1, c2, k12);
+                cross(c2, c0, k20);
+                cross(c0, c1, k01);
+                const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
+                f8 n[3];
+                for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
+                const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                const f8 inv = len > 0.0f ? 1.0f / len : f8{0, 0, 0, 0, 0, 0, 0, 0};
+                for (int r = 0; r < 3; ++r) store8(bufN[3 * t + r], n[r] * inv);
+            }
+        }
+        write_tile(bufP, count, first, out, lanes);
+        if (kNormals) write_tile(bufN, count, first, outN, lanes);
+    }
+}
+
+// DQS of vertices [v0, v1) for a block of poses, with the arithmetic of dqs_chunks.
+template <bool kNormals>
+PYSKIN_INLINE void dqs_pose_lanes(const BlendLayout& L, const F8* D, const F8* S, const float* P, const float* N,
+                                  std::size_t v0, std::size_t v1, float* const* out, float* const* outN,
+                                  std::size_t lanes) {
+    alignas(32) float bufP[3 * kPoseLanes][kPoseLanes];
+    alignas(32) float bufN[3 * kPoseLanes][kPoseLanes];
+    const std::size_t J = L.num_joints;
+    const BlendLayout::Influence* inf = L.influences.data();
+    const f8 zero{0, 0, 0, 0, 0, 0, 0, 0};
+    for (std::size_t first = v0; first < v1; first += kPoseLanes) {
+        const std::size_t count = std::min(kPoseLanes, v1 - first);
+        for (std::size_t t = 0; t < count; ++t) {
+            const std::size_t i = first + t;
+            const F8* flip = S + J * static_cast<std::size_t>(L.vertex_pivot[i]);
+            f8 b[8];
+            for (auto& e : b) e = zero;
+            for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
+                const std::size_t j = static_cast<std::size_t>(inf[k].joint);
+                const f8 s = inf[k].weight * flip[j].v;
+                const F8* d = D + 8 * j;
+                for (int e = 0; e < 8; ++e) b[e] += s * d[e].v;
+            }
+            const f8 len2 = b[0] * b[0] + b[1] * b[1] + b[2] * b[2] + b[3] * b[3];
+            const f8 inv = 1.0f / sqrt8(len2 < 1e-30f ? f8{} + 1e-30f : len2);
+            const f8 w0 = b[0] * inv, x = b[1] * inv, y = b[2] * inv, z = b[3] * inv;
+            const f8 we = b[4] * inv, ex = b[5] * inv, ey = b[6] * inv, ez = b[7] * inv;
+            f8 r[12];
+            r[0] = 1 - 2 * (y * y + z * z); r[1] = 2 * (x * y - w0 * z); r[2] = 2 * (x * z + w0 * y);
+            r[4] = 2 * (x * y + w0 * z); r[5] = 1 - 2 * (x * x + z * z); r[6] = 2 * (y * z - w0 * x);
+            r[8] = 2 * (x * z - w0 * y); r[9] = 2 * (y * z + w0 * x); r[10] = 1 - 2 * (x * x + y * y);
+            r[3] = 2 * (w0 * ex - we * x + (y * ez - z * ey));
+            r[7] = 2 * (w0 * ey - we * y + (z * ex - x * ez));
+            r[11] = 2 * (w0 * ez - we * z + (x * ey - y * ex));
+            const float px = P[3 * i], py = P[3 * i + 1], pz = P[3 * i + 2];
+            for (int c = 0; c < 3; ++c)
+                store8(bufP[3 * t + c], r[4 * c] * px + r[4 * c + 1] * py + r[4 * c + 2] * pz + r[4 * c + 3]);
+            if (kNormals) {
+                const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
+                f8 n[3];
+                for (int c = 0; c < 3; ++c) n[c] = r[4 * c] * nx + r[4 * c + 1] * ny + r[4 * c + 2] * nz;
+                const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                const f8 ninv = len > 0.0f ? 1.0f / len : zero;
+                for (int c = 0; c < 3; ++c) store8(bufN[3 * t + c], n[c] * ninv);
+            }
+        }
+        write_tile(bufP, count, first, out, lanes);
+        if (kNormals) write_tile(bufN, count, first, outN, lanes);
+    }
+}
+
+PYSKIN_INLINE void pose_lanes(Method method, const BlendLayout& L, const PoseBlock& B, const float* P, const float* N,
+                              std::size_t v0, std::size_t v1, float* const* out, float* const* outN,
+                              std::size_t lanes) {
+    if (method == Method::LBS) {
+        if (outN) return lbs_pose_lanes<true>(L, B.affine.data(), P, N, v0, v1, out, outN, lanes);
+        return lbs_pose_lanes<false>(L, B.affine.data(), P, N, v0, v1, out, outN, lanes);
+    }
+    if (outN) return dqs_pose_lanes<true>(L, B.dual.data(), B.sign.data(), P, N, v0, v1, out, outN, lanes);
+    dqs_pose_lanes<false>(L, B.dual.data(), B.sign.data(), P, N, v0, v1, out, outN, lanes);
+}
+
 // The two builds of each kernel, and the choice between them, made once per process.
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define PYSKIN_HAVE_AVX2_BUILD 1
@@ -289,14 +461,16 @@ __attribute__((target("avx2,fma"))) void lbs_avx2(const BlendLayout& L, const fl
                                                   const float* N, std::size_t b, std::size_t e, float* oP, float* oN) {
     lbs_chunks<Wide8, 1>(L, &affine, P, N, b, e, &oP, &oN);
 }
-__attribute__((target("avx2,fma"))) void lbs2_avx2(const BlendLayout& L, const float* const* affine, const float* P,
-                                                   const float* N, float* const* oP, float* const* oN) {
-    lbs_chunks<Wide8, 2>(L, affine, P, N, 0, L.num_chunks(), oP, oN);
-}
 __attribute__((target("avx2,fma"))) void dqs_avx2(const BlendLayout& L, const float* dual, const float* sign,
                                                   const float* P, const float* N, std::size_t b, std::size_t e,
                                                   float* oP, float* oN) {
     dqs_chunks<Wide8>(L, dual, sign, P, N, b, e, oP, oN);
+}
+__attribute__((target("avx2,fma"))) void pose_lanes_avx2(Method m, const BlendLayout& L, const PoseBlock& B,
+                                                         const float* P, const float* N, std::size_t v0,
+                                                         std::size_t v1, float* const* o, float* const* oN,
+                                                         std::size_t lanes) {
+    pose_lanes(m, L, B, P, N, v0, v1, o, oN, lanes);
 }
 bool cpu_has_avx2_fma() {
     // PYSKIN_SIMD=generic forces the portable build, so tests can check it on any machine.
@@ -314,26 +488,28 @@ void lbs_generic(const BlendLayout& L, const float* affine, const float* P, cons
                  std::size_t e, float* oP, float* oN) {
     lbs_chunks<Pair8, 1>(L, &affine, P, N, b, e, &oP, &oN);
 }
-void lbs2_generic(const BlendLayout& L, const float* const* affine, const float* P, const float* N,
-                  float* const* oP, float* const* oN) {
-    lbs_chunks<Pair8, 2>(L, affine, P, N, 0, L.num_chunks(), oP, oN);
-}
-
-// Two poses of LBS over the whole layout (the batch path).
-void lbs_two_poses(const BlendLayout& L, const float* const* affine, const float* P, const float* N,
-                   float* const* oP, float* const* oN) {
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (cpu_has_avx2_fma()) return lbs2_avx2(L, affine, P, N, oP, oN);
-#endif
-    lbs2_generic(L, affine, P, N, oP, oN);
-}
 void dqs_generic(const BlendLayout& L, const float* dual, const float* sign, const float* P, const float* N,
                  std::size_t b, std::size_t e, float* oP, float* oN) {
     dqs_chunks<Pair8>(L, dual, sign, P, N, b, e, oP, oN);
 }
 
+void pose_lanes_generic(Method m, const BlendLayout& L, const PoseBlock& B, const float* P, const float* N,
+                        std::size_t v0, std::size_t v1, float* const* o, float* const* oN, std::size_t lanes) {
+    pose_lanes(m, L, B, P, N, v0, v1, o, oN, lanes);
+}
+
+void skin_pose_block(Method m, const BlendLayout& L, const PoseBlock& B, const float* P, const float* N,
+                     std::size_t v0, std::size_t v1, float* const* o, float* const* oN, std::size_t lanes) {
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+    if (cpu_has_avx2_fma()) return pose_lanes_avx2(m, L, B, P, N, v0, v1, o, oN, lanes);
+#endif
+    pose_lanes_generic(m, L, B, P, N, v0, v1, o, oN, lanes);
+}
+
 // Below this many vertices a pose is skinned on one thread: starting threads costs more.
 constexpr std::size_t kMinVerticesPerThread = 4096;
+// From this many poses a batch puts poses in the lanes (fewer would leave most lanes idle).
+constexpr std::size_t kMinPoseLanes = 3;
 
 }  // namespace
 
@@ -404,24 +580,60 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         skeleton.skinning_matrices(pose, mats);
         prepare_blend(method, mats, blend);
     };
+    if (num_poses >= kMinPoseLanes) {
+        // Blocks of eight poses in the lanes. Work items are (block, vertex segment): one segment
+        // per block when there are enough blocks to keep every thread busy, else one per thread.
+        const std::size_t blocks = (num_poses + kPoseLanes - 1) / kPoseLanes;
+        const std::size_t segments = blocks >= 4 * static_cast<std::size_t>(t) ? 1 : static_cast<std::size_t>(t);
+        auto segment_start = [&](std::size_t s) {  // multiples of the tile size, so tiles stay whole
+            return s >= segments ? V : V * s / segments / kPoseLanes * kPoseLanes;
+        };
+        parallel_for(blocks * segments, t, [&](std::size_t b, std::size_t e, int) {
+            Pose pose{std::vector<glm::vec3>(J), root_translation};
+            std::vector<glm::mat4> mats;
+            JointBlend blend;
+            PoseBlock block;
+            block.affine.resize(method == Method::LBS ? J * 12 : 0);
+            block.dual.resize(method == Method::DQS ? J * 8 : 0);
+            block.sign.resize(method == Method::DQS ? J * J : 0);
+            std::size_t filled = blocks;  // the block whose poses are in `block`
+            for (std::size_t item = b; item < e; ++item) {
+                const std::size_t nb = item / segments, seg = item % segments;
+                const std::size_t first = nb * kPoseLanes;
+                const std::size_t lanes = std::min(kPoseLanes, num_poses - first);
+                if (nb != filled) {
+                    for (std::size_t p = 0; p < kPoseLanes; ++p) {
+                        prepare(first + std::min(p, lanes - 1), pose, mats, blend);  // padding repeats a pose
+                        if (method == Method::LBS) {
+                            for (std::size_t j = 0; j < J; ++j)
+                                for (std::size_t c = 0; c < 4; ++c)
+                                    for (std::size_t r = 0; r < 3; ++r)
+                                        block.affine[j * 12 + 3 * c + r].v[p] = blend.affine[j * 16 + 4 * c + r];
+                        } else {
+                            for (std::size_t k = 0; k < J * 8; ++k) block.dual[k].v[p] = blend.dual[k];
+                            for (std::size_t k = 0; k < J * J; ++k) block.sign[k].v[p] = blend.sign[k];
+                        }
+                    }
+                    filled = nb;
+                }
+                float* op[kPoseLanes];
+                float* on[kPoseLanes];
+                for (std::size_t p = 0; p < lanes; ++p) {
+                    op[p] = out + (first + p) * V * 3;
+                    on[p] = out_normals ? out_normals + (first + p) * V * 3 : nullptr;
+                }
+                skin_pose_block(method, layout, block, positions, normals, segment_start(seg), segment_start(seg + 1),
+                                op, out_normals ? on : nullptr, lanes);
+            }
+        });
+        return;
+    }
     if (num_poses >= static_cast<std::size_t>(t)) {
         parallel_for(num_poses, t, [&](std::size_t b, std::size_t e, int) {
             Pose pose{std::vector<glm::vec3>(J), root_translation};
             std::vector<glm::mat4> mats;
-            JointBlend blend, second;
-            std::size_t n = b;
-            if (method == Method::LBS) {
-                for (; n + 1 < e; n += 2) {  // LBS two poses at a time (same results as one at a time)
-                    prepare(n, pose, mats, blend);
-                    prepare(n + 1, pose, mats, second);
-                    const float* affine[2] = {blend.affine.data(), second.affine.data()};
-                    float* op[2] = {out + n * V * 3, out + (n + 1) * V * 3};
-                    float* on[2] = {out_normals ? out_normals + n * V * 3 : nullptr,
-                                    out_normals ? out_normals + (n + 1) * V * 3 : nullptr};
-                    lbs_two_poses(layout, affine, positions, normals, op, on);
-                }
-            }
-            for (; n < e; ++n) {
+            JointBlend blend;
+            for (std::size_t n = b; n < e; ++n) {
                 prepare(n, pose, mats, blend);
                 skin_chunks(method, layout, blend, positions, normals, 0, C, out + n * V * 3,
                             out_normals ? out_normals + n * V * 3 : nullptr);

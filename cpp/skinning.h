@@ -42,6 +42,15 @@ struct BlendLayout {
     std::vector<float> weights;         // (sum of count * kLanes)
     std::vector<std::uint32_t> block;   // (B+1) the first chunk of each block of vertices
 
+    // The same weights vertex by vertex, for the batch kernel that puts poses in the lanes.
+    struct Influence {
+        std::int32_t joint;
+        float weight;
+    };
+    std::vector<std::uint32_t> vertex_offset;  // (V+1) influences of vertex i: [vertex_offset[i], vertex_offset[i+1])
+    std::vector<Influence> influences;         // in each vertex's weight order
+    std::vector<std::int32_t> vertex_pivot;    // (V) each vertex's largest-weight joint (DQS)
+
     std::size_t num_chunks() const { return count.size(); }
 };
 
