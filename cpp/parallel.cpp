@@ -12,8 +12,12 @@ namespace pyskin {
 
 int resolve_threads(int threads) {
     if (threads > 0) return threads;
-    const unsigned hw = std::thread::hardware_concurrency();
-    return hw ? static_cast<int>(hw) : 1;
+    // hardware_concurrency() reads /sys on Linux (microseconds): ask once.
+    static const int hw = [] {
+        const unsigned n = std::thread::hardware_concurrency();
+        return n ? static_cast<int>(n) : 1;
+    }();
+    return hw;
 }
 
 namespace {

@@ -57,6 +57,8 @@ BlendLayout make_blend_layout(const Weights& w) {
     out.num_joints = w.num_joints;
     out.offset.push_back(0);
     out.block.push_back(0);
+    out.tile_offset.push_back(0);
+    out.tile_block.push_back(0);
     std::vector<std::vector<std::int32_t>> by_count;
     for (std::size_t b0 = 0; b0 < out.num_vertices; b0 += BlendLayout::kBlockVertices) {
         const std::size_t b1 = std::min(out.num_vertices, b0 + BlendLayout::kBlockVertices);
@@ -93,6 +95,43 @@ BlendLayout make_blend_layout(const Weights& w) {
             }
         }
         out.block.push_back(static_cast<std::uint32_t>(out.count.size()));
+
+        // Joint tiles: the block's vertices sorted by their joint set (then index).
+        std::vector<std::int32_t> order;
+        for (std::size_t i = b0; i < b1; ++i) order.push_back(static_cast<std::int32_t>(i));
+        auto joints_of = [&](std::int32_t v) {
+            return std::make_pair(w.joints.begin() + w.offsets[v], w.joints.begin() + w.offsets[v + 1]);
+        };
+        std::stable_sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
+            const auto ja = joints_of(a), jb = joints_of(b);
+            return std::lexicographical_compare(ja.first, ja.second, jb.first, jb.second);
+        });
+        constexpr std::size_t T = BlendLayout::kTile;
+        for (std::size_t first = 0; first < order.size(); first += T) {
+            const std::size_t n = std::min(T, order.size() - first);
+            std::vector<std::int32_t> uni;
+            for (std::size_t l = 0; l < n; ++l) {
+                const auto js = joints_of(order[first + l]);
+                uni.insert(uni.end(), js.first, js.second);
+            }
+            std::sort(uni.begin(), uni.end());
+            uni.erase(std::unique(uni.begin(), uni.end()), uni.end());
+            const std::size_t base = out.tile_joint.size();
+            out.tile_joint.insert(out.tile_joint.end(), uni.begin(), uni.end());
+            out.tile_weight.resize(out.tile_joint.size() * T, 0.0f);
+            for (std::size_t l = 0; l < T; ++l) {
+                const std::int32_t v = l < n ? order[first + l] : -1;
+                out.tile_vertex.push_back(v);
+                if (v < 0) continue;
+                for (std::uint32_t k = w.offsets[v]; k < w.offsets[v + 1]; ++k) {
+                    const std::size_t e = static_cast<std::size_t>(
+                        std::lower_bound(uni.begin(), uni.end(), w.joints[k]) - uni.begin());
+                    out.tile_weight[(base + e) * T + l] = w.weights[k];
+                }
+            }
+            out.tile_offset.push_back(static_cast<std::uint32_t>(out.tile_joint.size()));
+        }
+        out.tile_block.push_back(static_cast<std::uint32_t>(out.tile_offset.size() - 1));
     }
     out.vertex_offset.assign(w.offsets.begin(), w.offsets.end());
     out.influences.resize(w.joints.size());
@@ -137,16 +176,10 @@ struct Wide8 {  // one 256-bit register
     }
     PYSKIN_INLINE void madd(float s, const Wide8& x) { v += s * x.v; }
     PYSKIN_INLINE float operator[](int i) const { return v[i]; }
-    PYSKIN_INLINE f4 low() const {
-        f4 r;
-        std::memcpy(&r, &v, sizeof r);
-        return r;
-    }
-    PYSKIN_INLINE f4 high() const {
-        f4 r;
-        std::memcpy(&r, reinterpret_cast<const char*>(&v) + sizeof r, sizeof r);
-        return r;
-    }
+    // Halves by shuffle, not through memory: a store of the whole register read back in halves
+    // stalls store-to-load forwarding.
+    PYSKIN_INLINE f4 low() const { return __builtin_shufflevector(v, v, 0, 1, 2, 3); }
+    PYSKIN_INLINE f4 high() const { return __builtin_shufflevector(v, v, 4, 5, 6, 7); }
 };
 
 struct Pair8 {  // two 128-bit registers
@@ -170,55 +203,105 @@ struct Pair8 {  // two 128-bit registers
 
 constexpr std::size_t kLanes = BlendLayout::kLanes;
 
-// NP poses at once (1 or 2): two poses share the loads of each influence's joint and weight.
-// Each pose's sums run in the same order either way, so the results do not depend on NP.
-template <class V, int NP>
-PYSKIN_INLINE void lbs_chunks(const BlendLayout& L, const float* const* affine, const float* P, const float* N,
-                              std::size_t begin, std::size_t end, float* const* outP, float* const* outN) {
-    constexpr std::size_t LG = kLanes / NP;  // lanes per pass, so that NP * LG * 2 accumulators fit in registers
-    for (std::size_t c = begin; c < end; ++c) {
-        const std::uint32_t count = L.count[c];
-        const std::int32_t* jt = L.joints.data() + L.offset[c];
-        const float* wt = L.weights.data() + L.offset[c];
-        for (std::size_t l0 = 0; l0 < kLanes; l0 += LG) {
-            // A = sum_k w_k M_k per pose and lane, kept as its columns: a01 = (c0 | c1), a23 = (c2 | c3).
-            V a01[NP][LG], a23[NP][LG];
-            for (int p = 0; p < NP; ++p)
-                for (std::size_t l = 0; l < LG; ++l) a01[p][l] = a23[p][l] = V::zero();
-            for (std::uint32_t k = 0; k < count; ++k)
-                for (std::size_t l = 0; l < LG; ++l) {
-                    const std::size_t off = 16 * static_cast<std::size_t>(jt[k * kLanes + l0 + l]);
-                    const float s = wt[k * kLanes + l0 + l];
-                    for (int p = 0; p < NP; ++p) {
-                        a01[p][l].madd(s, V::load(affine[p] + off));
-                        a23[p][l].madd(s, V::load(affine[p] + off + 8));
-                    }
-                }
-            for (std::size_t l = 0; l < LG; ++l) {
-                const std::int32_t v = L.vertex[c * kLanes + l0 + l];
-                if (v < 0) continue;
-                const std::size_t i = static_cast<std::size_t>(v);
-                const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
-                for (int p = 0; p < NP; ++p) {
-                    const V& p01 = a01[p][l];
-                    const V& p23 = a23[p][l];
-                    const f4 r = p01.low() * x + p01.high() * y + p23.low() * z + p23.high();  // c0 x + c1 y + c2 z + c3
-                    outP[p][3 * i + 0] = r[0];
-                    outP[p][3 * i + 1] = r[1];
-                    outP[p][3 * i + 2] = r[2];
-                    if (outN[p]) {
-                        // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
-                        const glm::vec3 c0(p01[0], p01[1], p01[2]), c1(p01[4], p01[5], p01[6]),
-                            c2(p23[0], p23[1], p23[2]);
-                        const glm::vec3 n = N[3 * i] * glm::cross(c1, c2) + N[3 * i + 1] * glm::cross(c2, c0) +
-                                            N[3 * i + 2] * glm::cross(c0, c1);
-                        float* o = outN[p] + 3 * i;
-                        o[0] = n.x; o[1] = n.y; o[2] = n.z;
-                        normalize3(o);
-                    }
-                }
-            }
+PYSKIN_INLINE f8 sqrt8(f8 v) {
+    for (int i = 0; i < 8; ++i) v[i] = std::sqrt(v[i]);  // correctly rounded, like std::sqrt
+    return v;
+}
+
+// (x, y, z) of eight vertices (lane -1: vertex 0) from a (V, 3) array into three vectors: one
+// 16-byte load per lane (12 bytes for the last vertex, so nothing past the end is read) and two
+// 4 x 4 transposes.
+PYSKIN_INLINE void transpose4(f4& a, f4& b, f4& c, f4& d) {
+    const f4 t0 = __builtin_shufflevector(a, b, 0, 4, 1, 5), t1 = __builtin_shufflevector(a, b, 2, 6, 3, 7);
+    const f4 t2 = __builtin_shufflevector(c, d, 0, 4, 1, 5), t3 = __builtin_shufflevector(c, d, 2, 6, 3, 7);
+    a = __builtin_shufflevector(t0, t2, 0, 1, 4, 5);
+    b = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);
+    c = __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
+    d = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
+}
+
+PYSKIN_INLINE void gather_xyz(const float* A, const std::int32_t* lane, std::size_t V, f8& x, f8& y, f8& z) {
+    f4 r[8];
+    for (std::size_t l = 0; l < 8; ++l) {
+        const std::size_t i = static_cast<std::size_t>(std::max(lane[l], 0));
+        const float* p = A + 3 * i;
+        if (i + 1 < V) std::memcpy(&r[l], p, sizeof(f4));
+        else r[l] = f4{p[0], p[1], p[2], 0.0f};
+    }
+    transpose4(r[0], r[1], r[2], r[3]);
+    transpose4(r[4], r[5], r[6], r[7]);
+    x = __builtin_shufflevector(r[0], r[4], 0, 1, 2, 3, 4, 5, 6, 7);
+    y = __builtin_shufflevector(r[1], r[5], 0, 1, 2, 3, 4, 5, 6, 7);
+    z = __builtin_shufflevector(r[2], r[6], 0, 1, 2, 3, 4, 5, 6, 7);
+}
+
+// The inverse: lane l's (x, y, z) to out[3 v .. 3 v + 2] for its vertex v (skipped for -1),
+// 12 bytes per lane so that no neighbouring vertex is touched.
+PYSKIN_INLINE void scatter_xyz(float* out, const std::int32_t* lane, const f8& x, const f8& y, const f8& z) {
+    const f4 zero4{0, 0, 0, 0};
+    f4 r[8] = {__builtin_shufflevector(x, x, 0, 1, 2, 3), __builtin_shufflevector(y, y, 0, 1, 2, 3),
+               __builtin_shufflevector(z, z, 0, 1, 2, 3), zero4,
+               __builtin_shufflevector(x, x, 4, 5, 6, 7), __builtin_shufflevector(y, y, 4, 5, 6, 7),
+               __builtin_shufflevector(z, z, 4, 5, 6, 7), zero4};
+    transpose4(r[0], r[1], r[2], r[3]);
+    transpose4(r[4], r[5], r[6], r[7]);
+    for (std::size_t l = 0; l < 8; ++l) {
+        if (lane[l] < 0) continue;
+        float* o = out + 3 * static_cast<std::size_t>(lane[l]);
+        std::memcpy(o, &r[l], 2 * sizeof(float));
+        o[2] = r[l][2];
+    }
+}
+
+// LBS over joint tiles [begin, end), one pose, the tile's vertices in the lanes. Per lane,
+// p' = sum over the tile's joints of w_j (M_j p), each row of M_j p as ((c3 + c2 z) + c1 y) + c0 x
+// (three multiply-adds). Zero weights add exact zeros, so a vertex's result does not depend on
+// which other vertices share its tile. Normals use the blended 3x3's cofactor.
+template <bool kNormals>
+PYSKIN_INLINE void lbs_tiles(const BlendLayout& L, const float* affine, const float* P, const float* N,
+                             std::size_t begin, std::size_t end, float* outP, float* outN) {
+    constexpr std::size_t T = BlendLayout::kTile;
+    const std::size_t V = L.num_vertices;
+    const f8 zero{0, 0, 0, 0, 0, 0, 0, 0};
+    for (std::size_t t = begin; t < end; ++t) {
+        const std::int32_t* lane = L.tile_vertex.data() + t * T;
+        f8 x, y, z, nx = zero, ny = zero, nz = zero;
+        gather_xyz(P, lane, V, x, y, z);
+        if (kNormals) gather_xyz(N, lane, V, nx, ny, nz);
+        f8 X = zero, Y = zero, Z = zero;
+        f8 a[9];  // the blended 3x3, a[3c + r] = column c, row r (normals only)
+        for (auto& e : a) e = zero;
+        for (std::uint32_t e = L.tile_offset[t]; e < L.tile_offset[t + 1]; ++e) {
+            const float* m = affine + 16 * static_cast<std::size_t>(L.tile_joint[e]);  // m[4c + r]
+            f8 w;
+            std::memcpy(&w, L.tile_weight.data() + e * T, sizeof w);
+            const f8 u0 = ((m[12] + m[8] * z) + m[4] * y) + m[0] * x;
+            const f8 u1 = ((m[13] + m[9] * z) + m[5] * y) + m[1] * x;
+            const f8 u2 = ((m[14] + m[10] * z) + m[6] * y) + m[2] * x;
+            X += w * u0;
+            Y += w * u1;
+            Z += w * u2;
+            if (kNormals)
+                for (int c = 0; c < 3; ++c)
+                    for (int r = 0; r < 3; ++r) a[3 * c + r] += w * m[4 * c + r];
         }
+        scatter_xyz(outP, lane, X, Y, Z);
+        if (!kNormals) continue;
+        // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
+        auto cross = [](const f8* u, const f8* v, f8* o) {
+            o[0] = u[1] * v[2] - v[1] * u[2];
+            o[1] = u[2] * v[0] - v[2] * u[0];
+            o[2] = u[0] * v[1] - v[0] * u[1];
+        };
+        f8 k12[3], k20[3], k01[3], n[3];
+        cross(a + 3, a + 6, k12);
+        cross(a + 6, a, k20);
+        cross(a, a + 3, k01);
+        for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
+        const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        const f8 inv = len > 0.0f ? 1.0f / len : zero;
+        for (int r = 0; r < 3; ++r) n[r] *= inv;
+        scatter_xyz(outN, lane, n[0], n[1], n[2]);
     }
 }
 
@@ -305,16 +388,10 @@ struct F8 {  // one lane per pose (a struct, so that std::vector keeps the align
 };
 
 // Per-joint data of a block of eight poses, lane p from pose p (padding lanes repeat a pose).
-struct PoseBlock {
-    std::vector<F8> affine;  // (J, 12) e = 3c + r: column c, row r of M_j (LBS)
+struct PoseBlock {  // DQS
     std::vector<F8> dual;    // (J, 8) as JointBlend::dual (DQS)
     std::vector<F8> sign;    // (J, J) as JointBlend::sign (DQS)
 };
-
-PYSKIN_INLINE f8 sqrt8(f8 v) {
-    for (int i = 0; i < 8; ++i) v[i] = std::sqrt(v[i]);  // correctly rounded, like std::sqrt
-    return v;
-}
 
 PYSKIN_INLINE f4 load4(const float* p) {
     f4 r;
@@ -346,51 +423,6 @@ PYSKIN_INLINE void write_tile(const float (*buf)[kPoseLanes], std::size_t count,
 }
 
 PYSKIN_INLINE void store8(float* dst, const f8& v) { std::memcpy(dst, &v, sizeof v); }
-
-// LBS of vertices [v0, v1) for a block of poses; out[p] / outN[p] are pose p's (V, 3) arrays.
-template <bool kNormals>
-PYSKIN_INLINE void lbs_pose_lanes(const BlendLayout& L, const F8* A, const float* P, const float* N, std::size_t v0,
-                                  std::size_t v1, float* const* out, float* const* outN, std::size_t lanes) {
-    alignas(32) float bufP[3 * kPoseLanes][kPoseLanes];
-    alignas(32) float bufN[3 * kPoseLanes][kPoseLanes];
-    const BlendLayout::Influence* inf = L.influences.data();
-    for (std::size_t first = v0; first < v1; first += kPoseLanes) {
-        const std::size_t count = std::min(kPoseLanes, v1 - first);
-        for (std::size_t t = 0; t < count; ++t) {
-            const std::size_t i = first + t;
-            f8 a[12];
-            for (auto& e : a) e = f8{0, 0, 0, 0, 0, 0, 0, 0};
-            for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
-                const F8* m = A + 12 * static_cast<std::size_t>(inf[k].joint);
-                const float s = inf[k].weight;
-                for (int e = 0; e < 12; ++e) a[e] += s * m[e].v;
-            }
-            const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
-            for (int r = 0; r < 3; ++r) store8(bufP[3 * t + r], a[r] * x + a[3 + r] * y + a[6 + r] * z + a[9 + r]);
-            if (kNormals) {
-                // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), as in lbs_chunks.
-                const f8 *c0 = a, *c1 = a + 3, *c2 = a + 6;
-                auto cross = [](const f8* u, const f8* w, f8* o) {
-                    o[0] = u[1] * w[2] - w[1] * u[2];
-                    o[1] = u[2] * w[0] - w[2] * u[0];
-                    o[2] = u[0] * w[1] - w[0] * u[1];
-                };
-                f8 k12[3], k20[3], k01[3];
-                cross(c1, c2, k12);
-                cross(c2, c0, k20);
-                cross(c0, c1, k01);
-                const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
-                f8 n[3];
-                for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
-                const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                const f8 inv = len > 0.0f ? 1.0f / len : f8{0, 0, 0, 0, 0, 0, 0, 0};
-                for (int r = 0; r < 3; ++r) store8(bufN[3 * t + r], n[r] * inv);
-            }
-        }
-        write_tile(bufP, count, first, out, lanes);
-        if (kNormals) write_tile(bufN, count, first, outN, lanes);
-    }
-}
 
 // DQS of vertices [v0, v1) for a block of poses, with the arithmetic of dqs_chunks.
 template <bool kNormals>
@@ -443,13 +475,9 @@ PYSKIN_INLINE void dqs_pose_lanes(const BlendLayout& L, const F8* D, const F8* S
     }
 }
 
-PYSKIN_INLINE void pose_lanes(Method method, const BlendLayout& L, const PoseBlock& B, const float* P, const float* N,
+PYSKIN_INLINE void pose_lanes(const BlendLayout& L, const PoseBlock& B, const float* P, const float* N,
                               std::size_t v0, std::size_t v1, float* const* out, float* const* outN,
                               std::size_t lanes) {
-    if (method == Method::LBS) {
-        if (outN) return lbs_pose_lanes<true>(L, B.affine.data(), P, N, v0, v1, out, outN, lanes);
-        return lbs_pose_lanes<false>(L, B.affine.data(), P, N, v0, v1, out, outN, lanes);
-    }
     if (outN) return dqs_pose_lanes<true>(L, B.dual.data(), B.sign.data(), P, N, v0, v1, out, outN, lanes);
     dqs_pose_lanes<false>(L, B.dual.data(), B.sign.data(), P, N, v0, v1, out, outN, lanes);
 }
@@ -459,18 +487,18 @@ PYSKIN_INLINE void pose_lanes(Method method, const BlendLayout& L, const PoseBlo
 #define PYSKIN_HAVE_AVX2_BUILD 1
 __attribute__((target("avx2,fma"))) void lbs_avx2(const BlendLayout& L, const float* affine, const float* P,
                                                   const float* N, std::size_t b, std::size_t e, float* oP, float* oN) {
-    lbs_chunks<Wide8, 1>(L, &affine, P, N, b, e, &oP, &oN);
+    if (oN) return lbs_tiles<true>(L, affine, P, N, b, e, oP, oN);
+    lbs_tiles<false>(L, affine, P, N, b, e, oP, oN);
 }
 __attribute__((target("avx2,fma"))) void dqs_avx2(const BlendLayout& L, const float* dual, const float* sign,
                                                   const float* P, const float* N, std::size_t b, std::size_t e,
                                                   float* oP, float* oN) {
     dqs_chunks<Wide8>(L, dual, sign, P, N, b, e, oP, oN);
 }
-__attribute__((target("avx2,fma"))) void pose_lanes_avx2(Method m, const BlendLayout& L, const PoseBlock& B,
-                                                         const float* P, const float* N, std::size_t v0,
-                                                         std::size_t v1, float* const* o, float* const* oN,
-                                                         std::size_t lanes) {
-    pose_lanes(m, L, B, P, N, v0, v1, o, oN, lanes);
+__attribute__((target("avx2,fma"))) void dqs_poses_avx2(const BlendLayout& L, const PoseBlock& B, const float* P,
+                                                        const float* N, std::size_t v0, std::size_t v1,
+                                                        float* const* o, float* const* oN, std::size_t lanes) {
+    pose_lanes(L, B, P, N, v0, v1, o, oN, lanes);
 }
 bool cpu_has_avx2_fma() {
     // PYSKIN_SIMD=generic forces the portable build, so tests can check it on any machine.
@@ -482,88 +510,83 @@ bool cpu_has_avx2_fma() {
     }();
     return yes;
 }
+#else
+constexpr bool cpu_has_avx2_fma() { return false; }
 #endif
 
 void lbs_generic(const BlendLayout& L, const float* affine, const float* P, const float* N, std::size_t b,
                  std::size_t e, float* oP, float* oN) {
-    lbs_chunks<Pair8, 1>(L, &affine, P, N, b, e, &oP, &oN);
+    if (oN) return lbs_tiles<true>(L, affine, P, N, b, e, oP, oN);
+    lbs_tiles<false>(L, affine, P, N, b, e, oP, oN);
 }
 void dqs_generic(const BlendLayout& L, const float* dual, const float* sign, const float* P, const float* N,
                  std::size_t b, std::size_t e, float* oP, float* oN) {
     dqs_chunks<Pair8>(L, dual, sign, P, N, b, e, oP, oN);
 }
-
-void pose_lanes_generic(Method m, const BlendLayout& L, const PoseBlock& B, const float* P, const float* N,
-                        std::size_t v0, std::size_t v1, float* const* o, float* const* oN, std::size_t lanes) {
-    pose_lanes(m, L, B, P, N, v0, v1, o, oN, lanes);
+void dqs_poses_generic(const BlendLayout& L, const PoseBlock& B, const float* P, const float* N, std::size_t v0,
+                       std::size_t v1, float* const* o, float* const* oN, std::size_t lanes) {
+    pose_lanes(L, B, P, N, v0, v1, o, oN, lanes);
 }
 
-void skin_pose_block(Method m, const BlendLayout& L, const PoseBlock& B, const float* P, const float* N,
-                     std::size_t v0, std::size_t v1, float* const* o, float* const* oN, std::size_t lanes) {
+// DQS of vertices [v0, v1) for a block of eight poses (the batch path).
+void dqs_pose_block(const BlendLayout& L, const PoseBlock& B, const float* P, const float* N, std::size_t v0,
+                    std::size_t v1, float* const* o, float* const* oN, std::size_t lanes) {
 #ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (cpu_has_avx2_fma()) return pose_lanes_avx2(m, L, B, P, N, v0, v1, o, oN, lanes);
+    if (cpu_has_avx2_fma()) return dqs_poses_avx2(L, B, P, N, v0, v1, o, oN, lanes);
 #endif
-    pose_lanes_generic(m, L, B, P, N, v0, v1, o, oN, lanes);
+    dqs_poses_generic(L, B, P, N, v0, v1, o, oN, lanes);
 }
 
 // Below this many vertices a pose is skinned on one thread: starting threads costs more.
 constexpr std::size_t kMinVerticesPerThread = 4096;
-// From this many poses a batch puts poses in the lanes (fewer would leave most lanes idle).
+// From this many poses a DQS batch puts poses in the lanes (fewer would leave most lanes idle).
 constexpr std::size_t kMinPoseLanes = 3;
 
 }  // namespace
 
-void skin_chunks(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
+void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
                  const float* normals, std::size_t begin, std::size_t end, float* out_positions, float* out_normals) {
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    const bool avx2 = cpu_has_avx2_fma();
-#else
-    const bool avx2 = false;
-#endif
     if (method == Method::LBS) {
         const float* a = blend.affine.data();
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-        if (avx2) return lbs_avx2(layout, a, positions, normals, begin, end, out_positions, out_normals);
-#endif
-        lbs_generic(layout, a, positions, normals, begin, end, out_positions, out_normals);
-    } else {
-        const float* d = blend.dual.data();
-        const float* g = blend.sign.data();
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-        if (avx2) return dqs_avx2(layout, d, g, positions, normals, begin, end, out_positions, out_normals);
-#endif
-        dqs_generic(layout, d, g, positions, normals, begin, end, out_positions, out_normals);
+        const std::size_t b = layout.tile_block[begin], e = layout.tile_block[end];
+        if (cpu_has_avx2_fma()) return lbs_avx2(layout, a, positions, normals, b, e, out_positions, out_normals);
+        return lbs_generic(layout, a, positions, normals, b, e, out_positions, out_normals);
     }
-    (void)avx2;
+    const float* d = blend.dual.data();
+    const float* g = blend.sign.data();
+    const std::size_t b = layout.block[begin], e = layout.block[end];
+    if (cpu_has_avx2_fma()) return dqs_avx2(layout, d, g, positions, normals, b, e, out_positions, out_normals);
+    dqs_generic(layout, d, g, positions, normals, b, e, out_positions, out_normals);
 }
 
 void skin(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
           const float* normals, float* out_positions, float* out_normals, int threads) {
     const std::size_t V = layout.num_vertices;
+    const std::size_t B = layout.block.size() - 1;
     const int t = static_cast<int>(
         std::min<std::size_t>(resolve_threads(threads), std::max<std::size_t>(1, V / kMinVerticesPerThread)));
     if (t <= 1) {
-        skin_chunks(method, layout, blend, positions, normals, 0, layout.num_chunks(), out_positions, out_normals);
+        skin_blocks(method, layout, blend, positions, normals, 0, B, out_positions, out_normals);
         return;
     }
     // Threads take whole blocks of vertices (no shared cache lines in the output), as many as
     // make their work (influences, plus a share per vertex for applying the blend) even.
-    const std::size_t C = layout.num_chunks();
-    const std::size_t B = layout.block.size() - 1;
     auto work_before = [&](std::size_t b) {
         const std::size_t c = layout.block[b];
         return layout.offset[c] + 2 * BlendLayout::kLanes * c;
     };
     const std::size_t total = work_before(B);
-    std::vector<std::size_t> cut(static_cast<std::size_t>(t) + 1, C);
+    std::size_t cut[64];
+    const int parts = std::min(t, 63);
     cut[0] = 0;
+    cut[parts] = B;
     std::size_t b = 0;
-    for (int w = 1; w < t; ++w) {
-        while (b < B && work_before(b) * static_cast<std::size_t>(t) < total * static_cast<std::size_t>(w)) ++b;
-        cut[w] = layout.block[b];
+    for (int w = 1; w < parts; ++w) {
+        while (b < B && work_before(b) * static_cast<std::size_t>(parts) < total * static_cast<std::size_t>(w)) ++b;
+        cut[w] = b;
     }
-    run_parallel(t, [&](int w) {
-        skin_chunks(method, layout, blend, positions, normals, cut[w], cut[w + 1], out_positions, out_normals);
+    run_parallel(parts, [&](int w) {
+        skin_blocks(method, layout, blend, positions, normals, cut[w], cut[w + 1], out_positions, out_normals);
     });
 }
 
@@ -572,7 +595,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
                 float* out, float* out_normals, int threads) {
     const std::size_t J = skeleton.num_joints();
     const std::size_t V = layout.num_vertices;
-    const std::size_t C = layout.num_chunks();
+    const std::size_t B = layout.block.size() - 1;
     const int t = resolve_threads(threads);
     auto prepare = [&](std::size_t n, Pose& pose, std::vector<glm::mat4>& mats, JointBlend& blend) {
         const float* p = poses + n * J * 3;
@@ -580,7 +603,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         skeleton.skinning_matrices(pose, mats);
         prepare_blend(method, mats, blend);
     };
-    if (num_poses >= kMinPoseLanes) {
+    if (method == Method::DQS && num_poses >= kMinPoseLanes) {
         // Blocks of eight poses in the lanes. Work items are (block, vertex segment): one segment
         // per block when there are enough blocks to keep every thread busy, else one per thread.
         const std::size_t blocks = (num_poses + kPoseLanes - 1) / kPoseLanes;
@@ -593,9 +616,8 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
             std::vector<glm::mat4> mats;
             JointBlend blend;
             PoseBlock block;
-            block.affine.resize(method == Method::LBS ? J * 12 : 0);
-            block.dual.resize(method == Method::DQS ? J * 8 : 0);
-            block.sign.resize(method == Method::DQS ? J * J : 0);
+            block.dual.resize(J * 8);
+            block.sign.resize(J * J);
             std::size_t filled = blocks;  // the block whose poses are in `block`
             for (std::size_t item = b; item < e; ++item) {
                 const std::size_t nb = item / segments, seg = item % segments;
@@ -604,15 +626,8 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
                 if (nb != filled) {
                     for (std::size_t p = 0; p < kPoseLanes; ++p) {
                         prepare(first + std::min(p, lanes - 1), pose, mats, blend);  // padding repeats a pose
-                        if (method == Method::LBS) {
-                            for (std::size_t j = 0; j < J; ++j)
-                                for (std::size_t c = 0; c < 4; ++c)
-                                    for (std::size_t r = 0; r < 3; ++r)
-                                        block.affine[j * 12 + 3 * c + r].v[p] = blend.affine[j * 16 + 4 * c + r];
-                        } else {
-                            for (std::size_t k = 0; k < J * 8; ++k) block.dual[k].v[p] = blend.dual[k];
-                            for (std::size_t k = 0; k < J * J; ++k) block.sign[k].v[p] = blend.sign[k];
-                        }
+                        for (std::size_t k = 0; k < J * 8; ++k) block.dual[k].v[p] = blend.dual[k];
+                        for (std::size_t k = 0; k < J * J; ++k) block.sign[k].v[p] = blend.sign[k];
                     }
                     filled = nb;
                 }
@@ -622,8 +637,8 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
                     op[p] = out + (first + p) * V * 3;
                     on[p] = out_normals ? out_normals + (first + p) * V * 3 : nullptr;
                 }
-                skin_pose_block(method, layout, block, positions, normals, segment_start(seg), segment_start(seg + 1),
-                                op, out_normals ? on : nullptr, lanes);
+                dqs_pose_block(layout, block, positions, normals, segment_start(seg), segment_start(seg + 1), op,
+                               out_normals ? on : nullptr, lanes);
             }
         });
         return;
@@ -635,7 +650,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
             JointBlend blend;
             for (std::size_t n = b; n < e; ++n) {
                 prepare(n, pose, mats, blend);
-                skin_chunks(method, layout, blend, positions, normals, 0, C, out + n * V * 3,
+                skin_blocks(method, layout, blend, positions, normals, 0, B, out + n * V * 3,
                             out_normals ? out_normals + n * V * 3 : nullptr);
             }
         });

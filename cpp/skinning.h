@@ -31,7 +31,7 @@ struct BlendLayout {
     static constexpr std::size_t kLanes = 4;
     // Vertices are grouped in blocks of kBlockVertices consecutive indices, sorted by count
     // within a block: threads take whole blocks, so no two write the same cache lines.
-    static constexpr std::size_t kBlockVertices = 2048;
+    static constexpr std::size_t kBlockVertices = 512;
     std::size_t num_vertices = 0;
     std::size_t num_joints = 0;
     std::vector<std::uint32_t> count;   // (C) influences per lane of each chunk
@@ -41,6 +41,17 @@ struct BlendLayout {
     std::vector<std::int32_t> joints;   // (sum of count * kLanes)
     std::vector<float> weights;         // (sum of count * kLanes)
     std::vector<std::uint32_t> block;   // (B+1) the first chunk of each block of vertices
+
+    // LBS joint tiles: kTile vertices of a block side by side, the block's vertices sorted by
+    // their set of joints so that a tile's union of joints is barely larger than one vertex's
+    // set. Per tile and joint of the union, one weight per lane (0 where the lane's vertex lacks
+    // the joint): each joint's matrix is broadcast once for the whole tile, and no lane gathers.
+    static constexpr std::size_t kTile = 8;
+    std::vector<std::int32_t> tile_vertex;   // (T * kTile) the vertex of each lane, or -1
+    std::vector<std::uint32_t> tile_offset;  // (T+1) start of each tile's entries in tile_joint
+    std::vector<std::int32_t> tile_joint;    // (E) ascending within a tile
+    std::vector<float> tile_weight;          // (E * kTile)
+    std::vector<std::uint32_t> tile_block;   // (B+1) the first tile of each block of vertices
 
     // The same weights vertex by vertex, for the batch kernel that puts poses in the lanes.
     struct Influence {
@@ -65,9 +76,9 @@ struct JointBlend {
 
 void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrices, JointBlend& out);
 
-// Skins chunks [begin, end) of the layout: bind positions/normals (V, 3) into
+// Skins the vertices of blocks [begin, end) of the layout: bind positions/normals (V, 3) into
 // out_positions/out_normals (V, 3); out_normals may be null, and then normals may be too.
-void skin_chunks(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
+void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
                  const float* normals, std::size_t begin, std::size_t end, float* out_positions, float* out_normals);
 
 // One pose, split over threads by chunks of vertices.

@@ -20,6 +20,8 @@ def _shape_str(shape: Sequence[Optional[int]]) -> str:
 
 
 def check_shape(arr: np.ndarray, shape: Sequence[Optional[int]], what: str) -> None:
+    if arr.shape == shape:  # the common case, decided without a loop
+        return
     if arr.ndim != len(shape) or any(w is not None and g != w for g, w in zip(arr.shape, shape)):
         raise ValueError(f"{what} must have shape {_shape_str(shape)}, got {arr.shape}")
 

@@ -171,7 +171,12 @@ class Model:
 
     def set_pose(self, rotations) -> None:
         """Set every joint's angles from a (J, 3) array of radians."""
-        self._core.set_pose(real_array(rotations, (self.num_joints, 3), "pose"))
+        shape = (self.num_joints, 3)
+        try:  # the core refuses NaN and infinities itself, before changing anything
+            self._core.set_pose(real_array(rotations, shape, "pose", finite=False))
+        except ValueError:
+            real_array(rotations, shape, "pose")  # raises the precise reason
+            raise
 
     def set_root_translation(self, t) -> None:
         """Set the (3,) translation added to the root's own."""
@@ -262,6 +267,9 @@ def _available_memory() -> Optional[int]:
         return None
 
 
+_CHECKED_ALLOCATION = 64 << 20  # bytes
+
+
 def _alloc(shape: Tuple[int, int, int], what: str) -> np.ndarray:
     """np.empty((N, V, 3), float32), refused up front when it cannot fit in memory.
 
@@ -269,7 +277,8 @@ def _alloc(shape: Tuple[int, int, int], what: str) -> np.ndarray:
     succeed and only fail (killing the process) when it is written.
     """
     nbytes = int(np.prod(shape, dtype=np.float64)) * 4
-    available = _available_memory()
+    # Reading /proc/meminfo costs tens of microseconds: only worth it for large outputs.
+    available = _available_memory() if nbytes >= _CHECKED_ALLOCATION else None
     if available is not None and nbytes > available:
         raise MemoryError(f"skin_batch: {what} {shape} float32 needs {nbytes / 2**30:.1f} GiB, "
                           f"but only {available / 2**30:.1f} GiB is available; pass fewer poses or an out= array")
