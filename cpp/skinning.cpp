@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <new>
 #include <stdexcept>
 
 #include <glm/gtc/quaternion.hpp>
@@ -253,10 +254,17 @@ PYSKIN_INLINE void scatter_xyz(float* out, const std::int32_t* lane, const f8& x
     }
 }
 
-// LBS over joint tiles [begin, end), one pose, the tile's vertices in the lanes. Per lane,
-// p' = sum over the tile's joints of w_j (M_j p), each row of M_j p as ((c3 + c2 z) + c1 y) + c0 x
-// (three multiply-adds). Zero weights add exact zeros, so a vertex's result does not depend on
-// which other vertices share its tile. Normals use the blended 3x3's cofactor.
+// A row (a0, a1, a2, a3) of a blended matrix applied to (x, y, z, 1), written so that every
+// build contracts it to the same three multiply-adds: a0 x + (a1 y + (a2 z + a3)).
+template <class S, class T>
+PYSKIN_INLINE f8 apply_row(const T* a, S x, S y, S z) {
+    return ((a[3] + a[2] * z) + a[1] * y) + a[0] * x;
+}
+
+// LBS over joint tiles [begin, end), one pose, the tile's vertices in the lanes: per lane
+// A = sum over the tile's joints of w_j M_j (12 multiply-adds each, the joint's matrix
+// broadcast to all lanes), then p' = A p. Zero weights add exact zeros, so a vertex's result
+// does not depend on which other vertices share its tile. Normals: the cofactor of A's 3x3.
 template <bool kNormals>
 PYSKIN_INLINE void lbs_tiles(const BlendLayout& L, const float* affine, const float* P, const float* N,
                              std::size_t begin, std::size_t end, float* outP, float* outN) {
@@ -268,23 +276,16 @@ PYSKIN_INLINE void lbs_tiles(const BlendLayout& L, const float* affine, const fl
         f8 x, y, z, nx = zero, ny = zero, nz = zero;
         gather_xyz(P, lane, V, x, y, z);
         if (kNormals) gather_xyz(N, lane, V, nx, ny, nz);
-        f8 X = zero, Y = zero, Z = zero;
-        f8 a[9];  // the blended 3x3, a[3c + r] = column c, row r (normals only)
+        f8 a[12];  // A = sum_j w_j M_j per lane: row r, column c at 4r + c
         for (auto& e : a) e = zero;
         for (std::uint32_t e = L.tile_offset[t]; e < L.tile_offset[t + 1]; ++e) {
-            const float* m = affine + 16 * static_cast<std::size_t>(L.tile_joint[e]);  // m[4c + r]
+            const float* m = affine + 16 * static_cast<std::size_t>(L.tile_joint[e]);  // column c, row r at 4c + r
             f8 w;
             std::memcpy(&w, L.tile_weight.data() + e * T, sizeof w);
-            const f8 u0 = ((m[12] + m[8] * z) + m[4] * y) + m[0] * x;
-            const f8 u1 = ((m[13] + m[9] * z) + m[5] * y) + m[1] * x;
-            const f8 u2 = ((m[14] + m[10] * z) + m[6] * y) + m[2] * x;
-            X += w * u0;
-            Y += w * u1;
-            Z += w * u2;
-            if (kNormals)
-                for (int c = 0; c < 3; ++c)
-                    for (int r = 0; r < 3; ++r) a[3 * c + r] += w * m[4 * c + r];
+            for (int r = 0; r < 3; ++r)
+                for (int c = 0; c < 4; ++c) a[4 * r + c] += w * m[4 * c + r];
         }
+        const f8 X = apply_row(a, x, y, z), Y = apply_row(a + 4, x, y, z), Z = apply_row(a + 8, x, y, z);
         scatter_xyz(outP, lane, X, Y, Z);
         if (!kNormals) continue;
         // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
@@ -294,9 +295,10 @@ PYSKIN_INLINE void lbs_tiles(const BlendLayout& L, const float* affine, const fl
             o[2] = u[0] * v[1] - v[0] * u[1];
         };
         f8 k12[3], k20[3], k01[3], n[3];
-        cross(a + 3, a + 6, k12);
-        cross(a + 6, a, k20);
-        cross(a, a + 3, k01);
+        const f8 c0[3] = {a[0], a[4], a[8]}, c1[3] = {a[1], a[5], a[9]}, c2[3] = {a[2], a[6], a[10]};
+        cross(c1, c2, k12);
+        cross(c2, c0, k20);
+        cross(c0, c1, k01);
         for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
         const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
         const f8 inv = len > 0.0f ? 1.0f / len : zero;
@@ -383,14 +385,41 @@ PYSKIN_INLINE void dqs_chunks(const BlendLayout& L, const float* dual, const flo
 // The 3 x 8 results of eight consecutive vertices are transposed into the (pose, vertex, xyz)
 // output with 4 x 4 shuffles.
 constexpr std::size_t kPoseLanes = 8;
-struct F8 {  // one lane per pose (a struct, so that std::vector keeps the alignment)
+// One lane per pose. alignas: outside an AVX build GCC gives 32-byte vector types only 16-byte
+// alignment, while the AVX2 kernels load them with aligned instructions.
+struct alignas(32) F8 {
     f8 v;
 };
 
+// A fixed array of F8 in 32-byte aligned memory.
+class F8Array {
+public:
+    F8Array() = default;
+    F8Array(const F8Array&) = delete;
+    F8Array& operator=(const F8Array&) = delete;
+    ~F8Array() { release(); }
+    void resize(std::size_t n) {
+        release();
+        if (n == 0) return;
+        p_ = static_cast<F8*>(::operator new(n * sizeof(F8), std::align_val_t(alignof(F8))));
+        std::memset(static_cast<void*>(p_), 0, n * sizeof(F8));  // F8 is trivial: zeroed memory is n zero F8s
+    }
+    F8& operator[](std::size_t i) { return p_[i]; }
+    const F8* data() const { return p_; }
+
+private:
+    void release() {
+        if (p_) ::operator delete(p_, std::align_val_t(alignof(F8)));
+        p_ = nullptr;
+    }
+    F8* p_ = nullptr;
+};
+
 // Per-joint data of a block of eight poses, lane p from pose p (padding lanes repeat a pose).
-struct PoseBlock {  // DQS
-    std::vector<F8> dual;    // (J, 8) as JointBlend::dual (DQS)
-    std::vector<F8> sign;    // (J, J) as JointBlend::sign (DQS)
+struct PoseBlock {
+    F8Array affine;  // (J, 12) row r, column c of M_j at 4r + c (LBS)
+    F8Array dual;    // (J, 8) as JointBlend::dual (DQS)
+    F8Array sign;    // (J, J) as JointBlend::sign (DQS)
 };
 
 PYSKIN_INLINE f4 load4(const float* p) {
@@ -423,6 +452,53 @@ PYSKIN_INLINE void write_tile(const float (*buf)[kPoseLanes], std::size_t count,
 }
 
 PYSKIN_INLINE void store8(float* dst, const f8& v) { std::memcpy(dst, &v, sizeof v); }
+
+// LBS of vertices [v0, v1) for a block of eight poses, with lbs_tiles' arithmetic: the same
+// multiply-adds on the same operands in the same order (a tile's zero weights add exact
+// zeros), so the same bits. Results of eight consecutive vertices leave through write_tile.
+template <bool kNormals>
+PYSKIN_INLINE void lbs_pose_lanes(const BlendLayout& L, const F8* A, const float* P, const float* N, std::size_t v0,
+                                  std::size_t v1, float* const* out, float* const* outN, std::size_t lanes) {
+    alignas(32) float bufP[3 * kPoseLanes][kPoseLanes];
+    alignas(32) float bufN[3 * kPoseLanes][kPoseLanes];
+    const BlendLayout::Influence* inf = L.influences.data();
+    const f8 zero{0, 0, 0, 0, 0, 0, 0, 0};
+    for (std::size_t first = v0; first < v1; first += kPoseLanes) {
+        const std::size_t count = std::min(kPoseLanes, v1 - first);
+        for (std::size_t t = 0; t < count; ++t) {
+            const std::size_t i = first + t;
+            const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
+            f8 a[12];  // A = sum_j w_j M_j per pose: row r, column c at 4r + c
+            for (auto& v : a) v = zero;
+            for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
+                const F8* m = A + 12 * static_cast<std::size_t>(inf[k].joint);
+                const float w = inf[k].weight;
+                for (int e = 0; e < 12; ++e) a[e] += w * m[e].v;
+            }
+            const f8 acc[3] = {apply_row(a, x, y, z), apply_row(a + 4, x, y, z), apply_row(a + 8, x, y, z)};
+            for (int r = 0; r < 3; ++r) store8(bufP[3 * t + r], acc[r]);
+            if (kNormals) {
+                const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
+                auto cross = [](const f8* u, const f8* v, f8* o) {
+                    o[0] = u[1] * v[2] - v[1] * u[2];
+                    o[1] = u[2] * v[0] - v[2] * u[0];
+                    o[2] = u[0] * v[1] - v[0] * u[1];
+                };
+                f8 k12[3], k20[3], k01[3], n[3];
+                const f8 c0[3] = {a[0], a[4], a[8]}, c1[3] = {a[1], a[5], a[9]}, c2[3] = {a[2], a[6], a[10]};
+                cross(c1, c2, k12);
+                cross(c2, c0, k20);
+                cross(c0, c1, k01);
+                for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
+                const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                const f8 inv = len > 0.0f ? 1.0f / len : zero;
+                for (int r = 0; r < 3; ++r) store8(bufN[3 * t + r], n[r] * inv);
+            }
+        }
+        write_tile(bufP, count, first, out, lanes);
+        if (kNormals) write_tile(bufN, count, first, outN, lanes);
+    }
+}
 
 // DQS of vertices [v0, v1) for a block of poses, with the arithmetic of dqs_chunks.
 template <bool kNormals>
@@ -475,9 +551,16 @@ PYSKIN_INLINE void dqs_pose_lanes(const BlendLayout& L, const F8* D, const F8* S
     }
 }
 
-PYSKIN_INLINE void pose_lanes(const BlendLayout& L, const PoseBlock& B, const float* P, const float* N,
-                              std::size_t v0, std::size_t v1, float* const* out, float* const* outN,
+// Blocks [b0, b1) of the layout for a block of eight poses.
+PYSKIN_INLINE void pose_lanes(Method method, const BlendLayout& L, const PoseBlock& B, const float* P,
+                              const float* N, std::size_t b0, std::size_t b1, float* const* out, float* const* outN,
                               std::size_t lanes) {
+    const std::size_t v0 = b0 * BlendLayout::kBlockVertices;
+    const std::size_t v1 = std::min(L.num_vertices, b1 * BlendLayout::kBlockVertices);
+    if (method == Method::LBS) {
+        if (outN) return lbs_pose_lanes<true>(L, B.affine.data(), P, N, v0, v1, out, outN, lanes);
+        return lbs_pose_lanes<false>(L, B.affine.data(), P, N, v0, v1, out, outN, lanes);
+    }
     if (outN) return dqs_pose_lanes<true>(L, B.dual.data(), B.sign.data(), P, N, v0, v1, out, outN, lanes);
     dqs_pose_lanes<false>(L, B.dual.data(), B.sign.data(), P, N, v0, v1, out, outN, lanes);
 }
@@ -495,10 +578,10 @@ __attribute__((target("avx2,fma"))) void dqs_avx2(const BlendLayout& L, const fl
                                                   float* oP, float* oN) {
     dqs_chunks<Wide8>(L, dual, sign, P, N, b, e, oP, oN);
 }
-__attribute__((target("avx2,fma"))) void dqs_poses_avx2(const BlendLayout& L, const PoseBlock& B, const float* P,
-                                                        const float* N, std::size_t v0, std::size_t v1,
-                                                        float* const* o, float* const* oN, std::size_t lanes) {
-    pose_lanes(L, B, P, N, v0, v1, o, oN, lanes);
+__attribute__((target("avx2,fma"))) void poses_avx2(Method m, const BlendLayout& L, const PoseBlock& B,
+                                                    const float* P, const float* N, std::size_t b0, std::size_t b1,
+                                                    float* const* o, float* const* oN, std::size_t lanes) {
+    pose_lanes(m, L, B, P, N, b0, b1, o, oN, lanes);
 }
 bool cpu_has_avx2_fma() {
     // PYSKIN_SIMD=generic forces the portable build, so tests can check it on any machine.
@@ -523,23 +606,23 @@ void dqs_generic(const BlendLayout& L, const float* dual, const float* sign, con
                  std::size_t b, std::size_t e, float* oP, float* oN) {
     dqs_chunks<Pair8>(L, dual, sign, P, N, b, e, oP, oN);
 }
-void dqs_poses_generic(const BlendLayout& L, const PoseBlock& B, const float* P, const float* N, std::size_t v0,
-                       std::size_t v1, float* const* o, float* const* oN, std::size_t lanes) {
-    pose_lanes(L, B, P, N, v0, v1, o, oN, lanes);
+void poses_generic(Method m, const BlendLayout& L, const PoseBlock& B, const float* P, const float* N,
+                   std::size_t b0, std::size_t b1, float* const* o, float* const* oN, std::size_t lanes) {
+    pose_lanes(m, L, B, P, N, b0, b1, o, oN, lanes);
 }
 
-// DQS of vertices [v0, v1) for a block of eight poses (the batch path).
-void dqs_pose_block(const BlendLayout& L, const PoseBlock& B, const float* P, const float* N, std::size_t v0,
-                    std::size_t v1, float* const* o, float* const* oN, std::size_t lanes) {
+// Blocks [b0, b1) of the layout for a block of eight poses (the batch path).
+void skin_pose_block(Method m, const BlendLayout& L, const PoseBlock& B, const float* P, const float* N,
+                     std::size_t b0, std::size_t b1, float* const* o, float* const* oN, std::size_t lanes) {
 #ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (cpu_has_avx2_fma()) return dqs_poses_avx2(L, B, P, N, v0, v1, o, oN, lanes);
+    if (cpu_has_avx2_fma()) return poses_avx2(m, L, B, P, N, b0, b1, o, oN, lanes);
 #endif
-    dqs_poses_generic(L, B, P, N, v0, v1, o, oN, lanes);
+    poses_generic(m, L, B, P, N, b0, b1, o, oN, lanes);
 }
 
 // Below this many vertices a pose is skinned on one thread: starting threads costs more.
 constexpr std::size_t kMinVerticesPerThread = 4096;
-// From this many poses a DQS batch puts poses in the lanes (fewer would leave most lanes idle).
+// From this many poses a batch puts poses in the lanes (fewer would leave most lanes idle).
 constexpr std::size_t kMinPoseLanes = 3;
 
 }  // namespace
@@ -603,22 +686,21 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         skeleton.skinning_matrices(pose, mats);
         prepare_blend(method, mats, blend);
     };
-    if (method == Method::DQS && num_poses >= kMinPoseLanes) {
-        // Blocks of eight poses in the lanes. Work items are (block, vertex segment): one segment
-        // per block when there are enough blocks to keep every thread busy, else one per thread.
+    if (num_poses >= kMinPoseLanes) {
+        // Blocks of eight poses in the lanes. Work items are (pose block, segment of vertex
+        // blocks): one segment per pose block when there are enough of those to keep every
+        // thread busy, else one per thread.
         const std::size_t blocks = (num_poses + kPoseLanes - 1) / kPoseLanes;
         const std::size_t segments = blocks >= 4 * static_cast<std::size_t>(t) ? 1 : static_cast<std::size_t>(t);
-        auto segment_start = [&](std::size_t s) {  // multiples of the tile size, so tiles stay whole
-            return s >= segments ? V : V * s / segments / kPoseLanes * kPoseLanes;
-        };
         parallel_for(blocks * segments, t, [&](std::size_t b, std::size_t e, int) {
             Pose pose{std::vector<glm::vec3>(J), root_translation};
             std::vector<glm::mat4> mats;
             JointBlend blend;
             PoseBlock block;
-            block.dual.resize(J * 8);
-            block.sign.resize(J * J);
-            std::size_t filled = blocks;  // the block whose poses are in `block`
+            block.affine.resize(method == Method::LBS ? J * 12 : 0);
+            block.dual.resize(method == Method::DQS ? J * 8 : 0);
+            block.sign.resize(method == Method::DQS ? J * J : 0);
+            std::size_t filled = blocks;  // the pose block whose poses are in `block`
             for (std::size_t item = b; item < e; ++item) {
                 const std::size_t nb = item / segments, seg = item % segments;
                 const std::size_t first = nb * kPoseLanes;
@@ -626,8 +708,15 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
                 if (nb != filled) {
                     for (std::size_t p = 0; p < kPoseLanes; ++p) {
                         prepare(first + std::min(p, lanes - 1), pose, mats, blend);  // padding repeats a pose
-                        for (std::size_t k = 0; k < J * 8; ++k) block.dual[k].v[p] = blend.dual[k];
-                        for (std::size_t k = 0; k < J * J; ++k) block.sign[k].v[p] = blend.sign[k];
+                        if (method == Method::LBS) {
+                            for (std::size_t j = 0; j < J; ++j)
+                                for (std::size_t r = 0; r < 3; ++r)
+                                    for (std::size_t c = 0; c < 4; ++c)
+                                        block.affine[j * 12 + 4 * r + c].v[p] = blend.affine[j * 16 + 4 * c + r];
+                        } else {
+                            for (std::size_t k = 0; k < J * 8; ++k) block.dual[k].v[p] = blend.dual[k];
+                            for (std::size_t k = 0; k < J * J; ++k) block.sign[k].v[p] = blend.sign[k];
+                        }
                     }
                     filled = nb;
                 }
@@ -637,8 +726,8 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
                     op[p] = out + (first + p) * V * 3;
                     on[p] = out_normals ? out_normals + (first + p) * V * 3 : nullptr;
                 }
-                dqs_pose_block(layout, block, positions, normals, segment_start(seg), segment_start(seg + 1), op,
-                               out_normals ? on : nullptr, lanes);
+                skin_pose_block(method, layout, block, positions, normals, B * seg / segments,
+                                B * (seg + 1) / segments, op, out_normals ? on : nullptr, lanes);
             }
         });
         return;
