@@ -138,8 +138,14 @@ class Model:
 
     def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
         """(min (3,), max (3,)) of the bind vertices."""
-        v = self.bind_vertices
-        return v.min(axis=0), v.max(axis=0)
+        lo, hi = self._cache.get("bounds_min"), self._cache.get("bounds_max")
+        if lo is None:  # the bind mesh never changes: computed once (the app asks every frame)
+            v = self.bind_vertices
+            lo, hi = v.min(axis=0), v.max(axis=0)
+            lo.setflags(write=False)
+            hi.setflags(write=False)
+            self._cache.update(bounds_min=lo, bounds_max=hi)
+        return lo, hi
 
     def extent(self) -> float:
         """The diagonal of the bind mesh's bounding box."""

@@ -162,8 +162,7 @@ def default_camera(model, aspect: float = 4.0 / 3.0) -> Camera:
 
 def skeleton_scale(model) -> float:
     """bbox diagonal of the bind vertices / COURSE_EXTENT (1 for the course models)."""
-    v = np.asarray(model.bind_vertices)
-    return float(np.linalg.norm(v.max(axis=0) - v.min(axis=0))) / COURSE_EXTENT
+    return model.extent() / COURSE_EXTENT
 
 
 def skeleton_style(model, selected_joint: Optional[int] = None, on_top: bool = True) -> SkeletonStyle:
