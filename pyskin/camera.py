@@ -28,16 +28,22 @@ _MIN_DISTANCE = 1e-6
 
 def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     """(4, 4) view matrix of a camera at ``eye`` looking at ``target`` (gluLookAt)."""
-    eye = np.asarray(eye, np.float64)
-    f = np.asarray(target, np.float64) - eye
-    f /= np.linalg.norm(f)
-    r = np.cross(f, np.asarray(up, np.float64))
-    r /= np.linalg.norm(r)
-    u = np.cross(r, f)
-    m = np.eye(4)
-    m[0, :3], m[1, :3], m[2, :3] = r, u, -f
-    m[:3, 3] = -m[:3, :3] @ eye
-    return m
+    # Plain floats: np.cross and np.linalg.norm on 3-vectors cost ~100 us per matrix, and the
+    # app asks for one every frame.
+    ex, ey, ez = (float(c) for c in np.asarray(eye, np.float64).reshape(3))
+    tx, ty, tz = (float(c) for c in np.asarray(target, np.float64).reshape(3))
+    ux, uy, uz = (float(c) for c in np.asarray(up, np.float64).reshape(3))
+    fx, fy, fz = tx - ex, ty - ey, tz - ez
+    n = math.sqrt(fx * fx + fy * fy + fz * fz)
+    fx, fy, fz = fx / n, fy / n, fz / n
+    rx, ry, rz = fy * uz - fz * uy, fz * ux - fx * uz, fx * uy - fy * ux  # f x up
+    n = math.sqrt(rx * rx + ry * ry + rz * rz)
+    rx, ry, rz = rx / n, ry / n, rz / n
+    vx, vy, vz = ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx  # r x f
+    return np.array([[rx, ry, rz, -(rx * ex + ry * ey + rz * ez)],
+                     [vx, vy, vz, -(vx * ex + vy * ey + vz * ez)],
+                     [-fx, -fy, -fz, fx * ex + fy * ey + fz * ez],
+                     [0.0, 0.0, 0.0, 1.0]])
 
 
 def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) -> np.ndarray:

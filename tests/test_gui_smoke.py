@@ -73,6 +73,9 @@ def test_slider_moves_the_arm_and_a_bad_file_keeps_the_model(display, tmp_path):
     # The slider callback reached the model (degrees in the widget, radians inside).
     assert report["slider_value"] == pytest.approx(-70.0) and report["input_value"] == pytest.approx(-70.0)
     assert report["pose_5"] == pytest.approx([0.0, 0.0, np.radians(-70.0)], abs=1e-6)
+    # Moving joint 5's slider selected it: its rows are open, the others' closed until asked for.
+    assert report["rows_shown"] == [5]
+    assert report["rows_shown_all"] == list(range(18))
 
     # The captured frames changed where the arm was and went, and nowhere else in the view.
     before, after = load_rgb(tmp_path / "before.png"), load_rgb(tmp_path / "after.png")

@@ -260,3 +260,28 @@ def test_async_rendering_draws_the_state_of_its_moment(state):
         assert not pipelined.needs_render() and pipelined.render_async() is False
     finally:
         pipelined.close()
+
+
+def test_async_pictures_arrive_in_the_other_buffer_and_image_is_the_one_shown(state):
+    sync, pipelined = Viewport(state, 160, 120), Viewport(state, 160, 120)
+    try:
+        shown = pipelined.texture
+        state.set_angle(5, 2, -1.0)
+        pipelined.render_async()
+        pipelined.finish()
+        # The worker wrote into the buffer Dear PyGui was not reading; they traded places.
+        assert pipelined.texture is not shown
+        sync.render()
+        assert_allclose(pipelined.texture, sync.texture, atol=0)
+        # image() is the picture in the texture (the worker's), not the main renderer's stale one.
+        np.testing.assert_array_equal(pipelined.image(), sync.image())
+        assert_allclose(pipelined.image().reshape(-1) / 255.0, pipelined.texture, atol=1e-6)
+        # The next picture goes into the first buffer again.
+        state.set_angle(5, 2, 0.5)
+        pipelined.render_async()
+        pipelined.finish()
+        assert pipelined.texture is shown
+        sync.render()
+        assert_allclose(pipelined.texture, sync.texture, atol=0)
+    finally:
+        pipelined.close()

@@ -132,7 +132,10 @@ class App:
         self._root_sliders: List[int] = []
         self._nodes: Dict[int, int] = {}                               # tree node -> joint
         self._node_of: Dict[int, int] = {}                             # joint -> tree node
+        self._rows_of: Dict[int, int] = {}                             # joint -> group of its slider rows
+        self.all_sliders = False   # slider rows for every joint, not just the selected one
         self._texture: Optional[int] = None
+        self._bound: Optional[np.ndarray] = None   # the buffer the raw texture reads
         self._status_text = ""
         self._scroll_to: Optional[int] = None   # joint whose tree node to scroll into view
         self._frames = 0
@@ -149,6 +152,7 @@ class App:
         dpg.add_texture_registry(tag="textures")
         self._texture = dpg.add_raw_texture(self.viewport.width, self.viewport.height, self.viewport.texture,
                                             format=dpg.mvFormat_Float_rgba, parent="textures")
+        self._bound = self.viewport.texture
         with dpg.item_handler_registry(tag="node_clicks"):
             dpg.add_item_clicked_handler(callback=self._on_node_clicked)
         with dpg.handler_registry():
@@ -295,8 +299,14 @@ class App:
         dpg.add_separator(parent="panel")
         title = dpg.add_text("Joints (click to select; angles in degrees)", parent="panel")
         dpg.bind_item_theme(title, "section_title")
+        dpg.add_checkbox(label="Sliders for every joint", parent="panel", default_value=self.all_sliders,
+                         callback=self._on_all_sliders)
 
+        # Every joint has its rows of sliders, but only the selected joint's are shown (unless
+        # all are asked for): Dear PyGui pays for each shown widget every frame, and the tree
+        # stays short enough to see at once.
         names = state.joint_names
+        self._rows_of.clear()
         for j, p in enumerate(model.parents):
             parent = "panel" if p < 0 else self._node_of[int(p)]
             node = dpg.add_tree_node(label=joint_label(j, names), parent=parent, default_open=True,
@@ -305,8 +315,11 @@ class App:
             self._nodes[node] = j
             self._node_of[j] = node
             dpg.bind_item_theme(node, "normal_node")
+            rows = dpg.add_group(parent=node, show=self._rows_shown(j))
+            dpg.bind_item_theme(rows, "normal_node")
+            self._rows_of[j] = rows
             for axis in range(3):
-                with dpg.group(horizontal=True, parent=node) as row:
+                with dpg.group(horizontal=True, parent=rows):
                     dpg.add_text(AXES[axis])
                     slider = dpg.add_slider_float(width=-128, min_value=-ANGLE_LIMIT, max_value=ANGLE_LIMIT,
                                                   format="%.1f°", callback=self._on_angle_slider,
@@ -315,8 +328,18 @@ class App:
                                               callback=self._on_angle_input, user_data=(j, axis))
                     if axis == 0:
                         dpg.add_button(label="Reset", width=48, callback=self._reset_joint, user_data=j)
-                dpg.bind_item_theme(row, "normal_node")
                 self._sliders[(j, axis)] = (slider, box)
+
+    def _rows_shown(self, joint: int) -> bool:
+        return self.all_sliders or joint == self.state.selected_joint
+
+    def _show_rows(self) -> None:
+        for j, rows in self._rows_of.items():
+            dpg.configure_item(rows, show=self._rows_shown(j))
+
+    def _on_all_sliders(self, sender, value, user_data) -> None:
+        self.all_sliders = bool(value)
+        self._show_rows()
 
     def scroll_to_joint(self, joint: int) -> None:
         """Scroll the joint panel so the joint's node is near the top (on the next frames)."""
@@ -408,6 +431,10 @@ class App:
                 dpg.bind_item_theme(self._node_of[previous], "normal_node")
             if joint is not None:
                 dpg.bind_item_theme(self._node_of[joint], "selected_node")
+            if not self.all_sliders:
+                for j in (previous, joint):
+                    if j is not None and j in self._rows_of:
+                        dpg.configure_item(self._rows_of[j], show=self._rows_shown(j))
 
     def _on_display(self, sender, label, user_data) -> None:
         self.state.set_display(_inverse(DISPLAY_LABELS)[label])
@@ -519,6 +546,7 @@ class App:
             old = self._texture
             self._texture = dpg.add_raw_texture(self.viewport.width, self.viewport.height, self.viewport.texture,
                                                 format=dpg.mvFormat_Float_rgba, parent="textures")
+            self._bound = self.viewport.texture
             dpg.configure_item("image", texture_tag=self._texture, width=self.viewport.width,
                                height=self.viewport.height)
             dpg.delete_item(old)
@@ -554,6 +582,9 @@ class App:
         self._sync_size()
         self._apply_scroll()
         rendered = self.viewport.render_async() if self.async_render else self.viewport.render()
+        if self.viewport.texture is not self._bound:  # the worker's buffer took over: repoint, no copy
+            dpg.set_value(self._texture, self.viewport.texture)
+            self._bound = self.viewport.texture
         self._idle_wait(rendered)
         t0 = time.perf_counter()
         dpg.render_dearpygui_frame()
@@ -648,6 +679,11 @@ def _smoke_script(app: App, out: Path) -> Iterator[None]:
     report["slider_value"] = dpg.get_value(slider)
     report["input_value"] = dpg.get_value(box)
     report["pose_5"] = [float(a) for a in app.state.model.pose[5]]
+    # Only the selected joint's slider rows are shown, unless every joint's are asked for.
+    report["rows_shown"] = sorted(j for j, rows in app._rows_of.items() if dpg.is_item_shown(rows))
+    app._on_all_sliders(None, True, None)
+    report["rows_shown_all"] = sorted(j for j, rows in app._rows_of.items() if dpg.is_item_shown(rows))
+    app._on_all_sliders(None, False, None)
     report["arm_after"] = _arm_box(app)
     app.capture(str(out / "after.png"))
     yield

@@ -50,13 +50,20 @@ class FrameTimes:
 
 
 class Viewport:
-    """The 3D view's pixels: ``texture`` is (height * width * 4,) float32 RGBA in [0, 1]."""
+    """The 3D view's pixels: ``texture`` is (height * width * 4,) float32 RGBA in [0, 1].
+
+    With render_async, ``texture`` is one of two buffers: the worker fills the other one while
+    Dear PyGui reads this one, and they trade places when the worker is done. The view must
+    then point its raw texture at the new ``texture`` (a pointer swap in Dear PyGui, no copy).
+    """
 
     def __init__(self, state: AppState, width: int, height: int) -> None:
         self.state = state
         self.width, self.height = self._clamp(width, height)
         self.renderer = Renderer(self.width, self.height)
         self.texture = np.zeros(self.width * self.height * 4, np.float32)
+        self._back = np.zeros_like(self.texture)   # the worker's buffer (render_async)
+        self._shown: Renderer = self.renderer      # the renderer whose picture is in ``texture``
         self.times = FrameTimes()
         self.frames_rendered = 0
         self._drawn: Optional[tuple] = None
@@ -86,6 +93,7 @@ class Viewport:
         self.width, self.height = w, h
         self.renderer.resize(w, h)
         self.texture = np.zeros(w * h * 4, np.float32)
+        self._back = np.zeros_like(self.texture)
         self.state.set_aspect(w / h)
         self._drawn = None
         return True
@@ -143,11 +151,10 @@ class Viewport:
         return 1e3 * (t1 - t0), 1e3 * (t2 - t1)
 
     def _finish_frame(self, f: _Frame, renderer: Renderer, times: Tuple[float, float]) -> None:
-        t0 = time.perf_counter()
-        renderer.read_rgba_f32(self.texture)
-        self.times.skin, self.times.raster = times[0], times[1] + 1e3 * (time.perf_counter() - t0)
+        self.times.skin, self.times.raster = times
         self.frames_rendered += 1
         self._drawn = f.key
+        self._shown = renderer
 
     def render(self, force: bool = False) -> bool:
         """Render into ``texture`` now if anything changed (or ``force``); True if it did."""
@@ -155,8 +162,10 @@ class Viewport:
         if not force and not self.needs_render():
             return False
         f = self._snapshot()
-        times = self._draw(f, f.model, self.renderer, self._buffers)
-        self._finish_frame(f, self.renderer, times)
+        skin_ms, raster_ms = self._draw(f, f.model, self.renderer, self._buffers)
+        t0 = time.perf_counter()
+        self.renderer.read_rgba_f32(self.texture)
+        self._finish_frame(f, self.renderer, (skin_ms, raster_ms + 1e3 * (time.perf_counter() - t0)))
         return True
 
     # -- drawing on a worker thread while Dear PyGui draws the window ---------------------------
@@ -168,24 +177,33 @@ class Viewport:
         the picture shown is at most one frame behind."""
         updated = False
         if self._job is not None and self._job.done():
-            f, times = self._job.result()
-            self._job = None
-            if f.key[1:] == (self.width, self.height):
-                self._finish_frame(f, self._worker_renderer, times)
-                updated = True
+            updated = self._take_job()
         if self._job is None and self.needs_render() and self._submitted != self._key():
             f = self._snapshot()
             if self._worker_model is None or self._worker_source is not f.model:
                 self._worker_model, self._worker_source = f.model.copy(), f.model
             model = self._worker_model
             self._submitted = f.key
-            self._job = self._executor().submit(self._work, f, model)
+            self._job = self._executor().submit(self._work, f, model, self._back)
         return updated
 
-    def _work(self, f: _Frame, model) -> Tuple[_Frame, Tuple[float, float]]:
+    def _work(self, f: _Frame, model, out: np.ndarray) -> Tuple[_Frame, Tuple[float, float], np.ndarray]:
         model.set_pose(f.pose)
         model.set_root_translation(f.root)
-        return f, self._draw(f, model, self._worker_renderer, self._worker_buffers)
+        skin_ms, raster_ms = self._draw(f, model, self._worker_renderer, self._worker_buffers)
+        t0 = time.perf_counter()
+        self._worker_renderer.read_rgba_f32(out)  # into the buffer Dear PyGui is not reading
+        return f, (skin_ms, raster_ms + 1e3 * (time.perf_counter() - t0)), out
+
+    def _take_job(self) -> bool:
+        """Show the worker's finished picture (True), unless the view was resized meanwhile."""
+        f, times, out = self._job.result()
+        self._job = None
+        if out is not self._back or f.key[1:] != (self.width, self.height):
+            return False
+        self.texture, self._back = out, self.texture
+        self._finish_frame(f, self._worker_renderer, times)
+        return True
 
     def _executor(self) -> ThreadPoolExecutor:
         if self._pool is None:
@@ -195,10 +213,7 @@ class Viewport:
     def finish(self) -> None:
         """Wait for a picture the worker is drawing and take it (no-op without one)."""
         if self._job is not None:
-            f, times = self._job.result()
-            self._job = None
-            if f.key[1:] == (self.width, self.height):
-                self._finish_frame(f, self._worker_renderer, times)
+            self._take_job()
         self._submitted = None
 
     def close(self) -> None:
@@ -209,5 +224,6 @@ class Viewport:
             self._pool = None
 
     def image(self) -> np.ndarray:
-        """The last rendered picture as (height, width, 4) uint8 RGBA."""
-        return self.renderer.read_rgba8()
+        """The picture in ``texture`` (the one shown) as (height, width, 4) uint8 RGBA."""
+        self.finish()  # the worker may be drawing into its renderer
+        return self._shown.read_rgba8()
