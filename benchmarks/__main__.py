@@ -13,7 +13,7 @@ import numpy as np
 import pyskin
 
 from . import cases as cases_mod
-from . import skinning
+from . import peak, skinning
 from .baselines import have_igl
 
 TARGETS = []  # (name, passed, detail)
@@ -80,7 +80,8 @@ def main(argv=None) -> int:
                 res.update(f)
                 print(f"   one pose (set_pose + skin, Python call included): LBS {f['one_pose_lbs_ms']:.3f} ms, "
                       f"DQS {f['one_pose_dqs_ms']:.3f} ms; numpy dense {f['one_pose_numpy_ms']:.3f} ms "
-                      f"-> {f['one_pose_speedup']:.1f}x")
+                      f"-> {f['one_pose_speedup']:.1f}x"
+                      + (f"; libigl M @ T {f['one_pose_igl_ms']:.3f} ms" if "one_pose_igl_ms" in f else ""))
                 if is_model1:
                     target("one pose <= 0.15 ms and >= 15x numpy",
                            f["one_pose_lbs_ms"] <= 0.15 and f["one_pose_speedup"] >= 15,
@@ -89,10 +90,21 @@ def main(argv=None) -> int:
                 res["batch"] = rows
                 t = args.threads
                 print(f"   batch throughput, Mvert/s (t = threads; numpy = dense baseline):")
-                table(rows, ["N", "lbs_t1", f"lbs_t{t}", "dqs_t1", f"dqs_t{t}", "numpy"])
+                igl_col = ["libigl"] if rows and "libigl" in rows[0] else []
+                table(rows, ["N", "lbs_t1", f"lbs_t{t}", "dqs_t1", f"dqs_t{t}", "numpy"] + igl_col)
                 for row in rows:
                     row["lbs_vs_numpy"] = row[f"lbs_t{t}"] / row["numpy"]
                 print("   LBS vs numpy: " + ", ".join(f"N={r['N']}: {r['lbs_vs_numpy']:.0f}x" for r in rows))
+                if igl_col:
+                    print("   LBS vs libigl lbs_matrix: "
+                          + ", ".join(f"N={r['N']}: {r[f'lbs_t{t}'] / r['libigl']:.1f}x" for r in rows))
+                bound = peak.lbs_bound(model, t)
+                if bound and rows:
+                    r = rows[-1]
+                    res["lbs_bound_mvert"] = bound
+                    print(f"   hardware bound for LBS (measured 8-wide FMA peak; 12 multiply-adds per influence "
+                          f"and 12 to apply, per vertex-pose): {bound:.0f} Mvert/s on {t} threads; "
+                          f"N={r['N']} runs at {100 * r[f'lbs_t{t}'] / bound:.0f}% of it")
                 big = [r for r in rows if r["N"] == 256]
                 if is_model1 and big:
                     r = big[0]
@@ -144,7 +156,8 @@ def main(argv=None) -> int:
                 target("GUI >= 40 fps with pyskin's part <= 25%", f["fps"] >= 40 and f["pyskin_share"] <= 0.25,
                        f"{f['fps']:.0f} fps, pyskin {f['pyskin_share']:.0%}")
 
-    print(f"\nlibigl: {'installed (not compared yet)' if have_igl() else 'not installed, not compared'}")
+    if not have_igl():
+        print("\nlibigl: not installed, not compared (pip install libigl, or the [bench] extra)")
     print("\n== targets")
     for name, passed, detail in TARGETS:
         print(f"  {'PASS' if passed else 'MISS'}  {name}: {detail}")

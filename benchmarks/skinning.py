@@ -12,7 +12,7 @@ import numpy as np
 import pyskin
 import pyskin.reference
 
-from .baselines import NumpyDense
+from .baselines import IglLbsMatrix, NumpyDense, have_igl
 from .timing import best_time
 
 BATCH_SIZES = (1, 16, 256, 1024)
@@ -44,16 +44,23 @@ def one_pose_figures(model, rng) -> Dict[str, float]:
     base = NumpyDense(model)
     A = base.transforms(poses[0])
     numpy_s = best_time(lambda: base.skin(A))
+    out_fig = {}
+    if have_igl():
+        igl_base = IglLbsMatrix(model)
+        T = igl_base.stack(A)
+        out_fig["one_pose_igl_ms"] = best_time(lambda: igl_base.skin(T)) * 1e3
     lbs_s = best_time(core("lbs"))
     dqs_s = best_time(core("dqs"))
     model.reset_pose()
-    return {"one_pose_lbs_ms": lbs_s * 1e3, "one_pose_dqs_ms": dqs_s * 1e3, "one_pose_numpy_ms": numpy_s * 1e3,
-            "one_pose_speedup": numpy_s / lbs_s}
+    out_fig.update({"one_pose_lbs_ms": lbs_s * 1e3, "one_pose_dqs_ms": dqs_s * 1e3,
+                    "one_pose_numpy_ms": numpy_s * 1e3, "one_pose_speedup": numpy_s / lbs_s})
+    return out_fig
 
 
 def batch_figures(model, rng, threads: int, sizes=BATCH_SIZES) -> List[Dict[str, float]]:
     V = model.num_vertices
     base = NumpyDense(model)
+    igl_base = IglLbsMatrix(model) if have_igl() else None
     rows = []
     for n in sizes:
         poses = rng.uniform(-0.8, 0.8, (n, model.num_joints, 3)).astype(np.float32)
@@ -67,6 +74,10 @@ def batch_figures(model, rng, threads: int, sizes=BATCH_SIZES) -> List[Dict[str,
         As = np.stack([base.transforms(p) for p in poses[: min(n, 64)]])
         s = best_time(lambda: base.skin_batch(As), repeat=3) * n / len(As)
         row["numpy"] = mvert(n, V, s)
+        if igl_base is not None:
+            Ts = np.stack([igl_base.stack(A) for A in As])
+            s = best_time(lambda: igl_base.skin_batch(Ts), repeat=3) * n / len(Ts)
+            row["libigl"] = mvert(n, V, s)
         rows.append(row)
     model.reset_pose()
     return rows

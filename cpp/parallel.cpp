@@ -27,6 +27,14 @@ namespace {
 // ended with the process); after fork() the child gets a fresh pool.
 constexpr int kSpinMicros = 200;
 
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#elif defined(__aarch64__)
+    __asm__ __volatile__("yield");
+#endif
+}
+
 class Pool {
 public:
     void run(int count, const std::function<void(int)>& task) {
@@ -42,7 +50,7 @@ public:
             task_ = &task;
             errors_ = &errors;
             wanted_ = count - 1;
-            pending_ = count - 1;
+            pending_.store(count - 1, std::memory_order_relaxed);
             ++generation_;
             posted_.store(generation_, std::memory_order_release);
         }
@@ -52,9 +60,16 @@ public:
         } catch (...) {
             errors[0] = std::current_exception();
         }
+        // The workers usually finish within microseconds of this thread: spin briefly before
+        // sleeping, since a futex wake-up costs more than a small job (tens of us in a VM).
+        const auto spin_until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicros);
+        for (int i = 0; pending_.load(std::memory_order_acquire) != 0; ++i) {
+            cpu_relax();
+            if ((i & 63) == 63 && std::chrono::steady_clock::now() >= spin_until) break;
+        }
         {
             std::unique_lock<std::mutex> lock(m_);
-            done_.wait(lock, [&] { return pending_ == 0; });
+            done_.wait(lock, [&] { return pending_.load(std::memory_order_acquire) == 0; });
             task_ = nullptr;
         }
         for (auto& e : errors)
@@ -78,8 +93,10 @@ private:
             // Spin a little before sleeping: jobs come in bursts (a batch, a slider drag), and
             // waking a sleeping thread costs about as much as a small job.
             const auto spin_until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicros);
-            while (posted_.load(std::memory_order_acquire) == seen && std::chrono::steady_clock::now() < spin_until)
-                std::this_thread::yield();
+            for (int i = 0; posted_.load(std::memory_order_acquire) == seen; ++i) {
+                cpu_relax();
+                if ((i & 63) == 63 && std::chrono::steady_clock::now() >= spin_until) break;
+            }
             {
                 std::unique_lock<std::mutex> lock(m_);
                 wake_.wait(lock, [&] { return generation_ != seen; });
@@ -93,8 +110,10 @@ private:
             } catch (...) {
                 (*errors)[static_cast<std::size_t>(id)] = std::current_exception();
             }
-            std::lock_guard<std::mutex> lock(m_);
-            if (--pending_ == 0) done_.notify_one();
+            if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+                std::lock_guard<std::mutex> lock(m_);  // the caller checks pending_ under m_ before it sleeps
+                done_.notify_one();
+            }
         }
     }
 
@@ -107,7 +126,7 @@ private:
     unsigned long generation_ = 0;
     std::atomic<unsigned long> posted_{0};  // generation_, readable without the lock
     int wanted_ = 0;
-    int pending_ = 0;
+    std::atomic<int> pending_{0};  // workers still running the current job
 };
 
 std::atomic<Pool*> g_pool{nullptr};
