@@ -34,10 +34,19 @@ def write_model1_like(directory: Path, seed: int = 0, scale: int = 1) -> Path:
     # Influence counts with Model1's mean and maximum.
     counts = np.clip(rng.poisson(MODEL1_SHAPE["mean_influences"] - 1, V) + 1, 1, MODEL1_SHAPE["max_influences"])
     counts[0] = MODEL1_SHAPE["max_influences"]
+    # Each vertex takes its c nearest joints (1..J-1), weighted by inverse distance, so that
+    # nearby vertices share joints as on a real rig (the tile kernel relies on that; random
+    # joint sets would be a worst case no skinned mesh has).
+    world = offsets.copy()
+    for j in range(1, J):
+        world[j] += world[parents[j]]
+    dist = np.linalg.norm(verts[:, None, :] - world[None, 1:, :], axis=2)   # (V, J-1)
+    order = np.argsort(dist, axis=1)
     rows = []
-    for c in counts:
+    for i, c in enumerate(counts):
         w = np.zeros(J - 1)
-        w[rng.choice(J - 1, c, replace=False)] = rng.uniform(0.05, 1.0, c)
+        near = order[i, :c]
+        w[near] = 1.0 / (dist[i, near] + 0.05)
         w /= w.sum()
         rows.append(" ".join(f"{x:.6g}" for x in w))
     stem = directory / f"model1_like_x{scale}"
