@@ -9,13 +9,15 @@ namespace pyskin {
 
 Model::Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats)
     : skeleton_(std::move(skeleton)), mesh_(std::move(mesh)), weights_(std::move(weights)),
-      layout_(make_blend_layout(weights_)), stats_(stats),
+      stats_(stats),
       pose_(skeleton_.rest_pose()) {
     if (weights_.num_vertices() != mesh_.vertices.size() || weights_.num_joints != skeleton_.num_joints())
         throw std::invalid_argument("Model: weights do not match the mesh and skeleton");
     bind_normals_.resize(mesh_.vertices.size());
     vertex_normals(mesh_.vertices.data(), mesh_.vertices.size(), mesh_.faces.data(), mesh_.faces.size(),
                    bind_normals_.data());
+    layout_ = make_blend_layout(weights_, reinterpret_cast<const float*>(mesh_.vertices.data()),
+                                reinterpret_cast<const float*>(bind_normals_.data()));
 }
 
 static void check_angles(float rx, float ry, float rz) {
@@ -73,8 +75,7 @@ void Model::skin(Method method, float* out_positions, float* out_normals, int th
         prepare_blend(method, skinning_, blend_[m]);
         blend_ready_[m] = true;
     }
-    pyskin::skin(method, layout_, blend_[m], &mesh_.vertices[0].x, &bind_normals_[0].x, out_positions, out_normals,
-                 threads);
+    pyskin::skin(method, layout_, blend_[m], out_positions, out_normals, threads);
 }
 
 Model load_model(const std::string& skel_path, const std::string& obj_path, const std::string& attach_path,

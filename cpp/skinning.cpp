@@ -51,7 +51,7 @@ void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& o
         }
 }
 
-BlendLayout make_blend_layout(const Weights& w) {
+BlendLayout make_blend_layout(const Weights& w, const float* positions, const float* normals) {
     constexpr std::size_t L = BlendLayout::kLanes;
     BlendLayout out;
     out.num_vertices = w.num_vertices();
@@ -134,6 +134,23 @@ BlendLayout make_blend_layout(const Weights& w) {
         }
         out.tile_block.push_back(static_cast<std::uint32_t>(out.tile_offset.size() - 1));
     }
+    out.positions.assign(positions, positions + 3 * out.num_vertices);
+    out.normals.assign(normals, normals + 3 * out.num_vertices);
+    // The tiles' bind pose in structure-of-arrays form: the tile kernel loads it, no gathers.
+    {
+        constexpr std::size_t T = BlendLayout::kTile;
+        const std::size_t tiles = out.tile_vertex.size() / T;
+        out.tile_position.resize(tiles * 3 * T);
+        out.tile_normal.resize(tiles * 3 * T);
+        for (std::size_t t = 0; t < tiles; ++t)
+            for (std::size_t l = 0; l < T; ++l) {
+                const std::size_t i = static_cast<std::size_t>(std::max(out.tile_vertex[t * T + l], 0));
+                for (std::size_t c = 0; c < 3; ++c) {
+                    out.tile_position[(t * 3 + c) * T + l] = out.num_vertices ? positions[3 * i + c] : 0.0f;
+                    out.tile_normal[(t * 3 + c) * T + l] = out.num_vertices ? normals[3 * i + c] : 0.0f;
+                }
+            }
+    }
     out.vertex_offset.assign(w.offsets.begin(), w.offsets.end());
     out.influences.resize(w.joints.size());
     out.vertex_pivot.assign(out.num_vertices, 0);
@@ -209,9 +226,14 @@ PYSKIN_INLINE f8 sqrt8(f8 v) {
     return v;
 }
 
-// (x, y, z) of eight vertices (lane -1: vertex 0) from a (V, 3) array into three vectors: one
-// 16-byte load per lane (12 bytes for the last vertex, so nothing past the end is read) and two
-// 4 x 4 transposes.
+// Three rows of eight floats (x, y, z of a tile's lanes).
+PYSKIN_INLINE void load_xyz(const float* p, f8& x, f8& y, f8& z) {
+    std::memcpy(&x, p, sizeof x);
+    std::memcpy(&y, p + 8, sizeof y);
+    std::memcpy(&z, p + 16, sizeof z);
+}
+
+// A 4 x 4 transpose of rows a, b, c, d.
 PYSKIN_INLINE void transpose4(f4& a, f4& b, f4& c, f4& d) {
     const f4 t0 = __builtin_shufflevector(a, b, 0, 4, 1, 5), t1 = __builtin_shufflevector(a, b, 2, 6, 3, 7);
     const f4 t2 = __builtin_shufflevector(c, d, 0, 4, 1, 5), t3 = __builtin_shufflevector(c, d, 2, 6, 3, 7);
@@ -221,23 +243,8 @@ PYSKIN_INLINE void transpose4(f4& a, f4& b, f4& c, f4& d) {
     d = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
 }
 
-PYSKIN_INLINE void gather_xyz(const float* A, const std::int32_t* lane, std::size_t V, f8& x, f8& y, f8& z) {
-    f4 r[8];
-    for (std::size_t l = 0; l < 8; ++l) {
-        const std::size_t i = static_cast<std::size_t>(std::max(lane[l], 0));
-        const float* p = A + 3 * i;
-        if (i + 1 < V) std::memcpy(&r[l], p, sizeof(f4));
-        else r[l] = f4{p[0], p[1], p[2], 0.0f};
-    }
-    transpose4(r[0], r[1], r[2], r[3]);
-    transpose4(r[4], r[5], r[6], r[7]);
-    x = __builtin_shufflevector(r[0], r[4], 0, 1, 2, 3, 4, 5, 6, 7);
-    y = __builtin_shufflevector(r[1], r[5], 0, 1, 2, 3, 4, 5, 6, 7);
-    z = __builtin_shufflevector(r[2], r[6], 0, 1, 2, 3, 4, 5, 6, 7);
-}
-
-// The inverse: lane l's (x, y, z) to out[3 v .. 3 v + 2] for its vertex v (skipped for -1),
-// 12 bytes per lane so that no neighbouring vertex is touched.
+// Lane l's (x, y, z) to out[3 v .. 3 v + 2] for its vertex v (skipped for -1), 12 bytes per
+// lane so that no neighbouring vertex is touched.
 PYSKIN_INLINE void scatter_xyz(float* out, const std::int32_t* lane, const f8& x, const f8& y, const f8& z) {
     const f4 zero4{0, 0, 0, 0};
     f4 r[8] = {__builtin_shufflevector(x, x, 0, 1, 2, 3), __builtin_shufflevector(y, y, 0, 1, 2, 3),
@@ -266,16 +273,15 @@ PYSKIN_INLINE f8 apply_row(const T* a, S x, S y, S z) {
 // broadcast to all lanes), then p' = A p. Zero weights add exact zeros, so a vertex's result
 // does not depend on which other vertices share its tile. Normals: the cofactor of A's 3x3.
 template <bool kNormals>
-PYSKIN_INLINE void lbs_tiles(const BlendLayout& L, const float* affine, const float* P, const float* N,
-                             std::size_t begin, std::size_t end, float* outP, float* outN) {
+PYSKIN_INLINE void lbs_tiles(const BlendLayout& L, const float* affine, std::size_t begin, std::size_t end,
+                             float* outP, float* outN) {
     constexpr std::size_t T = BlendLayout::kTile;
-    const std::size_t V = L.num_vertices;
     const f8 zero{0, 0, 0, 0, 0, 0, 0, 0};
     for (std::size_t t = begin; t < end; ++t) {
         const std::int32_t* lane = L.tile_vertex.data() + t * T;
         f8 x, y, z, nx = zero, ny = zero, nz = zero;
-        gather_xyz(P, lane, V, x, y, z);
-        if (kNormals) gather_xyz(N, lane, V, nx, ny, nz);
+        load_xyz(L.tile_position.data() + t * 3 * T, x, y, z);
+        if (kNormals) load_xyz(L.tile_normal.data() + t * 3 * T, nx, ny, nz);
         f8 a[12];  // A = sum_j w_j M_j per lane: row r, column c at 4r + c
         for (auto& e : a) e = zero;
         for (std::uint32_t e = L.tile_offset[t]; e < L.tile_offset[t + 1]; ++e) {
@@ -568,10 +574,10 @@ PYSKIN_INLINE void pose_lanes(Method method, const BlendLayout& L, const PoseBlo
 // The two builds of each kernel, and the choice between them, made once per process.
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define PYSKIN_HAVE_AVX2_BUILD 1
-__attribute__((target("avx2,fma"))) void lbs_avx2(const BlendLayout& L, const float* affine, const float* P,
-                                                  const float* N, std::size_t b, std::size_t e, float* oP, float* oN) {
-    if (oN) return lbs_tiles<true>(L, affine, P, N, b, e, oP, oN);
-    lbs_tiles<false>(L, affine, P, N, b, e, oP, oN);
+__attribute__((target("avx2,fma"))) void lbs_avx2(const BlendLayout& L, const float* affine, std::size_t b,
+                                                  std::size_t e, float* oP, float* oN) {
+    if (oN) return lbs_tiles<true>(L, affine, b, e, oP, oN);
+    lbs_tiles<false>(L, affine, b, e, oP, oN);
 }
 __attribute__((target("avx2,fma"))) void dqs_avx2(const BlendLayout& L, const float* dual, const float* sign,
                                                   const float* P, const float* N, std::size_t b, std::size_t e,
@@ -597,10 +603,9 @@ bool cpu_has_avx2_fma() {
 constexpr bool cpu_has_avx2_fma() { return false; }
 #endif
 
-void lbs_generic(const BlendLayout& L, const float* affine, const float* P, const float* N, std::size_t b,
-                 std::size_t e, float* oP, float* oN) {
-    if (oN) return lbs_tiles<true>(L, affine, P, N, b, e, oP, oN);
-    lbs_tiles<false>(L, affine, P, N, b, e, oP, oN);
+void lbs_generic(const BlendLayout& L, const float* affine, std::size_t b, std::size_t e, float* oP, float* oN) {
+    if (oN) return lbs_tiles<true>(L, affine, b, e, oP, oN);
+    lbs_tiles<false>(L, affine, b, e, oP, oN);
 }
 void dqs_generic(const BlendLayout& L, const float* dual, const float* sign, const float* P, const float* N,
                  std::size_t b, std::size_t e, float* oP, float* oN) {
@@ -627,13 +632,15 @@ constexpr std::size_t kMinPoseLanes = 3;
 
 }  // namespace
 
-void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
-                 const float* normals, std::size_t begin, std::size_t end, float* out_positions, float* out_normals) {
+void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& blend, std::size_t begin,
+                 std::size_t end, float* out_positions, float* out_normals) {
+    const float* positions = layout.positions.data();
+    const float* normals = layout.normals.data();
     if (method == Method::LBS) {
         const float* a = blend.affine.data();
         const std::size_t b = layout.tile_block[begin], e = layout.tile_block[end];
-        if (cpu_has_avx2_fma()) return lbs_avx2(layout, a, positions, normals, b, e, out_positions, out_normals);
-        return lbs_generic(layout, a, positions, normals, b, e, out_positions, out_normals);
+        if (cpu_has_avx2_fma()) return lbs_avx2(layout, a, b, e, out_positions, out_normals);
+        return lbs_generic(layout, a, b, e, out_positions, out_normals);
     }
     const float* d = blend.dual.data();
     const float* g = blend.sign.data();
@@ -642,14 +649,14 @@ void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& ble
     dqs_generic(layout, d, g, positions, normals, b, e, out_positions, out_normals);
 }
 
-void skin(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
-          const float* normals, float* out_positions, float* out_normals, int threads) {
+void skin(Method method, const BlendLayout& layout, const JointBlend& blend, float* out_positions, float* out_normals,
+          int threads) {
     const std::size_t V = layout.num_vertices;
     const std::size_t B = layout.block.size() - 1;
     const int t = static_cast<int>(
         std::min<std::size_t>(resolve_threads(threads), std::max<std::size_t>(1, V / kMinVerticesPerThread)));
     if (t <= 1) {
-        skin_blocks(method, layout, blend, positions, normals, 0, B, out_positions, out_normals);
+        skin_blocks(method, layout, blend, 0, B, out_positions, out_normals);
         return;
     }
     // Threads take whole blocks of vertices (no shared cache lines in the output), as many as
@@ -669,13 +676,14 @@ void skin(Method method, const BlendLayout& layout, const JointBlend& blend, con
         cut[w] = b;
     }
     run_parallel(parts, [&](int w) {
-        skin_blocks(method, layout, blend, positions, normals, cut[w], cut[w + 1], out_positions, out_normals);
+        skin_blocks(method, layout, blend, cut[w], cut[w + 1], out_positions, out_normals);
     });
 }
 
-void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* positions,
-                const float* normals, const float* poses, std::size_t num_poses, const glm::vec3& root_translation,
-                float* out, float* out_normals, int threads) {
+void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
+                std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads) {
+    const float* positions = layout.positions.data();
+    const float* normals = layout.normals.data();
     const std::size_t J = skeleton.num_joints();
     const std::size_t V = layout.num_vertices;
     const std::size_t B = layout.block.size() - 1;
@@ -739,7 +747,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
             JointBlend blend;
             for (std::size_t n = b; n < e; ++n) {
                 prepare(n, pose, mats, blend);
-                skin_blocks(method, layout, blend, positions, normals, 0, B, out + n * V * 3,
+                skin_blocks(method, layout, blend, 0, B, out + n * V * 3,
                             out_normals ? out_normals + n * V * 3 : nullptr);
             }
         });
@@ -750,7 +758,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
     JointBlend blend;
     for (std::size_t n = 0; n < num_poses; ++n) {
         prepare(n, pose, mats, blend);
-        skin(method, layout, blend, positions, normals, out + n * V * 3, out_normals ? out_normals + n * V * 3 : nullptr, t);
+        skin(method, layout, blend, out + n * V * 3, out_normals ? out_normals + n * V * 3 : nullptr, t);
     }
 }
 

@@ -52,6 +52,12 @@ struct BlendLayout {
     std::vector<std::int32_t> tile_joint;    // (E) ascending within a tile
     std::vector<float> tile_weight;          // (E * kTile)
     std::vector<std::uint32_t> tile_block;   // (B+1) the first tile of each block of vertices
+    std::vector<float> tile_position;        // (T, 3, kTile) the lanes' bind x, y, z (padding: vertex 0)
+    std::vector<float> tile_normal;          // (T, 3, kTile) the same for the bind normals
+
+    // The bind pose the layout was made for, (V, 3) each: the kernels read it from here.
+    std::vector<float> positions;
+    std::vector<float> normals;
 
     // The same weights vertex by vertex, for the batch kernel that puts poses in the lanes.
     struct Influence {
@@ -65,7 +71,8 @@ struct BlendLayout {
     std::size_t num_chunks() const { return count.size(); }
 };
 
-BlendLayout make_blend_layout(const Weights& weights);
+// The layout of `weights` for the bind positions and normals (V, 3) of the same vertices.
+BlendLayout make_blend_layout(const Weights& weights, const float* positions, const float* normals);
 
 // Per-joint data ready for blending, computed once per pose.
 struct JointBlend {
@@ -76,20 +83,19 @@ struct JointBlend {
 
 void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrices, JointBlend& out);
 
-// Skins the vertices of blocks [begin, end) of the layout: bind positions/normals (V, 3) into
-// out_positions/out_normals (V, 3); out_normals may be null, and then normals may be too.
-void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
-                 const float* normals, std::size_t begin, std::size_t end, float* out_positions, float* out_normals);
+// Skins the vertices of blocks [begin, end) of the layout into out_positions/out_normals
+// (V, 3); out_normals may be null.
+void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& blend, std::size_t begin,
+                 std::size_t end, float* out_positions, float* out_normals);
 
 // One pose, split over threads by chunks of vertices.
-void skin(Method method, const BlendLayout& layout, const JointBlend& blend, const float* positions,
-          const float* normals, float* out_positions, float* out_normals, int threads);
+void skin(Method method, const BlendLayout& layout, const JointBlend& blend, float* out_positions, float* out_normals,
+          int threads);
 
 // N poses (N, J, 3) radians with a shared root translation, into out (N, V, 3), and the
 // normals into out_normals (N, V, 3) unless it is null. Threads go over poses when there are
 // enough of them, and over vertices otherwise. Memory: O(J) per thread besides the outputs.
-void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* positions,
-                const float* normals, const float* poses, std::size_t num_poses, const glm::vec3& root_translation,
-                float* out, float* out_normals, int threads);
+void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
+                std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads);
 
 }  // namespace pyskin

@@ -84,8 +84,8 @@ void skin_batch(const Model& model, const FloatArray& poses, const std::string& 
     const float* p = poses.data();
     float* o = out.mutable_data();
     py::gil_scoped_release release;
-    pyskin::skin_batch(m, model.skeleton(), model.blend_layout(), &model.mesh().vertices[0].x, &model.bind_normals()[0].x, p,
-                       static_cast<std::size_t>(N), root, o, normals, threads);
+    pyskin::skin_batch(m, model.skeleton(), model.blend_layout(), p, static_cast<std::size_t>(N), root, o, normals,
+                       threads);
 }
 
 Model load_model(const std::string& skel, const std::string& obj, const std::string& attach, bool normalize) {
