@@ -268,6 +268,26 @@ PYSKIN_INLINE f8 apply_row(const T* a, S x, S y, S z) {
     return ((a[3] + a[2] * z) + a[1] * y) + a[0] * x;
 }
 
+// The unit normal cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the
+// columns of the blended 3x3 in a (row r, column c at 4r + c); zero where it vanishes.
+template <class S>
+PYSKIN_INLINE void cofactor_normal(const f8* a, S nx, S ny, S nz, f8* n) {
+    auto cross = [](const f8* u, const f8* v, f8* o) {
+        o[0] = u[1] * v[2] - v[1] * u[2];
+        o[1] = u[2] * v[0] - v[2] * u[0];
+        o[2] = u[0] * v[1] - v[0] * u[1];
+    };
+    const f8 c0[3] = {a[0], a[4], a[8]}, c1[3] = {a[1], a[5], a[9]}, c2[3] = {a[2], a[6], a[10]};
+    f8 k12[3], k20[3], k01[3];
+    cross(c1, c2, k12);
+    cross(c2, c0, k20);
+    cross(c0, c1, k01);
+    for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
+    const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    const f8 inv = len > 0.0f ? 1.0f / len : f8{0, 0, 0, 0, 0, 0, 0, 0};
+    for (int r = 0; r < 3; ++r) n[r] *= inv;
+}
+
 // LBS over joint tiles [begin, end), one pose, the tile's vertices in the lanes: per lane
 // A = sum over the tile's joints of w_j M_j (12 multiply-adds each, the joint's matrix
 // broadcast to all lanes), then p' = A p. Zero weights add exact zeros, so a vertex's result
@@ -294,21 +314,8 @@ PYSKIN_INLINE void lbs_tiles(const BlendLayout& L, const float* affine, std::siz
         const f8 X = apply_row(a, x, y, z), Y = apply_row(a + 4, x, y, z), Z = apply_row(a + 8, x, y, z);
         scatter_xyz(outP, lane, X, Y, Z);
         if (!kNormals) continue;
-        // cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the columns.
-        auto cross = [](const f8* u, const f8* v, f8* o) {
-            o[0] = u[1] * v[2] - v[1] * u[2];
-            o[1] = u[2] * v[0] - v[2] * u[0];
-            o[2] = u[0] * v[1] - v[0] * u[1];
-        };
-        f8 k12[3], k20[3], k01[3], n[3];
-        const f8 c0[3] = {a[0], a[4], a[8]}, c1[3] = {a[1], a[5], a[9]}, c2[3] = {a[2], a[6], a[10]};
-        cross(c1, c2, k12);
-        cross(c2, c0, k20);
-        cross(c0, c1, k01);
-        for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
-        const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-        const f8 inv = len > 0.0f ? 1.0f / len : zero;
-        for (int r = 0; r < 3; ++r) n[r] *= inv;
+        f8 n[3];
+        cofactor_normal(a, nx, ny, nz, n);
         scatter_xyz(outN, lane, n[0], n[1], n[2]);
     }
 }
@@ -484,21 +491,9 @@ PYSKIN_INLINE void lbs_pose_lanes(const BlendLayout& L, const F8* A, const float
             const f8 acc[3] = {apply_row(a, x, y, z), apply_row(a + 4, x, y, z), apply_row(a + 8, x, y, z)};
             for (int r = 0; r < 3; ++r) store8(bufP[3 * t + r], acc[r]);
             if (kNormals) {
-                const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
-                auto cross = [](const f8* u, const f8* v, f8* o) {
-                    o[0] = u[1] * v[2] - v[1] * u[2];
-                    o[1] = u[2] * v[0] - v[2] * u[0];
-                    o[2] = u[0] * v[1] - v[0] * u[1];
-                };
-                f8 k12[3], k20[3], k01[3], n[3];
-                const f8 c0[3] = {a[0], a[4], a[8]}, c1[3] = {a[1], a[5], a[9]}, c2[3] = {a[2], a[6], a[10]};
-                cross(c1, c2, k12);
-                cross(c2, c0, k20);
-                cross(c0, c1, k01);
-                for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
-                const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                const f8 inv = len > 0.0f ? 1.0f / len : zero;
-                for (int r = 0; r < 3; ++r) store8(bufN[3 * t + r], n[r] * inv);
+                f8 n[3];
+                cofactor_normal(a, N[3 * i], N[3 * i + 1], N[3 * i + 2], n);
+                for (int r = 0; r < 3; ++r) store8(bufN[3 * t + r], n[r]);
             }
         }
         write_tile(bufP, count, first, out, lanes);

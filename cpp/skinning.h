@@ -4,6 +4,17 @@
 //   DQS: blend unit dual quaternions (signs flipped towards the largest-weight influence),
 //        normalise, apply the rigid transform to p and n.
 // M_j = T_j * inverse(B_j) are the skinning matrices (Skeleton::skinning_matrices).
+//
+// Three kernels, each with an AVX2 + FMA build and a portable one (PYSKIN_SIMD=generic):
+//   * LBS, one pose: joint tiles (below), eight vertices in the lanes, each joint's matrix
+//     broadcast once per tile.
+//   * A batch of three poses or more: eight poses in the lanes, so a vertex's influences are
+//     read once per eight poses and no lane gathers; results leave through 4 x 4 transposes.
+//   * DQS, one pose: chunks of four vertices grouped by influence count, then a branch-free
+//     structure-of-arrays pass that turns the blended dual quaternions into matrices.
+// The batch kernels run the one-pose kernels' multiply-adds in the same order, so a vertex
+// gets the same bits whether it is skinned alone, in a batch of any size, or on any number
+// of threads (tests/test_kernels.py).
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -22,11 +33,14 @@ enum class Method { LBS, DQS };
 
 Method parse_method(const std::string& name);  // "lbs" or "dqs"; std::invalid_argument otherwise
 
-// The weights rearranged for blending: vertices grouped by influence count, in chunks of
-// kLanes vertices that are blended side by side. Each chunk holds its count and, k-major,
-// the joints and weights of its lanes; padding lanes have vertex -1 and weight 0. Grouping by
-// count keeps the inner loop's trip count predictable, and the lanes are independent chains
-// of multiply-adds. Built once per model; the per-vertex results do not depend on it.
+// Everything the kernels read besides the pose, built once per model: the bind pose and the
+// weights rearranged three ways (DQS chunks, LBS joint tiles, and vertex by vertex for the
+// batch kernels). The per-vertex results do not depend on the arrangement.
+//
+// DQS chunks: vertices grouped by influence count, in chunks of kLanes vertices blended side
+// by side. Each chunk holds its count and, k-major, the joints and weights of its lanes;
+// padding lanes have vertex -1 and weight 0. Grouping by count keeps the inner loop's trip
+// count predictable, and the lanes are independent chains of multiply-adds.
 struct BlendLayout {
     static constexpr std::size_t kLanes = 4;
     // Vertices are grouped in blocks of kBlockVertices consecutive indices, sorted by count
@@ -88,13 +102,14 @@ void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrice
 void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& blend, std::size_t begin,
                  std::size_t end, float* out_positions, float* out_normals);
 
-// One pose, split over threads by chunks of vertices.
+// One pose, split over threads by blocks of vertices.
 void skin(Method method, const BlendLayout& layout, const JointBlend& blend, float* out_positions, float* out_normals,
           int threads);
 
 // N poses (N, J, 3) radians with a shared root translation, into out (N, V, 3), and the
-// normals into out_normals (N, V, 3) unless it is null. Threads go over poses when there are
-// enough of them, and over vertices otherwise. Memory: O(J) per thread besides the outputs.
+// normals into out_normals (N, V, 3) unless it is null. From three poses, blocks of eight
+// poses in the lanes; threads take (pose block, vertex segment) items, one segment per
+// block when there are enough blocks. Memory: O(J) per thread besides the outputs.
 void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
                 std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads);
 
