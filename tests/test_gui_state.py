@@ -11,7 +11,7 @@ from numpy.testing import assert_allclose
 import pyskin
 from conftest import DATA, write_model
 from pyskin_gui.state import (HUMANOID_JOINT_NAMES, AppState, ColorMode, DisplayMode, Method, ModelLibrary,
-                              PoseFileError, data_dir, joint_depths, pose_from_json, pose_to_json)
+                              PoseFileError, data_dir, joint_depths, joint_label, pose_from_json, pose_to_json)
 from pyskin_gui.viewport import Viewport
 
 SMALL_SKEL = "0 0 0 -1\n0 1 0 0\n0 1 0 1\n"
@@ -285,3 +285,11 @@ def test_async_pictures_arrive_in_the_other_buffer_and_image_is_the_one_shown(st
         assert_allclose(pipelined.texture, sync.texture, atol=0)
     finally:
         pipelined.close()
+
+
+def test_joint_labels_show_the_angles_of_posed_joints():
+    assert joint_label(5) == "Joint 5"
+    assert joint_label(5, ["a"] * 5 + ["l_shoulder"]) == "Joint 5  l_shoulder"
+    assert joint_label(5, None, [0.0, 0.01, -0.04]) == "Joint 5"          # not posed: no angles
+    assert joint_label(5, None, [0.0, -25.0, -55.0]) == "Joint 5   [0, -25, -55]"
+    assert joint_label(2, None, [12.5, 0.0, 0.0]) == "Joint 2   [12.5, 0, 0]"

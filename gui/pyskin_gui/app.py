@@ -309,8 +309,7 @@ class App:
         self._rows_of.clear()
         for j, p in enumerate(model.parents):
             parent = "panel" if p < 0 else self._node_of[int(p)]
-            node = dpg.add_tree_node(label=joint_label(j, names), parent=parent, default_open=True,
-                                     selectable=True)
+            node = dpg.add_tree_node(label=self._label(j), parent=parent, default_open=True, selectable=True)
             dpg.bind_item_handler_registry(node, "node_clicks")
             self._nodes[node] = j
             self._node_of[j] = node
@@ -329,6 +328,15 @@ class App:
                     if axis == 0:
                         dpg.add_button(label="Reset", width=48, callback=self._reset_joint, user_data=j)
                 self._sliders[(j, axis)] = (slider, box)
+
+    def _label(self, joint: int) -> str:
+        """The joint's name, and its angles once it is posed: the tree shows the whole pose
+        even with only the selected joint's sliders open."""
+        return joint_label(joint, self.state.joint_names, np.degrees(self.state.rotations[joint]))
+
+    def _refresh_label(self, joint: int) -> None:
+        if joint in self._node_of:
+            dpg.configure_item(self._node_of[joint], label=self._label(joint))
 
     def _rows_shown(self, joint: int) -> bool:
         return self.all_sliders or joint == self.state.selected_joint
@@ -378,6 +386,8 @@ class App:
         dpg.set_value("shading", SHADING_LABELS[state.shading])
         for node, j in self._nodes.items():
             dpg.bind_item_theme(node, "selected_node" if j == state.selected_joint else "normal_node")
+            dpg.configure_item(node, label=self._label(j))
+        self._show_rows()
         self._rebuild_models_menu()
 
     # -- callbacks (sender, app_data, user_data) --------------------------------------------
@@ -385,6 +395,7 @@ class App:
         j, axis = user_data
         self.state.set_angle(j, axis, math.radians(float(degrees)))
         dpg.set_value(self._sliders[(j, axis)][1], float(degrees))
+        self._refresh_label(j)
         self._select(j)
 
     def _on_angle_input(self, sender, degrees, user_data) -> None:
@@ -394,6 +405,7 @@ class App:
             return
         self.state.set_angle(j, axis, math.radians(degrees))
         dpg.set_value(self._sliders[(j, axis)][0], max(-ANGLE_LIMIT, min(ANGLE_LIMIT, degrees)))
+        self._refresh_label(j)
         self._select(j)
 
     def _on_root(self, sender, value, axis) -> None:
@@ -412,6 +424,7 @@ class App:
         for axis in range(3):
             for item in self._sliders[(j, axis)]:
                 dpg.set_value(item, 0.0)
+        self._refresh_label(j)
         self._select(j)
 
     def _reset_pose(self) -> None:

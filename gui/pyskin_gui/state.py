@@ -110,9 +110,14 @@ def joint_depths(parents: Sequence[int]) -> List[int]:
     return depth
 
 
-def joint_label(j: int, names: Optional[Sequence[str]] = None) -> str:
-    """'Joint 5' or 'Joint 5  l_shoulder' when names are known."""
-    return f"Joint {j}" + (f"  {names[j]}" if names and j < len(names) else "")
+def joint_label(j: int, names: Optional[Sequence[str]] = None, degrees: Optional[Sequence[float]] = None) -> str:
+    """'Joint 5' or 'Joint 5  l_shoulder' when names are known; with ``degrees`` (rx, ry, rz)
+    not all near 0, the angles follow, e.g. 'Joint 5  l_shoulder   [0, -25, -55]'."""
+    label = f"Joint {j}" + (f"  {names[j]}" if names and j < len(names) else "")
+    if degrees is not None and any(abs(float(a)) >= 0.05 for a in degrees):
+        label += "   [" + ", ".join(f"{float(a):.0f}" if abs(float(a) - round(float(a))) < 0.05 else f"{float(a):.1f}"
+                                   for a in degrees) + "]"
+    return label
 
 
 # -- pose JSON ----------------------------------------------------------------------------------
