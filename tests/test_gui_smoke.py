@@ -76,6 +76,9 @@ def test_slider_moves_the_arm_and_a_bad_file_keeps_the_model(display, tmp_path):
     # Moving joint 5's slider selected it: its rows are open, the others' closed until asked for.
     assert report["rows_shown"] == [5]
     assert report["rows_shown_all"] == list(range(18))
+    assert report["label_5_selected"] == "Joint 5  l_shoulder"
+    assert report["label_5_unselected"] == "Joint 5  l_shoulder   [0, 0, -70]"
+    assert report["rows_shown_after_select_6"] == [6]
 
     # The captured frames changed where the arm was and went, and nowhere else in the view.
     before, after = load_rgb(tmp_path / "before.png"), load_rgb(tmp_path / "after.png")

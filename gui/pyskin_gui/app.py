@@ -330,9 +330,12 @@ class App:
                 self._sliders[(j, axis)] = (slider, box)
 
     def _label(self, joint: int) -> str:
-        """The joint's name, and its angles once it is posed: the tree shows the whole pose
-        even with only the selected joint's sliders open."""
-        return joint_label(joint, self.state.joint_names, np.degrees(self.state.rotations[joint]))
+        """The joint's name, and its angles once it is posed, so the tree shows the whole pose
+        with only the selected joint's sliders open. The selected joint's label leaves them
+        out: its sliders show them, and relabelling a tree node on every slider step would
+        cost Dear PyGui a millisecond or two a frame."""
+        selected = joint == self.state.selected_joint
+        return joint_label(joint, self.state.joint_names, None if selected else np.degrees(self.state.rotations[joint]))
 
     def _refresh_label(self, joint: int) -> None:
         if joint in self._node_of:
@@ -395,7 +398,6 @@ class App:
         j, axis = user_data
         self.state.set_angle(j, axis, math.radians(float(degrees)))
         dpg.set_value(self._sliders[(j, axis)][1], float(degrees))
-        self._refresh_label(j)
         self._select(j)
 
     def _on_angle_input(self, sender, degrees, user_data) -> None:
@@ -405,7 +407,6 @@ class App:
             return
         self.state.set_angle(j, axis, math.radians(degrees))
         dpg.set_value(self._sliders[(j, axis)][0], max(-ANGLE_LIMIT, min(ANGLE_LIMIT, degrees)))
-        self._refresh_label(j)
         self._select(j)
 
     def _on_root(self, sender, value, axis) -> None:
@@ -444,10 +445,10 @@ class App:
                 dpg.bind_item_theme(self._node_of[previous], "normal_node")
             if joint is not None:
                 dpg.bind_item_theme(self._node_of[joint], "selected_node")
-            if not self.all_sliders:
-                for j in (previous, joint):
-                    if j is not None and j in self._rows_of:
-                        dpg.configure_item(self._rows_of[j], show=self._rows_shown(j))
+            for j in (previous, joint):
+                if j is not None and j in self._rows_of:
+                    dpg.configure_item(self._rows_of[j], show=self._rows_shown(j))
+                    self._refresh_label(j)
 
     def _on_display(self, sender, label, user_data) -> None:
         self.state.set_display(_inverse(DISPLAY_LABELS)[label])
@@ -697,6 +698,12 @@ def _smoke_script(app: App, out: Path) -> Iterator[None]:
     app._on_all_sliders(None, True, None)
     report["rows_shown_all"] = sorted(j for j, rows in app._rows_of.items() if dpg.is_item_shown(rows))
     app._on_all_sliders(None, False, None)
+    # The selected joint's label is its name; once another joint is selected it shows its angles.
+    report["label_5_selected"] = dpg.get_item_label(app._node_of[5])
+    app._select(6)
+    report["label_5_unselected"] = dpg.get_item_label(app._node_of[5])
+    report["rows_shown_after_select_6"] = sorted(j for j, rows in app._rows_of.items() if dpg.is_item_shown(rows))
+    app._select(5)
     report["arm_after"] = _arm_box(app)
     app.capture(str(out / "after.png"))
     yield
