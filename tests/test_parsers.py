@@ -133,3 +133,18 @@ def test_failed_load_leaves_no_file_handles_or_model(backend, tmp_path):
     # The same files, fixed, load fine afterwards.
     (tmp_path / "m.attach").write_text(ATTACH3)
     assert backend.load_model(stem).num_vertices == 3
+
+
+def test_bytes_that_are_not_utf8_in_skipped_statements_and_comments_load(tmp_path, backend):
+    """Exporters write object names in Latin-1 and the like: only the tokens that are read
+    must be valid, on both backends (they used to disagree here)."""
+    (tmp_path / "m.skel").write_bytes(b"0 0 0 -1  # Wurzel \xfc\n0 1 0 0\n")
+    (tmp_path / "m.obj").write_bytes(b"o K\xf6rper\ng Gr\xfcn\nv 0 0 0\nv 1 0 0\nv 0 1 0 # \xff\nf 1 2 3\n")
+    (tmp_path / "m.attach").write_bytes(b"1\n1\n1\n")
+    m = backend.load_model(tmp_path / "m")
+    assert m.num_vertices == 3 and m.num_faces == 1
+    # Inside a number that is read, such a byte is an error on that line, on both backends.
+    (tmp_path / "m.obj").write_bytes(b"v 0 0 0\nv 1 0 \xf60\nv 0 1 0\nf 1 2 3\n")
+    with pytest.raises(pyskin.ParseError) as info:
+        backend.load_model(tmp_path / "m")
+    assert info.value.path == str(tmp_path / "m.obj") and info.value.line == 2

@@ -519,14 +519,14 @@ def test_attach_error_through_load_model(tmp_path):
     assert info.value.reason == "expected 17 weights (joints 1..17), got 16"
 
 
-@pytest.mark.parametrize("suffix, loader", [
-    (".skel", ref.load_skel),
-    (".obj", ref.load_obj),
-    (".attach", lambda p: ref.load_attach(p, 2, 1)),
+@pytest.mark.parametrize("suffix, loader, first", [
+    (".skel", ref.load_skel, b"1 0 0 -1\n"),
+    (".obj", ref.load_obj, b"v 1 0 0\n"),
+    (".attach", lambda p: ref.load_attach(p, 2, 2), b"1\n"),
 ])
-def test_binary_garbage_is_parse_error(tmp_path, suffix, loader):
+def test_binary_garbage_is_parse_error(tmp_path, suffix, loader, first):
     parse_error(tmp_path, suffix, bytes(range(256)) * 4, loader)
-    error = parse_error(tmp_path, suffix, b"1 0 0 -1\n\xff\xfe\x00\n", loader)
+    error = parse_error(tmp_path, suffix, first + b"\xff\xfe\x00\n", loader)
     assert error.line == 2
 
 

@@ -51,20 +51,18 @@ def _parse_int(path: str, line: int, token: str, what: str) -> int:
 def _read_lines(path: str) -> Iterator[Tuple[int, List[str]]]:
     """Yield (1-based line number, tokens) for every non-blank, non-comment line.
 
-    The whole file is checked first. Only the part of a line before a '#' must be UTF-8: a
-    comment in another encoding (say, Latin-1 from an exporter) is skipped.
+    Files are bytes, not text of one encoding: bytes that are not UTF-8 become lone
+    surrogates (surrogateescape), so a skipped statement such as ``o K\xf6rper`` from a
+    Latin-1 exporter loads, while such a byte inside a number or keyword that is read makes
+    that token invalid, with its line.
     """
     with open(path, "rb") as f:
         data = f.read()
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
     lines = []
-    for number, raw in enumerate(data.split(b"\n"), start=1):
-        raw = raw.split(b"#", 1)[0]
-        try:
-            lines.append(raw.decode("utf-8"))
-        except UnicodeDecodeError as e:
-            raise ParseError(path, number, f"not UTF-8 text (byte 0x{raw[e.start]:02x})") from None
+    for raw in data.split(b"\n"):
+        lines.append(raw.split(b"#", 1)[0].decode("utf-8", errors="surrogateescape"))
     for number, line in enumerate(lines, start=1):
         tokens = _SPACE_RE.split(line.strip(" \t\r\f\v"))
         if tokens != [""]:

@@ -78,12 +78,6 @@ class Harness:
 
     def _compare(self, data: bytes, core) -> None:
         try:
-            data.decode("utf-8")
-        except UnicodeDecodeError:
-            # Known difference: the reference requires UTF-8 outside comments, the core only
-            # needs the tokens it reads to be valid (it skips `o`, `g`, ... lines unread).
-            return
-        try:
             ref = pyskin.reference.load_model(self.stem)
         except pyskin.ParseError as e:
             ref = e
