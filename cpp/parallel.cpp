@@ -1,5 +1,6 @@
 #include "parallel.h"
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -37,18 +38,21 @@ inline void cpu_relax() {
 
 class Pool {
 public:
-    void run(int count, const std::function<void(int)>& task) {
+    void run(int count, TaskRef task) {
         std::unique_lock<std::mutex> busy(busy_, std::try_to_lock);
         if (!busy.owns_lock()) {  // someone else's job is running: do ours here, in order
             for (int w = 0; w < count; ++w) task(w);
             return;
         }
         grow(count - 1);
-        std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
+        std::array<std::exception_ptr, 16> small;
+        std::vector<std::exception_ptr> large;
+        if (count > static_cast<int>(small.size())) large.resize(static_cast<std::size_t>(count));
+        std::exception_ptr* errors = large.empty() ? small.data() : large.data();
         {
             std::lock_guard<std::mutex> lock(m_);
             task_ = &task;
-            errors_ = &errors;
+            errors_ = errors;
             wanted_ = count - 1;
             pending_.store(count - 1, std::memory_order_relaxed);
             ++generation_;
@@ -72,8 +76,8 @@ public:
             done_.wait(lock, [&] { return pending_.load(std::memory_order_acquire) == 0; });
             task_ = nullptr;
         }
-        for (auto& e : errors)
-            if (e) std::rethrow_exception(e);
+        for (int w = 0; w < count; ++w)
+            if (errors[w]) std::rethrow_exception(errors[w]);
     }
 
 private:
@@ -88,8 +92,8 @@ private:
     void loop(int id) {
         unsigned long seen = 0;
         for (;;) {
-            const std::function<void(int)>* task;
-            std::vector<std::exception_ptr>* errors;
+            const TaskRef* task;
+            std::exception_ptr* errors;
             // Spin a little before sleeping: jobs come in bursts (a batch, a slider drag), and
             // waking a sleeping thread costs about as much as a small job.
             const auto spin_until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicros);
@@ -108,7 +112,7 @@ private:
             try {
                 (*task)(id);
             } catch (...) {
-                (*errors)[static_cast<std::size_t>(id)] = std::current_exception();
+                errors[id] = std::current_exception();
             }
             if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
                 std::lock_guard<std::mutex> lock(m_);  // the caller checks pending_ under m_ before it sleeps
@@ -121,8 +125,8 @@ private:
     std::mutex m_;
     std::condition_variable wake_, done_;
     std::vector<std::thread> threads_;
-    const std::function<void(int)>* task_ = nullptr;
-    std::vector<std::exception_ptr>* errors_ = nullptr;
+    const TaskRef* task_ = nullptr;
+    std::exception_ptr* errors_ = nullptr;
     unsigned long generation_ = 0;
     std::atomic<unsigned long> posted_{0};  // generation_, readable without the lock
     int wanted_ = 0;
@@ -150,7 +154,7 @@ Pool& pool() {
 
 }  // namespace
 
-void run_parallel(int count, const std::function<void(int)>& task) {
+void run_parallel(int count, TaskRef task) {
     if (count <= 1) {
         if (count == 1) task(0);
         return;

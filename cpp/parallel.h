@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cstddef>
 #include <exception>
-#include <functional>
 #include <vector>
 
 namespace pyskin {
@@ -13,10 +12,24 @@ namespace pyskin {
 // threads <= 0 means one per hardware thread.
 int resolve_threads(int threads);
 
+// A borrowed callable void(int): a pointer to it and a trampoline, so handing a lambda to the
+// pool never allocates (std::function would, for a lambda that captures a few references).
+class TaskRef {
+public:
+    template <class F>
+    TaskRef(const F& f) : object_(&f), call_([](const void* o, int w) { (*static_cast<const F*>(o))(w); }) {}
+    void operator()(int w) const { call_(object_, w); }
+
+private:
+    const void* object_;
+    void (*call_)(const void*, int);
+};
+
 // Runs task(w) for w in [0, count) at once: w = 0 on the calling thread, the others on pool
 // workers. When the pool is already busy (another thread's job), every task runs here, in
-// order, so concurrent callers are always correct. Rethrows the first exception.
-void run_parallel(int count, const std::function<void(int)>& task);
+// order, so concurrent callers are always correct. Rethrows the first exception. Allocates
+// nothing once the pool has its threads (up to 16 tasks).
+void run_parallel(int count, TaskRef task);
 
 // fn(begin, end, worker) for chunks of [0, n). Runs inline when one thread suffices.
 template <class Fn>
