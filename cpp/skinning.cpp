@@ -682,6 +682,10 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
     const std::size_t J = skeleton.num_joints();
     const std::size_t V = layout.num_vertices;
     const std::size_t B = layout.block.size() - 1;
+    for (std::size_t i = 0; i < num_poses * J * 3; ++i)
+        if (!std::isfinite(poses[i]))
+            throw std::invalid_argument("pose " + std::to_string(i / (J * 3)) + ", joint " +
+                                        std::to_string(i / 3 % J) + ": rotation angles must be finite");
     const int t = resolve_threads(threads);
     auto prepare = [&](std::size_t n, Pose& pose, std::vector<glm::mat4>& mats, JointBlend& blend) {
         const float* p = poses + n * J * 3;

@@ -110,6 +110,7 @@ void skin(Method method, const BlendLayout& layout, const JointBlend& blend, flo
 // normals into out_normals (N, V, 3) unless it is null. From three poses, blocks of eight
 // poses in the lanes; threads take (pose block, vertex segment) items, one segment per
 // block when there are enough blocks. Memory: O(J) per thread besides the outputs.
+// Throws std::invalid_argument, before writing anything, if an angle is NaN or infinite.
 void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
                 std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads);
 

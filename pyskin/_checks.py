@@ -20,10 +20,16 @@ def _shape_str(shape: Sequence[Optional[int]]) -> str:
 
 
 def check_shape(arr: np.ndarray, shape: Sequence[Optional[int]], what: str) -> None:
-    if arr.shape == shape:  # the common case, decided without a loop
+    got = arr.shape
+    if got == shape:  # the common case, decided without a loop
         return
-    if arr.ndim != len(shape) or any(w is not None and g != w for g, w in zip(arr.shape, shape)):
-        raise ValueError(f"{what} must have shape {_shape_str(shape)}, got {arr.shape}")
+    if len(got) == len(shape):
+        for g, w in zip(got, shape):  # a plain loop: a generator costs a microsecond here
+            if w is not None and g != w:
+                break
+        else:
+            return
+    raise ValueError(f"{what} must have shape {_shape_str(shape)}, got {arr.shape}")
 
 
 def real_array(value, shape: Sequence[Optional[int]], what: str, *, finite: bool = True) -> np.ndarray:

@@ -307,14 +307,19 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
     """
     _method(method)
     poses = np.asarray(poses)
-    check_shape(poses, (None, model.num_joints, 3), "poses")
+    pose_shape = (None, model.num_joints, 3)
+    check_shape(poses, pose_shape, "poses")
     shape = (poses.shape[0], model.num_vertices, 3)
     out = _alloc(shape, "the output") if out is None else out_array(out, shape)
-    p = real_array(poses, (None, model.num_joints, 3), "poses")
+    p = real_array(poses, pose_shape, "poses", finite=False)
     if normals or out_normals is not None:
         normals = True
         out_normals = _alloc(shape, "the normals") if out_normals is None else out_array(out_normals, shape, "out_normals")
-    _core.skin_batch(model._core, p, method, _threads(threads), out, out_normals)
+    try:  # the core refuses NaN and infinities itself, before writing anything
+        _core.skin_batch(model._core, p, method, _threads(threads), out, out_normals)
+    except ValueError:
+        real_array(poses, pose_shape, "poses")  # raises the precise reason
+        raise
     return (out, out_normals) if normals else out
 
 

@@ -223,3 +223,18 @@ def test_portable_kernels_match_the_simd_ones(tmp_path):
         m.set_pose(poses[1])
         assert_allclose(got[method + "_single"], m.skin(method), atol=tol)
         assert not np.allclose(got[method + "_single"], m.bind_vertices, atol=1e-3)
+
+
+def test_a_batch_with_a_nan_angle_is_refused_before_anything_is_written():
+    m = pyskin.load_model(DATA / "humanoid")
+    poses = np.zeros((9, m.num_joints, 3))
+    poses[7, 4, 1] = np.nan
+    out = np.full((9, m.num_vertices, 3), 7.0, np.float32)
+    for method in ("lbs", "dqs"):
+        with pytest.raises(ValueError, match="finite"):
+            pyskin.skin_batch(m, poses, method, out=out)
+        assert (out == 7.0).all()
+    poses[7, 4, 1] = np.inf
+    with pytest.raises(ValueError, match="finite"):
+        pyskin.skin_batch(m, poses, out=out)
+    assert (out == 7.0).all()
