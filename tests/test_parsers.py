@@ -148,3 +148,21 @@ def test_bytes_that_are_not_utf8_in_skipped_statements_and_comments_load(tmp_pat
     with pytest.raises(pyskin.ParseError) as info:
         backend.load_model(tmp_path / "m")
     assert info.value.path == str(tmp_path / "m.obj") and info.value.line == 2
+
+
+@pytest.mark.parametrize("corner, ok", [
+    ("1/9223372036854775807", True), ("1//-9223372036854775808", True), ("1/00000000000000000000000007/2", True),
+    ("1/9223372036854775808", False), ("1//16666666666666666666666666", False), ("1/-9223372036854775809/1", False),
+])
+def test_texture_and_normal_indices_must_fit_in_64_bits_on_both_backends(tmp_path, backend, corner, ok):
+    """They are not used, but an index beyond 64 bits is an error in both (found by the
+    differential fuzzer: the core refused it and the reference did not)."""
+    (tmp_path / "m.skel").write_text("0 0 0 -1\n0 1 0 0\n")
+    (tmp_path / "m.obj").write_text(f"v 0 0 0\nv 1 0 0\nv 0 1 0\nf {corner} 2 3\n")
+    (tmp_path / "m.attach").write_text("1\n1\n1\n")
+    if ok:
+        assert backend.load_model(tmp_path / "m").num_faces == 1
+    else:
+        with pytest.raises(pyskin.ParseError) as info:
+            backend.load_model(tmp_path / "m")
+        assert info.value.line == 4 and "out of range" in info.value.reason

@@ -131,6 +131,14 @@ def load_skel(path: PathLike) -> Tuple[np.ndarray, np.ndarray]:
     return _parse_skel(os.fspath(path))
 
 
+def _check_int64(path: str, line: int, token: str, what: str) -> None:
+    """A texture or normal index is not used, but like the core it must fit in 64 bits."""
+    sign = "-" if token.startswith("-") else ""
+    digits = token.lstrip("+-").lstrip("0")
+    if len(digits) > 19 or not -(1 << 63) <= int(sign + (digits or "0")) < (1 << 63):
+        raise ParseError(path, line, f"{what} {_quote(token)} is out of range")
+
+
 def _parse_face_index(path: str, line: int, corner: str, num_vertices: int) -> int:
     """Zero-based vertex index of a face corner ``i``, ``i/j``, ``i//k`` or ``i/j/k``."""
     parts = corner.split("/")
@@ -142,6 +150,10 @@ def _parse_face_index(path: str, line: int, corner: str, num_vertices: int) -> i
     )
     if not well_formed:
         raise ParseError(path, line, f"invalid face corner {_quote(corner)} (expected i, i/j, i//k or i/j/k)")
+    if len(parts) >= 2 and parts[1]:
+        _check_int64(path, line, parts[1], "a texture index")
+    if len(parts) == 3:
+        _check_int64(path, line, parts[2], "a normal index")
     index = _parse_int(path, line, parts[0], "face index")
     if index == 0:
         raise ParseError(path, line, "face index 0 is invalid (indices start at 1)")
