@@ -75,6 +75,8 @@ def test_slider_moves_the_arm_and_a_bad_file_keeps_the_model(display, tmp_path):
     assert report["pose_5"] == pytest.approx([0.0, 0.0, np.radians(-70.0)], abs=1e-6)
     # Moving joint 5's slider selected it: its rows are open, the others' closed until asked for.
     assert report["rows_shown"] == [5]
+    # With nothing selected the panel says how to open sliders; with a selection it does not.
+    assert report["hint_shown_at_start"] and not report["hint_shown_with_selection"]
     assert report["rows_shown_all"] == list(range(18))
     assert report["label_5_selected"] == "Joint 5  l_shoulder"
     assert report["label_5_unselected"] == "Joint 5  l_shoulder   [0, 0, -70]"

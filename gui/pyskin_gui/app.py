@@ -301,6 +301,9 @@ class App:
         dpg.bind_item_theme(title, "section_title")
         dpg.add_checkbox(label="Sliders for every joint", parent="panel", default_value=self.all_sliders,
                          callback=self._on_all_sliders)
+        hint = dpg.add_text("Click a joint's name to open its rotation sliders.", tag="slider_hint", parent="panel",
+                            show=self._hint_shown())
+        dpg.bind_item_theme(hint, "section_title")
 
         # Every joint has its rows of sliders, but only the selected joint's are shown (unless
         # all are asked for): Dear PyGui pays for each shown widget every frame, and the tree
@@ -344,9 +347,13 @@ class App:
     def _rows_shown(self, joint: int) -> bool:
         return self.all_sliders or joint == self.state.selected_joint
 
+    def _hint_shown(self) -> bool:
+        return not self.all_sliders and self.state.selected_joint is None
+
     def _show_rows(self) -> None:
         for j, rows in self._rows_of.items():
             dpg.configure_item(rows, show=self._rows_shown(j))
+        dpg.configure_item("slider_hint", show=self._hint_shown())
 
     def _on_all_sliders(self, sender, value, user_data) -> None:
         self.all_sliders = bool(value)
@@ -449,6 +456,7 @@ class App:
                 if j is not None and j in self._rows_of:
                     dpg.configure_item(self._rows_of[j], show=self._rows_shown(j))
                     self._refresh_label(j)
+            dpg.configure_item("slider_hint", show=self._hint_shown())
 
     def _on_display(self, sender, label, user_data) -> None:
         self.state.set_display(_inverse(DISPLAY_LABELS)[label])
@@ -682,6 +690,7 @@ def _smoke_script(app: App, out: Path) -> Iterator[None]:
     open a bad model; report what happened to out/report.json."""
     report: dict = {"model": app.state.entry.name}
     yield from _wait(app, 5)
+    report["hint_shown_at_start"] = bool(dpg.is_item_shown("slider_hint"))
     report["image_rect"] = list(app.image_rect()) + [app.viewport.width, app.viewport.height]
     report["arm_before"] = _arm_box(app)
     app.capture(str(out / "before.png"))
@@ -695,6 +704,7 @@ def _smoke_script(app: App, out: Path) -> Iterator[None]:
     report["pose_5"] = [float(a) for a in app.state.model.pose[5]]
     # Only the selected joint's slider rows are shown, unless every joint's are asked for.
     report["rows_shown"] = sorted(j for j, rows in app._rows_of.items() if dpg.is_item_shown(rows))
+    report["hint_shown_with_selection"] = bool(dpg.is_item_shown("slider_hint"))
     app._on_all_sliders(None, True, None)
     report["rows_shown_all"] = sorted(j for j, rows in app._rows_of.items() if dpg.is_item_shown(rows))
     app._on_all_sliders(None, False, None)
