@@ -200,6 +200,9 @@ class App:
         with dpg.theme(tag="no_padding"):
             with dpg.theme_component(dpg.mvAll):
                 dpg.add_theme_style(dpg.mvStyleVar_WindowPadding, 0, 0)
+                # No background under the picture: the image covers it, and filling it first
+                # costs llvmpipe about 3 ms a frame.
+                dpg.add_theme_color(dpg.mvThemeCol_ChildBg, (0, 0, 0, 0))
         # Themes cascade to children, so every node and slider row gets one explicitly.
         with dpg.theme(tag="selected_node"):
             with dpg.theme_component(dpg.mvAll):
