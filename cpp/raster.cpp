@@ -1,7 +1,12 @@
 // Software rasterizer; see raster.h for the conventions.
 #include "raster.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
+#include <cstdint>
 #include <array>
 #include <cmath>
 #include <stdexcept>
@@ -403,7 +408,25 @@ void Framebuffer::read_rgba_f32(float* out) const {
     const auto* bytes = reinterpret_cast<const std::uint8_t*>(color_.data());
     const std::size_t n = num_pixels() * 4;
     constexpr float kScale = 1.0f / 255.0f;
-    for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<float>(bytes[i]) * kScale;
+    std::size_t i = 0;
+#if defined(__SSE2__)
+    // Megabytes that are not read back soon: streaming stores skip fetching the destination
+    // lines first, which is a third of the memory traffic of this copy.
+    for (; i < n && (reinterpret_cast<std::uintptr_t>(out + i) & 15) != 0; ++i)
+        out[i] = static_cast<float>(bytes[i]) * kScale;
+    const __m128 scale = _mm_set1_ps(kScale);
+    const __m128i zero = _mm_setzero_si128();
+    for (; i + 16 <= n; i += 16) {
+        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bytes + i));
+        const __m128i lo = _mm_unpacklo_epi8(b, zero), hi = _mm_unpackhi_epi8(b, zero);
+        _mm_stream_ps(out + i, _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(lo, zero)), scale));
+        _mm_stream_ps(out + i + 4, _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(lo, zero)), scale));
+        _mm_stream_ps(out + i + 8, _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(hi, zero)), scale));
+        _mm_stream_ps(out + i + 12, _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(hi, zero)), scale));
+    }
+    _mm_sfence();
+#endif
+    for (; i < n; ++i) out[i] = static_cast<float>(bytes[i]) * kScale;
 }
 
 // ---------------------------------------------------------------------------------------
