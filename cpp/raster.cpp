@@ -470,6 +470,8 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
         outcode_.resize(num_vertices);
         front_.resize(num_vertices);
         back_.resize(num_vertices);
+        unit_normal_.resize(num_vertices);
+        lit_.resize(num_vertices);
     }
     for (std::size_t i = 0; i < num_vertices; ++i) {
         const glm::vec4 eye = model_view * glm::vec4(load3(positions, i), 1.0f);
@@ -477,18 +479,26 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
         eye_[i] = glm::vec3(eye);
         outcode_[i] = outcode(clip_[i], gx, gy);
         if (outcode_[i] == 0) fixed_[i] = to_fixed(clip_[i], W, H);
-        const glm::vec3 albedo = colors ? load3(colors, i) : settings.base_color;
         if (smooth) {
-            // Both sides are lit, so an open mesh seen from behind is shaded too.
+            // Lit later, and only if a face that is drawn uses the vertex (on a closed mesh
+            // about half the vertices are on faces turned away).
             glm::vec3 n = normal_matrix * load3(normals, i);
             const float len = glm::length(n);
             if (len > 0.0f) n /= len;
-            front_[i] = lighting.shade(n, eye_[i], albedo);
-            if (!settings.cull_back_faces) back_[i] = lighting.shade(-n, eye_[i], albedo);
+            unit_normal_[i] = n;
         } else {
-            front_[i] = albedo;  // lit per face below
+            front_[i] = colors ? load3(colors, i) : settings.base_color;  // lit per face below
         }
     }
+    if (smooth) std::fill_n(lit_.begin(), num_vertices, std::uint8_t{0});
+    // Both sides are lit, so an open mesh seen from behind is shaded too.
+    auto light_vertex = [&](std::int32_t i) {
+        if (lit_[i]) return;
+        const glm::vec3 albedo = colors ? load3(colors, static_cast<std::size_t>(i)) : settings.base_color;
+        front_[i] = lighting.shade(unit_normal_[i], eye_[i], albedo);
+        if (!settings.cull_back_faces) back_[i] = lighting.shade(-unit_normal_[i], eye_[i], albedo);
+        lit_[i] = 1;
+    };
 
     // Front faces first, then the back faces collected on the way: on a closed mesh the back
     // faces are hidden and fail the early depth test in a well-predicted branch.
@@ -526,6 +536,9 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
         }
         auto shade_side = [&](bool front, glm::vec3* c) {
             if (smooth) {
+                light_vertex(i0);
+                light_vertex(i1);
+                light_vertex(i2);
                 const std::vector<glm::vec3>& side = front ? front_ : back_;
                 c[0] = side[i0];
                 c[1] = side[i1];

@@ -153,6 +153,8 @@ private:
     std::vector<std::uint8_t> outcode_;
     std::vector<glm::vec3> front_;
     std::vector<glm::vec3> back_;
+    std::vector<glm::vec3> unit_normal_;     // eye-space unit normals (smooth shading)
+    std::vector<std::uint8_t> lit_;          // smooth: 1 once front_/back_ hold the vertex's colours
     std::vector<std::uint32_t> back_faces_;  // faces showing their back, drawn last
 };
 
