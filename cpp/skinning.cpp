@@ -146,8 +146,8 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
             for (std::size_t l = 0; l < T; ++l) {
                 const std::size_t i = static_cast<std::size_t>(std::max(out.tile_vertex[t * T + l], 0));
                 for (std::size_t c = 0; c < 3; ++c) {
-                    out.tile_position[(t * 3 + c) * T + l] = out.num_vertices ? positions[3 * i + c] : 0.0f;
-                    out.tile_normal[(t * 3 + c) * T + l] = out.num_vertices ? normals[3 * i + c] : 0.0f;
+                    out.tile_position[(t * 3 + c) * T + l] = positions[3 * i + c];
+                    out.tile_normal[(t * 3 + c) * T + l] = normals[3 * i + c];
                 }
             }
     }
@@ -183,6 +183,7 @@ typedef float f4 __attribute__((vector_size(16)));
 typedef float f8 __attribute__((vector_size(32)));
 
 #define PYSKIN_INLINE __attribute__((always_inline)) inline
+#define PYSKIN_LAMBDA_INLINE __attribute__((always_inline))  // so it compiles inside its caller's AVX2 build
 
 struct Wide8 {  // one 256-bit register
     f8 v;
@@ -194,10 +195,6 @@ struct Wide8 {  // one 256-bit register
     }
     PYSKIN_INLINE void madd(float s, const Wide8& x) { v += s * x.v; }
     PYSKIN_INLINE float operator[](int i) const { return v[i]; }
-    // Halves by shuffle, not through memory: a store of the whole register read back in halves
-    // stalls store-to-load forwarding.
-    PYSKIN_INLINE f4 low() const { return __builtin_shufflevector(v, v, 0, 1, 2, 3); }
-    PYSKIN_INLINE f4 high() const { return __builtin_shufflevector(v, v, 4, 5, 6, 7); }
 };
 
 struct Pair8 {  // two 128-bit registers
@@ -215,8 +212,6 @@ struct Pair8 {  // two 128-bit registers
         hi += b * x.hi;
     }
     PYSKIN_INLINE float operator[](int i) const { return i < 4 ? lo[i] : hi[i - 4]; }
-    PYSKIN_INLINE f4 low() const { return lo; }
-    PYSKIN_INLINE f4 high() const { return hi; }
 };
 
 constexpr std::size_t kLanes = BlendLayout::kLanes;
@@ -448,12 +443,8 @@ PYSKIN_INLINE void write_tile(const float (*buf)[kPoseLanes], std::size_t count,
     if (count == kPoseLanes) {
         for (std::size_t h = 0; h < kPoseLanes; h += 4)
             for (std::size_t rb = 0; rb < 3 * kPoseLanes; rb += 4) {
-                const f4 r0 = load4(buf[rb] + h), r1 = load4(buf[rb + 1] + h);
-                const f4 r2 = load4(buf[rb + 2] + h), r3 = load4(buf[rb + 3] + h);
-                const f4 t0 = __builtin_shufflevector(r0, r1, 0, 4, 1, 5), t1 = __builtin_shufflevector(r0, r1, 2, 6, 3, 7);
-                const f4 t2 = __builtin_shufflevector(r2, r3, 0, 4, 1, 5), t3 = __builtin_shufflevector(r2, r3, 2, 6, 3, 7);
-                const f4 c[4] = {__builtin_shufflevector(t0, t2, 0, 1, 4, 5), __builtin_shufflevector(t0, t2, 2, 3, 6, 7),
-                                 __builtin_shufflevector(t1, t3, 0, 1, 4, 5), __builtin_shufflevector(t1, t3, 2, 3, 6, 7)};
+                f4 c[4] = {load4(buf[rb] + h), load4(buf[rb + 1] + h), load4(buf[rb + 2] + h), load4(buf[rb + 3] + h)};
+                transpose4(c[0], c[1], c[2], c[3]);
                 for (std::size_t i = 0; i < 4 && h + i < lanes; ++i)
                     std::memcpy(out[h + i] + 3 * first + rb, &c[i], sizeof(f4));
             }
@@ -466,90 +457,87 @@ PYSKIN_INLINE void write_tile(const float (*buf)[kPoseLanes], std::size_t count,
 
 PYSKIN_INLINE void store8(float* dst, const f8& v) { std::memcpy(dst, &v, sizeof v); }
 
-// LBS of vertices [v0, v1) for a block of eight poses, with lbs_tiles' arithmetic: the same
-// multiply-adds on the same operands in the same order (a tile's zero weights add exact
-// zeros), so the same bits. Results of eight consecutive vertices leave through write_tile.
-template <bool kNormals>
-PYSKIN_INLINE void lbs_pose_lanes(const BlendLayout& L, const F8* A, const float* P, const float* N, std::size_t v0,
-                                  std::size_t v1, float* const* out, float* const* outN, std::size_t lanes) {
+// Vertices [v0, v1) of a block of eight poses, eight vertices at a time: vertex(i, p, n) puts
+// vertex i's x, y, z in the eight poses into p[3] (and its normal into n[3] with kNormals);
+// each group of eight then leaves through write_tile.
+template <bool kNormals, class VertexFn>
+PYSKIN_INLINE void pose_lane_vertices(std::size_t v0, std::size_t v1, float* const* out, float* const* outN,
+                                      std::size_t lanes, VertexFn&& vertex) {
     alignas(32) float bufP[3 * kPoseLanes][kPoseLanes];
     alignas(32) float bufN[3 * kPoseLanes][kPoseLanes];
-    const BlendLayout::Influence* inf = L.influences.data();
-    const f8 zero{0, 0, 0, 0, 0, 0, 0, 0};
     for (std::size_t first = v0; first < v1; first += kPoseLanes) {
         const std::size_t count = std::min(kPoseLanes, v1 - first);
         for (std::size_t t = 0; t < count; ++t) {
-            const std::size_t i = first + t;
-            const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
-            f8 a[12];  // A = sum_j w_j M_j per pose: row r, column c at 4r + c
-            for (auto& v : a) v = zero;
-            for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
-                const F8* m = A + 12 * static_cast<std::size_t>(inf[k].joint);
-                const float w = inf[k].weight;
-                for (int e = 0; e < 12; ++e) a[e] += w * m[e].v;
-            }
-            const f8 acc[3] = {apply_row(a, x, y, z), apply_row(a + 4, x, y, z), apply_row(a + 8, x, y, z)};
-            for (int r = 0; r < 3; ++r) store8(bufP[3 * t + r], acc[r]);
-            if (kNormals) {
-                f8 n[3];
-                cofactor_normal(a, N[3 * i], N[3 * i + 1], N[3 * i + 2], n);
-                for (int r = 0; r < 3; ++r) store8(bufN[3 * t + r], n[r]);
-            }
+            f8 p[3], n[3];
+            vertex(first + t, p, n);
+            for (int c = 0; c < 3; ++c) store8(bufP[3 * t + c], p[c]);
+            if (kNormals)
+                for (int c = 0; c < 3; ++c) store8(bufN[3 * t + c], n[c]);
         }
         write_tile(bufP, count, first, out, lanes);
         if (kNormals) write_tile(bufN, count, first, outN, lanes);
     }
 }
 
-// DQS of vertices [v0, v1) for a block of poses, with the arithmetic of dqs_chunks.
+// LBS for a block of eight poses, with lbs_tiles' arithmetic: the same multiply-adds on the
+// same operands in the same order (a tile's zero weights add exact zeros), so the same bits.
+template <bool kNormals>
+PYSKIN_INLINE void lbs_pose_lanes(const BlendLayout& L, const F8* A, const float* P, const float* N, std::size_t v0,
+                                  std::size_t v1, float* const* out, float* const* outN, std::size_t lanes) {
+    const BlendLayout::Influence* inf = L.influences.data();
+    pose_lane_vertices<kNormals>(v0, v1, out, outN, lanes, [&](std::size_t i, f8* p, f8* n) PYSKIN_LAMBDA_INLINE {
+        f8 a[12];  // A = sum_j w_j M_j per pose: row r, column c at 4r + c
+        for (auto& v : a) v = f8{0, 0, 0, 0, 0, 0, 0, 0};
+        for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
+            const F8* m = A + 12 * static_cast<std::size_t>(inf[k].joint);
+            const float w = inf[k].weight;
+            for (int e = 0; e < 12; ++e) a[e] += w * m[e].v;
+        }
+        const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
+        for (int r = 0; r < 3; ++r) p[r] = apply_row(a + 4 * r, x, y, z);
+        if (kNormals) cofactor_normal(a, N[3 * i], N[3 * i + 1], N[3 * i + 2], n);
+    });
+}
+
+// DQS for a block of eight poses, with the arithmetic of dqs_chunks.
 template <bool kNormals>
 PYSKIN_INLINE void dqs_pose_lanes(const BlendLayout& L, const F8* D, const F8* S, const float* P, const float* N,
                                   std::size_t v0, std::size_t v1, float* const* out, float* const* outN,
                                   std::size_t lanes) {
-    alignas(32) float bufP[3 * kPoseLanes][kPoseLanes];
-    alignas(32) float bufN[3 * kPoseLanes][kPoseLanes];
     const std::size_t J = L.num_joints;
     const BlendLayout::Influence* inf = L.influences.data();
-    const f8 zero{0, 0, 0, 0, 0, 0, 0, 0};
-    for (std::size_t first = v0; first < v1; first += kPoseLanes) {
-        const std::size_t count = std::min(kPoseLanes, v1 - first);
-        for (std::size_t t = 0; t < count; ++t) {
-            const std::size_t i = first + t;
-            const F8* flip = S + J * static_cast<std::size_t>(L.vertex_pivot[i]);
-            f8 b[8];
-            for (auto& e : b) e = zero;
-            for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
-                const std::size_t j = static_cast<std::size_t>(inf[k].joint);
-                const f8 s = inf[k].weight * flip[j].v;
-                const F8* d = D + 8 * j;
-                for (int e = 0; e < 8; ++e) b[e] += s * d[e].v;
-            }
-            const f8 len2 = b[0] * b[0] + b[1] * b[1] + b[2] * b[2] + b[3] * b[3];
-            const f8 inv = 1.0f / sqrt8(len2 < 1e-30f ? f8{} + 1e-30f : len2);
-            const f8 w0 = b[0] * inv, x = b[1] * inv, y = b[2] * inv, z = b[3] * inv;
-            const f8 we = b[4] * inv, ex = b[5] * inv, ey = b[6] * inv, ez = b[7] * inv;
-            f8 r[12];
-            r[0] = 1 - 2 * (y * y + z * z); r[1] = 2 * (x * y - w0 * z); r[2] = 2 * (x * z + w0 * y);
-            r[4] = 2 * (x * y + w0 * z); r[5] = 1 - 2 * (x * x + z * z); r[6] = 2 * (y * z - w0 * x);
-            r[8] = 2 * (x * z - w0 * y); r[9] = 2 * (y * z + w0 * x); r[10] = 1 - 2 * (x * x + y * y);
-            r[3] = 2 * (w0 * ex - we * x + (y * ez - z * ey));
-            r[7] = 2 * (w0 * ey - we * y + (z * ex - x * ez));
-            r[11] = 2 * (w0 * ez - we * z + (x * ey - y * ex));
-            const float px = P[3 * i], py = P[3 * i + 1], pz = P[3 * i + 2];
-            for (int c = 0; c < 3; ++c)
-                store8(bufP[3 * t + c], r[4 * c] * px + r[4 * c + 1] * py + r[4 * c + 2] * pz + r[4 * c + 3]);
-            if (kNormals) {
-                const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
-                f8 n[3];
-                for (int c = 0; c < 3; ++c) n[c] = r[4 * c] * nx + r[4 * c + 1] * ny + r[4 * c + 2] * nz;
-                const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                const f8 ninv = len > 0.0f ? 1.0f / len : zero;
-                for (int c = 0; c < 3; ++c) store8(bufN[3 * t + c], n[c] * ninv);
-            }
+    pose_lane_vertices<kNormals>(v0, v1, out, outN, lanes, [&](std::size_t i, f8* p, f8* n) PYSKIN_LAMBDA_INLINE {
+        const f8 zero{0, 0, 0, 0, 0, 0, 0, 0};
+        const F8* flip = S + J * static_cast<std::size_t>(L.vertex_pivot[i]);
+        f8 b[8];
+        for (auto& e : b) e = zero;
+        for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
+            const std::size_t j = static_cast<std::size_t>(inf[k].joint);
+            const f8 s = inf[k].weight * flip[j].v;
+            const F8* d = D + 8 * j;
+            for (int e = 0; e < 8; ++e) b[e] += s * d[e].v;
         }
-        write_tile(bufP, count, first, out, lanes);
-        if (kNormals) write_tile(bufN, count, first, outN, lanes);
-    }
+        const f8 len2 = b[0] * b[0] + b[1] * b[1] + b[2] * b[2] + b[3] * b[3];
+        const f8 inv = 1.0f / sqrt8(len2 < 1e-30f ? f8{} + 1e-30f : len2);
+        const f8 w0 = b[0] * inv, x = b[1] * inv, y = b[2] * inv, z = b[3] * inv;
+        const f8 we = b[4] * inv, ex = b[5] * inv, ey = b[6] * inv, ez = b[7] * inv;
+        f8 r[12];
+        r[0] = 1 - 2 * (y * y + z * z); r[1] = 2 * (x * y - w0 * z); r[2] = 2 * (x * z + w0 * y);
+        r[4] = 2 * (x * y + w0 * z); r[5] = 1 - 2 * (x * x + z * z); r[6] = 2 * (y * z - w0 * x);
+        r[8] = 2 * (x * z - w0 * y); r[9] = 2 * (y * z + w0 * x); r[10] = 1 - 2 * (x * x + y * y);
+        r[3] = 2 * (w0 * ex - we * x + (y * ez - z * ey));
+        r[7] = 2 * (w0 * ey - we * y + (z * ex - x * ez));
+        r[11] = 2 * (w0 * ez - we * z + (x * ey - y * ex));
+        const float px = P[3 * i], py = P[3 * i + 1], pz = P[3 * i + 2];
+        for (int c = 0; c < 3; ++c) p[c] = r[4 * c] * px + r[4 * c + 1] * py + r[4 * c + 2] * pz + r[4 * c + 3];
+        if (kNormals) {
+            const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
+            for (int c = 0; c < 3; ++c) n[c] = r[4 * c] * nx + r[4 * c + 1] * ny + r[4 * c + 2] * nz;
+            const f8 len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            const f8 ninv = len > 0.0f ? 1.0f / len : zero;
+            for (int c = 0; c < 3; ++c) n[c] *= ninv;
+        }
+    });
 }
 
 // Blocks [b0, b1) of the layout for a block of eight poses.
