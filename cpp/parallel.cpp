@@ -36,6 +36,17 @@ inline void cpu_relax() {
 #endif
 }
 
+// Busy-waits while busy() holds, for at most kSpinMicros (the caller then sleeps on a
+// condition variable): cheaper than a futex wake-up when the wait is short.
+template <class Busy>
+void spin_while(Busy&& busy) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicros);
+    for (int i = 0; busy(); ++i) {
+        cpu_relax();
+        if ((i & 63) == 63 && std::chrono::steady_clock::now() >= until) return;
+    }
+}
+
 class Pool {
 public:
     void run(int count, TaskRef task) {
@@ -66,11 +77,7 @@ public:
         }
         // The workers usually finish within microseconds of this thread: spin briefly before
         // sleeping, since a futex wake-up costs more than a small job (tens of us in a VM).
-        const auto spin_until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicros);
-        for (int i = 0; pending_.load(std::memory_order_acquire) != 0; ++i) {
-            cpu_relax();
-            if ((i & 63) == 63 && std::chrono::steady_clock::now() >= spin_until) break;
-        }
+        spin_while([&] { return pending_.load(std::memory_order_acquire) != 0; });
         {
             std::unique_lock<std::mutex> lock(m_);
             done_.wait(lock, [&] { return pending_.load(std::memory_order_acquire) == 0; });
@@ -96,11 +103,7 @@ private:
             std::exception_ptr* errors;
             // Spin a little before sleeping: jobs come in bursts (a batch, a slider drag), and
             // waking a sleeping thread costs about as much as a small job.
-            const auto spin_until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicros);
-            for (int i = 0; posted_.load(std::memory_order_acquire) == seen; ++i) {
-                cpu_relax();
-                if ((i & 63) == 63 && std::chrono::steady_clock::now() >= spin_until) break;
-            }
+            spin_while([&] { return posted_.load(std::memory_order_acquire) == seen; });
             {
                 std::unique_lock<std::mutex> lock(m_);
                 wake_.wait(lock, [&] { return generation_ != seen; });
