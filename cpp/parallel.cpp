@@ -1,11 +1,15 @@
 #include "parallel.h"
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
+#include <exception>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include <pthread.h>
 
@@ -23,10 +27,13 @@ int resolve_threads(int threads) {
 
 namespace {
 
-// Workers sleep on a condition variable until a job is posted; a job is one generation.
-// The pool is created on first use and never destroyed (threads blocked at exit are simply
-// ended with the process); after fork() the child gets a fresh pool.
-constexpr int kSpinMicros = 200;
+// How long a thread busy-waits before it sleeps on a condition variable. A worker spins
+// after a job because jobs come in bursts (a batch, a slider drag) and waking a sleeping
+// thread costs about as much as a small job; but a spinning thread holds a core that another
+// process, or numpy's BLAS, may need, so the spin is short. The caller spins while workers
+// finish the items they began, which are short.
+constexpr int kWorkerSpinMicros = 50;
+constexpr int kCallerSpinMicros = 200;
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -36,58 +43,95 @@ inline void cpu_relax() {
 #endif
 }
 
-// Busy-waits while busy() holds, for at most kSpinMicros (the caller then sleeps on a
-// condition variable): cheaper than a futex wake-up when the wait is short.
+// Busy-waits while busy() holds, for at most `micros`.
 template <class Busy>
-void spin_while(Busy&& busy) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicros);
+void spin_while(int micros, Busy&& busy) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(micros);
     for (int i = 0; busy(); ++i) {
         cpu_relax();
         if ((i & 63) == 63 && std::chrono::steady_clock::now() >= until) return;
     }
 }
 
+// Workers sleep on a condition variable until a job is posted; a job is one generation.
+// Who is in a job is one atomic word, (generation, open, workers inside): a worker joins
+// only the generation it was woken for and only while it is open; the caller closes it,
+// without a lock, once no item is left to take, and waits for the workers inside to leave,
+// so no worker touches a job after run() returns and the caller never waits on a mutex that
+// a worker holds (a worker preempted while holding one would stall the caller for a whole
+// time slice). The pool is created on first use and never destroyed (threads blocked at exit
+// are simply ended with the process); after fork() the child gets a fresh pool.
 class Pool {
 public:
-    void run(int count, TaskRef task) {
+    void run(std::size_t count, int threads, TaskRef task) {
         std::unique_lock<std::mutex> busy(busy_, std::try_to_lock);
         if (!busy.owns_lock()) {  // someone else's job is running: do ours here, in order
-            for (int w = 0; w < count; ++w) task(w);
+            for (std::size_t i = 0; i < count; ++i) task(i, 0);
             return;
         }
-        grow(count - 1);
+        const int helpers = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads - 1), count - 1));
+        grow(helpers);
         std::array<std::exception_ptr, 16> small;
         std::vector<std::exception_ptr> large;
-        if (count > static_cast<int>(small.size())) large.resize(static_cast<std::size_t>(count));
+        const std::size_t slots = static_cast<std::size_t>(helpers) + 1;
+        if (slots > small.size()) large.resize(slots);
         std::exception_ptr* errors = large.empty() ? small.data() : large.data();
         {
             std::lock_guard<std::mutex> lock(m_);
             task_ = &task;
             errors_ = errors;
-            wanted_ = count - 1;
-            pending_.store(count - 1, std::memory_order_relaxed);
+            count_ = count;
+            wanted_ = helpers;
+            next_.store(0, std::memory_order_relaxed);
             ++generation_;
+            state_.store(word(generation_, true, 0), std::memory_order_release);  // nobody is inside
             posted_.store(generation_, std::memory_order_release);
         }
         wake_.notify_all();
-        try {
-            task(0);
-        } catch (...) {
-            errors[0] = std::current_exception();
-        }
-        // The workers usually finish within microseconds of this thread: spin briefly before
-        // sleeping, since a futex wake-up costs more than a small job (tens of us in a VM).
-        spin_while([&] { return pending_.load(std::memory_order_acquire) != 0; });
-        {
+        take_items(task, 0, errors);
+        // Nothing left to take: close the job to late workers, then wait for the items that
+        // the workers inside began (short: each is one small piece of the job).
+        state_.fetch_and(~kOpen, std::memory_order_acq_rel);
+        spin_while(kCallerSpinMicros, [&] { return inside(state_.load(std::memory_order_acquire)) != 0; });
+        if (inside(state_.load(std::memory_order_acquire)) != 0) {
             std::unique_lock<std::mutex> lock(m_);
-            done_.wait(lock, [&] { return pending_.load(std::memory_order_acquire) == 0; });
-            task_ = nullptr;
+            done_.wait(lock, [&] { return inside(state_.load(std::memory_order_acquire)) == 0; });
         }
-        for (int w = 0; w < count; ++w)
-            if (errors[w]) std::rethrow_exception(errors[w]);
+        for (std::size_t s = 0; s < slots; ++s)
+            if (errors[s]) std::rethrow_exception(errors[s]);
     }
 
 private:
+    // state_: generation in the high 32 bits, then the open bit, then the workers inside.
+    static constexpr std::uint64_t kOpen = std::uint64_t{1} << 31;
+    static constexpr std::uint64_t word(unsigned long generation, bool open, std::uint64_t in) {
+        return (static_cast<std::uint64_t>(generation & 0xffffffffu) << 32) | (open ? kOpen : 0) | in;
+    }
+    static constexpr std::uint64_t inside(std::uint64_t s) { return s & (kOpen - 1); }
+
+    // Enters the job of `generation` if it is still open.
+    bool join(unsigned long generation) {
+        std::uint64_t s = state_.load(std::memory_order_acquire);
+        for (;;) {
+            if ((s >> 32) != (generation & 0xffffffffu) || !(s & kOpen)) return false;
+            if (state_.compare_exchange_weak(s, s + 1, std::memory_order_acq_rel, std::memory_order_acquire))
+                return true;
+        }
+    }
+
+    void take_items(const TaskRef& task, int slot, std::exception_ptr* errors) {
+        for (;;) {
+            const std::size_t i = next_.fetch_add(1, std::memory_order_relaxed);
+            if (i >= count_) return;
+            try {
+                task(i, slot);
+            } catch (...) {
+                errors[slot] = std::current_exception();
+                return;
+            }
+        }
+    }
+
     void grow(int workers) {
         while (static_cast<int>(threads_.size()) < workers) {
             const int id = static_cast<int>(threads_.size()) + 1;
@@ -101,9 +145,7 @@ private:
         for (;;) {
             const TaskRef* task;
             std::exception_ptr* errors;
-            // Spin a little before sleeping: jobs come in bursts (a batch, a slider drag), and
-            // waking a sleeping thread costs about as much as a small job.
-            spin_while([&] { return posted_.load(std::memory_order_acquire) == seen; });
+            spin_while(kWorkerSpinMicros, [&] { return posted_.load(std::memory_order_acquire) == seen; });
             {
                 std::unique_lock<std::mutex> lock(m_);
                 wake_.wait(lock, [&] { return generation_ != seen; });
@@ -112,13 +154,11 @@ private:
                 task = task_;
                 errors = errors_;
             }
-            try {
-                (*task)(id);
-            } catch (...) {
-                errors[id] = std::current_exception();
-            }
-            if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
-                std::lock_guard<std::mutex> lock(m_);  // the caller checks pending_ under m_ before it sleeps
+            if (!join(seen)) continue;  // too late: the caller took every item
+            take_items(*task, id, errors);
+            const std::uint64_t left = state_.fetch_sub(1, std::memory_order_acq_rel) - 1;
+            if (inside(left) == 0 && !(left & kOpen)) {
+                std::lock_guard<std::mutex> lock(m_);  // the caller checks state_ under m_ before it sleeps
                 done_.notify_one();
             }
         }
@@ -130,10 +170,12 @@ private:
     std::vector<std::thread> threads_;
     const TaskRef* task_ = nullptr;
     std::exception_ptr* errors_ = nullptr;
+    std::size_t count_ = 0;
+    std::atomic<std::size_t> next_{0};  // the next item to take
     unsigned long generation_ = 0;
     std::atomic<unsigned long> posted_{0};  // generation_, readable without the lock
+    std::atomic<std::uint64_t> state_{0};   // see word()
     int wanted_ = 0;
-    std::atomic<int> pending_{0};  // workers still running the current job
 };
 
 std::atomic<Pool*> g_pool{nullptr};
@@ -157,12 +199,12 @@ Pool& pool() {
 
 }  // namespace
 
-void run_parallel(int count, TaskRef task) {
-    if (count <= 1) {
-        if (count == 1) task(0);
+void run_parallel(std::size_t count, int threads, TaskRef task) {
+    if (count <= 1 || threads <= 1) {
+        for (std::size_t i = 0; i < count; ++i) task(i, 0);
         return;
     }
-    pool().run(count, task);
+    pool().run(count, threads, task);
 }
 
 }  // namespace pyskin

@@ -1,48 +1,38 @@
-// parallel_for: splits [0, n) into contiguous chunks, one per thread, on a small persistent
-// pool of worker threads (so a 0.1 ms job can still use every core). Each index is processed
-// by exactly one call, so results never depend on the number of threads.
+// run_parallel: the items [0, count) of a job, taken one at a time from a shared counter by
+// the calling thread and by workers of a small persistent pool. A worker that is slow to
+// start (its core busy with another process, or with numpy's BLAS threads spinning after a
+// matmul) only leaves more items to the caller: a call never waits for a worker that has not
+// begun, so two threads are never much slower than one. Each item is processed by exactly one
+// call, so results never depend on the number of threads or on who ran what.
 #pragma once
-#include <algorithm>
 #include <cstddef>
-#include <exception>
-#include <vector>
 
 namespace pyskin {
 
 // threads <= 0 means one per hardware thread.
 int resolve_threads(int threads);
 
-// A borrowed callable void(int): a pointer to it and a trampoline, so handing a lambda to the
-// pool never allocates (std::function would, for a lambda that captures a few references).
+// A borrowed callable void(std::size_t item, int slot): a pointer to it and a trampoline, so
+// handing a lambda to the pool never allocates (std::function would, for a lambda that
+// captures a few references). slot is 0 on the calling thread and 1..threads-1 on workers:
+// at most one item runs in a slot at a time, so per-slot scratch needs no locking.
 class TaskRef {
 public:
     template <class F>
-    TaskRef(const F& f) : object_(&f), call_([](const void* o, int w) { (*static_cast<const F*>(o))(w); }) {}
-    void operator()(int w) const { call_(object_, w); }
+    TaskRef(const F& f)
+        : object_(&f), call_([](const void* o, std::size_t i, int s) { (*static_cast<const F*>(o))(i, s); }) {}
+    void operator()(std::size_t item, int slot) const { call_(object_, item, slot); }
 
 private:
     const void* object_;
-    void (*call_)(const void*, int);
+    void (*call_)(const void*, std::size_t, int);
 };
 
-// Runs task(w) for w in [0, count) at once: w = 0 on the calling thread, the others on pool
-// workers. When the pool is already busy (another thread's job), every task runs here, in
-// order, so concurrent callers are always correct. Rethrows the first exception. Allocates
-// nothing once the pool has its threads (up to 16 tasks).
-void run_parallel(int count, TaskRef task);
-
-// fn(begin, end, worker) for chunks of [0, n). Runs inline when one thread suffices.
-template <class Fn>
-void parallel_for(std::size_t n, int threads, Fn&& fn) {
-    const std::size_t t = std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), std::max<std::size_t>(n, 1));
-    if (t <= 1) {
-        fn(std::size_t{0}, n, 0);
-        return;
-    }
-    run_parallel(static_cast<int>(t), [&](int w) {
-        const std::size_t k = static_cast<std::size_t>(w);
-        fn(n * k / t, n * (k + 1) / t, w);
-    });
-}
+// Runs task(item, slot) for every item in [0, count): the calling thread and up to
+// threads - 1 pool workers take items in turn. With threads <= 1 or count <= 1, or while the
+// pool runs another thread's job, every item runs here, in order. Returns when every item is
+// done; rethrows the first exception (a slot that throws takes no further items; the others
+// finish the job). Allocates nothing once the pool has its threads (up to 16 slots).
+void run_parallel(std::size_t count, int threads, TaskRef task);
 
 }  // namespace pyskin
