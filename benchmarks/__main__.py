@@ -1,4 +1,4 @@
-"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,gui]"""
+"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gui]"""
 from __future__ import annotations
 
 import argparse
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer batch sizes, for a smoke run")
     ap.add_argument("--json", type=Path, help="also write every figure to this JSON file")
-    ap.add_argument("--only", default="skin,load,frame,gui", help="comma-separated parts to run")
+    ap.add_argument("--only", default="skin,load,frame,threads,gui", help="comma-separated parts to run")
     ap.add_argument("--threads", type=int, default=2, help="threads for the batch figures (default 2)")
     args = ap.parse_args(argv)
     parts = set(args.only.split(","))
@@ -124,6 +124,36 @@ def main(argv=None) -> int:
                           f"{mem['output_kib'] / 1024:.0f} MiB output")
                     target("batch memory = output + O(V + J)", mem["extra_kib"] < 16 * 1024,
                            f"+{mem['extra_kib'] / 1024:.1f} MiB")
+            if "threads" in parts and is_model1:
+                from .contention import crossover_figures, latency_figures
+                rows = latency_figures(model, rng)
+                res["contention"] = rows
+                print("   latency beside other work (LBS; ms; default threads against 1 thread, same condition):")
+                by = {(r["N"], r["threads"], r["condition"]): r for r in rows}
+                for r in rows:
+                    if r["threads"] != "default":
+                        continue
+                    one = by[(r["N"], 1, r["condition"])]
+                    print(f"     N={r['N']:<3} {r['condition']:<14} median {r['median_ms']:.3f} (1 thread "
+                          f"{one['median_ms']:.3f}), p99 {r['p99_ms']:.3f}; median {r['vs_idle']:.2f}x idle, "
+                          f"p99 {r['p99_vs_idle']:.1f}x")
+                for n in sorted({r["N"] for r in rows}):
+                    worst = max(by[(n, "default", c)]["vs_idle"] for c in ("after numpy", "one core busy"))
+                    target(f"N={n}: median after numpy and with a busy core <= 1.5x idle", worst <= 1.5,
+                           f"worst {worst:.2f}x")
+                    slower = max(by[(n, "default", c)]["median_ms"] / by[(n, 1, c)]["median_ms"]
+                                 for c in ("idle", "after numpy", "one core busy"))
+                    target(f"N={n}: default threads never slower than 1 thread (10% noise)", slower <= 1.1,
+                           f"worst {slower:.2f}x of 1 thread")
+                if stem == model1_stem:
+                    cross = crossover_figures(Path(stem))
+                    res["crossover"] = cross
+                    print("   two threads against one with the pool's cut-off disabled (work: LBS influences,"
+                          " DQS x3):")
+                    table(cross, ["V", "N", "method", "work", "t1_us", "t2_us", "gain"])
+                    pays = [r["work"] for r in cross if r["gain"] >= 1.2]
+                    print(f"   two threads gain >= 1.2x from work {min(pays) if pays else 'never'} here; "
+                          f"the built-in cut-off is 100000 (cpp/skinning.cpp)")
             if "frame" in parts:
                 from .frame import frame_figures
                 f = frame_figures(model, rng)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <new>
 #include <stdexcept>
 
@@ -608,10 +609,41 @@ void skin_pose_block(Method m, const BlendLayout& L, const PoseBlock& B, const f
     poses_generic(m, L, B, P, N, b0, b1, o, oN, lanes);
 }
 
-// Below this many vertices a pose is skinned on one thread: starting threads costs more.
-constexpr std::size_t kMinVerticesPerThread = 4096;
-// From this many poses a batch puts poses in the lanes (fewer would leave most lanes idle).
-constexpr std::size_t kMinPoseLanes = 3;
+// From this many poses a batch puts poses in the lanes: below a full block of eight, lanes
+// would compute padding, and pose by pose over joint tiles is faster (Model1 N = 4 LBS on one
+// thread: 0.32 ms in the lanes, 0.16 ms pose by pose).
+constexpr std::size_t kMinPoseLanes = 8;
+
+// Work is handed to other threads only when it is large enough to pay for the hand-off (a
+// worker takes tens of microseconds to wake on a VM, longer when its core is busy). Work is
+// counted in LBS influences: a vertex-pose with k influences counts k for LBS and 3k for DQS,
+// which costs about three times as much (Model1, one pose on one thread: 41 and 136 us).
+// Below kDefaultMinParallelWork a call runs on the calling thread alone. Measured on an
+// Intel Xeon with 2 vCPUs: on an idle machine two threads gain 1.1-1.3x for LBS from ~20k and
+// 1.3-1.5x for DQS from ~35k; but right after a numpy matmul a one-pose LBS of Model1 (75k)
+// took 0.17 ms on the pool against 0.09 ms inline. 100k keeps that one inline and splits its
+// DQS (225k). `python -m benchmarks --only threads` measures both again on the machine at
+// hand; PYSKIN_MIN_PARALLEL_WORK overrides the cut-off (read once) for such measurements.
+constexpr std::size_t kDefaultMinParallelWork = 100000;
+// Items the work is cut into per thread, at least: threads take them one at a time, so a
+// thread that starts late (its core busy) leaves its share to the others.
+constexpr std::size_t kItemsPerThread = 8;
+
+std::size_t min_parallel_work() {
+    static const std::size_t value = [] {
+        const char* v = std::getenv("PYSKIN_MIN_PARALLEL_WORK");
+        char* end = nullptr;
+        const unsigned long long n = v ? std::strtoull(v, &end, 10) : 0;
+        return v && end != v && *end == '\0' ? static_cast<std::size_t>(n) : kDefaultMinParallelWork;
+    }();
+    return value;
+}
+
+// Threads worth using for `influences` vertex-influences of work.
+int threads_for(Method method, std::size_t influences, int threads) {
+    const std::size_t work = method == Method::DQS ? 3 * influences : influences;
+    return work < min_parallel_work() ? 1 : resolve_threads(threads);
+}
 
 }  // namespace
 
@@ -634,32 +666,10 @@ void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& ble
 
 void skin(Method method, const BlendLayout& layout, const JointBlend& blend, float* out_positions, float* out_normals,
           int threads) {
-    const std::size_t V = layout.num_vertices;
+    // Items are blocks of vertices: no two threads write the same cache lines.
     const std::size_t B = layout.block.size() - 1;
-    const int t = static_cast<int>(
-        std::min<std::size_t>(resolve_threads(threads), std::max<std::size_t>(1, V / kMinVerticesPerThread)));
-    if (t <= 1) {
-        skin_blocks(method, layout, blend, 0, B, out_positions, out_normals);
-        return;
-    }
-    // Threads take whole blocks of vertices (no shared cache lines in the output), as many as
-    // make their work (influences, plus a share per vertex for applying the blend) even.
-    auto work_before = [&](std::size_t b) {
-        const std::size_t c = layout.block[b];
-        return layout.offset[c] + 2 * BlendLayout::kLanes * c;
-    };
-    const std::size_t total = work_before(B);
-    std::size_t cut[64];
-    const int parts = std::min(t, 63);
-    cut[0] = 0;
-    cut[parts] = B;
-    std::size_t b = 0;
-    for (int w = 1; w < parts; ++w) {
-        while (b < B && work_before(b) * static_cast<std::size_t>(parts) < total * static_cast<std::size_t>(w)) ++b;
-        cut[w] = b;
-    }
-    run_parallel(parts, [&](int w) {
-        skin_blocks(method, layout, blend, cut[w], cut[w + 1], out_positions, out_normals);
+    run_parallel(B, threads_for(method, layout.influences.size(), threads), [&](std::size_t b, int) {
+        skin_blocks(method, layout, blend, b, b + 1, out_positions, out_normals);
     });
 }
 
@@ -674,79 +684,77 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         if (!std::isfinite(poses[i]))
             throw std::invalid_argument("pose " + std::to_string(i / (J * 3)) + ", joint " +
                                         std::to_string(i / 3 % J) + ": rotation angles must be finite");
-    const int t = resolve_threads(threads);
-    auto prepare = [&](std::size_t n, Pose& pose, std::vector<glm::mat4>& mats, JointBlend& blend) {
-        const float* p = poses + n * J * 3;
-        for (std::size_t j = 0; j < J; ++j) pose.rotations[j] = glm::vec3(p[3 * j], p[3 * j + 1], p[3 * j + 2]);
-        skeleton.skinning_matrices(pose, mats);
-        prepare_blend(method, mats, blend);
+    const int t = threads_for(method, num_poses * layout.influences.size(), threads);
+    constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+    // What a thread keeps between its items: the pose (or block of poses) it last prepared.
+    struct Scratch {
+        Pose pose;
+        std::vector<glm::mat4> mats;
+        JointBlend blend;
+        PoseBlock block;
+        std::size_t prepared = kNone;
     };
-    if (num_poses >= kMinPoseLanes) {
-        // Blocks of eight poses in the lanes. Work items are (pose block, segment of vertex
-        // blocks): one segment per pose block when there are enough of those to keep every
-        // thread busy, else one per thread.
-        const std::size_t blocks = (num_poses + kPoseLanes - 1) / kPoseLanes;
-        const std::size_t segments = blocks >= 4 * static_cast<std::size_t>(t) ? 1 : static_cast<std::size_t>(t);
-        parallel_for(blocks * segments, t, [&](std::size_t b, std::size_t e, int) {
-            Pose pose{std::vector<glm::vec3>(J), root_translation};
-            std::vector<glm::mat4> mats;
-            JointBlend blend;
-            PoseBlock block;
+    std::unique_ptr<Scratch[]> scratch(new Scratch[static_cast<std::size_t>(t)]);
+    auto prepare = [&](std::size_t n, Scratch& s) {
+        const float* p = poses + n * J * 3;
+        s.pose.rotations.resize(J);
+        s.pose.root_translation = root_translation;
+        for (std::size_t j = 0; j < J; ++j) s.pose.rotations[j] = glm::vec3(p[3 * j], p[3 * j + 1], p[3 * j + 2]);
+        skeleton.skinning_matrices(s.pose, s.mats);
+        prepare_blend(method, s.mats, s.blend);
+    };
+    if (num_poses < kMinPoseLanes) {
+        // Pose by pose, each cut into blocks of vertices: items are (pose, block).
+        run_parallel(num_poses * B, t, [&](std::size_t item, int slot) {
+            Scratch& s = scratch[static_cast<std::size_t>(slot)];
+            const std::size_t n = item / B, b = item % B;
+            if (s.prepared != n) prepare(n, s), s.prepared = n;
+            skin_blocks(method, layout, s.blend, b, b + 1, out + n * V * 3,
+                        out_normals ? out_normals + n * V * 3 : nullptr);
+        });
+        return;
+    }
+    // Blocks of eight poses in the lanes. Items are (pose block, segment of vertex blocks):
+    // one segment per pose block when there are enough of those, else as many as give every
+    // thread kItemsPerThread items.
+    const std::size_t blocks = (num_poses + kPoseLanes - 1) / kPoseLanes;
+    const std::size_t want = kItemsPerThread * static_cast<std::size_t>(t);
+    const std::size_t segments = t == 1 ? 1 : std::min(B, (want + blocks - 1) / blocks);
+    run_parallel(blocks * segments, t, [&](std::size_t item, int slot) {
+        Scratch& s = scratch[static_cast<std::size_t>(slot)];
+        const std::size_t nb = item / segments, seg = item % segments;
+        const std::size_t first = nb * kPoseLanes;
+        const std::size_t lanes = std::min(kPoseLanes, num_poses - first);
+        PoseBlock& block = s.block;
+        if (s.prepared == kNone) {
             block.affine.resize(method == Method::LBS ? J * 12 : 0);
             block.dual.resize(method == Method::DQS ? J * 8 : 0);
             block.sign.resize(method == Method::DQS ? J * J : 0);
-            std::size_t filled = blocks;  // the pose block whose poses are in `block`
-            for (std::size_t item = b; item < e; ++item) {
-                const std::size_t nb = item / segments, seg = item % segments;
-                const std::size_t first = nb * kPoseLanes;
-                const std::size_t lanes = std::min(kPoseLanes, num_poses - first);
-                if (nb != filled) {
-                    for (std::size_t p = 0; p < kPoseLanes; ++p) {
-                        prepare(first + std::min(p, lanes - 1), pose, mats, blend);  // padding repeats a pose
-                        if (method == Method::LBS) {
-                            for (std::size_t j = 0; j < J; ++j)
-                                for (std::size_t r = 0; r < 3; ++r)
-                                    for (std::size_t c = 0; c < 4; ++c)
-                                        block.affine[j * 12 + 4 * r + c].v[p] = blend.affine[j * 16 + 4 * c + r];
-                        } else {
-                            for (std::size_t k = 0; k < J * 8; ++k) block.dual[k].v[p] = blend.dual[k];
-                            for (std::size_t k = 0; k < J * J; ++k) block.sign[k].v[p] = blend.sign[k];
-                        }
-                    }
-                    filled = nb;
+        }
+        if (s.prepared != nb) {
+            for (std::size_t p = 0; p < kPoseLanes; ++p) {
+                prepare(first + std::min(p, lanes - 1), s);  // padding repeats a pose
+                if (method == Method::LBS) {
+                    for (std::size_t j = 0; j < J; ++j)
+                        for (std::size_t r = 0; r < 3; ++r)
+                            for (std::size_t c = 0; c < 4; ++c)
+                                block.affine[j * 12 + 4 * r + c].v[p] = s.blend.affine[j * 16 + 4 * c + r];
+                } else {
+                    for (std::size_t k = 0; k < J * 8; ++k) block.dual[k].v[p] = s.blend.dual[k];
+                    for (std::size_t k = 0; k < J * J; ++k) block.sign[k].v[p] = s.blend.sign[k];
                 }
-                float* op[kPoseLanes];
-                float* on[kPoseLanes];
-                for (std::size_t p = 0; p < lanes; ++p) {
-                    op[p] = out + (first + p) * V * 3;
-                    on[p] = out_normals ? out_normals + (first + p) * V * 3 : nullptr;
-                }
-                skin_pose_block(method, layout, block, positions, normals, B * seg / segments,
-                                B * (seg + 1) / segments, op, out_normals ? on : nullptr, lanes);
             }
-        });
-        return;
-    }
-    if (num_poses >= static_cast<std::size_t>(t)) {
-        parallel_for(num_poses, t, [&](std::size_t b, std::size_t e, int) {
-            Pose pose{std::vector<glm::vec3>(J), root_translation};
-            std::vector<glm::mat4> mats;
-            JointBlend blend;
-            for (std::size_t n = b; n < e; ++n) {
-                prepare(n, pose, mats, blend);
-                skin_blocks(method, layout, blend, 0, B, out + n * V * 3,
-                            out_normals ? out_normals + n * V * 3 : nullptr);
-            }
-        });
-        return;
-    }
-    Pose pose{std::vector<glm::vec3>(J), root_translation};
-    std::vector<glm::mat4> mats;
-    JointBlend blend;
-    for (std::size_t n = 0; n < num_poses; ++n) {
-        prepare(n, pose, mats, blend);
-        skin(method, layout, blend, out + n * V * 3, out_normals ? out_normals + n * V * 3 : nullptr, t);
-    }
+            s.prepared = nb;
+        }
+        float* op[kPoseLanes];
+        float* on[kPoseLanes];
+        for (std::size_t p = 0; p < lanes; ++p) {
+            op[p] = out + (first + p) * V * 3;
+            on[p] = out_normals ? out_normals + (first + p) * V * 3 : nullptr;
+        }
+        skin_pose_block(method, layout, block, positions, normals, B * seg / segments, B * (seg + 1) / segments, op,
+                        out_normals ? on : nullptr, lanes);
+    });
 }
 
 }  // namespace pyskin
