@@ -1,12 +1,13 @@
 """pyskin: hierarchical skeletons and skeletal subspace deformation with a C++ core.
 
 >>> import pyskin
->>> model = pyskin.load_model("data/humanoid")
+>>> model = pyskin.load_model("humanoid")    # a bundled model (pyskin.data.names())
 >>> model.set_rotation(3, 0.0, 0.0, 0.5)      # radians, R = Rx @ Ry @ Rz
 >>> verts = model.skin("lbs")                 # (V, 3) float32
 
 ``pyskin.reference`` is an independent pure-Python implementation with the same names.
 """
+from . import data
 from ._core import MatrixStack
 from .camera import Camera
 from .errors import ParseError
@@ -20,6 +21,7 @@ __all__ = [
     "Model",
     "ParseError",
     "Renderer",
+    "data",
     "load_model",
     "model_paths",
     "render",

@@ -1,17 +1,31 @@
-"""Array checks at the Python/C++ boundary.
+"""What both backends check at their boundary: arrays and model paths.
 
-Inputs are converted when that is lossless or expected (any real dtype for angles, any
-layout), and refused with ``ValueError`` naming what was given otherwise. Output arrays
+Arrays: inputs are converted when that is lossless or expected (any real dtype for angles,
+any layout), and refused with ``ValueError`` naming what was given otherwise. Output arrays
 (``out=``) are never converted: they must already be float32, C-contiguous and of the
 exact shape, because the result is written into them.
+
+Paths: a model is three files sharing a stem (``NAME.skel``, ``NAME.obj``, ``NAME.attach``);
+the stem or any one of the three names all of them, and so does a bundled model's name.
+
+This module never imports the C++ extension: ``pyskin.reference`` uses it too.
 """
 from __future__ import annotations
 
-from typing import Optional, Sequence
+import errno
+import os
+from pathlib import Path
+from typing import Dict, Optional, Sequence, Union
 
 import numpy as np
 
-__all__ = ["check_shape", "real_array", "index_array", "out_array", "joint_index", "finite_scalar"]
+from . import data
+
+__all__ = ["check_shape", "real_array", "index_array", "out_array", "joint_index", "finite_scalar",
+           "MODEL_SUFFIXES", "model_paths"]
+
+PathLike = Union[str, "os.PathLike[str]"]
+MODEL_SUFFIXES = (".skel", ".obj", ".attach")
 
 
 def _shape_str(shape: Sequence[Optional[int]]) -> str:
@@ -89,3 +103,35 @@ def finite_scalar(x, what: str) -> float:
     if not np.isfinite(v) or abs(v) > np.finfo(np.float32).max:
         raise ValueError(f"{what} must be finite, got {x!r}")
     return v
+
+
+def _is_bare_name(text: str) -> bool:
+    return text not in ("", ".", "..") and Path(text).name == text
+
+
+def model_paths(path: PathLike) -> Dict[str, Path]:
+    """The three files of a model: ``{"skel": ..., "obj": ..., "attach": ...}``.
+
+    path: the common stem (``models/foo``), any one of the three files (``models/foo.obj``),
+        or the name of a bundled model (``"humanoid"``, see pyskin.data.names()). A path wins
+        over a name: ``"humanoid"`` means the bundled model only when none of
+        humanoid.skel/.obj/.attach exists in the working directory.
+    Raises FileNotFoundError naming the first missing file (its ``filename``); for a bare name
+    that is not bundled either, the message lists the bundled names.
+    """
+    stem = os.fspath(path)
+    for suffix in MODEL_SUFFIXES:
+        if stem.endswith(suffix):
+            stem = stem[: -len(suffix)]
+            break
+    paths = {suffix[1:]: Path(stem + suffix) for suffix in MODEL_SUFFIXES}
+    missing = [p for p in paths.values() if not p.is_file()]
+    if not missing:
+        return paths
+    reason = "model file not found"
+    if len(missing) == len(paths) and _is_bare_name(stem):
+        bundled = data.names()
+        if stem in bundled:
+            return model_paths(data.path(stem))
+        reason = f"no model file, and no bundled model named {stem!r} (bundled: {', '.join(bundled) or 'none'})"
+    raise FileNotFoundError(errno.ENOENT, reason, str(missing[0]))

@@ -8,10 +8,16 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from . import data
 from .model import Model, load_model, save_obj
 from .render import add_render_parser
 
 __all__ = ["main", "parse_rotation", "apply_rotations", "weight_report"]
+
+
+def model_help() -> str:
+    """The help text of a MODEL argument: what names a model, with the bundled names."""
+    return f"model stem, any of its .skel/.obj/.attach files, or a bundled model ({', '.join(data.names())})"
 
 
 def parse_rotation(text: str) -> Tuple[int, float, float, float]:
@@ -76,11 +82,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("info", help="print counts, bounds and a weight report")
-    p.add_argument("model", help="model stem or any of its .skel/.obj/.attach files")
+    p.add_argument("model", help=model_help())
     p.set_defaults(func=_info)
 
     p = sub.add_parser("pose", help="pose a model and write the skinned mesh as OBJ")
-    p.add_argument("model", help="model stem or any of its .skel/.obj/.attach files")
+    p.add_argument("model", help=model_help())
     p.add_argument("--rot", action="append", type=parse_rotation, default=[], metavar="J=rx,ry,rz",
                    help="rotate joint J by Euler angles in degrees (R = Rx Ry Rz); repeatable")
     p.add_argument("--method", choices=["lbs", "dqs"], default="lbs", help="skinning method (default lbs)")

@@ -3,18 +3,17 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Dict, Optional, Tuple, Union
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 
 from . import _core
-from ._checks import check_shape, finite_scalar, index_array, joint_index, out_array, real_array
+from ._checks import (PathLike, check_shape, finite_scalar, index_array, joint_index, model_paths, out_array,
+                      real_array)
 
 __all__ = ["Model", "load_model", "skin_batch", "save_obj", "model_paths", "METHODS"]
 
-PathLike = Union[str, "os.PathLike[str]"]
 METHODS = ("lbs", "dqs")
-_SUFFIXES = (".skel", ".obj", ".attach")
 
 
 def _method(method: str) -> str:
@@ -29,21 +28,6 @@ def _threads(threads: Optional[int]) -> int:
     if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
         raise ValueError(f"threads must be None or a positive integer, got {threads!r}")
     return int(threads)
-
-
-def model_paths(path: PathLike) -> Dict[str, Path]:
-    """The three files of a model: ``path`` is their common stem or any one of them.
-
-    Returns ``{"skel": ..., "obj": ..., "attach": ...}``; raises FileNotFoundError naming the
-    first file that is missing.
-    """
-    p = Path(os.fspath(path))
-    stem = p.with_suffix("") if p.suffix in _SUFFIXES else p
-    paths = {s[1:]: stem.with_name(stem.name + s) for s in _SUFFIXES}
-    for f in paths.values():
-        if not f.is_file():
-            raise FileNotFoundError(f"model file not found: {f}")
-    return paths
 
 
 class Model:
@@ -245,9 +229,10 @@ class Model:
 
 
 def load_model(path: PathLike, normalize: bool = True) -> Model:
-    """Load ``path``.skel, ``path``.obj and ``path``.attach.
+    """Load a model's .skel, .obj and .attach files.
 
-    path: the common stem (``data/foo``) or any one of the three files.
+    path: the common stem (``models/foo``), any one of the three files, or a bundled model's
+        name (``"humanoid"``; a path that exists wins, see model_paths).
     normalize: divide each weight row by its sum (default), so the bind pose reproduces the
         bind mesh; False keeps the raw weights.
     Raises FileNotFoundError for a missing file and pyskin.ParseError (a ValueError with

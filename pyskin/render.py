@@ -305,10 +305,10 @@ def parse_size(text: str, smallest: Tuple[int, int] = (1, 1), example: str = "80
 
 def add_render_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``pyskin render MODEL -o out.png ...`` on an argparse subparsers object."""
-    from .cli import parse_rotation
+    from .cli import model_help, parse_rotation
 
     p = subparsers.add_parser("render", help="pose a model and render it to a PNG (software rasterizer)")
-    p.add_argument("model", help="model stem or any of its .skel/.obj/.attach files")
+    p.add_argument("model", help=model_help())
     p.add_argument("-o", "--output", required=True, help="output .png path")
     p.add_argument("--size", type=parse_size, default=(800, 600), metavar="WxH",
                    help="image size in pixels (default 800x600)")

@@ -54,3 +54,28 @@ def test_bad_input_gives_one_line_and_nonzero_exit(tmp_path):
     assert r.returncode == 2 and "J=rx,ry,rz" in r.stderr
     r = run("info", tmp_path / "missing")
     assert r.returncode == 1 and "not found" in r.stderr
+
+
+def test_commands_take_bundled_names_from_any_folder(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "pyskin.cli", "info", "humanoid"], capture_output=True, text=True,
+                       cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "joints: 18, vertices: 14262, triangles: 28464" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "pyskin.cli", "pose", "arm", "--rot", "2=90,0,0", "-o", "arm.obj"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "arm.obj").read_text().count("\nv ") == pyskin.load_model("arm").num_vertices - 1
+    r = subprocess.run([sys.executable, "-m", "pyskin.cli", "info", "humanoidd"], capture_output=True, text=True,
+                       cwd=tmp_path)
+    assert r.returncode == 1 and "bundled: arm, humanoid" in r.stderr
+
+
+def test_render_takes_a_bundled_name(tmp_path):
+    from PIL import Image
+
+    r = subprocess.run([sys.executable, "-m", "pyskin.cli", "render", "humanoid", "-o", "h.png", "--size", "160x120"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    img = np.asarray(Image.open(tmp_path / "h.png"))
+    expected = pyskin.render(pyskin.load_model("humanoid"), 160, 120)
+    np.testing.assert_array_equal(img, expected)

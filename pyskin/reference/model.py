@@ -2,14 +2,13 @@
 from __future__ import annotations
 
 import copy as _copy
-import errno
 import operator
-import os
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
+from pyskin._checks import model_paths
 from pyskin.errors import ParseError
 
 from .matrix_stack import MatrixStack
@@ -19,7 +18,6 @@ from .transforms import rotation_matrix
 
 __all__ = ["METHODS", "Model", "load_model", "model_paths", "skin_batch"]
 
-_SUFFIXES = (".skel", ".obj", ".attach")
 # The C++ core stores angles and translations as float32, so both backends refuse values
 # that float32 cannot hold, like NaN and infinity.
 _FLOAT32_MAX = float(np.finfo(np.float32).max)
@@ -360,28 +358,11 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
     return (out, out_normals) if want_normals else out
 
 
-def model_paths(path: PathLike) -> Dict[str, Path]:
-    """The three files of a model: ``path`` is their common stem or any one of them.
-
-    Returns ``{"skel": ..., "obj": ..., "attach": ...}``; raises FileNotFoundError naming the
-    first file that is missing.
-    """
-    s = os.fspath(path)
-    for suffix in _SUFFIXES:
-        if s.endswith(suffix):
-            s = s[: -len(suffix)]
-            break
-    paths = {suffix[1:]: Path(s + suffix) for suffix in _SUFFIXES}
-    for p in paths.values():
-        if not p.is_file():
-            raise FileNotFoundError(errno.ENOENT, "model file not found", str(p))
-    return paths
-
-
 def load_model(path: PathLike, normalize: bool = True) -> Model:
     """Load ``stem.skel``, ``stem.obj`` and ``stem.attach`` into a :class:`Model`.
 
-    ``path`` is the common stem (``data/foo``) or any one of the three files. A missing
+    ``path`` is the common stem (``models/foo``), any one of the three files, or a bundled
+    model's name (``"humanoid"``; a path that exists wins, see model_paths). A missing
     file raises FileNotFoundError naming it; a bad file raises ParseError. ``normalize``
     divides each weight row by its sum; False keeps the raw weights.
     """
