@@ -7,6 +7,8 @@
 
 ``pyskin.reference`` is an independent pure-Python implementation with the same names.
 """
+from importlib import metadata as _metadata
+
 from . import data
 from ._core import MatrixStack
 from .camera import Camera
@@ -28,4 +30,8 @@ __all__ = [
     "save_obj",
     "skin_batch",
 ]
-__version__ = "0.1.0"
+
+try:  # the version is written once, in pyproject.toml, and read from the installed metadata
+    __version__ = _metadata.version("pyskin")
+except _metadata.PackageNotFoundError:  # a source tree on sys.path that was never installed
+    __version__ = "0+unknown"
