@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from numpy.testing import assert_allclose
+from numpy.testing import assert_allclose, assert_array_equal
 
 import pyskin
 from conftest import DATA, write_model
@@ -67,16 +67,51 @@ def test_pose_json_round_trip(state, tmp_path):
             state.set_angle(j, a, float(row[a]))
     for a, t in enumerate([0.1, -0.2, 0.35]):
         state.set_root_translation(a, t)
+    # The model holds the pose (in float32): that is what is drawn, saved and restored.
+    held, held_root = state.rotations, state.root_translation
+    assert_allclose(held, rot, rtol=0, atol=1e-6)
+    assert_allclose(held_root, [0.1, -0.2, 0.35], rtol=0, atol=1e-7)
     path = tmp_path / "pose.json"
     state.save_pose(path)
     doc = json.loads(path.read_text())
     assert doc["format"] == "pyskin-pose" and doc["num_joints"] == 18 and doc["model"] == "humanoid"
+    assert doc["rotations"] == held.tolist() and doc["root_translation"] == held_root.tolist()
     state.reset_pose()
+    assert not state.rotations.any() and not state.root_translation.any()
     state.load_pose(path)
-    assert_allclose(state.rotations, rot, rtol=0, atol=0)       # JSON keeps float64 exactly
-    assert_allclose(state.root_translation, [0.1, -0.2, 0.35], rtol=0, atol=0)
-    assert_allclose(state.model.pose, rot, atol=1e-6)
-    assert_allclose(state.model.root_translation, [0.1, -0.2, 0.35], atol=1e-7)
+    assert_array_equal(state.rotations, held)                  # JSON keeps the pose bit for bit
+    assert_array_equal(state.root_translation, held_root)
+    assert_array_equal(state.model.pose, held)
+    assert_array_equal(state.model.root_translation, held_root)
+
+
+def test_the_model_owns_the_pose(state):
+    # The state reads the pose from the model, so a change made on the model itself shows
+    # in the state, in the pose file and in the joint labels; the two cannot disagree.
+    state.model.set_rotation(6, 0.1, -0.2, 0.3)
+    state.model.set_root_translation([0.0, 0.25, 0.0])
+    assert_array_equal(state.rotations, state.model.pose)
+    assert_allclose(state.rotations[6], [0.1, -0.2, 0.3], atol=1e-7)
+    assert_allclose(state.root_translation, [0.0, 0.25, 0.0], atol=1e-7)
+    assert json.loads(state.pose_json())["rotations"][6] == state.model.pose[6].tolist()
+    # set_angle and set_root_translation change one component of the model's pose.
+    state.set_angle(6, 1, 0.5)
+    state.set_root_translation(2, -0.125)
+    assert_allclose(state.model.pose[6], [0.1, 0.5, 0.3], atol=1e-7)
+    assert_allclose(state.model.root_translation, [0.0, 0.25, -0.125], atol=1e-7)
+    # The revision moves only when the model's pose does: an angle the model already holds
+    # (0.5, or one that rounds to the float32 it stores) changes nothing and draws nothing.
+    rev = state.revision
+    state.set_angle(6, 1, 0.5)
+    state.set_angle(6, 0, float(state.model.pose[6, 0]) + 1e-12)
+    assert state.revision == rev
+    state.set_angle(6, 0, 0.2)
+    assert state.revision == rev + 1
+    # The arrays handed out are copies: writing to them changes no pose.
+    state.rotations[6] = 9.0
+    state.root_translation[0] = 9.0
+    assert_allclose(state.model.pose[6], [0.2, 0.5, 0.3], atol=1e-7)
+    assert state.model.root_translation[0] == 0.0
 
 
 def test_a_pose_for_another_joint_count_is_refused_and_changes_nothing(state, tmp_path):

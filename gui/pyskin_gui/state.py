@@ -2,10 +2,14 @@
 
 * ``ModelLibrary``: the bundled models (found in the data directory) and every model loaded
   so far, each remembering its own pose.
-* ``AppState``: the current model and pose, the selected joint, what is displayed and how,
-  the camera, and a revision counter the view compares to decide when to re-render.
+* ``AppState``: the current model, the selected joint, what is displayed and how, the
+  camera, and a revision counter the view compares to decide when to re-render.
 * Pose JSON: ``pose_to_json`` / ``pose_from_json`` (validated; a pose for a different
   number of joints is refused with a clear message).
+
+The pose has one owner, the ``pyskin.Model``: AppState changes it there and reads it back
+from there (``rotations``, ``root_translation``), so what the state reports, what is saved
+and what is drawn can never disagree.
 
 Angles are radians everywhere in this module; only the widgets show degrees.
 """
@@ -14,7 +18,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import Callable, List, Optional, Sequence, Tuple, Union
@@ -177,14 +181,12 @@ def _number_rows(value, width: int, what: str) -> np.ndarray:
 
 @dataclass
 class ModelEntry:
-    """A model the app knows about. ``model`` is None until first loaded; the pose lives here
-    so that switching away and back keeps it."""
+    """A model the app knows about. ``model`` is None until first loaded; it holds its own
+    pose, so switching away and back keeps it."""
     name: str
     path: Path
     bundled: bool
     model: Optional["pyskin.Model"] = None
-    rotations: Optional[np.ndarray] = None        # (J, 3) radians
-    root_translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
     camera: Optional[Camera] = None
     auto_fit: bool = True   # refit when the view's shape changes, until the user moves the camera
 
@@ -224,10 +226,7 @@ class ModelLibrary:
     def ensure_loaded(self, entry: ModelEntry) -> ModelEntry:
         """Load the entry's model if needed; raises (ParseError, OSError) and leaves it unloaded."""
         if entry.model is None:
-            model = self._loader(entry.path)
-            entry.model = model
-            entry.rotations = np.zeros((model.num_joints, 3))
-            entry.root_translation = np.zeros(3)
+            entry.model = self._loader(entry.path)
         return entry
 
     def load(self, path: PathLike) -> ModelEntry:
@@ -240,8 +239,7 @@ class ModelLibrary:
             return self.ensure_loaded(existing)
         stem = self._stem(path)
         model = self._loader(stem)
-        entry = ModelEntry(stem.name, stem, bundled=False, model=model,
-                           rotations=np.zeros((model.num_joints, 3)))
+        entry = ModelEntry(stem.name, stem, bundled=False, model=model)
         self.entries.append(entry)
         return entry
 
@@ -315,59 +313,53 @@ class AppState:
         self.selected_joint = None
         if self.color_mode is ColorMode.WEIGHTS:
             self.color_mode = ColorMode.SURFACE
-        self._apply_pose()
         self.touch()
         return entry
 
     # -- pose -------------------------------------------------------------------------------
+    # The model owns the pose (and stores it in float32): these read it from there.
     @property
     def rotations(self) -> np.ndarray:
-        """(J, 3) float64 radians of the current model (a copy)."""
-        assert self.entry is not None and self.entry.rotations is not None
-        return self.entry.rotations.copy()
+        """(J, 3) float64 radians, as the current model holds them (a copy)."""
+        return self.model.pose
 
     @property
     def root_translation(self) -> np.ndarray:
-        assert self.entry is not None
-        return self.entry.root_translation.copy()
+        """(3,) float64, as the current model holds it (a copy)."""
+        return self.model.root_translation
 
     def set_angle(self, joint: int, axis: int, radians: float) -> None:
-        """Set one Euler angle (axis 0, 1, 2 = x, y, z) of one joint."""
+        """Set one Euler angle (axis 0, 1, 2 = x, y, z) of one joint. The revision moves only
+        if the model's pose did (a value it already holds changes nothing)."""
         j = self._joint(joint)
         if axis not in (0, 1, 2):
             raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
         if not math.isfinite(radians):
             raise ValueError(f"angle must be finite, got {radians!r}")
-        rot = self.entry.rotations
-        if rot[j, axis] == radians:
-            return
-        rot[j, axis] = radians
-        self.model.set_rotation(j, *rot[j])
-        self.touch()
+        before = self.model.pose[j]
+        angles = before.copy()
+        angles[axis] = radians
+        self.model.set_rotation(j, *angles)
+        if not np.array_equal(self.model.pose[j], before):
+            self.touch()
 
     def reset_joint(self, joint: int) -> None:
         j = self._joint(joint)
-        self.entry.rotations[j] = 0.0
         self.model.set_rotation(j, 0.0, 0.0, 0.0)
         self.touch()
 
     def set_root_translation(self, axis: int, value: float) -> None:
         if axis not in (0, 1, 2) or not math.isfinite(value):
             raise ValueError(f"bad root translation component {axis!r} = {value!r}")
-        self.entry.root_translation[axis] = value
-        self.model.set_root_translation(self.entry.root_translation)
+        t = self.model.root_translation
+        t[axis] = value
+        self.model.set_root_translation(t)
         self.touch()
 
     def reset_pose(self) -> None:
         """Zero every rotation and the root translation."""
-        self.entry.rotations[:] = 0.0
-        self.entry.root_translation[:] = 0.0
-        self._apply_pose()
+        self.model.reset_pose()
         self.touch()
-
-    def _apply_pose(self) -> None:
-        self.model.set_pose(self.entry.rotations)
-        self.model.set_root_translation(self.entry.root_translation)
 
     def _joint(self, joint: int) -> int:
         j = int(joint)
@@ -377,7 +369,7 @@ class AppState:
 
     # -- pose files -------------------------------------------------------------------------
     def pose_json(self) -> str:
-        return pose_to_json(self.entry.name, self.entry.rotations, self.entry.root_translation)
+        return pose_to_json(self.entry.name, self.rotations, self.root_translation)
 
     def save_pose(self, path: PathLike) -> None:
         Path(path).write_text(self.pose_json() + "\n")
@@ -389,9 +381,8 @@ class AppState:
             rotations, root = pose_from_json(text, self.model.num_joints)
         except PoseFileError as e:
             raise PoseFileError(f"{path}: {e}") from None
-        self.entry.rotations[:] = rotations
-        self.entry.root_translation[:] = root
-        self._apply_pose()
+        self.model.set_pose(rotations)
+        self.model.set_root_translation(root)
         self.touch()
 
     def export_obj(self, path: PathLike) -> None:
