@@ -1,7 +1,11 @@
 """The posing app under a real (virtual) display, each run in its own process.
 
-Dear PyGui allows one context per process, so every run is a subprocess. The display is
-$DISPLAY when set, else an Xvfb started here; the tests skip only if there is neither.
+Dear PyGui allows one context per process, so every run is a subprocess: ``pyskin-gui``
+itself, or a scenario from tests/gui_scenarios/ that builds the app through
+``pyskin_gui.app.create_app`` and drives it. Scenarios wait for states (the picture on
+screen, the dialog faded in, the layout following the window), never for frame counts, so
+the results do not depend on how loaded the machine is. The display is $DISPLAY when set,
+else an Xvfb started here; the tests skip only if there is neither.
 """
 from __future__ import annotations
 
@@ -20,6 +24,7 @@ from conftest import DATA
 PIL = pytest.importorskip("PIL.Image")
 
 WINDOW = (1000, 700)
+SCENARIOS = Path(__file__).resolve().parent / "gui_scenarios"
 
 
 @pytest.fixture(scope="module")
@@ -46,10 +51,12 @@ def display():
         proc.wait(timeout=10)
 
 
-def run_app(args, display, timeout=180):
+def run_app(args, display, timeout=180, scenario=None):
+    """Run pyskin-gui with ``args``, or the named scenario with them."""
     env = dict(os.environ, DISPLAY=display)
     env.pop("WAYLAND_DISPLAY", None)
-    return subprocess.run([sys.executable, "-m", "pyskin_gui.app", *map(str, args)], env=env,
+    program = ["-m", "pyskin_gui.app"] if scenario is None else [str(SCENARIOS / f"{scenario}.py")]
+    return subprocess.run([sys.executable, *program, *map(str, args)], env=env,
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -65,7 +72,7 @@ def write_bad_model(directory: Path) -> None:
 
 def test_slider_moves_the_arm_and_a_bad_file_keeps_the_model(display, tmp_path):
     write_bad_model(tmp_path)
-    r = run_app(["--test-hook", "smoke", "--test-dir", tmp_path, "--size", "x".join(map(str, WINDOW))], display)
+    r = run_app([tmp_path, "--size", "x".join(map(str, WINDOW))], display, scenario="smoke")
     assert r.returncode == 0, r.stderr
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["model"] == "humanoid"
@@ -103,7 +110,8 @@ def test_slider_moves_the_arm_and_a_bad_file_keeps_the_model(display, tmp_path):
     assert report["model_after_error"] == "humanoid"
     assert report["pose_5_after_error"] == pytest.approx(report["pose_5"])
     assert report["joint_widgets_after_error"] == 18
-    # The modal dialog is on screen: it dims the window behind it.
+    # The modal dialog is on screen: it dims the window behind it (captured once the fade-in
+    # had finished, so this holds however many frames that took).
     error = load_rgb(tmp_path / "error.png")
     dimmed = (error.sum(axis=2) < after.sum(axis=2) - 15).mean()
     assert dimmed > 0.5

@@ -1,0 +1,368 @@
+"""The app's window: builds the widgets once, runs the frame loop, keeps the view in sync.
+
+The parts of the window are in ``panels`` (joint panel, toolbar) and ``menus`` (menu bar and
+dialogs); the logic is in ``state`` and ``viewport``, which do not import Dear PyGui.
+
+Waiting in this module is for states, never for a number of frames or a time: Dear PyGui
+shows a changed texture a frame or two late, lays a resized window out over a few frames
+and fades a modal dialog's dimming in over a sixth of a second, so ``capture`` runs frames
+until the screen shows what it should (within a bound, then it raises).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable, List, Optional, Tuple
+
+import numpy as np
+
+import dearpygui.dearpygui as dpg
+
+import pyskin
+
+from .menus import ERROR_DIALOG, Menus
+from .panels import JointPanel, Toolbar
+from .state import AppState, ModelEntry, PoseFileError, joint_label
+from .theme import NO_PADDING, build_fonts_and_themes
+from .viewport import MIN_SIZE, Viewport
+
+__all__ = ["App", "NotSettledError", "SETTLE_FRAME_LIMIT", "LEFT_WIDTH"]
+
+LEFT_WIDTH = 370
+STATUS_HEIGHT = 26
+ORBIT_PER_PIXEL = 0.008      # radians
+ZOOM_PER_NOTCH = 1.12
+IDLE_AFTER_S = 0.5           # no input and nothing re-rendered for this long: idle
+IDLE_SLEEP_S = 0.03          # then sleep this much per frame (Dear PyGui re-uploads the texture
+                             # every frame, so an idle loop at full speed would burn a core)
+SETTLE_FRAME_LIMIT = 300     # frames to wait for a state before giving up (about 6 s at 50 fps;
+                             # a settled window takes a handful, a modal's fade-in a sixth of a second)
+STILL_GRABS = 3              # a dimmed screen counts as faded in once this many grabs in a row agree
+
+
+class NotSettledError(RuntimeError):
+    """A state the window was waiting for did not come within the frame limit."""
+
+
+@dataclass
+class _Grab:
+    pixels: np.ndarray   # (H, W, 3) uint8, the window as it was at the end of one frame
+    modal: bool          # the error dialog was already on screen when it was taken
+
+
+class App:
+    """Builds the widgets once, then keeps them in sync with an AppState."""
+
+    def __init__(self, state: AppState, window_size: Tuple[int, int]) -> None:
+        self.state = state
+        self.window_size = window_size
+        self.viewport = Viewport(state, window_size[0] - LEFT_WIDTH - 24, window_size[1] - 120)
+        self.panel = JointPanel(state)
+        self.toolbar = Toolbar(state, fit=self.fit, reset_pose=self.reset_pose)
+        self.menus = Menus(self)
+        self.async_render = True   # draw the next picture on a worker while Dear PyGui draws
+        self.frame_ms = 0.0        # smoothed wall time per frame
+        self.gui_ms = 0.0          # smoothed Dear PyGui frame (includes the texture upload)
+        self.frames = 0            # frames run so far
+        self.throttle_when_idle = True
+        self.quit_requested = False
+        self._last_frame = time.perf_counter()
+        self._drag: Optional[Tuple[int, Tuple[float, float]]] = None
+        self._texture: Optional[int] = None
+        self._bound: Optional[np.ndarray] = None   # the buffer the raw texture reads
+        self._status_text = ""
+        self._last_activity = time.perf_counter()
+        self._last_mouse: Tuple[float, float] = (0.0, 0.0)
+
+    # -- building ---------------------------------------------------------------------------
+    def build(self) -> None:
+        """Create the Dear PyGui context, every widget and the window (one App per process)."""
+        dpg.create_context()
+        dpg.configure_app(manual_callback_management=True)
+        build_fonts_and_themes()
+        dpg.add_texture_registry(tag="textures")
+        self._texture = dpg.add_raw_texture(self.viewport.width, self.viewport.height, self.viewport.texture,
+                                            format=dpg.mvFormat_Float_rgba, parent="textures")
+        self._bound = self.viewport.texture
+        with dpg.handler_registry():
+            dpg.add_mouse_wheel_handler(callback=self._on_wheel)
+            dpg.add_key_press_handler(dpg.mvKey_F, callback=lambda: self.fit())
+
+        with dpg.window(tag="main", no_scrollbar=True):
+            self.menus.build_menu_bar()
+            self.toolbar.build()
+            with dpg.group(horizontal=True):
+                dpg.add_child_window(tag=self.panel.parent, width=LEFT_WIDTH, height=-STATUS_HEIGHT, border=True)
+                with dpg.child_window(tag="view", width=-1, height=-STATUS_HEIGHT, border=False, no_scrollbar=True,
+                                      no_scroll_with_mouse=True):
+                    dpg.add_image(self._texture, tag="image", width=self.viewport.width, height=self.viewport.height)
+            dpg.add_text("", tag="status")
+        dpg.bind_item_theme("view", NO_PADDING)
+        self.menus.build_dialogs()
+        self.panel.build()
+        self.sync_widgets()
+
+        dpg.create_viewport(title="pyskin - posing", width=self.window_size[0], height=self.window_size[1],
+                            vsync=False)
+        dpg.setup_dearpygui()
+        dpg.show_viewport()
+        dpg.set_primary_window("main", True)
+
+    def sync_widgets(self) -> None:
+        """Push the state into every widget (after a model switch or a pose load)."""
+        self.panel.sync()
+        self.toolbar.sync()
+        self.menus.rebuild_models_menu()
+
+    # -- actions (menus, toolbar, keys) -----------------------------------------------------
+    def select(self, joint: Optional[int]) -> None:
+        self.panel.select(joint)
+
+    def scroll_to_joint(self, joint: int) -> None:
+        """Scroll the joint panel so the joint's node is near the top (once it is laid out)."""
+        self.panel.scroll_to_joint(joint)
+
+    def reset_pose(self) -> None:
+        self.state.reset_pose()
+        self.sync_widgets()
+
+    def fit(self) -> None:
+        self.state.fit()
+
+    def front_view(self) -> None:
+        cam = self.state.camera
+        cam.yaw, cam.pitch = 0.0, 0.0
+        self.state.fit()
+
+    def quit(self) -> None:
+        self.quit_requested = True
+
+    def open_model(self, path: str) -> bool:
+        """Open a model file; on failure show the error dialog and keep the current model."""
+        ok = self.guarded("Cannot open the model", lambda: self.state.open_model(path))
+        self._after_model_change()
+        return ok
+
+    def switch_model(self, entry: ModelEntry) -> bool:
+        """Make a library entry current; on failure show the error dialog and keep the model."""
+        ok = self.guarded("Cannot open the model", lambda: self.state.switch_to(entry))
+        self._after_model_change()
+        return ok
+
+    def _after_model_change(self) -> None:
+        self.panel.build()
+        self.sync_widgets()
+
+    def guarded(self, title: str, action: Callable[[], object]) -> bool:
+        """Run ``action``; show an error dialog for the expected failures."""
+        try:
+            action()
+        except (pyskin.ParseError, PoseFileError, OSError, ValueError, IndexError) as e:
+            self.show_error(title, str(e))
+            return False
+        return True
+
+    def show_error(self, title: str, message: str) -> None:
+        self.menus.show_error(title, message)
+
+    # -- input ------------------------------------------------------------------------------
+    def _on_wheel(self, sender, delta, user_data) -> None:
+        if dpg.is_item_hovered("image"):
+            self.state.zoom(ZOOM_PER_NOTCH ** float(delta))
+
+    def _poll_mouse(self) -> None:
+        mouse = tuple(dpg.get_mouse_pos(local=False))
+        buttons = (dpg.mvMouseButton_Left, dpg.mvMouseButton_Right, dpg.mvMouseButton_Middle)
+        if self._drag is None:
+            for b in buttons:
+                if dpg.is_mouse_button_down(b) and dpg.is_item_hovered("image"):
+                    self._drag = (b, mouse)
+                    break
+            return
+        button, last = self._drag
+        if not dpg.is_mouse_button_down(button):
+            self._drag = None
+            return
+        dx, dy = mouse[0] - last[0], mouse[1] - last[1]
+        self._drag = (button, mouse)
+        if dx == 0 and dy == 0:
+            return
+        if button == dpg.mvMouseButton_Left:
+            self.state.orbit(-dx * ORBIT_PER_PIXEL, dy * ORBIT_PER_PIXEL)
+        else:
+            self.state.pan(dx / self.viewport.height, dy / self.viewport.height)
+
+    # -- per frame --------------------------------------------------------------------------
+    def _view_size_wanted(self) -> Optional[Tuple[int, int]]:
+        """The 3D view's size as the last frame laid it out (None before the first frame)."""
+        w, h = dpg.get_item_rect_size("view")
+        if w < 2 or h < 2:
+            return None
+        return max(MIN_SIZE, int(w)), max(MIN_SIZE, int(h))
+
+    def _sync_size(self) -> None:
+        wanted = self._view_size_wanted()
+        if wanted is None:
+            return
+        if self.viewport.resize(*wanted):
+            old = self._texture
+            self._texture = dpg.add_raw_texture(self.viewport.width, self.viewport.height, self.viewport.texture,
+                                                format=dpg.mvFormat_Float_rgba, parent="textures")
+            self._bound = self.viewport.texture
+            dpg.configure_item("image", texture_tag=self._texture, width=self.viewport.width,
+                               height=self.viewport.height)
+            dpg.delete_item(old)
+
+    def _idle_wait(self, rendered: bool) -> None:
+        now = time.perf_counter()
+        mouse = tuple(dpg.get_mouse_pos(local=False))
+        busy = rendered or mouse != self._last_mouse or self._drag is not None or any(
+            dpg.is_mouse_button_down(b) for b in (dpg.mvMouseButton_Left, dpg.mvMouseButton_Right))
+        self._last_mouse = mouse
+        if busy:
+            self._last_activity = now
+        elif self.throttle_when_idle and now - self._last_activity > IDLE_AFTER_S:
+            time.sleep(IDLE_SLEEP_S)
+
+    def _update_status(self) -> None:
+        s, m, t = self.state, self.state.model, self.viewport.times
+        fps = 1000.0 / self.frame_ms if self.frame_ms > 0 else 0.0
+        text = (f"{s.entry.name}   V {m.num_vertices}  F {m.num_faces}  J {m.num_joints}   |   "
+                f"skin {t.skin:.1f} ms   raster {t.raster:.1f} ms   upload+gui {self.gui_ms:.1f} ms   "
+                f"|   {fps:.0f} fps   |   {self.viewport.width}x{self.viewport.height}   "
+                f"{s.method.value.upper()}")
+        if s.selected_joint is not None:
+            text += f"   |   selected: {joint_label(s.selected_joint, s.joint_names).replace('  ', ' ')}"
+        if text != self._status_text:
+            dpg.set_value("status", text)
+            self._status_text = text
+
+    def frame(self) -> None:
+        """One iteration of the main loop."""
+        dpg.run_callbacks(dpg.get_callback_queue())
+        self._poll_mouse()
+        self._sync_size()
+        self.panel.apply_scroll()
+        rendered = self.viewport.render_async() if self.async_render else self.viewport.render()
+        if self.viewport.texture is not self._bound:  # the worker's buffer took over: repoint, no copy
+            dpg.set_value(self._texture, self.viewport.texture)
+            self._bound = self.viewport.texture
+        self._idle_wait(rendered)
+        t0 = time.perf_counter()
+        dpg.render_dearpygui_frame()
+        t1 = time.perf_counter()
+        gui = 1e3 * (t1 - t0)
+        wall = 1e3 * (t1 - self._last_frame)
+        self._last_frame = t1
+        self.gui_ms = gui if self.gui_ms == 0 else 0.9 * self.gui_ms + 0.1 * gui
+        self.frame_ms = wall if self.frame_ms == 0 else 0.9 * self.frame_ms + 0.1 * wall
+        self.frames += 1
+        self._update_status()
+
+    def run(self, frames: Optional[int] = None, screenshot: Optional[str] = None) -> int:
+        """The main loop: until the window closes, Quit, or ``frames`` frames; then save the
+        window to ``screenshot`` (see capture). Returns the exit code."""
+        count = 0
+        while dpg.is_dearpygui_running() and not self.quit_requested:
+            if frames is not None and count >= frames:
+                break
+            self.frame()
+            count += 1
+        if screenshot:
+            self.capture(screenshot)
+        return 0
+
+    # -- waiting for states -----------------------------------------------------------------
+    def run_until(self, condition: Callable[[], bool], what: str, limit: int = SETTLE_FRAME_LIMIT) -> int:
+        """Run frames until ``condition()`` holds (checked before each); returns how many ran.
+
+        Raises NotSettledError naming ``what`` if it still does not hold after ``limit`` frames.
+        """
+        for n in range(limit + 1):
+            if condition():
+                return n
+            if n < limit:
+                self.frame()
+        raise NotSettledError(f"gave up after {limit} frames waiting for {what}")
+
+    def layout_settled(self) -> bool:
+        """The last frame laid the window out at the viewport's size, and the 3D view's picture
+        and texture have the size of the view it sits in."""
+        if self.frames == 0:
+            return False
+        client = (dpg.get_viewport_client_width(), dpg.get_viewport_client_height())
+        main = tuple(int(v) for v in dpg.get_item_rect_size("main"))
+        size = (self.viewport.width, self.viewport.height)
+        image = tuple(int(v) for v in dpg.get_item_rect_size("image"))
+        return main == client and self._view_size_wanted() == size and image == size
+
+    def image_rect(self) -> Tuple[int, int]:
+        """Top-left corner of the 3D view in window pixels."""
+        x, y = dpg.get_item_rect_min("image")
+        return int(x), int(y)
+
+    def capture(self, path: Optional[str] = None, limit: int = SETTLE_FRAME_LIMIT) -> np.ndarray:
+        """The window as (H, W, 3) uint8 RGB once it shows the current state; also saved to
+        ``path`` (PNG) when given.
+
+        It runs frames until the layout is settled and then grabs the window every frame
+        until the 3D view on screen is exactly the picture of the current state, or, while
+        the error dialog is open, until the dimmed view has stopped changing (the dialog's
+        fade-in is over). NotSettledError after ``limit`` frames of either wait.
+        """
+        self.run_until(self.layout_settled, "the window layout to settle", limit)
+        self.viewport.render()  # the picture of the current state, not one frame behind
+        grabs: List[_Grab] = []
+        expected: Optional[Tuple[int, np.ndarray]] = None
+        for _ in range(limit + 1):   # one grab is delivered per frame, a frame after it is taken
+            if grabs:
+                if expected is None or expected[0] != self.viewport.frames_rendered:
+                    expected = (self.viewport.frames_rendered, self.viewport.image()[..., :3])
+                if self._screen_current(grabs, expected[1]):
+                    break
+            self._request_grab(grabs)
+            self.frame()
+        else:
+            what = ("the dimmed view to stop changing behind the error dialog" if grabs and grabs[-1].modal
+                    else "the 3D view on screen to show the current picture")
+            raise NotSettledError(f"gave up after {limit} frames waiting for {what}")
+        pixels = grabs[-1].pixels
+        if path:
+            from PIL import Image
+            Image.fromarray(pixels, "RGB").save(str(path))
+        return pixels
+
+    def _request_grab(self, into: List[_Grab]) -> None:
+        """Ask Dear PyGui for the framebuffer at the end of the next frame; it is appended to
+        ``into`` when the frame after that runs the callbacks."""
+        modal = bool(dpg.is_item_shown(ERROR_DIALOG) and dpg.is_item_visible(ERROR_DIALOG))
+
+        def taken(sender, buffer, user_data) -> None:
+            rgba = np.frombuffer(buffer, np.float32).reshape(buffer.get_height(), buffer.get_width(), 4)
+            into.append(_Grab(np.rint(rgba[..., :3] * 255.0).astype(np.uint8), modal))
+            del into[:-STILL_GRABS]   # only the last few are ever compared
+        dpg.output_frame_buffer(callback=taken)
+
+    def _view_region(self, pixels: np.ndarray) -> Tuple[np.ndarray, Tuple[int, int]]:
+        """The part of a grab where the 3D view's picture is, and that part's size."""
+        x0, y0 = self.image_rect()   # the image fills the view from its corner (no padding)
+        vw, vh = (int(v) for v in dpg.get_item_rect_size("view"))
+        x1 = min(x0 + min(self.viewport.width, vw), pixels.shape[1])
+        y1 = min(y0 + min(self.viewport.height, vh), pixels.shape[0])
+        return pixels[y0:y1, x0:x1], (max(0, y1 - y0), max(0, x1 - x0))
+
+    def _screen_current(self, grabs: List[_Grab], picture: np.ndarray) -> bool:
+        last = grabs[-1]
+        region, (h, w) = self._view_region(last.pixels)
+        if not dpg.is_item_shown(ERROR_DIALOG):
+            return np.array_equal(region, picture[:h, :w])
+        # The dialog dims everything behind it, fading in by frame time: wait until the dim
+        # has begun (a grab can show the frame before it, even once the dialog reports itself
+        # visible) and has stopped changing in grabs taken while the dialog was on screen.
+        recent = grabs[-STILL_GRABS:]
+        return (len(recent) == STILL_GRABS and not np.array_equal(region, picture[:h, :w])
+                and all(g.modal and np.array_equal(self._view_region(g.pixels)[0], region) for g in recent))
+
+    def shutdown(self) -> None:
+        self.viewport.close()
+        dpg.destroy_context()
