@@ -30,7 +30,9 @@ target_link_libraries(pyskin_core PUBLIC glm::glm Threads::Threads)
 target_compile_definitions(pyskin_core PUBLIC GLM_ENABLE_EXPERIMENTAL GLM_FORCE_CXX17)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   # No errno from sqrt and no FP traps: lets the SoA loops vectorise; results are unchanged.
-  target_compile_options(pyskin_core PRIVATE -Wall -Wextra -O3 -fno-math-errno -fno-trapping-math)
+  # -Wno-psabi: the 256-bit vector helpers (simd.h) are always inlined into their kernel's
+  # build, so the ABI of passing them to a function that is not inlined never comes up.
+  target_compile_options(pyskin_core PRIVATE -Wall -Wextra -Wno-psabi -O3 -fno-math-errno -fno-trapping-math)
 endif()
 
 option(PYSKIN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

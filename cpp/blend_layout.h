@@ -1,0 +1,65 @@
+// BlendLayout: a model's weights and bind pose arranged for the skinning kernels.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "weights.h"
+
+namespace pyskin {
+
+// Everything the kernels read besides the pose, built once per model: the bind pose and the
+// weights rearranged three ways (DQS chunks, LBS joint tiles, and vertex by vertex for the
+// batch kernels). The per-vertex results do not depend on the arrangement.
+//
+// DQS chunks: vertices grouped by influence count, in chunks of kLanes vertices blended side
+// by side. Each chunk holds its count and, k-major, the joints and weights of its lanes;
+// padding lanes have vertex -1 and weight 0. Grouping by count keeps the inner loop's trip
+// count predictable, and the lanes are independent chains of multiply-adds.
+struct BlendLayout {
+    static constexpr std::size_t kLanes = 4;
+    // Vertices are grouped in blocks of kBlockVertices consecutive indices, sorted by count
+    // within a block: threads take whole blocks, so no two write the same cache lines.
+    static constexpr std::size_t kBlockVertices = 512;
+    std::size_t num_vertices = 0;
+    std::size_t num_joints = 0;
+    std::vector<std::uint32_t> count;   // (C) influences per lane of each chunk
+    std::vector<std::uint32_t> offset;  // (C+1) start of each chunk in joints/weights
+    std::vector<std::int32_t> vertex;   // (C * kLanes) the vertex of each lane, or -1
+    std::vector<std::int32_t> pivot;    // (C * kLanes) the lane's largest-weight joint (DQS)
+    std::vector<std::int32_t> joints;   // (sum of count * kLanes)
+    std::vector<float> weights;         // (sum of count * kLanes)
+    std::vector<std::uint32_t> block;   // (B+1) the first chunk of each block of vertices
+
+    // LBS joint tiles: kTile vertices of a block side by side, the block's vertices sorted by
+    // their set of joints so that a tile's union of joints is barely larger than one vertex's
+    // set. Per tile and joint of the union, one weight per lane (0 where the lane's vertex lacks
+    // the joint): each joint's matrix is broadcast once for the whole tile, and no lane gathers.
+    static constexpr std::size_t kTile = 8;
+    std::vector<std::int32_t> tile_vertex;   // (T * kTile) the vertex of each lane, or -1
+    std::vector<std::uint32_t> tile_offset;  // (T+1) start of each tile's entries in tile_joint
+    std::vector<std::int32_t> tile_joint;    // (E) ascending within a tile
+    std::vector<float> tile_weight;          // (E * kTile)
+    std::vector<std::uint32_t> tile_block;   // (B+1) the first tile of each block of vertices
+    std::vector<float> tile_position;        // (T, 3, kTile) the lanes' bind x, y, z (padding: vertex 0)
+    std::vector<float> tile_normal;          // (T, 3, kTile) the same for the bind normals
+
+    // The bind pose the layout was made for, (V, 3) each: the kernels read it from here.
+    std::vector<float> positions;
+    std::vector<float> normals;
+
+    // The same weights vertex by vertex, for the batch kernel that puts poses in the lanes.
+    struct Influence {
+        std::int32_t joint;
+        float weight;
+    };
+    std::vector<std::uint32_t> vertex_offset;  // (V+1) influences of vertex i: [vertex_offset[i], vertex_offset[i+1])
+    std::vector<Influence> influences;         // in each vertex's weight order
+    std::vector<std::int32_t> vertex_pivot;    // (V) each vertex's largest-weight joint (DQS)
+
+};
+
+// The layout of `weights` for the bind positions and normals (V, 3) of the same vertices.
+BlendLayout make_blend_layout(const Weights& weights, const float* positions, const float* normals);
+
+}  // namespace pyskin

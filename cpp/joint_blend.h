@@ -1,0 +1,37 @@
+// The per-pose data the skinning kernels blend, computed once per pose from the skinning
+// matrices M_j = T_j * inverse(B_j): for one pose (JointBlend), and for eight poses side by
+// side, one per lane (PoseBlock, for the batch kernels).
+#pragma once
+#include <cstddef>
+#include <vector>
+
+#include <glm/mat4x4.hpp>
+
+#include "method.h"
+#include "simd.h"
+
+namespace pyskin {
+
+struct JointBlend {
+    std::vector<float> matrix_columns;    // (J, 16): M_j's columns 0..3, each its rows 0..2 and a 0 (LBS)
+    std::vector<float> dual_quaternions;  // (J, 8): q0 (w, x, y, z) then qe (w, x, y, z) of M_j (DQS)
+    std::vector<float> flip_signs;        // (J, J): -1 where dot(q0_i, q0_j) < 0, else 1 (DQS)
+};
+
+void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrices, JointBlend& out);
+
+// Eight poses in the lanes: lane p of every entry belongs to pose p of a block of eight.
+constexpr std::size_t kPoseLanes = 8;
+
+struct PoseBlock {
+    AlignedFloat8Array matrix_rows;       // (J, 12): row r, column c of M_j at 4r + c (LBS)
+    AlignedFloat8Array dual_quaternions;  // (J, 8) as JointBlend::dual_quaternions (DQS)
+    AlignedFloat8Array flip_signs;        // (J, J) as JointBlend::flip_signs (DQS)
+
+    // Sizes the arrays for J joints (zeroed).
+    void resize(Method method, std::size_t num_joints);
+    // Puts one pose's blend into lane p.
+    void set_lane(Method method, std::size_t p, const JointBlend& blend);
+};
+
+}  // namespace pyskin

@@ -1,0 +1,36 @@
+// The skinning kernels, each with an AVX2 + FMA build and a portable one (cpu_features.h picks
+// one per process). They write only the vertices they are given, so threads can share outputs.
+//   * LBS, one pose (lbs_kernels.cpp): joint tiles, eight vertices in the lanes, each joint's
+//     matrix broadcast once per tile.
+//   * DQS, one pose (dqs_kernels.cpp): chunks of four vertices grouped by influence count, then
+//     a branch-free structure-of-arrays pass that turns the blended dual quaternions into
+//     matrices.
+//   * Both, a block of eight poses: poses in the lanes, so a vertex's influences are read once
+//     per eight poses and no lane gathers; results leave through 4 x 4 transposes.
+// The batch kernels run the one-pose kernels' multiply-adds in the same order, so a vertex
+// gets the same bits whether it is skinned alone, in a batch of any size, or on any number of
+// threads (tests/test_kernels.py).
+#pragma once
+#include <cstddef>
+
+#include "blend_layout.h"
+#include "joint_blend.h"
+
+namespace pyskin {
+
+// LBS of joint tiles [begin, end) for one pose; out_normals may be null.
+void lbs_tiles(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
+               float* out_positions, float* out_normals);
+
+// DQS of chunks [begin, end) for one pose; out_normals may be null.
+void dqs_chunks(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
+                float* out_positions, float* out_normals);
+
+// Vertex blocks [begin, end) of the layout for a block of eight poses: out[p] (and
+// out_normals[p], unless out_normals is null) is pose p's (V, 3) output, for p < lanes.
+void lbs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
+                    float* const* out, float* const* out_normals, std::size_t lanes);
+void dqs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
+                    float* const* out, float* const* out_normals, std::size_t lanes);
+
+}  // namespace pyskin

@@ -1,0 +1,168 @@
+// LBS kernels (kernels.h): p' = A p with A = sum_j w_j M_j, and n' = normalize(cof(A) n)
+// with the blended 3x3.
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+
+#include "cpu_features.h"
+#include "kernels.h"
+#include "pose_lanes.h"
+#include "simd.h"
+
+namespace pyskin {
+namespace {
+
+// Lane l's (x, y, z) to out[3 v .. 3 v + 2] for its vertex v (skipped for -1), 12 bytes per
+// lane so that no neighbouring vertex is touched.
+PYSKIN_INLINE void scatter_xyz(float* out, const std::int32_t* lane, const float8_t& x, const float8_t& y, const float8_t& z) {
+    const float4_t zero4{0, 0, 0, 0};
+    float4_t r[8] = {__builtin_shufflevector(x, x, 0, 1, 2, 3), __builtin_shufflevector(y, y, 0, 1, 2, 3),
+               __builtin_shufflevector(z, z, 0, 1, 2, 3), zero4,
+               __builtin_shufflevector(x, x, 4, 5, 6, 7), __builtin_shufflevector(y, y, 4, 5, 6, 7),
+               __builtin_shufflevector(z, z, 4, 5, 6, 7), zero4};
+    transpose4(r[0], r[1], r[2], r[3]);
+    transpose4(r[4], r[5], r[6], r[7]);
+    for (std::size_t l = 0; l < 8; ++l) {
+        if (lane[l] < 0) continue;
+        float* o = out + 3 * static_cast<std::size_t>(lane[l]);
+        std::memcpy(o, &r[l], 2 * sizeof(float));
+        o[2] = r[l][2];
+    }
+}
+
+// A row (a0, a1, a2, a3) of a blended matrix applied to (x, y, z, 1), written so that every
+// build contracts it to the same three multiply-adds: a0 x + (a1 y + (a2 z + a3)).
+template <class S, class T>
+PYSKIN_INLINE float8_t apply_row(const T* a, S x, S y, S z) {
+    return ((a[3] + a[2] * z) + a[1] * y) + a[0] * x;
+}
+
+// The unit normal cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the
+// columns of the blended 3x3 in a (row r, column c at 4r + c); zero where it vanishes.
+template <class S>
+PYSKIN_INLINE void cofactor_normal(const float8_t* a, S nx, S ny, S nz, float8_t* n) {
+    auto cross = [](const float8_t* u, const float8_t* v, float8_t* o) {
+        o[0] = u[1] * v[2] - v[1] * u[2];
+        o[1] = u[2] * v[0] - v[2] * u[0];
+        o[2] = u[0] * v[1] - v[0] * u[1];
+    };
+    const float8_t c0[3] = {a[0], a[4], a[8]}, c1[3] = {a[1], a[5], a[9]}, c2[3] = {a[2], a[6], a[10]};
+    float8_t k12[3], k20[3], k01[3];
+    cross(c1, c2, k12);
+    cross(c2, c0, k20);
+    cross(c0, c1, k01);
+    for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
+    const float8_t len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    const float8_t inv = len > 0.0f ? 1.0f / len : float8_t{0, 0, 0, 0, 0, 0, 0, 0};
+    for (int r = 0; r < 3; ++r) n[r] *= inv;
+}
+
+// LBS over joint tiles [begin, end), one pose, the tile's vertices in the lanes: per lane
+// A = sum over the tile's joints of w_j M_j (12 multiply-adds each, the joint's matrix
+// broadcast to all lanes), then p' = A p. Zero weights add exact zeros, so a vertex's result
+// does not depend on which other vertices share its tile. Normals: the cofactor of A's 3x3.
+template <bool kNormals>
+PYSKIN_INLINE void lbs_tiles_kernel(const BlendLayout& L, const float* columns, std::size_t begin, std::size_t end,
+                             float* outP, float* outN) {
+    constexpr std::size_t T = BlendLayout::kTile;
+    const float8_t zero{0, 0, 0, 0, 0, 0, 0, 0};
+    for (std::size_t t = begin; t < end; ++t) {
+        const std::int32_t* lane = L.tile_vertex.data() + t * T;
+        float8_t x, y, z, nx = zero, ny = zero, nz = zero;
+        load_xyz(L.tile_position.data() + t * 3 * T, x, y, z);
+        if (kNormals) load_xyz(L.tile_normal.data() + t * 3 * T, nx, ny, nz);
+        float8_t a[12];  // A = sum_j w_j M_j per lane: row r, column c at 4r + c
+        for (auto& e : a) e = zero;
+        for (std::uint32_t e = L.tile_offset[t]; e < L.tile_offset[t + 1]; ++e) {
+            const float* m = columns + 16 * static_cast<std::size_t>(L.tile_joint[e]);  // column c, row r at 4c + r
+            float8_t w;
+            std::memcpy(&w, L.tile_weight.data() + e * T, sizeof w);
+            for (int r = 0; r < 3; ++r)
+                for (int c = 0; c < 4; ++c) a[4 * r + c] += w * m[4 * c + r];
+        }
+        const float8_t X = apply_row(a, x, y, z), Y = apply_row(a + 4, x, y, z), Z = apply_row(a + 8, x, y, z);
+        scatter_xyz(outP, lane, X, Y, Z);
+        if (!kNormals) continue;
+        float8_t n[3];
+        cofactor_normal(a, nx, ny, nz, n);
+        scatter_xyz(outN, lane, n[0], n[1], n[2]);
+    }
+}
+
+// LBS for a block of eight poses, with lbs_tiles' arithmetic: the same multiply-adds on the
+// same operands in the same order (a tile's zero weights add exact zeros), so the same bits.
+template <bool kNormals>
+PYSKIN_INLINE void lbs_pose_lanes_kernel(const BlendLayout& L, const AlignedFloat8* A, const float* P, const float* N,
+                                         std::size_t v0, std::size_t v1, float* const* out, float* const* outN, std::size_t lanes) {
+    const BlendLayout::Influence* inf = L.influences.data();
+    pose_lane_vertices<kNormals>(v0, v1, out, outN, lanes, [&](std::size_t i, float8_t* p, float8_t* n) PYSKIN_LAMBDA_INLINE {
+        float8_t a[12];  // A = sum_j w_j M_j per pose: row r, column c at 4r + c
+        for (auto& v : a) v = float8_t{0, 0, 0, 0, 0, 0, 0, 0};
+        for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
+            const AlignedFloat8* m = A + 12 * static_cast<std::size_t>(inf[k].joint);
+            const float w = inf[k].weight;
+            for (int e = 0; e < 12; ++e) a[e] += w * m[e].v;
+        }
+        const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
+        for (int r = 0; r < 3; ++r) p[r] = apply_row(a + 4 * r, x, y, z);
+        if (kNormals) cofactor_normal(a, N[3 * i], N[3 * i + 1], N[3 * i + 2], n);
+    });
+}
+
+// Vertex blocks [b0, b1) for a block of eight poses.
+PYSKIN_INLINE void lbs_pose_block_kernel(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
+                                         float* const* out, float* const* outN, std::size_t lanes) {
+    const std::size_t v0 = b0 * BlendLayout::kBlockVertices;
+    const std::size_t v1 = std::min(L.num_vertices, b1 * BlendLayout::kBlockVertices);
+    const float* P = L.positions.data();
+    const float* N = L.normals.data();
+    if (outN) return lbs_pose_lanes_kernel<true>(L, B.matrix_rows.data(), P, N, v0, v1, out, outN, lanes);
+    lbs_pose_lanes_kernel<false>(L, B.matrix_rows.data(), P, N, v0, v1, out, outN, lanes);
+}
+
+PYSKIN_INLINE void lbs_tiles_build(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e,
+                                   float* oP, float* oN) {
+    if (oN) return lbs_tiles_kernel<true>(L, columns, b, e, oP, oN);
+    lbs_tiles_kernel<false>(L, columns, b, e, oP, oN);
+}
+
+// The two builds of each kernel.
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+PYSKIN_TARGET_AVX2 void lbs_tiles_avx2(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e,
+                                       float* oP, float* oN) {
+    lbs_tiles_build(L, columns, b, e, oP, oN);
+}
+PYSKIN_TARGET_AVX2 void lbs_pose_block_avx2(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
+                                            float* const* o, float* const* oN, std::size_t lanes) {
+    lbs_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
+}
+#endif
+void lbs_tiles_generic(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e, float* oP,
+                       float* oN) {
+    lbs_tiles_build(L, columns, b, e, oP, oN);
+}
+void lbs_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
+                            float* const* o, float* const* oN, std::size_t lanes) {
+    lbs_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
+}
+
+}  // namespace
+
+void lbs_tiles(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
+               float* out_positions, float* out_normals) {
+    const float* columns = blend.matrix_columns.data();
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+    if (use_avx2_fma()) return lbs_tiles_avx2(layout, columns, begin, end, out_positions, out_normals);
+#endif
+    lbs_tiles_generic(layout, columns, begin, end, out_positions, out_normals);
+}
+
+void lbs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
+                    float* const* out, float* const* out_normals, std::size_t lanes) {
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+    if (use_avx2_fma()) return lbs_pose_block_avx2(layout, poses, begin, end, out, out_normals, lanes);
+#endif
+    lbs_pose_block_generic(layout, poses, begin, end, out, out_normals, lanes);
+}
+
+}  // namespace pyskin
