@@ -1,4 +1,4 @@
-"""What both backends check at their boundary: arrays and model paths.
+"""What both backends check at their boundary: arrays, method names and model paths.
 
 Arrays: inputs are converted when that is lossless or expected (any real dtype for angles,
 any layout), and refused with ``ValueError`` naming what was given otherwise. Output arrays
@@ -22,9 +22,11 @@ import numpy as np
 from . import data
 
 __all__ = ["check_shape", "real_array", "index_array", "out_array", "joint_index", "finite_scalar",
-           "MODEL_SUFFIXES", "model_paths"]
+           "METHODS", "check_method", "MODEL_SUFFIXES", "model_paths"]
 
 PathLike = Union[str, "os.PathLike[str]"]
+METHODS = ("lbs", "dqs")
+"""The skinning methods (pyskin::Method in C++): linear blend and dual quaternion skinning."""
 MODEL_SUFFIXES = (".skel", ".obj", ".attach")
 
 
@@ -103,6 +105,13 @@ def finite_scalar(x, what: str) -> float:
     if not np.isfinite(v) or abs(v) > np.finfo(np.float32).max:
         raise ValueError(f"{what} must be finite, got {x!r}")
     return v
+
+
+def check_method(method: str) -> str:
+    """Return ``method`` if it is one of METHODS; ValueError otherwise."""
+    if isinstance(method, str) and method in METHODS:
+        return method
+    raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}, got {method!r}")
 
 
 def _is_bare_name(text: str) -> bool:

@@ -1,4 +1,8 @@
-"""The ``pyskin`` command line: ``info``, ``pose`` and ``render``."""
+"""The ``pyskin`` command line: ``info``, ``pose`` and ``render``.
+
+The only module that knows argparse and Pillow: the commands parse their arguments here and
+call the library (pyskin.model, pyskin.render), which neither parses nor writes images.
+"""
 from __future__ import annotations
 
 import argparse
@@ -9,10 +13,12 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import data
+from ._checks import METHODS
 from .model import Model, load_model, save_obj
-from .render import add_render_parser
+from .render import render, weight_colors
 
-__all__ = ["main", "parse_rotation", "apply_rotations", "weight_report"]
+__all__ = ["main", "build_parser", "model_help", "parse_rotation", "parse_size", "apply_rotations",
+           "weight_report"]
 
 
 def model_help() -> str:
@@ -34,6 +40,22 @@ def parse_rotation(text: str) -> Tuple[int, float, float, float]:
     if not all(math.isfinite(a) for a in (rx, ry, rz)):
         raise argparse.ArgumentTypeError(f"angles must be finite, got {text!r}")
     return j, rx, ry, rz
+
+
+def parse_size(text: str, smallest: Tuple[int, int] = (1, 1), example: str = "800x600") -> Tuple[int, int]:
+    """Parse a command-line size ``WxH``; argparse.ArgumentTypeError unless both are in
+    smallest..16384."""
+    w, sep, h = text.lower().partition("x")
+    try:
+        if not sep:
+            raise ValueError
+        size = int(w), int(h)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH such as {example}, got {text!r}") from None
+    if not (smallest[0] <= size[0] <= 16384 and smallest[1] <= size[1] <= 16384):
+        raise argparse.ArgumentTypeError(f"width and height must be at least {smallest[0]}x{smallest[1]} "
+                                         f"and at most 16384, got {text!r}")
+    return size
 
 
 def apply_rotations(model: Model, rotations: Sequence[Tuple[int, float, float, float]]) -> None:
@@ -77,6 +99,30 @@ def _pose(args: argparse.Namespace) -> int:
     return 0
 
 
+def _render(args: argparse.Namespace) -> int:
+    try:
+        from PIL import Image
+    except ImportError:
+        raise OSError("pyskin render needs Pillow to write PNG files (pip install pillow)") from None
+    model = load_model(args.model)
+    apply_rotations(model, args.rot)
+    colors = None if args.weights is None else weight_colors(model, args.weights)
+    w, h = args.size
+    img = render(model, w, h, method=args.method, show_skeleton=args.skeleton, wireframe=args.wire,
+                 shading="flat" if args.flat else "smooth", colors=colors)
+    Image.fromarray(img, "RGBA").save(args.output)
+    print(f"wrote {args.output} ({w}x{h}, {model.name}, {args.method})")
+    return 0
+
+
+def _add_pose_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("model", help=model_help())
+    p.add_argument("--rot", action="append", type=parse_rotation, default=[], metavar="J=rx,ry,rz",
+                   help="rotate joint J by Euler angles in degrees (R = Rx Ry Rz); repeatable")
+    p.add_argument("--method", choices=METHODS, default=METHODS[0],
+                   help=f"skinning method (default {METHODS[0]})")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pyskin", description="Pose skeletons and skin meshes (MIT 6.837 SSD).")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -86,14 +132,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_info)
 
     p = sub.add_parser("pose", help="pose a model and write the skinned mesh as OBJ")
-    p.add_argument("model", help=model_help())
-    p.add_argument("--rot", action="append", type=parse_rotation, default=[], metavar="J=rx,ry,rz",
-                   help="rotate joint J by Euler angles in degrees (R = Rx Ry Rz); repeatable")
-    p.add_argument("--method", choices=["lbs", "dqs"], default="lbs", help="skinning method (default lbs)")
+    _add_pose_arguments(p)
     p.add_argument("-o", "--output", required=True, help="output .obj path")
     p.set_defaults(func=_pose)
 
-    add_render_parser(sub)
+    p = sub.add_parser("render", help="pose a model and render it to a PNG (software rasterizer)")
+    _add_pose_arguments(p)
+    p.add_argument("-o", "--output", required=True, help="output .png path")
+    p.add_argument("--size", type=parse_size, default=(800, 600), metavar="WxH",
+                   help="image size in pixels (default 800x600)")
+    p.add_argument("--skeleton", action="store_true", help="draw the skeleton over the mesh")
+    p.add_argument("--wire", action="store_true", help="draw the triangle edges")
+    p.add_argument("--flat", action="store_true", help="flat shading (one colour per face)")
+    p.add_argument("--weights", type=int, metavar="J", help="colour by the weights of joint J")
+    p.set_defaults(func=_render)
     return parser
 
 

@@ -8,18 +8,10 @@ from typing import Dict, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._checks import (PathLike, check_shape, finite_scalar, index_array, joint_index, model_paths, out_array,
-                      real_array)
+from ._checks import (METHODS, PathLike, check_method, check_shape, finite_scalar, index_array, joint_index,
+                      model_paths, out_array, real_array)
 
 __all__ = ["Model", "load_model", "skin_batch", "save_obj", "model_paths", "METHODS"]
-
-METHODS = ("lbs", "dqs")
-
-
-def _method(method: str) -> str:
-    if method not in METHODS:
-        raise ValueError(f"method must be 'lbs' or 'dqs', got {method!r}")
-    return method
 
 
 def _threads(threads: Optional[int]) -> int:
@@ -197,7 +189,7 @@ class Model:
         method: "lbs" (linear blend, p' = sum_j w_j T_j inv(B_j) p) or "dqs" (dual quaternion).
         out: optional (V, 3) float32 C-contiguous array to write into (and return).
         """
-        _method(method)
+        check_method(method)
         if out is None:
             out = np.empty((self.num_vertices, 3), np.float32)
         else:
@@ -216,7 +208,7 @@ class Model:
         LBS normals use the cofactor (inverse transpose) of the blended 3x3; DQS normals the
         blended rotation.
         """
-        _method(method)
+        check_method(method)
         shape = (self.num_vertices, 3)
         out = np.empty(shape, np.float32) if out is None else out_array(out, shape)
         out_normals = np.empty(shape, np.float32) if out_normals is None else out_array(out_normals, shape, "out_normals")
@@ -290,7 +282,7 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
     normals: also return the skinned normals, as ``(positions, normals)``; out_normals is
     their optional (N, V, 3) float32 array. Memory: the outputs plus O(J) per thread.
     """
-    _method(method)
+    check_method(method)
     poses = np.asarray(poses)
     pose_shape = (None, model.num_joints, 3)
     check_shape(poses, pose_shape, "poses")

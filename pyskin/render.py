@@ -1,7 +1,8 @@
-"""Headless rendering with the C++ software rasterizer: images, heat maps and ``pyskin render``.
+"""Headless rendering with the C++ software rasterizer: images and heat maps (drawing only:
+the ``pyskin render`` command, which writes PNG files, is in pyskin.cli).
 
 >>> import pyskin
->>> model = pyskin.load_model("data/humanoid")
+>>> model = pyskin.load_model("humanoid")
 >>> model.set_rotation(5, 0.0, 0.0, -0.8)
 >>> img = pyskin.render(model, 640, 480, show_skeleton=True)   # (480, 640, 4) uint8
 
@@ -14,7 +15,6 @@ course's Model1). pyskin keeps that look at any scale: both sizes are multiplied
 """
 from __future__ import annotations
 
-import argparse
 import math
 from typing import Optional, Tuple
 
@@ -43,8 +43,6 @@ __all__ = [
     "weight_colors",
     "influence_colors",
     "INFLUENCE_PALETTE",
-    "add_render_parser",
-    "run_render",
 ]
 
 Shading = _core.Shading
@@ -285,64 +283,6 @@ def influence_colors(model) -> np.ndarray:
     return INFLUENCE_PALETTE[np.minimum(counts, len(INFLUENCE_PALETTE) - 1)].copy()
 
 
-# -- command line ------------------------------------------------------------------------------
-
-def parse_size(text: str, smallest: Tuple[int, int] = (1, 1), example: str = "800x600") -> Tuple[int, int]:
-    """Parse a command-line size ``WxH``; argparse.ArgumentTypeError unless both are in
-    smallest..16384."""
-    w, sep, h = text.lower().partition("x")
-    try:
-        if not sep:
-            raise ValueError
-        size = int(w), int(h)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WxH such as {example}, got {text!r}") from None
-    if not (smallest[0] <= size[0] <= 16384 and smallest[1] <= size[1] <= 16384):
-        raise argparse.ArgumentTypeError(f"width and height must be at least {smallest[0]}x{smallest[1]} "
-                                         f"and at most 16384, got {text!r}")
-    return size
-
-
-def add_render_parser(subparsers) -> argparse.ArgumentParser:
-    """Register ``pyskin render MODEL -o out.png ...`` on an argparse subparsers object."""
-    from .cli import model_help, parse_rotation
-
-    p = subparsers.add_parser("render", help="pose a model and render it to a PNG (software rasterizer)")
-    p.add_argument("model", help=model_help())
-    p.add_argument("-o", "--output", required=True, help="output .png path")
-    p.add_argument("--size", type=parse_size, default=(800, 600), metavar="WxH",
-                   help="image size in pixels (default 800x600)")
-    p.add_argument("--rot", action="append", type=parse_rotation, default=[], metavar="J=rx,ry,rz",
-                   help="rotate joint J by Euler angles in degrees (R = Rx Ry Rz); repeatable")
-    p.add_argument("--method", choices=["lbs", "dqs"], default="lbs", help="skinning method (default lbs)")
-    p.add_argument("--skeleton", action="store_true", help="draw the skeleton over the mesh")
-    p.add_argument("--wire", action="store_true", help="draw the triangle edges")
-    p.add_argument("--flat", action="store_true", help="flat shading (one colour per face)")
-    p.add_argument("--weights", type=int, metavar="J", help="colour by the weights of joint J")
-    p.set_defaults(func=run_render)
-    return p
-
-
-def run_render(args: argparse.Namespace) -> int:
-    """Body of ``pyskin render``: returns the exit code."""
-    from .cli import apply_rotations
-    from .model import load_model
-
-    try:
-        from PIL import Image
-    except ImportError:
-        raise OSError("pyskin render needs Pillow to write PNG files (pip install pillow)") from None
-    model = load_model(args.model)
-    apply_rotations(model, args.rot)
-    colors = None if args.weights is None else weight_colors(model, args.weights)
-    w, h = args.size
-    img = render(model, w, h, method=args.method, show_skeleton=args.skeleton, wireframe=args.wire,
-                 shading="flat" if args.flat else "smooth", colors=colors)
-    Image.fromarray(img, "RGBA").save(args.output)
-    print(f"wrote {args.output} ({w}x{h}, {model.name}, {args.method})")
-    return 0
-
-
 # -- helpers -----------------------------------------------------------------------------------
 
 def _check_size(width, height) -> Tuple[int, int]:
@@ -362,3 +302,13 @@ def _rgb(value, what: str) -> Tuple[float, float, float]:
 
 def _mat4(value, what: str) -> np.ndarray:
     return np.ascontiguousarray(real_array(value, (4, 4), what), dtype=np.float64)
+
+
+def __getattr__(name: str):
+    # TODO(gui): remove once gui/pyskin_gui/app.py imports parse_size from pyskin.cli, where
+    # the command-line parsing now lives (render.py draws; it no longer imports the CLI).
+    if name == "parse_size":
+        from .cli import parse_size
+
+        return parse_size
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

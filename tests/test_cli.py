@@ -79,3 +79,19 @@ def test_render_takes_a_bundled_name(tmp_path):
     img = np.asarray(Image.open(tmp_path / "h.png"))
     expected = pyskin.render(pyskin.load_model("humanoid"), 160, 120)
     np.testing.assert_array_equal(img, expected)
+
+
+def test_only_the_cli_knows_argparse_and_pillow():
+    code = "import sys, pyskin, pyskin.render; print(sorted(m for m in ('argparse', 'PIL', 'pyskin.cli') if m in sys.modules))"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "[]"
+
+
+def test_every_method_choice_is_the_one_list():
+    from pyskin.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    for command in ("pose", "render"):
+        method = next(a for a in sub.choices[command]._actions if a.dest == "method")
+        assert tuple(method.choices) == pyskin.METHODS == ("lbs", "dqs")
+        assert method.default == "lbs"

@@ -8,12 +8,12 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from pyskin._checks import model_paths
+from pyskin._checks import METHODS, check_method, model_paths
 from pyskin.errors import ParseError
 
 from .matrix_stack import MatrixStack
 from .parsers import PathLike, load_attach, load_obj, load_skel
-from .skinning import METHODS, check_method, dqs, lbs
+from .skinning import dqs, lbs
 from .transforms import rotation_matrix
 
 __all__ = ["METHODS", "Model", "load_model", "model_paths", "skin_batch"]

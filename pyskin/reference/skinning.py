@@ -9,16 +9,7 @@ import numpy as np
 
 from .transforms import matrix_to_quaternion, quaternion_multiply, quaternion_rotate
 
-__all__ = ["check_method", "lbs", "dqs", "dual_quaternions"]
-
-METHODS = ("lbs", "dqs")
-
-
-def check_method(method) -> str:
-    """Return ``method`` as "lbs" or "dqs"; anything else raises ValueError."""
-    if isinstance(method, str) and method in METHODS:
-        return str(method)
-    raise ValueError(f"unknown skinning method {method!r}; expected 'lbs' or 'dqs'")
+__all__ = ["lbs", "dqs", "dual_quaternions"]
 
 
 def _normalize_rows(n: np.ndarray) -> np.ndarray:
