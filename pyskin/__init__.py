@@ -5,16 +5,27 @@
 >>> model.set_rotation(3, 0.0, 0.0, 0.5)      # radians, R = Rx @ Ry @ Rz
 >>> verts = model.skin("lbs")                 # (V, 3) float32
 
-``pyskin.reference`` is an independent pure-Python implementation with the same names.
+``pyskin.reference`` is an independent pure-Python implementation with the same names. It
+imports without the C++ extension (pyskin._core), and so do ``pyskin.data``, ``Camera``,
+``ParseError``, ``METHODS`` and ``model_paths``; the names that need the extension raise an
+ImportError saying why when it could not be loaded.
 """
 from importlib import metadata as _metadata
+from typing import Optional
 
 from . import data
-from ._core import MatrixStack
+from ._checks import METHODS, model_paths
 from .camera import Camera
 from .errors import ParseError
-from .model import METHODS, Model, load_model, model_paths, save_obj, skin_batch
-from .render import Renderer, render
+
+_core_error: Optional[ImportError] = None
+try:
+    from ._core import MatrixStack
+except ImportError as error:  # not built, or built for another Python
+    _core_error = error
+else:
+    from .model import Model, load_model, save_obj, skin_batch
+    from .render import Renderer, render
 
 __all__ = [
     "METHODS",
@@ -35,3 +46,10 @@ try:  # the version is written once, in pyproject.toml, and read from the instal
     __version__ = _metadata.version("pyskin")
 except _metadata.PackageNotFoundError:  # a source tree on sys.path that was never installed
     __version__ = "0+unknown"
+
+
+def __getattr__(name: str) -> object:
+    if _core_error is not None and name in __all__:
+        raise ImportError(f"pyskin.{name} needs pyskin's C++ extension, which could not be imported "
+                          f"({_core_error}); pyskin.reference works without it") from _core_error
+    raise AttributeError(f"module 'pyskin' has no attribute {name!r}")

@@ -21,13 +21,14 @@ import numpy as np
 
 from . import data
 
-__all__ = ["check_shape", "real_array", "index_array", "out_array", "joint_index", "finite_scalar",
-           "METHODS", "check_method", "MODEL_SUFFIXES", "model_paths"]
+__all__ = ["check_shape", "real_array", "index_array", "faces_array", "out_array", "joint_index", "finite_scalar",
+           "check_threads", "METHODS", "check_method", "MODEL_SUFFIXES", "model_paths"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 METHODS = ("lbs", "dqs")
 """The skinning methods (pyskin::Method in C++): linear blend and dual quaternion skinning."""
 MODEL_SUFFIXES = (".skel", ".obj", ".attach")
+FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 def _shape_str(shape: Sequence[Optional[int]]) -> str:
@@ -48,20 +49,23 @@ def check_shape(arr: np.ndarray, shape: Sequence[Optional[int]], what: str) -> N
     raise ValueError(f"{what} must have shape {_shape_str(shape)}, got {arr.shape}")
 
 
-def real_array(value, shape: Sequence[Optional[int]], what: str, *, finite: bool = True) -> np.ndarray:
-    """Return ``value`` as a C-contiguous float32 array of ``shape`` (None = any size).
+def real_array(value, shape: Sequence[Optional[int]], what: str, *, finite: bool = True,
+               dtype: "np.typing.DTypeLike" = np.float32) -> np.ndarray:
+    """Return ``value`` as a C-contiguous array of ``dtype`` (float32 for the core, float64 for
+    the reference) and ``shape`` (None = any size).
 
-    Raises ValueError for a wrong shape, a non-real dtype, or (with ``finite``) NaN/inf.
+    Raises ValueError for a wrong shape, a non-real dtype, or (with ``finite``) a value that is
+    NaN, infinite or beyond the float32 range: the core stores float32, so both backends
+    refuse what it cannot hold.
     """
     arr = np.asarray(value)
     if arr.dtype.kind not in "fiu":
         raise ValueError(f"{what} must hold real numbers, got dtype {arr.dtype}")
     check_shape(arr, shape, what)
-    out = np.ascontiguousarray(arr, dtype=np.float32)
-    if finite and not np.isfinite(out).all():
+    if finite and arr.dtype.kind == "f" and not (np.abs(arr) <= FLOAT32_MAX).all():  # False for NaN
         bad = "too large for float32" if np.isfinite(arr).all() else "NaN or infinite"
         raise ValueError(f"{what} must be finite, got a value that is {bad}")
-    return out
+    return np.ascontiguousarray(arr, dtype=dtype)
 
 
 def index_array(value, shape: Sequence[Optional[int]], what: str) -> np.ndarray:
@@ -73,6 +77,18 @@ def index_array(value, shape: Sequence[Optional[int]], what: str) -> np.ndarray:
     if arr.size and (arr.min() < np.iinfo(np.int32).min or arr.max() > np.iinfo(np.int32).max):
         raise ValueError(f"{what} has values that do not fit in int32")
     return np.ascontiguousarray(arr, dtype=np.int32)
+
+
+def faces_array(value, num_vertices: int, what: str = "faces") -> np.ndarray:
+    """(F, 3) int32 triangles indexing ``num_vertices`` vertices; an empty array of any dtype
+    is no faces. ValueError names a bad dtype, shape or index."""
+    arr = np.asarray(value)
+    if arr.size == 0 and arr.shape in ((0,), (0, 3)):
+        return np.zeros((0, 3), np.int32)
+    f = index_array(arr, (None, 3), what)
+    if f.size and (f.min() < 0 or f.max() >= num_vertices):
+        raise ValueError(f"{what} index vertices 0..{num_vertices - 1}, got values in [{f.min()}, {f.max()}]")
+    return f
 
 
 def out_array(out, shape: Sequence[int], what: str = "out", dtype=np.float32) -> np.ndarray:
@@ -100,11 +116,20 @@ def joint_index(j, num_joints: int) -> int:
 
 
 def finite_scalar(x, what: str) -> float:
-    """Return ``x`` as a float; ValueError when it is NaN or infinite."""
+    """Return ``x`` as a float; ValueError when it is NaN, infinite or beyond float32."""
     v = float(x)
-    if not np.isfinite(v) or abs(v) > np.finfo(np.float32).max:
+    if not abs(v) <= FLOAT32_MAX:  # also NaN
         raise ValueError(f"{what} must be finite, got {x!r}")
     return v
+
+
+def check_threads(threads: Optional[int]) -> int:
+    """``threads`` for the core: None (one per core) becomes 0; ValueError unless a positive int."""
+    if threads is None:
+        return 0
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise ValueError(f"threads must be None or a positive integer, got {threads!r}")
+    return int(threads)
 
 
 def check_method(method: str) -> str:

@@ -8,18 +8,10 @@ from typing import Dict, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._checks import (METHODS, PathLike, check_method, check_shape, finite_scalar, index_array, joint_index,
-                      model_paths, out_array, real_array)
+from ._checks import (METHODS, PathLike, check_method, check_shape, check_threads, faces_array, finite_scalar,
+                      joint_index, model_paths, out_array, real_array)
 
 __all__ = ["Model", "load_model", "skin_batch", "save_obj", "model_paths", "METHODS"]
-
-
-def _threads(threads: Optional[int]) -> int:
-    if threads is None:
-        return 0
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
-        raise ValueError(f"threads must be None or a positive integer, got {threads!r}")
-    return int(threads)
 
 
 class Model:
@@ -293,7 +285,7 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
         normals = True
         out_normals = _alloc(shape, "the normals") if out_normals is None else out_array(out_normals, shape, "out_normals")
     try:  # the core refuses NaN and infinities itself, before writing anything
-        _core.skin_batch(model._core, p, method, _threads(threads), out, out_normals)
+        _core.skin_batch(model._core, p, method, check_threads(threads), out, out_normals)
     except ValueError:
         real_array(poses, pose_shape, "poses")  # raises the precise reason
         raise
@@ -303,7 +295,5 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
 def save_obj(path: PathLike, vertices, faces) -> None:
     """Write ``v x y z`` lines for (V, 3) vertices and 1-based ``f a b c`` lines for (F, 3) faces."""
     v = real_array(vertices, (None, 3), "vertices")
-    f = index_array(faces, (None, 3), "faces")
-    if f.size and (f.min() < 0 or f.max() >= len(v)):
-        raise ValueError(f"faces index vertices 0..{len(v) - 1}, got values in [{f.min()}, {f.max()}]")
+    f = faces_array(faces, len(v))
     _core.save_obj(os.fspath(path), v, f)

@@ -1,6 +1,8 @@
-"""pyskin and pyskin.reference offer the same names with the same signatures."""
+"""pyskin and pyskin.reference offer the same names with the same signatures, and refuse bad input
+alike (their checks are one module, pyskin._checks)."""
 import inspect
 
+import numpy as np
 import pytest
 
 import pyskin
@@ -39,3 +41,35 @@ def test_matrix_stack_methods_match():
     for name in ("push", "pop", "top", "clear", "__len__"):
         assert callable(getattr(pyskin.MatrixStack, name)) and callable(getattr(ref.MatrixStack, name))
     assert ref.ParseError is pyskin.ParseError
+
+
+def _error(call):
+    try:
+        call()
+    except Exception as e:  # the type and message are what is compared
+        return type(e), str(e)
+    raise AssertionError("no error")
+
+
+def test_both_backends_refuse_bad_input_with_the_same_message(tmp_path):
+    core, py = pyskin.load_model("arm"), ref.load_model("arm")
+    V = core.num_vertices
+    calls = [
+        lambda m: m.set_rotation(3, 0.0, 0.0, 0.0),
+        lambda m: m.set_rotation(1, 0.0, 1e39, 0.0),
+        lambda m: m.set_pose([[0.0, 0.0, float("nan")]] * 3),
+        lambda m: m.set_pose(np.zeros((2, 3))),
+        lambda m: m.set_root_translation([0.0, 4e38, 0.0]),
+        lambda m: m.skin("LBS"),
+        lambda m: m.skin("dqs", out=np.zeros((V, 3))),
+        lambda m: m.skin_with_normals("lbs", out_normals=np.zeros((V, 3), np.float32).T.copy().T),
+    ]
+    for call in calls:
+        assert _error(lambda: call(core)) == _error(lambda: call(py))
+    for backend, m in ((pyskin, core), (ref, py)):
+        assert _error(lambda: backend.skin_batch(m, np.zeros((1, 3, 3)), threads=0)) == (
+            ValueError, "threads must be None or a positive integer, got 0")
+    out = tmp_path / "x.obj"
+    assert _error(lambda: pyskin.save_obj(out, np.zeros((2, 3)), [[0, 1, 2]])) == _error(
+        lambda: ref.save_obj(out, np.zeros((2, 3)), [[0, 1, 2]]))
+    assert not out.exists()

@@ -1,45 +1,17 @@
 """Tests of the pure-Python reference (pyskin.reference) alone, against hand-computed values."""
 from __future__ import annotations
 
-import importlib.util
 import math
 import pathlib
 import re
-import sys
-import types
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+import pyskin.reference as ref  # imports without the C++ extension (tests/test_package.py)
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-def _import_reference():
-    """``import pyskin.reference``; if ``pyskin`` itself cannot be imported (C++ extension
-    not built) or is a stale editable install, load the reference from its source files."""
-    try:
-        import pyskin.reference as reference
-
-        reference.Model  # a stale editable install maps it to an empty namespace package
-        return reference
-    except (ImportError, AttributeError):
-        pass
-    if "pyskin" not in sys.modules:  # placeholder package: only pyskin.errors is needed
-        package = types.ModuleType("pyskin")
-        package.__path__ = [str(ROOT / "pyskin")]
-        sys.modules["pyskin"] = package
-    spec = importlib.util.spec_from_file_location(
-        "pyskin.reference", ROOT / "pyskin" / "reference" / "__init__.py",
-        submodule_search_locations=[str(ROOT / "pyskin" / "reference")],
-    )
-    reference = importlib.util.module_from_spec(spec)
-    sys.modules["pyskin.reference"] = reference
-    spec.loader.exec_module(reference)
-    return reference
-
-
-ref = _import_reference()
 ParseError = ref.ParseError
 
 

@@ -2,13 +2,13 @@
 from __future__ import annotations
 
 import copy as _copy
-import operator
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from pyskin._checks import METHODS, check_method, model_paths
+from pyskin._checks import (METHODS, check_method, check_threads, finite_scalar, joint_index, model_paths, out_array,
+                            real_array)
 from pyskin.errors import ParseError
 
 from .matrix_stack import MatrixStack
@@ -17,25 +17,6 @@ from .skinning import dqs, lbs
 from .transforms import rotation_matrix
 
 __all__ = ["METHODS", "Model", "load_model", "model_paths", "skin_batch"]
-
-# The C++ core stores angles and translations as float32, so both backends refuse values
-# that float32 cannot hold, like NaN and infinity.
-_FLOAT32_MAX = float(np.finfo(np.float32).max)
-
-
-def _real_array(value, shape, what: str) -> np.ndarray:
-    """``value`` as float64 of ``shape`` (None = any size); ValueError naming what is wrong."""
-    a = np.asarray(value)
-    if a.dtype.kind not in "fiu":
-        raise ValueError(f"{what} must hold real numbers, got dtype {a.dtype}")
-    if a.ndim != len(shape) or any(w is not None and g != w for g, w in zip(a.shape, shape)):
-        want = "(" + ", ".join("N" if d is None else str(d) for d in shape) + ("," if len(shape) == 1 else "") + ")"
-        raise ValueError(f"{what} must have shape {want}, got {a.shape}")
-    a = a.astype(np.float64)
-    if not np.all(np.abs(a) <= _FLOAT32_MAX):  # also catches NaN
-        raise ValueError(f"{what} must be finite (and fit in float32)")
-    return a
-
 
 def _area_weighted_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(V, 3): per vertex, the normalised sum of (v1-v0) x (v2-v0) over its faces."""
@@ -47,15 +28,6 @@ def _area_weighted_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarra
             np.add.at(normals, faces[:, k], face_normals)
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
-
-
-def _check_out(out, shape) -> np.ndarray:
-    if not isinstance(out, np.ndarray) or out.dtype != np.float32 or out.shape != shape:
-        got = f"{out.dtype} {out.shape}" if isinstance(out, np.ndarray) else type(out).__name__
-        raise ValueError(f"out must be a float32 array of shape {shape}, got {got}")
-    if not out.flags.c_contiguous or not out.flags.writeable:
-        raise ValueError("out must be C-contiguous and writeable")
-    return out
 
 
 class Model:
@@ -215,13 +187,8 @@ class Model:
 
     def set_rotation(self, j: int, rx: float, ry: float, rz: float) -> None:
         """Set joint j's rotation to ``Rx(rx) @ Ry(ry) @ Rz(rz)`` (radians)."""
-        j = operator.index(j)
-        if not 0 <= j < self.num_joints:
-            raise IndexError(f"joint index {j} out of range [0, {self.num_joints})")
-        angles = np.array([float(rx), float(ry), float(rz)])
-        if not np.all(np.abs(angles) <= _FLOAT32_MAX):  # also catches NaN
-            raise ValueError(f"rotation angles must be finite, got {angles.tolist()}")
-        self._pose[j] = angles
+        j = joint_index(j, self.num_joints)
+        self._pose[j] = (finite_scalar(rx, "rx"), finite_scalar(ry, "ry"), finite_scalar(rz, "rz"))
 
     def set_pose(self, rotations) -> None:
         """Set every joint's rotation from a (J, 3) array of Euler angles in radians."""
@@ -229,7 +196,7 @@ class Model:
 
     def set_root_translation(self, t) -> None:
         """Set the (3,) translation added to the root joint's rest translation."""
-        self._root_translation = _real_array(t, (3,), "root translation")
+        self._root_translation = real_array(t, (3,), "root translation", dtype=np.float64)
 
     def reset_pose(self) -> None:
         """All rotations zero and root translation zero (the bind pose)."""
@@ -237,7 +204,7 @@ class Model:
         self._root_translation = np.zeros(3)
 
     def _check_pose(self, poses) -> np.ndarray:
-        return _real_array(poses, (self.num_joints, 3), "pose")
+        return real_array(poses, (self.num_joints, 3), "pose", dtype=np.float64)
 
     # ---- transforms ----
     def _walk(self, pose: np.ndarray, root_translation: np.ndarray) -> np.ndarray:
@@ -286,7 +253,7 @@ class Model:
         """
         method = check_method(method)
         if out is not None:
-            _check_out(out, (self.num_vertices, 3))
+            out_array(out, (self.num_vertices, 3))
         M = self._skinning_matrices(self._pose, self._root_translation)
         positions = (lbs if method == "lbs" else dqs)(M, self._w64, self._p64)
         if out is None:
@@ -308,8 +275,8 @@ class Model:
         """Positions and unit normals, (V, 3) float32 each, for the current pose."""
         method = check_method(method)
         shape = (self.num_vertices, 3)
-        out = np.empty(shape, np.float32) if out is None else _check_out(out, shape)
-        out_normals = np.empty(shape, np.float32) if out_normals is None else _check_out(out_normals, shape)
+        out = np.empty(shape, np.float32) if out is None else out_array(out, shape)
+        out_normals = np.empty(shape, np.float32) if out_normals is None else out_array(out_normals, shape, "out_normals")
         M = self._skinning_matrices(self._pose, self._root_translation)
         out[...], out_normals[...] = (lbs if method == "lbs" else dqs)(M, self._w64, self._p64, self._n64)
         return out, out_normals
@@ -333,21 +300,14 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
     ``out_normals`` array) the skinned normals are returned too, as ``(positions, normals)``.
     """
     method = check_method(method)
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
-                                or threads < 1):
-        raise ValueError(f"threads must be None or a positive integer, got {threads!r}")
-    p = _real_array(poses, (None, model.num_joints, 3), "poses")
+    check_threads(threads)
+    p = real_array(poses, (None, model.num_joints, 3), "poses", dtype=np.float64)
     result_shape = (len(p), model.num_vertices, 3)
-    if out is None:
-        out = np.empty(result_shape, dtype=np.float32)
-    else:
-        _check_out(out, result_shape)
+    out = np.empty(result_shape, dtype=np.float32) if out is None else out_array(out, result_shape)
     want_normals = normals or out_normals is not None
     if want_normals:
-        if out_normals is None:
-            out_normals = np.empty(result_shape, dtype=np.float32)
-        else:
-            _check_out(out_normals, result_shape)
+        out_normals = (np.empty(result_shape, dtype=np.float32) if out_normals is None
+                       else out_array(out_normals, result_shape, "out_normals"))
     skin = lbs if method == "lbs" else dqs
     for n, pose in enumerate(p):
         M = model._skinning_matrices(pose, model._root_translation)

@@ -16,6 +16,7 @@ from typing import Iterator, List, Tuple, Union
 
 import numpy as np
 
+from pyskin._checks import faces_array, real_array
 from pyskin.errors import ParseError
 
 __all__ = ["load_skel", "load_obj", "load_attach", "save_obj"]
@@ -277,15 +278,8 @@ def save_obj(path: PathLike, vertices, faces) -> None:
         faces: (F, 3) integer array of zero-based indices into ``vertices``.
     """
     v = np.asarray(vertices)
-    f = np.asarray(faces)
-    if v.ndim != 2 or v.shape[1] != 3:
-        raise ValueError(f"vertices must have shape (V, 3), got {v.shape}")
-    if f.ndim != 2 or f.shape[1] != 3:
-        raise ValueError(f"faces must have shape (F, 3), got {f.shape}")
-    if f.size and not np.issubdtype(f.dtype, np.integer):
-        raise ValueError(f"faces must be integers, got dtype {f.dtype}")
-    if f.size and (f.min() < 0 or f.max() >= len(v)):
-        raise ValueError(f"face indices must be in [0, {len(v)}), got [{f.min()}, {f.max()}]")
+    real_array(v, (None, 3), "vertices")  # checked only: the dtype chooses the format below
+    f = faces_array(faces, len(v))
     fmt = "v %.9g %.9g %.9g\n" if v.dtype in (np.float32, np.float16) else "v %.17g %.17g %.17g\n"
     with open(os.fspath(path), "w", encoding="utf-8", newline="\n") as out:
         out.writelines(fmt % tuple(p) for p in v.astype(np.float64).tolist())
