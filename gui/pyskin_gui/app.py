@@ -19,8 +19,7 @@ import sys
 from typing import List, Optional, Sequence, Tuple, Union
 
 import pyskin
-from pyskin.cli import parse_rotation
-from pyskin.render import parse_size
+from pyskin.cli import parse_rotation, parse_size
 
 from .state import AppState, ColorMode, DisplayMode, Method, ModelLibrary, PoseFileError
 from .window import App
