@@ -11,7 +11,9 @@
 #include <thread>
 #include <vector>
 
+#include <fcntl.h>
 #include <pthread.h>
+#include <unistd.h>
 
 namespace pyskin {
 
@@ -43,14 +45,42 @@ inline void cpu_relax() {
 #endif
 }
 
-// Busy-waits while busy() holds, for at most `micros`.
+// Busy-waits while busy() holds, for at most `micros`. Every 64 pauses (a few microseconds)
+// it yields the core: the thread it waits for may be runnable on this very core (the
+// scheduler often wakes a worker beside its caller, and another process may hold the other
+// core), and pausing alone would keep it off until the time slice ends.
 template <class Busy>
 void spin_while(int micros, Busy&& busy) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(micros);
     for (int i = 0; busy(); ++i) {
         cpu_relax();
-        if ((i & 63) == 63 && std::chrono::steady_clock::now() >= until) return;
+        if ((i & 63) == 63) {
+            if (std::chrono::steady_clock::now() >= until) return;
+            std::this_thread::yield();
+        }
     }
+}
+
+// Threads that are runnable on the whole machine right now, the caller included, from
+// /proc/loadavg's fourth field ("running/total"); -1 where it cannot be read (not Linux).
+// A pread of the open file costs about half a microsecond.
+int runnable_threads() {
+#ifdef __linux__
+    static const int fd = ::open("/proc/loadavg", O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return -1;
+    char buf[128];
+    const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+    if (n <= 0) return -1;
+    buf[n] = '\0';
+    const char* p = buf;
+    for (int field = 0; field < 3 && *p; ++p)
+        if (*p == ' ') ++field;
+    int running = 0;
+    for (; *p >= '0' && *p <= '9'; ++p) running = 10 * running + (*p - '0');
+    return *p == '/' ? running : -1;
+#else
+    return -1;
+#endif
 }
 
 // Workers sleep on a condition variable until a job is posted; a job is one generation.
@@ -69,7 +99,20 @@ public:
             for (std::size_t i = 0; i < count; ++i) task(i, 0);
             return;
         }
-        const int helpers = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads - 1), count - 1));
+        // Helpers only for cores that nothing else is running on: a helper that must share a
+        // core with another process (or with numpy's BLAS threads, which spin for a while
+        // after each call) is preempted in the middle of its items, and the caller then waits
+        // for them far longer than doing them itself would take.
+        int helpers = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads - 1), count - 1));
+        const int running = runnable_threads();
+        if (running > 0) {
+            const int others = running - 1 - spinning_.load(std::memory_order_relaxed);  // not us, not our workers
+            helpers = std::min(helpers, std::max(0, resolve_threads(0) - 1 - others));
+        }
+        if (helpers == 0) {
+            for (std::size_t i = 0; i < count; ++i) task(i, 0);
+            return;
+        }
         grow(helpers);
         std::array<std::exception_ptr, 16> small;
         std::vector<std::exception_ptr> large;
@@ -145,7 +188,9 @@ private:
         for (;;) {
             const TaskRef* task;
             std::exception_ptr* errors;
+            spinning_.fetch_add(1, std::memory_order_relaxed);
             spin_while(kWorkerSpinMicros, [&] { return posted_.load(std::memory_order_acquire) == seen; });
+            spinning_.fetch_sub(1, std::memory_order_relaxed);
             {
                 std::unique_lock<std::mutex> lock(m_);
                 wake_.wait(lock, [&] { return generation_ != seen; });
@@ -176,6 +221,7 @@ private:
     std::atomic<unsigned long> posted_{0};  // generation_, readable without the lock
     std::atomic<std::uint64_t> state_{0};   // see word()
     int wanted_ = 0;
+    std::atomic<int> spinning_{0};  // workers busy-waiting for a job (runnable, but ours)
 };
 
 std::atomic<Pool*> g_pool{nullptr};
