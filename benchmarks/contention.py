@@ -25,48 +25,60 @@ SIZES = (1, 4, 16)
 SPIN = "while True: pass"
 
 
-def _latencies(call, before=None, calls: int = CALLS) -> np.ndarray:
-    """Milliseconds of each of ``calls`` calls; ``before`` runs untimed before each."""
-    out = np.empty(calls)
-    for i in range(calls):
-        if before is not None:
-            before()
-        t0 = time.perf_counter()
-        call(i)
-        out[i] = time.perf_counter() - t0
-    return out * 1e3
+def _latencies(calls, before=None, rounds: int = CALLS) -> List[np.ndarray]:
+    """Milliseconds of each call in ``calls`` over ``rounds`` rounds, the calls interleaved
+    within a round so that each meets the same conditions; ``before`` runs untimed before
+    every call."""
+    out = np.empty((len(calls), rounds))
+    for i in range(rounds):
+        for k, call in enumerate(calls):
+            if before is not None:
+                before()
+            t0 = time.perf_counter()
+            call(i)
+            out[k, i] = time.perf_counter() - t0
+    return list(out * 1e3)
 
 
 def latency_figures(model, rng) -> List[Dict[str, float]]:
-    """Rows (N, threads, condition): median and p99 in ms, and the median over the idle one."""
+    """Rows (N, threads, condition): median and p99 in ms, and the median over the idle one.
+    threads "default" is what a user gets; 1 is the floor a single thread reaches under the
+    same condition, measured in the same rounds."""
     poses = rng.uniform(-0.5, 0.5, (64, model.num_joints, 3))
     a = rng.normal(size=(300, 300))
     matmul = lambda: a @ a  # noqa: E731  (multithreaded BLAS: its threads spin afterwards)
     rows = []
     for n in SIZES:
         out = np.empty((n, model.num_vertices, 3), np.float32)
-        for threads in (None, 1):
-            if n == 1 and threads is None:  # the README's one-pose call
-                def call(i, out=out[0]):
-                    model.set_pose(poses[i % len(poses)])
-                    model.skin("lbs", out)
-            else:
-                def call(i, n=n, out=out, threads=threads):
-                    pyskin.skin_batch(model, poses[(i % 8) * 4:(i % 8) * 4 + n], "lbs", threads=threads, out=out)
+
+        def batch(i, threads, n=n, out=out):
+            pyskin.skin_batch(model, poses[(i % 8) * 4:(i % 8) * 4 + n], "lbs", threads=threads, out=out)
+
+        if n == 1:  # the README's one-pose call
+            def default(i, out=out[0]):
+                model.set_pose(poses[i % len(poses)])
+                model.skin("lbs", out)
+        else:
+            def default(i):
+                batch(i, None)
+        calls = [default, lambda i: batch(i, 1)]
+        for call in calls:
             call(0)
-            cond = {"idle": _latencies(call), "after numpy": _latencies(call, matmul)}
-            spinner = subprocess.Popen([sys.executable, "-c", SPIN])
-            try:
-                time.sleep(0.2)
-                cond["one core busy"] = _latencies(call)
-            finally:
-                spinner.kill()
-                spinner.wait()
-            idle = float(np.median(cond["idle"]))
+        cond = {"idle": _latencies(calls), "after numpy": _latencies(calls, matmul)}
+        spinner = subprocess.Popen([sys.executable, "-c", SPIN])
+        try:
+            time.sleep(0.2)
+            cond["one core busy"] = _latencies(calls)
+        finally:
+            spinner.kill()
+            spinner.wait()
+        for k, threads in enumerate(("default", 1)):
+            idle = float(np.median(cond["idle"][k]))
             for name, t in cond.items():
-                rows.append({"N": n, "threads": "default" if threads is None else threads, "condition": name,
-                             "median_ms": float(np.median(t)), "p99_ms": float(np.percentile(t, 99)),
-                             "vs_idle": float(np.median(t)) / idle, "p99_vs_idle": float(np.percentile(t, 99)) / idle})
+                rows.append({"N": n, "threads": threads, "condition": name,
+                             "median_ms": float(np.median(t[k])), "p99_ms": float(np.percentile(t[k], 99)),
+                             "vs_idle": float(np.median(t[k])) / idle,
+                             "p99_vs_idle": float(np.percentile(t[k], 99)) / idle})
     return rows
 
 
