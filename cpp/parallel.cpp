@@ -99,20 +99,7 @@ public:
             for (std::size_t i = 0; i < count; ++i) task(i, 0);
             return;
         }
-        // Helpers only for cores that nothing else is running on: a helper that must share a
-        // core with another process (or with numpy's BLAS threads, which spin for a while
-        // after each call) is preempted in the middle of its items, and the caller then waits
-        // for them far longer than doing them itself would take.
-        int helpers = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads - 1), count - 1));
-        const int running = runnable_threads();
-        if (running > 0) {
-            const int others = running - 1 - spinning_.load(std::memory_order_relaxed);  // not us, not our workers
-            helpers = std::min(helpers, std::max(0, resolve_threads(0) - 1 - others));
-        }
-        if (helpers == 0) {
-            for (std::size_t i = 0; i < count; ++i) task(i, 0);
-            return;
-        }
+        const int helpers = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads - 1), count - 1));
         grow(helpers);
         std::array<std::exception_ptr, 16> small;
         std::vector<std::exception_ptr> large;
@@ -188,9 +175,9 @@ private:
         for (;;) {
             const TaskRef* task;
             std::exception_ptr* errors;
-            spinning_.fetch_add(1, std::memory_order_relaxed);
+            spinning.fetch_add(1, std::memory_order_relaxed);
             spin_while(kWorkerSpinMicros, [&] { return posted_.load(std::memory_order_acquire) == seen; });
-            spinning_.fetch_sub(1, std::memory_order_relaxed);
+            spinning.fetch_sub(1, std::memory_order_relaxed);
             {
                 std::unique_lock<std::mutex> lock(m_);
                 wake_.wait(lock, [&] { return generation_ != seen; });
@@ -221,7 +208,9 @@ private:
     std::atomic<unsigned long> posted_{0};  // generation_, readable without the lock
     std::atomic<std::uint64_t> state_{0};   // see word()
     int wanted_ = 0;
-    std::atomic<int> spinning_{0};  // workers busy-waiting for a job (runnable, but ours)
+
+public:
+    std::atomic<int> spinning{0};  // workers busy-waiting for a job (runnable, but ours)
 };
 
 std::atomic<Pool*> g_pool{nullptr};
@@ -244,6 +233,15 @@ Pool& pool() {
 }
 
 }  // namespace
+
+int idle_cores() {
+    const int cores = resolve_threads(0);
+    const int running = runnable_threads();
+    if (running <= 0) return cores - 1;
+    const Pool* p = g_pool.load(std::memory_order_acquire);
+    const int ours = 1 + (p ? p->spinning.load(std::memory_order_relaxed) : 0);  // the caller and spinning workers
+    return std::max(0, std::min(cores - 1, cores - 1 - (running - ours)));
+}
 
 void run_parallel(std::size_t count, int threads, TaskRef task) {
     if (count <= 1 || threads <= 1) {

@@ -28,6 +28,14 @@ private:
     void (*call_)(const void*, std::size_t, int);
 };
 
+// Cores other than the caller's that nothing is running on right now (Linux: from
+// /proc/loadavg's count of runnable threads, less the caller and this pool's spinning
+// workers; elsewhere every other core). A helper that has to share a core with another
+// process, or with numpy's BLAS threads (which spin for a while after each call), is
+// preempted in the middle of its items and the caller then waits for them far longer than
+// doing them itself would take: callers size their jobs with this.
+int idle_cores();
+
 // Runs task(item, slot) for every item in [0, count): the calling thread and up to
 // threads - 1 pool workers take items in turn. With threads <= 1 or count <= 1, or while the
 // pool runs another thread's job, every item runs here, in order. Returns when every item is

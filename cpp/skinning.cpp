@@ -50,10 +50,12 @@ std::size_t min_parallel_work() {
     return value;
 }
 
-// Threads worth using for `influences` vertex-influences of work.
+// Threads worth using for `influences` vertex-influences of work: one below the cut-off,
+// else as many as asked for that have an idle core (parallel.h, idle_cores).
 int threads_for(Method method, std::size_t influences, int threads) {
     const std::size_t work = method == Method::DQS ? 3 * influences : influences;
-    return work < min_parallel_work() ? 1 : resolve_threads(threads);
+    if (work < min_parallel_work()) return 1;
+    return std::min(resolve_threads(threads), 1 + idle_cores());
 }
 
 }  // namespace

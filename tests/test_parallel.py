@@ -45,8 +45,8 @@ def test_the_pool_is_race_free_under_thread_sanitizer(stress_binary):
 
 @pytest.mark.parametrize("num_poses", (1, 2, 9, 40))
 def test_inline_and_pooled_batches_give_the_same_bits(tmp_path, num_poses):
-    """A model large enough that every batch here is split over the pool, against one thread
-    (which is always inline)."""
+    """A model large enough for every batch here to be split over the pool (when a core is
+    idle), against one thread, which is always inline."""
     rng = np.random.default_rng(num_poses)
     core = pyskin.load_model(write_model(tmp_path, "big", *random_model_text(rng, 14, 20_000, 100, 6)))
     poses = rng.uniform(-1.5, 1.5, (num_poses, core.num_joints, 3))
