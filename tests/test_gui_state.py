@@ -11,7 +11,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 import pyskin
 from conftest import DATA, write_model
 from pyskin_gui.state import (HUMANOID_JOINT_NAMES, AppState, ColorMode, DisplayMode, Method, ModelLibrary,
-                              PoseFileError, data_dir, joint_depths, joint_label, pose_from_json, pose_to_json)
+                              PoseFileError, joint_depths, joint_label, pose_from_json, pose_to_json)
 from pyskin_gui.viewport import Viewport
 
 SMALL_SKEL = "0 0 0 -1\n0 1 0 0\n0 1 0 1\n"
@@ -26,14 +26,25 @@ def state():
     return s
 
 
-def test_library_lists_the_bundled_models_and_honours_pyskin_data(monkeypatch, tmp_path):
-    names = [e.name for e in ModelLibrary(DATA).entries]
-    assert names == ["arm", "humanoid"]
+def test_library_lists_the_bundled_models_from_the_package_or_a_directory(tmp_path):
+    entries = ModelLibrary().entries
+    assert [e.name for e in entries] == pyskin.data.names() == ["arm", "humanoid"]
+    assert [e.path for e in entries] == [pyskin.data.path(n).resolve() for n in ("arm", "humanoid")]
+    assert all(e.bundled for e in entries)
     write_model(tmp_path, "tiny", SMALL_SKEL, SMALL_OBJ, SMALL_ATTACH)
     (tmp_path / "incomplete.skel").write_text(SMALL_SKEL)   # no .obj/.attach: not listed
-    monkeypatch.setenv("PYSKIN_DATA", str(tmp_path))
-    assert data_dir() == tmp_path
-    assert [e.name for e in ModelLibrary().entries] == ["tiny"]
+    assert [e.name for e in ModelLibrary(tmp_path).entries] == ["tiny"]
+
+
+def test_library_finds_a_model_by_stem_file_or_bundled_name(tmp_path):
+    library = ModelLibrary()
+    humanoid = library.find_name("humanoid")
+    assert library.find("humanoid") is humanoid                      # a bundled name
+    assert library.find(str(humanoid.path) + ".obj") is humanoid     # any of its files
+    assert library.find(tmp_path / "nothing") is None
+    with pytest.raises(FileNotFoundError, match="nothing"):
+        library.load(tmp_path / "nothing")
+    assert len(library.entries) == 2                                 # a failed load adds nothing
 
 
 def test_angles_reach_the_model_and_bump_the_revision(state):

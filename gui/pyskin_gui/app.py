@@ -111,7 +111,7 @@ def create_app(argv: Union[Sequence[str], argparse.Namespace, None] = None) -> A
         else:
             bundled = state.library.find_name("humanoid")
             if bundled is None:
-                raise FileNotFoundError("the bundled humanoid was not found (set PYSKIN_DATA to the data directory)")
+                raise FileNotFoundError("the bundled humanoid is missing from this pyskin installation (pyskin.data)")
             state.switch_to(bundled)
     except (pyskin.ParseError, OSError) as e:
         startup_error = str(e)

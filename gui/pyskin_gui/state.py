@@ -1,7 +1,7 @@
 """The posing app's state, as plain Python: no Dear PyGui here, so it is tested headless.
 
-* ``ModelLibrary``: the bundled models (found in the data directory) and every model loaded
-  so far, each remembering its own pose.
+* ``ModelLibrary``: the bundled models (``pyskin.data``, shipped inside the package) and
+  every model loaded so far, each remembering its own pose.
 * ``AppState``: the current model, the selected joint, what is displayed and how, the
   camera, and a revision counter the view compares to decide when to re-render.
 * Pose JSON: ``pose_to_json`` / ``pose_from_json`` (validated; a pose for a different
@@ -26,6 +26,8 @@ from typing import Callable, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 import pyskin
+import pyskin.data
+from pyskin._checks import model_paths
 from pyskin.camera import Camera
 from pyskin.render import default_camera, influence_colors, weight_colors
 
@@ -38,7 +40,6 @@ __all__ = [
     "ModelEntry",
     "ModelLibrary",
     "AppState",
-    "data_dir",
     "joint_depths",
     "joint_label",
     "pose_to_json",
@@ -96,14 +97,6 @@ class Shading(Enum):
 
 class PoseFileError(ValueError):
     """A pose JSON file that cannot be applied to the current model."""
-
-
-def data_dir() -> Path:
-    """The bundled models' directory: $PYSKIN_DATA if set, else the repository's data/."""
-    env = os.environ.get("PYSKIN_DATA")
-    if env:
-        return Path(env)
-    return Path(pyskin.__file__).resolve().parents[1] / "data"
 
 
 def joint_depths(parents: Sequence[int]) -> List[int]:
@@ -202,22 +195,29 @@ class ModelLibrary:
     """The bundled models plus every model loaded so far, in a stable order."""
 
     def __init__(self, bundled_dir: Optional[Path] = None, loader: Loader = pyskin.load_model) -> None:
+        """bundled_dir: where the bundled models are (default: the package's, pyskin.data);
+        a model is listed when its three files are there."""
         self._loader = loader
         self.entries: List[ModelEntry] = []
-        directory = data_dir() if bundled_dir is None else Path(bundled_dir)
-        if directory.is_dir():
-            for skel in sorted(directory.glob("*.skel")):
-                stem = skel.with_suffix("")
-                if all(stem.with_name(stem.name + s).is_file() for s in (".obj", ".attach")):
-                    self.entries.append(ModelEntry(stem.name, stem.resolve(), bundled=True))
+        if bundled_dir is None:
+            stems = [pyskin.data.path(name) for name in pyskin.data.names()]
+        else:
+            stems = [skel.with_suffix("") for skel in sorted(Path(bundled_dir).glob("*.skel"))]
+        for stem in stems:
+            if all(stem.with_name(stem.name + s).is_file() for s in (".obj", ".attach")):
+                self.entries.append(ModelEntry(stem.name, stem.resolve(), bundled=True))
 
     @staticmethod
     def _stem(path: PathLike) -> Path:
-        p = Path(os.fspath(path)).expanduser()
-        return (p.with_suffix("") if p.suffix in (".skel", ".obj", ".attach") else p).resolve()
+        """The model's stem, by pyskin's rule (a stem, any of its three files, or a bundled
+        name); FileNotFoundError naming the missing file."""
+        return model_paths(path)["skel"].with_suffix("").resolve()
 
     def find(self, path: PathLike) -> Optional[ModelEntry]:
-        stem = self._stem(path)
+        try:
+            stem = self._stem(path)
+        except FileNotFoundError:
+            return None
         return next((e for e in self.entries if e.path == stem), None)
 
     def find_name(self, name: str) -> Optional[ModelEntry]:
