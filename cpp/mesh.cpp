@@ -77,13 +77,6 @@ Mesh load_obj(const std::string& path) {
     return mesh;
 }
 
-void face_normals(const glm::vec3* v, const Triangle* f, std::size_t num_faces, glm::vec3* out) {
-    for (std::size_t i = 0; i < num_faces; ++i) {
-        const glm::vec3& a = v[f[i].v[0]];
-        out[i] = glm::cross(v[f[i].v[1]] - a, v[f[i].v[2]] - a);
-    }
-}
-
 void vertex_normals(const glm::vec3* v, std::size_t num_vertices, const Triangle* f, std::size_t num_faces,
                     glm::vec3* out) {
     for (std::size_t i = 0; i < num_vertices; ++i) out[i] = glm::vec3(0.0f);

@@ -1,5 +1,5 @@
-// Mesh: a triangle mesh from a Wavefront .obj file (positions and faces only), its face
-// normals and area-weighted vertex normals, and an .obj writer for posed meshes.
+// Mesh: a triangle mesh from a Wavefront .obj file (positions and faces only), its
+// area-weighted vertex normals, and an .obj writer for posed meshes.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -22,9 +22,6 @@ struct Mesh {
 // Parses `v` and `f` statements (faces as i, i/j, i//k or i/j/k, negative = relative;
 // polygons fan-triangulated); skips other statements and comments. Throws ParseError.
 Mesh load_obj(const std::string& path);
-
-// Unnormalised face normals (v1-v0) x (v2-v0): their length is twice the triangle's area.
-void face_normals(const glm::vec3* vertices, const Triangle* faces, std::size_t num_faces, glm::vec3* out);
 
 // Area-weighted vertex normals, normalised; a vertex used by no face (or only degenerate
 // ones) gets (0, 0, 0).

@@ -23,7 +23,6 @@ public:
 
     std::size_t line_number() const { return line_no_; }
     const std::vector<std::string_view>& tokens() const { return tokens_; }
-    const std::string& path() const { return path_; }
 
     // Parsers of one token of the current line; they throw ParseError naming this line.
     float to_float(std::string_view token, const char* what) const;
