@@ -1,18 +1,66 @@
 #include "model.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
-
-#include "parse_error.h"
+#include <string>
+#include <utility>
 
 namespace pyskin {
+
+namespace {
+
+[[noreturn]] void invalid(const std::string& what) { throw std::invalid_argument("Model: " + what); }
+
+// The checks that keep the normals and the blend layout inside their arrays (pyskin/_checks.py
+// checks the same before anything reaches C++, with messages that name the array).
+void check_parts(const Skeleton& skeleton, const Mesh& mesh, const Weights& w) {
+    const std::size_t V = mesh.vertices.size(), J = skeleton.num_joints();
+    if (V == 0) invalid("the mesh has no vertices");
+    if (V > static_cast<std::size_t>(INT32_MAX)) invalid("too many vertices for int32 face indices");
+    for (const Triangle& t : mesh.faces)
+        for (std::int32_t v : t.v)
+            if (v < 0 || static_cast<std::size_t>(v) >= V) invalid("face index " + std::to_string(v) + " out of range");
+    if (w.num_joints != J) invalid("the weights are for " + std::to_string(w.num_joints) + " joints, not " + std::to_string(J));
+    if (w.offsets.empty() || w.num_vertices() != V) invalid("the weights need one row per vertex");
+    if (w.offsets.front() != 0 || w.offsets.back() != w.joints.size() || w.weights.size() != w.joints.size())
+        invalid("the weight offsets do not span the joints and weights");
+    for (std::size_t i = 0; i < V; ++i) {
+        if (w.offsets[i] > w.offsets[i + 1]) invalid("the weight offsets decrease");
+        for (std::uint32_t k = w.offsets[i]; k < w.offsets[i + 1]; ++k) {
+            if (w.joints[k] < 0 || static_cast<std::size_t>(w.joints[k]) >= J) invalid("a weight's joint is out of range");
+            if (k > w.offsets[i] && w.joints[k] <= w.joints[k - 1]) invalid("a row's joints are not ascending");
+            if (!(w.weights[k] >= 0.0f) || !std::isfinite(w.weights[k])) invalid("a weight is negative or not finite");
+        }
+    }
+}
+
+}  // namespace
+
+WeightStats normalize_weights(Weights& w, bool normalize) {
+    WeightStats st;
+    for (std::size_t i = 0; i + 1 < w.offsets.size(); ++i) {
+        double sum = 0.0;
+        for (std::uint32_t k = w.offsets[i]; k < w.offsets[i + 1]; ++k) sum += w.weights[k];
+        if (!(sum > 0.0) || !std::isfinite(sum))
+            throw std::invalid_argument("the weights of vertex " + std::to_string(i) + " do not have a positive, finite sum");
+        const double err = std::fabs(sum - 1.0);
+        st.max_row_error = std::max(st.max_row_error, err);
+        if (!normalize) continue;
+        if (err > 1e-6) ++st.rows_renormalised;
+        const double scale = 1.0 / sum;
+        for (std::uint32_t k = w.offsets[i]; k < w.offsets[i + 1]; ++k)
+            w.weights[k] = static_cast<float>(static_cast<double>(w.weights[k]) * scale);
+    }
+    return st;
+}
 
 Model::Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats)
     : skeleton_(std::move(skeleton)), mesh_(std::move(mesh)), weights_(std::move(weights)),
       stats_(stats),
       pose_(skeleton_.rest_pose()) {
-    if (weights_.num_vertices() != mesh_.vertices.size() || weights_.num_joints != skeleton_.num_joints())
-        throw std::invalid_argument("Model: weights do not match the mesh and skeleton");
+    check_parts(skeleton_, mesh_, weights_);
     bind_normals_.resize(mesh_.vertices.size());
     vertex_normals(mesh_.vertices.data(), mesh_.vertices.size(), mesh_.faces.data(), mesh_.faces.size(),
                    bind_normals_.data());
@@ -56,9 +104,7 @@ void Model::reset_pose() {
 void Model::update() const {
     if (!dirty_) return;
     skeleton_.joint_to_world(pose_, j2w_);
-    skinning_.resize(j2w_.size());
-    const auto& w2j = skeleton_.bind_world_to_joint();
-    for (std::size_t j = 0; j < j2w_.size(); ++j) skinning_[j] = j2w_[j] * w2j[j];
+    skeleton_.skinning_matrices(j2w_, skinning_);
     blend_ready_[0] = blend_ready_[1] = false;
     dirty_ = false;
 }
@@ -76,17 +122,6 @@ void Model::skin(Method method, float* out_positions, float* out_normals, int th
         blend_ready_[m] = true;
     }
     pyskin::skin(method, layout_, blend_[m], out_positions, out_normals, threads);
-}
-
-Model load_model(const std::string& skel_path, const std::string& obj_path, const std::string& attach_path,
-                 bool normalize) {
-    Skeleton skeleton = load_skel(skel_path);
-    if (skeleton.num_joints() < 2)
-        throw ParseError(skel_path, 0, "a skinned model needs at least 2 joints: the root carries no weight");
-    Mesh mesh = load_obj(obj_path);
-    WeightStats stats;
-    Weights weights = load_attach(attach_path, skeleton.num_joints(), mesh.vertices.size(), normalize, &stats);
-    return Model(std::move(skeleton), std::move(mesh), std::move(weights), stats);
 }
 
 }  // namespace pyskin

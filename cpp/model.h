@@ -1,8 +1,8 @@
-// Model: a skeleton, a bind-pose mesh and its weights, loaded together and checked against
-// each other, plus the current pose.
+// Model: a skeleton, a bind-pose mesh and its weights, checked against each other, plus the
+// current pose. Built from arrays however they were read (pyskin/model.py: every format's
+// reader ends in Model.from_arrays, which ends here).
 #pragma once
 #include <cstddef>
-#include <string>
 #include <vector>
 
 #include "mesh.h"
@@ -14,6 +14,10 @@ namespace pyskin {
 
 class Model {
 public:
+    // Throws std::invalid_argument unless the parts fit: at least one vertex, face indices in
+    // [0, V), one weight row per vertex over the skeleton's joints (offsets from 0 to nnz,
+    // joints ascending within a row), weights finite and >= 0. The weights are used as given;
+    // stats describes the rows they came from (normalize_weights).
     Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats = {});
 
     const Skeleton& skeleton() const { return skeleton_; }
@@ -58,8 +62,10 @@ private:
     mutable bool blend_ready_[2] = {false, false};
 };
 
-// Loads the three files and checks that they agree (row count = vertex count, J-1 columns).
-Model load_model(const std::string& skel_path, const std::string& obj_path, const std::string& attach_path,
-                 bool normalize = true);
+// Measures each weight row's sum and, with normalize, divides the row by it, with load_attach's
+// arithmetic (the sum in double in the row's order, each weight times 1/sum in double), so a
+// model built from a file's raw rows gets the bits load_attach(normalize) gives. Throws
+// std::invalid_argument for a row whose sum is not positive and finite.
+WeightStats normalize_weights(Weights& weights, bool normalize);
 
 }  // namespace pyskin

@@ -62,7 +62,14 @@ void Skeleton::joint_to_world(const Pose& pose, std::vector<glm::mat4>& out) con
 
 void Skeleton::skinning_matrices(const Pose& pose, std::vector<glm::mat4>& out) const {
     joint_to_world(pose, out);
-    for (std::size_t j = 0; j < out.size(); ++j) out[j] = out[j] * bind_w2j_[j];
+    skinning_matrices(out, out);
+}
+
+void Skeleton::skinning_matrices(const std::vector<glm::mat4>& joint_to_world, std::vector<glm::mat4>& out) const {
+    if (joint_to_world.size() != num_joints())
+        throw std::invalid_argument("Skeleton: need one joint-to-world transform per joint");
+    out.resize(joint_to_world.size());  // a no-op when out is joint_to_world
+    for (std::size_t j = 0; j < out.size(); ++j) out[j] = joint_to_world[j] * bind_w2j_[j];
 }
 
 Skeleton load_skel(const std::string& path) {

@@ -37,8 +37,10 @@ public:
     const std::vector<glm::mat4>& bind_joint_to_world() const { return bind_j2w_; }
     const std::vector<glm::mat4>& bind_world_to_joint() const { return bind_w2j_; }
 
-    // Skinning matrices T_j * inverse(B_j) for a pose. out gets J entries.
+    // Skinning matrices M_j = T_j * inverse(B_j), from a pose or from its joint-to-world
+    // transforms T_j (J entries; out may be the same vector). out gets J entries.
     void skinning_matrices(const Pose& pose, std::vector<glm::mat4>& out) const;
+    void skinning_matrices(const std::vector<glm::mat4>& joint_to_world, std::vector<glm::mat4>& out) const;
 
     Pose rest_pose() const { return Pose{std::vector<glm::vec3>(num_joints(), glm::vec3(0.0f)), glm::vec3(0.0f)}; }
 

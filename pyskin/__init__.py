@@ -24,7 +24,7 @@ try:
 except ImportError as error:  # not built, or built for another Python
     _core_error = error
 else:
-    from .model import Model, load_model, save_obj, skin_batch
+    from .model import Model, load_arrays, load_model, save_obj, skin_batch
     from .render import Renderer, render
 
 __all__ = [
@@ -35,6 +35,7 @@ __all__ = [
     "ParseError",
     "Renderer",
     "data",
+    "load_arrays",
     "load_model",
     "model_paths",
     "render",

@@ -1,4 +1,5 @@
-"""What both backends check at their boundary: arrays, method names and model paths.
+"""What both backends check at their boundary: arrays, the arrays of a model, method names
+and model paths.
 
 Arrays: inputs are converted when that is lossless or expected (any real dtype for angles,
 any layout), and refused with ``ValueError`` naming what was given otherwise. Output arrays
@@ -15,14 +16,16 @@ from __future__ import annotations
 import errno
 import os
 from pathlib import Path
-from typing import Dict, Optional, Sequence, Union
+from typing import Dict, NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import data
+from .errors import ParseError
 
 __all__ = ["check_shape", "real_array", "index_array", "faces_array", "out_array", "joint_index", "finite_scalar",
-           "check_threads", "METHODS", "check_method", "MODEL_SUFFIXES", "model_paths"]
+           "check_threads", "ModelArrays", "model_arrays", "check_skinnable", "METHODS", "check_method",
+           "MODEL_SUFFIXES", "model_paths"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 METHODS = ("lbs", "dqs")
@@ -130,6 +133,118 @@ def check_threads(threads: Optional[int]) -> int:
     if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
         raise ValueError(f"threads must be None or a positive integer, got {threads!r}")
     return int(threads)
+
+
+class ModelArrays(NamedTuple):
+    """A model's arrays, checked and in canonical form (what both backends store)."""
+
+    parents: np.ndarray          # (J,) int32
+    rest_local: np.ndarray       # (J, 4, 4) float64, rigid
+    vertices: np.ndarray         # (V, 3) float32
+    faces: np.ndarray            # (F, 3) int32
+    weight_offsets: np.ndarray   # (V+1,) uint32: row i is entries offsets[i]..offsets[i+1]
+    weight_joints: np.ndarray    # (nnz,) int32, ascending within a row
+    weights: np.ndarray          # (nnz,) float32, > 0 (zeros dropped)
+
+
+RIGID_TOLERANCE = 1e-5
+"""How far a rest transform's 3x3 may be from a rotation (max |R^T R - I|), and its last row
+from (0, 0, 0, 1)."""
+
+
+def _parents(value) -> np.ndarray:
+    if np.size(value) == 0:
+        raise ValueError(f"parents must name at least one joint (the root), got shape {np.shape(value)}")
+    p = index_array(value, (None,), "parents")
+    if p[0] != -1:
+        raise ValueError(f"parents[0] must be -1 (joint 0 is the root), got {p[0]}")
+    bad = np.flatnonzero((p[1:] < 0) | (p[1:] >= np.arange(1, len(p)))) + 1
+    if bad.size:
+        j = int(bad[0])
+        raise ValueError(f"parents[{j}] is {p[j]}: a joint's parent must be in [0, {j}) "
+                         "(parents come before their children, and only joint 0 is a root)")
+    return p
+
+
+def _rest_local(value, num_joints: int) -> np.ndarray:
+    r = np.asarray(value)
+    if r.ndim == 2:  # (J, 3) translations: the course's offsets, identity rotations
+        t = real_array(r, (num_joints, 3), "rest_local (translations)", dtype=np.float64)
+        out = np.tile(np.eye(4), (num_joints, 1, 1))
+        out[:, :3, 3] = t
+        return out
+    out = real_array(r, (num_joints, 4, 4), "rest_local", dtype=np.float64)
+    rot = out[:, :3, :3]
+    off = np.abs(np.einsum("jki,jkl->jil", rot, rot) - np.eye(3)).max(axis=(1, 2))
+    off = np.maximum(off, np.abs(out[:, 3, :] - (0.0, 0.0, 0.0, 1.0)).max(axis=1))
+    bad = np.flatnonzero((off > RIGID_TOLERANCE) | (np.linalg.det(rot) <= 0.0))
+    if bad.size:
+        j = int(bad[0])
+        raise ValueError(f"rest_local[{j}] must be rigid (a rotation, a translation and a last row 0 0 0 1), "
+                         f"but it is off by {off[j]:.3g}" + (" and mirrors" if np.linalg.det(rot[j]) <= 0 else ""))
+    return out
+
+
+def _weights_csr(value, num_vertices: int, num_joints: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Dense (V, J) weights or a CSR (offsets, joints, weights) tuple, as checked CSR with the
+    zeros dropped and each row's joints ascending."""
+    V, J = num_vertices, num_joints
+    if isinstance(value, tuple):
+        if len(value) != 3:
+            raise ValueError(f"sparse weights must be an (offsets, joints, weights) tuple, got {len(value)} items")
+        offsets = index_array(value[0], (V + 1,), "weight offsets").astype(np.int64)
+        if offsets[0] != 0 or np.any(np.diff(offsets) < 0):
+            raise ValueError("weight offsets must start at 0 and never decrease")
+        nnz = int(offsets[-1])
+        joints = index_array(value[1], (nnz,), "weight joints")
+        weights = real_array(value[2], (nnz,), "weights")
+        rows = np.repeat(np.arange(V), np.diff(offsets))
+        if joints.size and (joints.min() < 0 or joints.max() >= J):
+            raise ValueError(f"weight joints must be in [0, {J}), got values in [{joints.min()}, {joints.max()}]")
+    else:
+        dense = real_array(value, (V, J), "weights")
+        rows, columns = np.nonzero(dense)  # row-major: joints ascending within a row
+        joints, weights = columns.astype(np.int32), dense[rows, columns]
+    if weights.size and not weights.min() >= 0.0:
+        k = int(np.argmin(weights))
+        raise ValueError(f"weights must be >= 0, got {weights[k]} for vertex {rows[k]}, joint {joints[k]}")
+    keep = weights != 0.0
+    if not keep.all():
+        rows, joints, weights = rows[keep], joints[keep], weights[keep]
+    key = rows.astype(np.int64) * J + joints
+    if np.any(np.diff(key) <= 0):  # not ascending within rows: sort, and refuse repeats
+        order = np.argsort(key, kind="stable")
+        rows, joints, weights, key = rows[order], joints[order], weights[order], key[order]
+        repeated = np.flatnonzero(np.diff(key) == 0)
+        if repeated.size:
+            k = int(repeated[0])
+            raise ValueError(f"weights give vertex {rows[k]} joint {joints[k]} twice")
+    sums = np.bincount(rows, weights=weights, minlength=V)
+    empty = np.flatnonzero(sums <= 0.0)
+    if empty.size:
+        raise ValueError(f"every vertex needs a positive weight, but vertex {empty[0]}'s weights are all zero")
+    offsets = np.zeros(V + 1, np.uint32)
+    np.cumsum(np.bincount(rows, minlength=V), out=offsets[1:])
+    return offsets, np.ascontiguousarray(joints, np.int32), np.ascontiguousarray(weights, np.float32)
+
+
+def model_arrays(parents, rest_local, vertices, faces, weights) -> ModelArrays:
+    """Check and canonicalise the arguments of Model.from_arrays (see there); ValueError names
+    the array at fault and what is wrong with it."""
+    p = _parents(parents)
+    v = real_array(vertices, (None, 3), "vertices")
+    if len(v) == 0:
+        raise ValueError("vertices must hold at least one vertex, got shape (0, 3)")
+    if len(v) > np.iinfo(np.int32).max:
+        raise ValueError(f"too many vertices for int32 face indices: {len(v)}")
+    return ModelArrays(p, _rest_local(rest_local, len(p)), v, faces_array(faces, len(v)),
+                       *_weights_csr(weights, len(v), len(p)))
+
+
+def check_skinnable(skel_path: PathLike, num_joints: int) -> None:
+    """A .skel file needs a joint besides the root, which carries no weight in .attach files."""
+    if num_joints < 2:
+        raise ParseError(str(skel_path), None, "a skinned model needs at least 2 joints: the root carries no weight")
 
 
 def check_method(method: str) -> str:

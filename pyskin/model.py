@@ -1,17 +1,22 @@
-"""Models: load a .skel/.obj/.attach triple, pose it, and skin it with the C++ core."""
+"""Models: build one from arrays or read one from files, pose it, and skin it with the C++ core.
+
+Reading a file and building the model are separate steps: a format's reader returns the
+keyword arguments of Model.from_arrays (load_arrays), and load_model passes them on, so
+every format reaches the same constructor. The .skel/.obj/.attach reader uses the C++ parsers.
+"""
 from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Dict, Optional, Tuple
+from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
 
 from . import _core
-from ._checks import (METHODS, PathLike, check_method, check_shape, check_threads, faces_array, finite_scalar,
-                      joint_index, model_paths, out_array, real_array)
+from ._checks import (METHODS, PathLike, check_method, check_shape, check_skinnable, check_threads, faces_array,
+                      finite_scalar, joint_index, model_arrays, model_paths, out_array, real_array)
 
-__all__ = ["Model", "load_model", "skin_batch", "save_obj", "model_paths", "METHODS"]
+__all__ = ["Model", "load_model", "load_arrays", "skin_batch", "save_obj", "model_paths", "METHODS"]
 
 
 class Model:
@@ -23,10 +28,38 @@ class Model:
     """
 
     def __init__(self, core: "_core.Model", name: str = "model", paths: Optional[Dict[str, Path]] = None):
+        """Wraps a core model; use Model.from_arrays or load_model."""
         self._core = core
         self.name = name
         self.paths = dict(paths or {})
         self._cache: Dict[str, np.ndarray] = {}
+
+    @classmethod
+    def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, normalize: bool = False,
+                    name: str = "model", paths: Optional[Dict[str, Path]] = None) -> "Model":
+        """A model built from arrays; every reader (load_model) ends here.
+
+        parents: (J,) int, ``parents[0] == -1`` and ``0 <= parents[j] < j`` (parents first).
+        rest_local: each joint's rest transform relative to its parent, either (J, 4, 4) rigid
+            transforms (row-major, acting on column vectors) or (J, 3) translations with
+            identity rotations (the offsets of a .skel file). A pose's rotation R_j gives the
+            local transform rest_local[j] @ [[R_j, 0], [0, 1]].
+        vertices: (V, 3) float bind-pose positions, V >= 1 (stored as float32).
+        faces: (F, 3) int triangles, indices into vertices; F may be 0.
+        weights: (V, J) dense, or the CSR tuple (offsets (V+1,), joints (nnz,), weights (nnz,))
+            that weights_sparse() returns. Finite, >= 0, each vertex with a positive sum; any
+            joint may carry weight (.attach files give the root none). Zeros are dropped.
+        normalize: divide each row by its sum; rows_renormalised and max_row_error describe
+            the rows as given.
+        name, paths: a label and the files the arrays came from (Model.name, Model.paths).
+        ValueError names the array at fault and what is wrong with it.
+        """
+        a = model_arrays(parents, rest_local, vertices, faces, weights)
+        values, renormalised, row_error = _core.normalize_weights(a.weight_offsets, a.weight_joints, a.weights,
+                                                                   bool(normalize))
+        core = _core.Model(a.parents, a.rest_local.astype(np.float32), a.vertices, a.faces, a.weight_offsets,
+                           a.weight_joints, values, renormalised, row_error)
+        return cls(core, str(name), paths)
 
     def _const(self, key: str) -> np.ndarray:
         arr = self._cache.get(key)
@@ -65,6 +98,11 @@ class Model:
     def offsets(self) -> np.ndarray:
         """(J, 3) float32: each joint's translation relative to its parent (.skel x y z)."""
         return self._const("offsets")
+
+    @property
+    def rest_local(self) -> np.ndarray:
+        """(J, 4, 4) float32: each joint's rest transform relative to its parent (row-major)."""
+        return self._const("rest_local")
 
     @property
     def bind_vertices(self) -> np.ndarray:
@@ -212,6 +250,36 @@ class Model:
         return Model(self._core.copy(), self.name, self.paths)
 
 
+def _read_skel_obj_attach(path: PathLike) -> Dict[str, Any]:
+    """The .skel/.obj/.attach triple (model_paths), read by the C++ parsers; the weights as the
+    .attach file has them (the root's column is 0)."""
+    paths = model_paths(path)
+    offsets, parents = _core.load_skel(str(paths["skel"]))
+    check_skinnable(paths["skel"], len(parents))
+    vertices, faces = _core.load_obj(str(paths["obj"]))
+    weights = _core.load_attach(str(paths["attach"]), len(parents), len(vertices))
+    return {"parents": parents, "rest_local": offsets, "vertices": vertices, "faces": faces, "weights": weights,
+            "name": paths["skel"].name[: -len(".skel")], "paths": paths}
+
+
+# A reader per file suffix; a path with none of these is the stem of a .skel/.obj/.attach triple.
+_READERS: Dict[str, Callable[[PathLike], Dict[str, Any]]] = {
+    ".skel": _read_skel_obj_attach,
+    ".obj": _read_skel_obj_attach,
+    ".attach": _read_skel_obj_attach,
+}
+
+
+def load_arrays(path: PathLike) -> Dict[str, Any]:
+    """Read a model's files into the keyword arguments of Model.from_arrays (parents,
+    rest_local, vertices, faces, weights, name, paths); the weights are as the files have them.
+
+    ``Model.from_arrays(**load_arrays(path), normalize=True)`` is ``load_model(path)``. The
+    reader is chosen by the file's suffix (see load_model for the paths it takes).
+    """
+    return _READERS.get(Path(os.fspath(path)).suffix, _read_skel_obj_attach)(path)
+
+
 def load_model(path: PathLike, normalize: bool = True) -> Model:
     """Load a model's .skel, .obj and .attach files.
 
@@ -222,9 +290,7 @@ def load_model(path: PathLike, normalize: bool = True) -> Model:
     Raises FileNotFoundError for a missing file and pyskin.ParseError (a ValueError with
     ``.path`` and ``.line``) for a malformed one; nothing is half-built.
     """
-    paths = model_paths(path)
-    core = _core.load_model(str(paths["skel"]), str(paths["obj"]), str(paths["attach"]), bool(normalize))
-    return Model(core, paths["skel"].stem, paths)
+    return Model.from_arrays(**load_arrays(path), normalize=normalize)
 
 
 def _available_memory() -> Optional[int]:

@@ -8,11 +8,11 @@ import pytest
 import pyskin
 import pyskin.reference as ref
 
-FUNCTIONS = ["load_model", "skin_batch", "save_obj", "model_paths"]
-MODEL_METHODS = ["set_rotation", "set_pose", "set_root_translation", "reset_pose", "joint_to_world",
+FUNCTIONS = ["load_model", "load_arrays", "skin_batch", "save_obj", "model_paths"]
+MODEL_METHODS = ["from_arrays", "set_rotation", "set_pose", "set_root_translation", "reset_pose", "joint_to_world",
                  "bind_joint_to_world", "bind_world_to_joint", "skin", "skin_normals", "skin_with_normals",
                  "weights_dense", "weights_sparse", "copy", "bounds", "extent"]
-MODEL_PROPERTIES = ["num_joints", "num_vertices", "num_faces", "parents", "offsets", "bind_vertices",
+MODEL_PROPERTIES = ["num_joints", "num_vertices", "num_faces", "parents", "offsets", "rest_local", "bind_vertices",
                     "bind_normals", "faces", "pose", "root_translation", "max_influences", "rows_renormalised",
                     "max_row_error"]
 

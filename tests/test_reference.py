@@ -47,7 +47,7 @@ def chain_model(weights, vertices, faces=((0, 1, 2),), offsets=((0, 0, 0), (1, 0
     weights = np.asarray(weights, dtype=float)
     dense = np.zeros((len(weights), 3))
     dense[:, 1:] = weights
-    return ref.Model(offsets, [-1, 0, 1], vertices, faces, dense, name="chain")
+    return ref.Model.from_arrays([-1, 0, 1], offsets, vertices, faces, dense, name="chain")
 
 
 # --------------------------------------------------------------------------- MatrixStack
@@ -126,8 +126,8 @@ class TestRotation:
 class TestJointToWorld:
     def test_two_joints_rotated_about_z(self):
         # Joint 1 at (1,0,0); a vertex at (2,0,0) bound to it; rotate joint 1 by 90 deg about z.
-        model = ref.Model([[0, 0, 0], [1, 0, 0]], [-1, 0], [[2, 0, 0], [1, 0, 0], [1, 1, 0]],
-                          [[0, 1, 2]], [[0, 1], [0, 1], [0, 1]])
+        model = ref.Model.from_arrays([-1, 0], [[0, 0, 0], [1, 0, 0]], [[2, 0, 0], [1, 0, 0], [1, 1, 0]],
+                                      [[0, 1, 2]], [[0, 1], [0, 1], [0, 1]])
         model.set_rotation(1, 0.0, 0.0, math.pi / 2)
         expected_t1 = np.eye(4)
         expected_t1[:3, :3] = Rz(math.pi / 2)
@@ -262,7 +262,7 @@ class TestSkinning:
         faces = [[0, 1, 2], [0, 3, 4]]  # cross products (0,0,4) and (0,1,0)
         dense = np.zeros((6, 2))
         dense[:, 1] = 1.0
-        model = ref.Model([[0, 0, 0], [0, 0, 0]], [-1, 0], vertices, faces, dense)
+        model = ref.Model.from_arrays([-1, 0], [[0, 0, 0], [0, 0, 0]], vertices, faces, dense)
         both = [0, 1 / math.sqrt(17), 4 / math.sqrt(17)]  # vertex 0 is in both faces
         expected = [both, [0, 0, 1], [0, 0, 1], [0, 1, 0], [0, 1, 0], [0, 0, 0]]
         assert_allclose(model.bind_normals, expected, atol=1e-6)

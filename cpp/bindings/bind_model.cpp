@@ -1,10 +1,22 @@
+// Bindings for the model (model.h) and the three parsers: type conversion and docstrings
+// only. pyskin/model.py checks every array before calling these; the checks here (and the
+// core's own) only keep memory safe.
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "conversions.h"
 #include "mesh.h"
 #include "model.h"
+#include "skeleton.h"
 #include "skinning.h"
+#include "weights.h"
 
 namespace py = pybind11;
 using namespace pyskin::bind;
@@ -12,8 +24,10 @@ using pyskin::Model;
 
 namespace {
 
-FloatArray offsets(const Model& model) {
-    const auto& rest = model.skeleton().rest_local();
+using UIntArray = py::array_t<std::uint32_t, py::array::c_style>;
+
+FloatArray offsets(const pyskin::Skeleton& skeleton) {
+    const auto& rest = skeleton.rest_local();
     FloatArray out({static_cast<py::ssize_t>(rest.size()), py::ssize_t{3}});
     float* p = out.mutable_data();
     for (std::size_t j = 0; j < rest.size(); ++j)
@@ -21,18 +35,99 @@ FloatArray offsets(const Model& model) {
     return out;
 }
 
-py::array_t<std::int32_t> parents(const Model& model) {
-    const auto& par = model.skeleton().parents();
-    py::array_t<std::int32_t> out(static_cast<py::ssize_t>(par.size()));
+IntArray parents(const pyskin::Skeleton& skeleton) {
+    const auto& par = skeleton.parents();
+    IntArray out(static_cast<py::ssize_t>(par.size()));
     std::copy(par.begin(), par.end(), out.mutable_data());
     return out;
 }
 
-IntArray faces(const Model& model) {
-    const auto& f = model.mesh().faces;
+FloatArray vertices(const pyskin::Mesh& mesh) { return rows(&mesh.vertices.data()->x, mesh.vertices.size(), 3); }
+
+IntArray faces(const pyskin::Mesh& mesh) {
+    const auto& f = mesh.faces;
     IntArray out({static_cast<py::ssize_t>(f.size()), py::ssize_t{3}});
     if (!f.empty()) std::memcpy(out.mutable_data(), f.data(), f.size() * sizeof(pyskin::Triangle));
     return out;
+}
+
+template <class T>
+py::array_t<T> vector_array(const std::vector<T>& v) {
+    py::array_t<T> out(static_cast<py::ssize_t>(v.size()));
+    std::copy(v.begin(), v.end(), out.mutable_data());
+    return out;
+}
+
+py::tuple weights_sparse(const pyskin::Weights& w) {
+    return py::make_tuple(vector_array(w.offsets), vector_array(w.joints), vector_array(w.weights));
+}
+
+// (offsets (V+1,), joints (nnz,), weights (nnz,)) -> Weights over num_joints joints.
+pyskin::Weights to_weights(const UIntArray& offsets, const IntArray& joints, const FloatArray& weights,
+                           std::size_t num_joints) {
+    require_shape(offsets, {-1}, "weight offsets");
+    require_shape(joints, {-1}, "weight joints");
+    require_shape(weights, {joints.shape(0)}, "weights");
+    pyskin::Weights w;
+    w.num_joints = num_joints;
+    w.offsets.assign(offsets.data(), offsets.data() + offsets.shape(0));
+    w.joints.assign(joints.data(), joints.data() + joints.shape(0));
+    w.weights.assign(weights.data(), weights.data() + weights.shape(0));
+    return w;
+}
+
+// The constructor behind Model.from_arrays: arrays in, checked again in C++ (Model's constructor).
+Model make_model(const IntArray& parents, const FloatArray& rest_local, const FloatArray& vertices,
+                 const IntArray& faces, const UIntArray& weight_offsets, const IntArray& weight_joints,
+                 const FloatArray& weights, std::size_t rows_renormalised, double max_row_error) {
+    require_shape(parents, {-1}, "parents");
+    const py::ssize_t J = parents.shape(0);
+    require_shape(rest_local, {J, 4, 4}, "rest_local");
+    require_shape(vertices, {-1, 3}, "vertices");
+    require_shape(faces, {-1, 3}, "faces");
+    pyskin::Mesh mesh;
+    const auto* v = reinterpret_cast<const glm::vec3*>(vertices.data());
+    mesh.vertices.assign(v, v + vertices.shape(0));
+    const auto* f = reinterpret_cast<const pyskin::Triangle*>(faces.data());
+    mesh.faces.assign(f, f + faces.shape(0));
+    pyskin::Weights w = to_weights(weight_offsets, weight_joints, weights, static_cast<std::size_t>(J));
+    std::vector<int> par(parents.data(), parents.data() + J);
+    std::vector<glm::mat4> rest = to_mat4s(rest_local);
+    py::gil_scoped_release release;
+    return Model(pyskin::Skeleton(std::move(par), std::move(rest)), std::move(mesh), std::move(w),
+                 pyskin::WeightStats{rows_renormalised, max_row_error});
+}
+
+py::tuple normalize_weights(const UIntArray& offsets, const IntArray& joints, const FloatArray& weights,
+                            bool normalize) {
+    pyskin::Weights w = to_weights(offsets, joints, weights, 0);
+    const pyskin::WeightStats st = pyskin::normalize_weights(w, normalize);
+    return py::make_tuple(vector_array(w.weights), st.rows_renormalised, st.max_row_error);
+}
+
+// The parsers, each returning arrays (the GIL is released while they read).
+py::tuple load_skel(const std::string& path) {
+    const pyskin::Skeleton s = [&] {
+        py::gil_scoped_release release;
+        return pyskin::load_skel(path);
+    }();
+    return py::make_tuple(offsets(s), parents(s));
+}
+
+py::tuple load_obj(const std::string& path) {
+    const pyskin::Mesh m = [&] {
+        py::gil_scoped_release release;
+        return pyskin::load_obj(path);
+    }();
+    return py::make_tuple(vertices(m), faces(m));
+}
+
+py::tuple load_attach(const std::string& path, std::size_t num_joints, std::size_t num_vertices) {
+    const pyskin::Weights w = [&] {
+        py::gil_scoped_release release;
+        return pyskin::load_attach(path, num_joints, num_vertices, false);
+    }();
+    return weights_sparse(w);
 }
 
 FloatArray pose(const Model& model) {
@@ -43,17 +138,6 @@ FloatArray weights_dense(const Model& model) {
     FloatArray out({static_cast<py::ssize_t>(model.num_vertices()), static_cast<py::ssize_t>(model.num_joints())});
     model.weights().to_dense(out.mutable_data());
     return out;
-}
-
-py::tuple weights_sparse(const Model& model) {
-    const auto& w = model.weights();
-    py::array_t<std::uint32_t> off(static_cast<py::ssize_t>(w.offsets.size()));
-    std::copy(w.offsets.begin(), w.offsets.end(), off.mutable_data());
-    py::array_t<std::int32_t> jt(static_cast<py::ssize_t>(w.joints.size()));
-    std::copy(w.joints.begin(), w.joints.end(), jt.mutable_data());
-    py::array_t<float> wt(static_cast<py::ssize_t>(w.weights.size()));
-    std::copy(w.weights.begin(), w.weights.end(), wt.mutable_data());
-    return py::make_tuple(off, jt, wt);
 }
 
 void set_pose(Model& model, const FloatArray& rotations) {
@@ -88,11 +172,6 @@ void skin_batch(const Model& model, const FloatArray& poses, const std::string& 
                        threads);
 }
 
-Model load_model(const std::string& skel, const std::string& obj, const std::string& attach, bool normalize) {
-    py::gil_scoped_release release;
-    return pyskin::load_model(skel, obj, attach, normalize);
-}
-
 void save_obj(const std::string& path, const FloatArray& vertices, const IntArray& faces) {
     require_shape(vertices, {-1, 3}, "vertices");
     require_shape(faces, {-1, 3}, "faces");
@@ -107,16 +186,24 @@ void save_obj(const std::string& path, const FloatArray& vertices, const IntArra
 
 void bind_model(py::module_& m) {
     py::class_<Model>(m, "Model", "Skeleton + bind mesh + weights + current pose (use pyskin.Model).")
+        .def(py::init(&make_model), py::arg("parents"), py::arg("rest_local"), py::arg("vertices"), py::arg("faces"),
+             py::arg("weight_offsets"), py::arg("weight_joints"), py::arg("weights"), py::arg("rows_renormalised"),
+             py::arg("max_row_error"),
+             "parents (J,) int32, rest_local (J, 4, 4) float32 row-major, vertices (V, 3) float32, faces (F, 3) "
+             "int32, weights as CSR (offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32), used as "
+             "given; rows_renormalised and max_row_error describe them (normalize_weights).")
         .def_property_readonly("num_joints", &Model::num_joints)
         .def_property_readonly("num_vertices", &Model::num_vertices)
         .def_property_readonly("num_faces", &Model::num_faces)
-        .def("parents", &parents)
-        .def("offsets", &offsets)
-        .def("bind_vertices", [](const Model& s) { return rows(&s.mesh().vertices[0].x, s.num_vertices(), 3); })
+        .def("parents", [](const Model& s) { return parents(s.skeleton()); })
+        .def("offsets", [](const Model& s) { return offsets(s.skeleton()); })
+        .def("rest_local", [](const Model& s) { return from_mat4s(s.skeleton().rest_local()); })
+        .def("bind_vertices", [](const Model& s) { return vertices(s.mesh()); })
         .def("bind_normals", [](const Model& s) { return rows(&s.bind_normals()[0].x, s.num_vertices(), 3); })
-        .def("faces", &faces)
+        .def("faces", [](const Model& s) { return faces(s.mesh()); })
         .def("weights_dense", &weights_dense)
-        .def("weights_sparse", &weights_sparse, "(offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32)")
+        .def("weights_sparse", [](const Model& s) { return weights_sparse(s.weights()); },
+             "(offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32)")
         .def("max_influences", [](const Model& s) { return s.weights().max_influences(); })
         .def("rows_renormalised", [](const Model& s) { return s.weight_stats().rows_renormalised; })
         .def("max_row_error", [](const Model& s) { return s.weight_stats().max_row_error; })
@@ -131,7 +218,14 @@ void bind_model(py::module_& m) {
         .def("bind_world_to_joint", [](const Model& s) { return from_mat4s(s.skeleton().bind_world_to_joint()); })
         .def("skin", &skin, py::arg("method"), py::arg("out_positions"), py::arg("out_normals"), py::arg("threads"))
         .def("copy", [](const Model& s) { return Model(s); });
-    m.def("load_model", &load_model, py::arg("skel"), py::arg("obj"), py::arg("attach"), py::arg("normalize"));
+    m.def("normalize_weights", &normalize_weights, py::arg("offsets"), py::arg("joints"), py::arg("weights"),
+          py::arg("normalize"),
+          "(weights (nnz,) float32, rows_renormalised, max_row_error): the rows measured and, with normalize, "
+          "divided by their sums, as load_attach does.");
+    m.def("load_skel", &load_skel, py::arg("path"), "(offsets (J, 3) float32, parents (J,) int32)");
+    m.def("load_obj", &load_obj, py::arg("path"), "(vertices (V, 3) float32, faces (F, 3) int32)");
+    m.def("load_attach", &load_attach, py::arg("path"), py::arg("num_joints"), py::arg("num_vertices"),
+          "The raw rows as CSR: (offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32).");
     m.def("skin_batch", &skin_batch, py::arg("model"), py::arg("poses"), py::arg("method"), py::arg("threads"),
           py::arg("out"), py::arg("out_normals"));
     m.def("save_obj", &save_obj, py::arg("path"), py::arg("vertices"), py::arg("faces"));

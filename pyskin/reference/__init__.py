@@ -6,7 +6,7 @@ backends can be checked against each other. The names and signatures match ``pys
 from pyskin.errors import ParseError
 
 from .matrix_stack import MatrixStack
-from .model import METHODS, Model, load_model, model_paths, skin_batch
+from .model import METHODS, Model, load_arrays, load_model, model_paths, skin_batch
 from .parsers import load_attach, load_obj, load_skel, save_obj
 from .transforms import rotation_matrix
 
@@ -15,6 +15,7 @@ __all__ = [
     "MatrixStack",
     "Model",
     "ParseError",
+    "load_arrays",
     "load_attach",
     "load_model",
     "load_obj",

@@ -2,21 +2,22 @@
 from __future__ import annotations
 
 import copy as _copy
+import os
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from pyskin._checks import (METHODS, check_method, check_threads, finite_scalar, joint_index, model_paths, out_array,
-                            real_array)
-from pyskin.errors import ParseError
+from pyskin._checks import (METHODS, check_method, check_skinnable, check_threads, finite_scalar, joint_index,
+                            model_arrays, model_paths, out_array, real_array)
 
 from .matrix_stack import MatrixStack
 from .parsers import PathLike, load_attach, load_obj, load_skel
 from .skinning import dqs, lbs
 from .transforms import rotation_matrix
 
-__all__ = ["METHODS", "Model", "load_model", "model_paths", "skin_batch"]
+__all__ = ["METHODS", "Model", "load_arrays", "load_model", "model_paths", "skin_batch"]
+
 
 def _area_weighted_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(V, 3): per vertex, the normalised sum of (v1-v0) x (v2-v0) over its faces."""
@@ -33,74 +34,69 @@ def _area_weighted_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarra
 class Model:
     """A skeleton, a triangle mesh bound to it, per-vertex weights and a current pose.
 
-    Usually made by :func:`load_model`. All transforms are (4, 4), row-major, acting on
-    column vectors. Rotations are Euler angles in radians with ``R = Rx @ Ry @ Rz``.
-
-    Args:
-        offsets: (J, 3) rest translation of each joint relative to its parent.
-        parents: (J,) parent indices; ``parents[0] == -1`` and ``parents[j] < j``.
-        vertices: (V, 3) bind-pose positions (stored as float32).
-        faces: (F, 3) zero-based triangle indices (stored as int32).
-        weights: (V, J) dense weights, root column included (stored as float32).
-        name: a label, normally the file stem.
+    Made by :meth:`from_arrays` (the constructor takes the same arguments) or
+    :func:`load_model`. All transforms are (4, 4), row-major, acting on column vectors.
+    Rotations are Euler angles in radians with ``R = Rx @ Ry @ Rz``.
     """
 
-    def __init__(self, offsets, parents, vertices, faces, weights, name: str = "model") -> None:
-        offsets = np.array(offsets, dtype=np.float64)
-        parents = np.array(parents, dtype=np.int64)
-        if offsets.ndim != 2 or offsets.shape[1] != 3 or len(offsets) == 0:
-            raise ValueError(f"offsets must have shape (J, 3) with J >= 1, got {offsets.shape}")
-        num_joints = len(offsets)
-        if parents.shape != (num_joints,):
-            raise ValueError(f"parents must have shape ({num_joints},), got {parents.shape}")
-        if parents[0] != -1 or np.any(parents[1:] < 0) or np.any(parents >= np.arange(num_joints)):
-            raise ValueError("parents must have parents[0] == -1 and 0 <= parents[j] < j for j > 0")
-        vertices = np.array(vertices, dtype=np.float32)
-        if vertices.ndim != 2 or vertices.shape[1] != 3:
-            raise ValueError(f"vertices must have shape (V, 3), got {vertices.shape}")
-        faces = np.array(faces)
-        if faces.size == 0:
-            faces = faces.reshape(0, 3).astype(np.int32)
-        if faces.ndim != 2 or faces.shape[1] != 3:
-            raise ValueError(f"faces must have shape (F, 3), got {faces.shape}")
-        if not np.issubdtype(faces.dtype, np.integer):
-            raise ValueError(f"faces must be integers, got dtype {faces.dtype}")
-        if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
-            raise ValueError("face indices out of range")
-        weights = np.array(weights, dtype=np.float32)
-        if weights.shape != (len(vertices), num_joints):
-            raise ValueError(f"weights must have shape ({len(vertices)}, {num_joints}), got {weights.shape}")
-        if not np.all(np.isfinite(weights)) or np.any(weights < 0):
-            raise ValueError("weights must be finite and >= 0")
+    def __init__(self, parents, rest_local, vertices, faces, weights, *, normalize: bool = False,
+                 name: str = "model", paths: Optional[Dict[str, Path]] = None) -> None:
+        a = model_arrays(parents, rest_local, vertices, faces, weights)
+        num_joints, num_vertices = len(a.parents), len(a.vertices)
+        rows = np.repeat(np.arange(num_vertices), np.diff(a.weight_offsets.astype(np.int64)))
+        dense = np.zeros((num_vertices, num_joints))
+        dense[rows, a.weight_joints] = a.weights
+        sums = dense.sum(axis=1)
+        errors = np.abs(sums - 1.0)
+        self._max_row_error = float(errors.max())
+        self._rows_renormalised = int(np.count_nonzero(errors > 1e-6)) if normalize else 0
+        weights = (dense / sums[:, None] if normalize else dense).astype(np.float32)
 
         self.name = str(name)
-        self.paths: Dict[str, Path] = {}
-        sums = weights.astype(np.float64).sum(axis=1)
-        self._rows_renormalised = 0
-        self._max_row_error = float(np.abs(sums - 1.0).max(initial=0.0))
-        self._offsets = offsets
-        self._parents = parents.astype(np.int32)
-        self._vertices = vertices
-        self._faces = faces.astype(np.int32)
+        self.paths: Dict[str, Path] = dict(paths or {})
+        self._parents = a.parents
+        self._rest_local = a.rest_local
+        self._vertices = a.vertices
+        self._faces = a.faces
         self._weights = weights
         # Skinning works in float64 on exactly the stored (float32) data.
-        self._p64 = vertices.astype(np.float64)
+        self._p64 = a.vertices.astype(np.float64)
         self._w64 = weights.astype(np.float64)
         self._normals = _area_weighted_normals(self._p64, self._faces).astype(np.float32)
         self._n64 = self._normals.astype(np.float64)
         self._children: List[List[int]] = [[] for _ in range(num_joints)]
         for j in range(1, num_joints):
-            self._children[int(parents[j])].append(j)
+            self._children[int(a.parents[j])].append(j)
         self._pose = np.zeros((num_joints, 3))
         self._root_translation = np.zeros(3)
         bind = self._walk(np.zeros((num_joints, 3)), np.zeros(3))
         self._bind = bind
         self._bind_inv = np.linalg.inv(bind)
 
+    @classmethod
+    def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, normalize: bool = False,
+                    name: str = "model", paths: Optional[Dict[str, Path]] = None) -> "Model":
+        """A model built from arrays; every reader (load_model) ends here.
+
+        parents: (J,) int, ``parents[0] == -1`` and ``0 <= parents[j] < j`` (parents first).
+        rest_local: each joint's rest transform relative to its parent, either (J, 4, 4) rigid
+            transforms or (J, 3) translations with identity rotations (.skel offsets). A pose's
+            rotation R_j gives the local transform ``rest_local[j] @ [[R_j, 0], [0, 1]]``.
+        vertices: (V, 3) float bind-pose positions, V >= 1 (stored as float32).
+        faces: (F, 3) int triangles, indices into vertices; F may be 0.
+        weights: (V, J) dense, or the CSR tuple (offsets (V+1,), joints (nnz,), weights (nnz,))
+            that weights_sparse() returns. Finite, >= 0, each vertex with a positive sum.
+        normalize: divide each row by its sum; rows_renormalised and max_row_error describe
+            the rows as given.
+        name, paths: a label and the files the arrays came from.
+        ValueError names the array at fault and what is wrong with it.
+        """
+        return cls(parents, rest_local, vertices, faces, weights, normalize=normalize, name=name, paths=paths)
+
     # ---- read-only data (copies, so the model cannot be changed by accident) ----
     @property
     def num_joints(self) -> int:
-        return len(self._offsets)
+        return len(self._parents)
 
     @property
     def num_vertices(self) -> int:
@@ -118,7 +114,12 @@ class Model:
     @property
     def offsets(self) -> np.ndarray:
         """(J, 3) float64 rest translations relative to the parent."""
-        return self._offsets.copy()
+        return self._rest_local[:, :3, 3].copy()
+
+    @property
+    def rest_local(self) -> np.ndarray:
+        """(J, 4, 4) float64 rest transforms relative to the parent (row-major)."""
+        return self._rest_local.copy()
 
     @property
     def bind_vertices(self) -> np.ndarray:
@@ -210,10 +211,9 @@ class Model:
     def _walk(self, pose: np.ndarray, root_translation: np.ndarray) -> np.ndarray:
         """(J, 4, 4) joint-to-world by a depth-first walk with a MatrixStack."""
         num_joints = self.num_joints
-        local = np.tile(np.eye(4), (num_joints, 1, 1))
-        for j in range(num_joints):
-            local[j, :3, :3] = rotation_matrix(*pose[j])
-            local[j, :3, 3] = self._offsets[j]
+        local = self._rest_local.copy()
+        for j in range(num_joints):  # rest_local[j] @ [[R_j, 0], [0, 1]]: the translation is kept
+            local[j, :3, :3] = self._rest_local[j, :3, :3] @ rotation_matrix(*pose[j])
         local[0, :3, 3] += root_translation
         world = np.empty((num_joints, 4, 4))
         stack = MatrixStack()
@@ -318,6 +318,35 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
     return (out, out_normals) if want_normals else out
 
 
+def _read_skel_obj_attach(path: PathLike) -> Dict[str, Any]:
+    """The .skel/.obj/.attach triple (model_paths), read by the Python parsers; the weights as
+    the .attach file has them (the root's column is 0)."""
+    paths = model_paths(path)
+    offsets, parents = load_skel(paths["skel"])
+    check_skinnable(paths["skel"], len(parents))
+    vertices, faces = load_obj(paths["obj"])
+    weights = load_attach(paths["attach"], len(parents), len(vertices), normalize=False)
+    return {"parents": parents, "rest_local": offsets, "vertices": vertices, "faces": faces, "weights": weights,
+            "name": paths["skel"].name[: -len(".skel")], "paths": paths}
+
+
+# A reader per file suffix; a path with none of these is the stem of a .skel/.obj/.attach triple.
+_READERS: Dict[str, Callable[[PathLike], Dict[str, Any]]] = {
+    ".skel": _read_skel_obj_attach,
+    ".obj": _read_skel_obj_attach,
+    ".attach": _read_skel_obj_attach,
+}
+
+
+def load_arrays(path: PathLike) -> Dict[str, Any]:
+    """Read a model's files into the keyword arguments of Model.from_arrays (parents,
+    rest_local, vertices, faces, weights, name, paths); the weights are as the files have them.
+
+    ``Model.from_arrays(**load_arrays(path), normalize=True)`` is ``load_model(path)``.
+    """
+    return _READERS.get(Path(os.fspath(path)).suffix, _read_skel_obj_attach)(path)
+
+
 def load_model(path: PathLike, normalize: bool = True) -> Model:
     """Load ``stem.skel``, ``stem.obj`` and ``stem.attach`` into a :class:`Model`.
 
@@ -326,17 +355,4 @@ def load_model(path: PathLike, normalize: bool = True) -> Model:
     file raises FileNotFoundError naming it; a bad file raises ParseError. ``normalize``
     divides each weight row by its sum; False keeps the raw weights.
     """
-    paths = model_paths(path)
-    offsets, parents = load_skel(paths["skel"])
-    if len(offsets) < 2:
-        raise ParseError(str(paths["skel"]), None,
-                         "a skinned model needs at least 2 joints: the root carries no weight")
-    vertices, faces = load_obj(paths["obj"])
-    raw = load_attach(paths["attach"], len(offsets), len(vertices), normalize=False)
-    sums = raw.sum(axis=1)
-    weights = raw / sums[:, None] if normalize else raw
-    model = Model(offsets, parents, vertices, faces, weights, name=paths["skel"].name[: -len(".skel")])
-    model.paths = paths
-    model._max_row_error = float(np.abs(sums - 1.0).max())
-    model._rows_renormalised = int(np.count_nonzero(np.abs(sums - 1.0) > 1e-6)) if normalize else 0
-    return model
+    return Model.from_arrays(**load_arrays(path), normalize=normalize)

@@ -3,8 +3,8 @@
     python tests/fuzz/fuzz_parsers.py --parser obj [--differential] [libFuzzer flags] [corpus dirs]
 
 Each input is written as one file of a model (the slot named by --parser); the other two
-files are a small valid companion model. The core's loader (pyskin._core.load_model) must
-either load it or raise pyskin.ParseError / ValueError: any other exception, a crash or a
+files are a small valid companion model. The core's loader (pyskin.load_model: the C++
+parsers, then Model.from_arrays) must either load it or raise pyskin.ParseError / ValueError: any other exception, a crash or a
 sanitizer report is a finding. A loaded model is skinned once, so odd values that parse
 (huge, tiny, denormal) also go through the skinning code.
 
@@ -28,7 +28,6 @@ with atheris.instrument_imports(include=["pyskin.reference"]):
 
     import pyskin
     import pyskin.reference
-    from pyskin import _core
 
 # The valid companion model: 3 joints in a chain, a quad of 4 vertices, 4 weight rows.
 COMPANIONS = {
@@ -61,7 +60,7 @@ class Harness:
     def _load_core(self):
         p = self.paths
         try:
-            model = _core.load_model(p["skel"], p["obj"], p["attach"], True)
+            model = pyskin.load_model(p["skel"])
         except pyskin.ParseError as e:
             assert isinstance(e.path, str) and e.path in p.values(), e.path
             assert e.line is None or (isinstance(e.line, int) and e.line >= 1), e.line
@@ -70,10 +69,8 @@ class Harness:
         except ValueError as e:  # accepted, but ParseError is what a bad file should give
             return e
         # It loaded: exercise the model once (huge or tiny values must not crash skinning).
-        out = np.empty((model.num_vertices, 3), np.float32)
-        normals = np.empty_like(out)
-        model.skin("lbs", out, normals, 1)
-        model.skin("dqs", out, normals, 1)
+        for method in pyskin.METHODS:
+            model.skin_with_normals(method)
         return model
 
     def _compare(self, data: bytes, core) -> None:
@@ -89,9 +86,9 @@ class Harness:
             if (core.path, core.line) != (ref.path, ref.line):
                 raise AssertionError(f"backends disagree on the place: core {core} vs reference {ref}")
             return
-        np.testing.assert_array_equal(core.parents(), ref.parents)
-        np.testing.assert_array_equal(core.faces(), ref.faces)
-        np.testing.assert_array_equal(core.bind_vertices(), ref.bind_vertices)
+        np.testing.assert_array_equal(core.parents, ref.parents)
+        np.testing.assert_array_equal(core.faces, ref.faces)
+        np.testing.assert_array_equal(core.bind_vertices, ref.bind_vertices)
         np.testing.assert_allclose(core.weights_dense(), ref.weights_dense(), rtol=1e-6, atol=1e-7)
 
 
