@@ -249,6 +249,32 @@ class Model:
         """An independent copy (pose included)."""
         return Model(self._core.copy(), self.name, self.paths)
 
+    def __copy__(self) -> "Model":
+        return self.copy()  # a model shares nothing mutable with its copies
+
+    def __deepcopy__(self, memo: Dict[int, Any]) -> "Model":
+        return self.copy()
+
+    def __reduce__(self) -> Tuple[Any, ...]:
+        """Pickles as its arrays, pose and root translation; unpickling rebuilds it bit for bit."""
+        c = self._core
+        state = {"parents": c.parents(), "rest_local": c.rest_local(), "vertices": c.bind_vertices(),
+                 "faces": c.faces(), "weights": c.weights_sparse(), "rows_renormalised": c.rows_renormalised(),
+                 "max_row_error": c.max_row_error(), "pose": c.pose(), "root_translation": c.root_translation(),
+                 "name": self.name, "paths": self.paths}
+        return (_unpickle_model, (state,))
+
+
+def _unpickle_model(state: Dict[str, Any]) -> Model:
+    """The inverse of Model.__reduce__: the arrays went in unchanged, so they need no checks
+    beyond the C++ constructor's, and the stored weights are used as they are."""
+    offsets, joints, weights = state["weights"]
+    core = _core.Model(state["parents"], state["rest_local"], state["vertices"], state["faces"], offsets, joints,
+                       weights, state["rows_renormalised"], state["max_row_error"])
+    core.set_pose(state["pose"])
+    core.set_root_translation(*(float(t) for t in state["root_translation"].reshape(3)))
+    return Model(core, state["name"], state["paths"])
+
 
 def _read_skel_obj_attach(path: PathLike) -> Dict[str, Any]:
     """The .skel/.obj/.attach triple (model_paths), read by the C++ parsers; the weights as the
