@@ -29,7 +29,6 @@ public:
     std::size_t num_joints() const { return parents_.size(); }
     const std::vector<int>& parents() const { return parents_; }
     const std::vector<glm::mat4>& rest_local() const { return rest_local_; }
-    const std::vector<std::vector<int>>& children() const { return children_; }
 
     // Joint-to-world for a pose, by a depth-first walk with a MatrixStack. out gets J entries.
     void joint_to_world(const Pose& pose, std::vector<glm::mat4>& out) const;
