@@ -53,7 +53,7 @@ def check_shape(arr: np.ndarray, shape: Sequence[Optional[int]], what: str) -> N
 
 
 def real_array(value, shape: Sequence[Optional[int]], what: str, *, finite: bool = True,
-               dtype: "np.typing.DTypeLike" = np.float32) -> np.ndarray:
+               dtype: np.typing.DTypeLike = np.float32) -> np.ndarray:
     """Return ``value`` as a C-contiguous array of ``dtype`` (float32 for the core, float64 for
     the reference) and ``shape`` (None = any size).
 

@@ -89,7 +89,7 @@ class Camera:
         if not 0.0 < self.fov_y < 180.0:
             raise ValueError(f"fov_y must be in (0, 180) degrees, got {self.fov_y}")
 
-    def copy(self) -> "Camera":
+    def copy(self) -> Camera:
         return Camera(self.yaw, self.pitch, self.distance, self.target.copy(), self.fov_y, self.near, self.far)
 
     # -- frame ------------------------------------------------------------------------------

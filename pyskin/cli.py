@@ -66,7 +66,7 @@ def apply_rotations(model: Model, rotations: Sequence[Tuple[int, float, float, f
 
 def weight_report(model: Model) -> List[str]:
     """Lines describing the model's weights: renormalised rows, influences, unused joints."""
-    offsets, joints, weights = model.weights_sparse()
+    offsets, joints, _ = model.weights_sparse()
     counts = np.diff(offsets.astype(np.int64))
     used = np.zeros(model.num_joints, bool)
     used[joints] = True

@@ -13,8 +13,21 @@ from typing import Any, Callable, Dict, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._checks import (METHODS, PathLike, check_method, check_shape, check_skinnable, check_threads, faces_array,
-                      finite_scalar, joint_index, model_arrays, model_paths, out_array, real_array)
+from ._checks import (
+    METHODS,
+    PathLike,
+    check_method,
+    check_shape,
+    check_skinnable,
+    check_threads,
+    faces_array,
+    finite_scalar,
+    joint_index,
+    model_arrays,
+    model_paths,
+    out_array,
+    real_array,
+)
 
 __all__ = ["Model", "load_model", "load_arrays", "skin_batch", "save_obj", "model_paths", "METHODS"]
 
@@ -27,7 +40,7 @@ class Model:
     are row-major and act on column vectors.
     """
 
-    def __init__(self, core: "_core.Model", name: str = "model", paths: Optional[Dict[str, Path]] = None):
+    def __init__(self, core: _core.Model, name: str = "model", paths: Optional[Dict[str, Path]] = None):
         """Wraps a core model; use Model.from_arrays or load_model."""
         self._core = core
         self.name = name
@@ -36,7 +49,7 @@ class Model:
 
     @classmethod
     def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, normalize: bool = False,
-                    name: str = "model", paths: Optional[Dict[str, Path]] = None) -> "Model":
+                    name: str = "model", paths: Optional[Dict[str, Path]] = None) -> Model:
         """A model built from arrays; every reader (load_model) ends here.
 
         parents: (J,) int, ``parents[0] == -1`` and ``0 <= parents[j] < j`` (parents first).
@@ -144,14 +157,13 @@ class Model:
 
     def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
         """(min (3,), max (3,)) of the bind vertices."""
-        lo, hi = self._cache.get("bounds_min"), self._cache.get("bounds_max")
-        if lo is None:  # the bind mesh never changes: computed once (the app asks every frame)
+        if "bounds_min" not in self._cache:  # the bind mesh never changes: computed once (the app asks every frame)
             v = self.bind_vertices
             lo, hi = v.min(axis=0), v.max(axis=0)
             lo.setflags(write=False)
             hi.setflags(write=False)
             self._cache.update(bounds_min=lo, bounds_max=hi)
-        return lo, hi
+        return self._cache["bounds_min"], self._cache["bounds_max"]
 
     def extent(self) -> float:
         """The diagonal of the bind mesh's bounding box."""
@@ -241,18 +253,21 @@ class Model:
         check_method(method)
         shape = (self.num_vertices, 3)
         out = np.empty(shape, np.float32) if out is None else out_array(out, shape)
-        out_normals = np.empty(shape, np.float32) if out_normals is None else out_array(out_normals, shape, "out_normals")
+        if out_normals is None:
+            out_normals = np.empty(shape, np.float32)
+        else:
+            out_array(out_normals, shape, "out_normals")
         self._core.skin(method, out, out_normals, 0)
         return out, out_normals
 
-    def copy(self) -> "Model":
+    def copy(self) -> Model:
         """An independent copy (pose included)."""
         return Model(self._core.copy(), self.name, self.paths)
 
-    def __copy__(self) -> "Model":
+    def __copy__(self) -> Model:
         return self.copy()  # a model shares nothing mutable with its copies
 
-    def __deepcopy__(self, memo: Dict[int, Any]) -> "Model":
+    def __deepcopy__(self, memo: Dict[int, Any]) -> Model:
         return self.copy()
 
     def __reduce__(self) -> Tuple[Any, ...]:
@@ -375,7 +390,10 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
     p = real_array(poses, pose_shape, "poses", finite=False)
     if normals or out_normals is not None:
         normals = True
-        out_normals = _alloc(shape, "the normals") if out_normals is None else out_array(out_normals, shape, "out_normals")
+        if out_normals is None:
+            out_normals = _alloc(shape, "the normals")
+        else:
+            out_array(out_normals, shape, "out_normals")
     try:  # the core refuses NaN and infinities itself, before writing anything
         _core.skin_batch(model._core, p, method, check_threads(threads), out, out_normals)
     except ValueError:

@@ -8,8 +8,18 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from pyskin._checks import (METHODS, check_method, check_skinnable, check_threads, finite_scalar, joint_index,
-                            model_arrays, model_paths, out_array, real_array)
+from pyskin._checks import (
+    METHODS,
+    check_method,
+    check_skinnable,
+    check_threads,
+    finite_scalar,
+    joint_index,
+    model_arrays,
+    model_paths,
+    out_array,
+    real_array,
+)
 
 from .matrix_stack import MatrixStack
 from .parsers import PathLike, load_attach, load_obj, load_skel
@@ -43,7 +53,8 @@ class Model:
                  name: str = "model", paths: Optional[Dict[str, Path]] = None) -> None:
         a = model_arrays(parents, rest_local, vertices, faces, weights)
         num_joints, num_vertices = len(a.parents), len(a.vertices)
-        rows = np.repeat(np.arange(num_vertices), np.diff(a.weight_offsets.astype(np.int64)))
+        counts = a.weight_offsets[1:].astype(np.int64) - a.weight_offsets[:-1]
+        rows = np.repeat(np.arange(num_vertices), counts)
         dense = np.zeros((num_vertices, num_joints))
         dense[rows, a.weight_joints] = a.weights
         sums = dense.sum(axis=1)
@@ -75,7 +86,7 @@ class Model:
 
     @classmethod
     def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, normalize: bool = False,
-                    name: str = "model", paths: Optional[Dict[str, Path]] = None) -> "Model":
+                    name: str = "model", paths: Optional[Dict[str, Path]] = None) -> Model:
         """A model built from arrays; every reader (load_model) ends here.
 
         parents: (J,) int, ``parents[0] == -1`` and ``0 <= parents[j] < j`` (parents first).
@@ -276,12 +287,15 @@ class Model:
         method = check_method(method)
         shape = (self.num_vertices, 3)
         out = np.empty(shape, np.float32) if out is None else out_array(out, shape)
-        out_normals = np.empty(shape, np.float32) if out_normals is None else out_array(out_normals, shape, "out_normals")
+        if out_normals is None:
+            out_normals = np.empty(shape, np.float32)
+        else:
+            out_array(out_normals, shape, "out_normals")
         M = self._skinning_matrices(self._pose, self._root_translation)
         out[...], out_normals[...] = (lbs if method == "lbs" else dqs)(M, self._w64, self._p64, self._n64)
         return out, out_normals
 
-    def copy(self) -> "Model":
+    def copy(self) -> Model:
         """An independent copy, current pose included."""
         return _copy.deepcopy(self)
 

@@ -83,14 +83,15 @@ def _parse_float(path: str, line: int, token: str, what: str) -> float:
         try:
             return _FLOAT32.unpack(_FLOAT32.pack(value))[0]
         except OverflowError:
-            raise ParseError(path, line, f"number {_quote(token)} for {what} is out of range for a 32-bit float") from None
+            reason = f"number {_quote(token)} for {what} is out of range for a 32-bit float"
+            raise ParseError(path, line, reason) from None
     if token.lower().lstrip("+-") in _NONFINITE:
         raise ParseError(path, line, f"non-finite value {_quote(token)} for {what}")
     raise ParseError(path, line, f"invalid number {_quote(token)} for {what}")
 
 
 def _parse_skel(path: str) -> Tuple[np.ndarray, np.ndarray]:
-    offsets: List[Tuple[float, float, float]] = []
+    offsets: List[Tuple[float, ...]] = []
     parents: List[int] = []
     for line, tokens in _read_lines(path):
         j = len(offsets)

@@ -5,6 +5,8 @@ P, N (V, 3) bind positions and normals.
 """
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 
 from .transforms import matrix_to_quaternion, quaternion_multiply, quaternion_rotate
@@ -18,7 +20,7 @@ def _normalize_rows(n: np.ndarray) -> np.ndarray:
     return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
 
 
-def lbs(M: np.ndarray, W: np.ndarray, P: np.ndarray, N: np.ndarray = None):
+def lbs(M: np.ndarray, W: np.ndarray, P: np.ndarray, N: Optional[np.ndarray] = None):
     """Linear blend skinning.
 
     ``A_v = sum_j W[v, j] M_j``; ``p' = A_v @ [p, 1]``; ``n' = normalize(cof(A3) @ n)``
@@ -49,7 +51,7 @@ def dual_quaternions(M: np.ndarray):
     return q0, qe
 
 
-def dqs(M: np.ndarray, W: np.ndarray, P: np.ndarray, N: np.ndarray = None):
+def dqs(M: np.ndarray, W: np.ndarray, P: np.ndarray, N: Optional[np.ndarray] = None):
     """Dual quaternion skinning (Kavan et al. 2008).
 
     The pivot of a vertex is its largest-weight influence (ties: lowest joint index);

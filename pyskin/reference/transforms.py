@@ -50,8 +50,8 @@ def matrix_to_quaternion(r: np.ndarray) -> np.ndarray:
         z = 0.5 * math.sqrt(max(1.0 - r00 - r11 + r22, 0.0))
         f = 0.25 / z
         q = [(r[1, 0] - r[0, 1]) * f, (r[0, 2] + r[2, 0]) * f, (r[1, 2] + r[2, 1]) * f, z]
-    q = np.array(q)
-    return q / np.linalg.norm(q)
+    unit = np.array(q)
+    return unit / np.linalg.norm(unit)
 
 
 def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -70,5 +70,5 @@ def quaternion_conjugate(q: np.ndarray) -> np.ndarray:
 
 def quaternion_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rotate (..., 3) vectors by (..., 4) unit quaternions: vec(q * (0, v) * conj(q))."""
-    pure = np.concatenate([np.zeros(v.shape[:-1] + (1,)), v], axis=-1)
+    pure = np.concatenate([np.zeros((*v.shape[:-1], 1)), v], axis=-1)
     return quaternion_multiply(quaternion_multiply(q, pure), quaternion_conjugate(q))[..., 1:]
