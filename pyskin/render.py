@@ -302,13 +302,3 @@ def _rgb(value, what: str) -> Tuple[float, float, float]:
 
 def _mat4(value, what: str) -> np.ndarray:
     return np.ascontiguousarray(real_array(value, (4, 4), what), dtype=np.float64)
-
-
-def __getattr__(name: str):
-    # TODO(gui): remove once gui/pyskin_gui/app.py imports parse_size from pyskin.cli, where
-    # the command-line parsing now lives (render.py draws; it no longer imports the CLI).
-    if name == "parse_size":
-        from .cli import parse_size
-
-        return parse_size
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
