@@ -20,7 +20,6 @@ from typing import Dict, NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from . import data
 from .errors import ParseError
 
 __all__ = ["check_shape", "real_array", "index_array", "faces_array", "out_array", "joint_index", "finite_scalar",
@@ -279,6 +278,8 @@ def model_paths(path: PathLike) -> Dict[str, Path]:
         return paths
     reason = "model file not found"
     if len(missing) == len(paths) and _is_bare_name(stem):
+        from . import data  # here: pyskin.data uses this module's MODEL_SUFFIXES
+
         bundled = data.names()
         if stem in bundled:
             return model_paths(data.path(stem))

@@ -18,16 +18,16 @@ from importlib import resources
 from pathlib import Path
 from typing import List
 
-__all__ = ["names", "path"]
+from .._checks import MODEL_SUFFIXES
 
-_SUFFIXES = (".skel", ".obj", ".attach")
+__all__ = ["names", "path"]
 
 
 def names() -> List[str]:
     """The bundled models' names, sorted: each has its three files here."""
     files = {entry.name for entry in resources.files(__name__).iterdir()}
     stems = {f[: -len(".skel")] for f in files if f.endswith(".skel")}
-    return sorted(s for s in stems if all(s + suffix in files for suffix in _SUFFIXES))
+    return sorted(s for s in stems if all(s + suffix in files for suffix in MODEL_SUFFIXES))
 
 
 def path(name: str) -> Path:

@@ -47,7 +47,7 @@ if [ ! -f "$DIR/asan_with_fuzzer.so" ]; then
 fi
 if [ ! -x "$DIR/venv/bin/python" ]; then
   python3 -m venv "$DIR/venv"
-  "$DIR/venv/bin/pip" install -q numpy atheris "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
+  "$DIR/venv/bin/pip" install -q numpy atheris "scikit-build-core>=1.0" "pybind11>=2.12" ninja cmake
   rebuild=1
 fi
 if [ "$rebuild" = 1 ] || ! "$DIR/venv/bin/python" -c "import pyskin._core" 2>/dev/null; then
