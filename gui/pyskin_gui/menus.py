@@ -8,9 +8,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 import dearpygui.dearpygui as dpg
+import numpy as np
 
 from .state import ModelEntry
 
@@ -37,7 +36,7 @@ def _save_png(path: str, rgba: np.ndarray) -> None:
 
 
 class Menus:
-    def __init__(self, app: "App") -> None:
+    def __init__(self, app: App) -> None:
         self.app = app
 
     # -- building ---------------------------------------------------------------------------
@@ -109,7 +108,7 @@ class Menus:
     @staticmethod
     def modal_shown() -> bool:
         """Whether a modal dialog (the error dialog or a file dialog) is open."""
-        return any(dpg.is_item_shown(tag) for tag in (ERROR_DIALOG,) + FILE_DIALOGS)
+        return any(dpg.is_item_shown(tag) for tag in (ERROR_DIALOG, *FILE_DIALOGS))
 
     # -- callbacks (sender, app_data, user_data) --------------------------------------------
     def _on_switch_model(self, sender, app_data, entry: ModelEntry) -> None:

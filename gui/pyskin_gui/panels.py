@@ -9,9 +9,8 @@ from __future__ import annotations
 import math
 from typing import Callable, Dict, List, Optional, Tuple
 
-import numpy as np
-
 import dearpygui.dearpygui as dpg
+import numpy as np
 
 from .state import AppState, ColorMode, DisplayMode, Method, Shading, joint_label
 from .theme import NORMAL_NODE, SECTION_TITLE, SELECTED_NODE
@@ -65,7 +64,7 @@ class JointPanel:
         self._nodes.clear()
         self._node_of.clear()
         self._rows_of.clear()
-        state, model = self.state, self.state.model
+        model = self.state.model
         extent = float(model.extent()) if hasattr(model, "extent") else 1.0
 
         title = dpg.add_text("Root translation", parent=self.parent)

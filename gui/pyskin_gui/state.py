@@ -102,7 +102,7 @@ class PoseFileError(ValueError):
 def joint_depths(parents: Sequence[int]) -> List[int]:
     """Depth of every joint in the tree (root 0); parents come before children."""
     depth: List[int] = []
-    for j, p in enumerate(parents):
+    for p in parents:
         depth.append(0 if p < 0 else depth[p] + 1)
     return depth
 
@@ -179,7 +179,7 @@ class ModelEntry:
     name: str
     path: Path
     bundled: bool
-    model: Optional["pyskin.Model"] = None
+    model: Optional[pyskin.Model] = None
     camera: Optional[Camera] = None
     auto_fit: bool = True   # refit when the view's shape changes, until the user moves the camera
 
@@ -272,14 +272,15 @@ class AppState:
 
     # -- model ------------------------------------------------------------------------------
     @property
-    def model(self) -> "pyskin.Model":
+    def model(self) -> pyskin.Model:
         if self.entry is None or self.entry.model is None:
             raise RuntimeError("no model loaded")
         return self.entry.model
 
     @property
     def camera(self) -> Camera:
-        assert self.entry is not None and self.entry.camera is not None
+        assert self.entry is not None
+        assert self.entry.camera is not None
         return self.entry.camera
 
     @property

@@ -14,9 +14,8 @@ import time
 from dataclasses import dataclass
 from typing import Callable, List, Optional, Tuple
 
-import numpy as np
-
 import dearpygui.dearpygui as dpg
+import numpy as np
 
 import pyskin
 
