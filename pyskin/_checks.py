@@ -67,6 +67,10 @@ def real_array(value, shape: Sequence[Optional[int]], what: str, *, finite: bool
     if finite and arr.dtype.kind == "f" and not (np.abs(arr) <= FLOAT32_MAX).all():  # False for NaN
         bad = "too large for float32" if np.isfinite(arr).all() else "NaN or infinite"
         raise ValueError(f"{what} must be finite, got a value that is {bad}")
+    if not finite and arr.dtype.kind == "f" and arr.dtype.itemsize > 4:
+        # Unchecked: the caller's C++ refuses what became infinite; the cast must not warn first.
+        with np.errstate(over="ignore"):
+            return np.ascontiguousarray(arr, dtype=dtype)
     return np.ascontiguousarray(arr, dtype=dtype)
 
 

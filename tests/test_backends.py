@@ -58,6 +58,7 @@ def test_both_backends_refuse_bad_input_with_the_same_message(tmp_path):
         lambda m: m.set_rotation(3, 0.0, 0.0, 0.0),
         lambda m: m.set_rotation(1, 0.0, 1e39, 0.0),
         lambda m: m.set_pose([[0.0, 0.0, float("nan")]] * 3),
+        lambda m: m.set_pose(np.full((3, 3), 1e39)),  # beyond float32: a ValueError, not a cast warning
         lambda m: m.set_pose(np.zeros((2, 3))),
         lambda m: m.set_root_translation([0.0, 4e38, 0.0]),
         lambda m: m.skin("LBS"),
@@ -69,6 +70,8 @@ def test_both_backends_refuse_bad_input_with_the_same_message(tmp_path):
     for backend, m in ((pyskin, core), (ref, py)):
         assert _error(lambda: backend.skin_batch(m, np.zeros((1, 3, 3)), threads=0)) == (
             ValueError, "threads must be None or a positive integer, got 0")
+        assert _error(lambda: backend.skin_batch(m, np.full((2, 3, 3), -1e39))) == (
+            ValueError, "poses must be finite, got a value that is too large for float32")
     out = tmp_path / "x.obj"
     assert _error(lambda: pyskin.save_obj(out, np.zeros((2, 3)), [[0, 1, 2]])) == _error(
         lambda: ref.save_obj(out, np.zeros((2, 3)), [[0, 1, 2]]))
