@@ -149,16 +149,24 @@ private:
         }
     }
 
+    // Takes runs of items until none is left: each run is a share of what remains (guided
+    // self-scheduling), so threads that start together split the job into a few long
+    // contiguous runs, and the last runs, which a late or preempted thread may hold up, are
+    // single items.
     void take_items(const TaskRef& task, int slot, std::exception_ptr* errors) {
+        const std::size_t share = 2 * static_cast<std::size_t>(wanted_ + 1);
+        std::size_t first = next_.load(std::memory_order_relaxed);
         for (;;) {
-            const std::size_t i = next_.fetch_add(1, std::memory_order_relaxed);
-            if (i >= count_) return;
+            if (first >= count_) return;
+            const std::size_t run = std::max<std::size_t>(1, (count_ - first) / share);
+            if (!next_.compare_exchange_weak(first, first + run, std::memory_order_relaxed)) continue;
             try {
-                task(i, slot);
+                for (std::size_t i = first; i < first + run; ++i) task(i, slot);
             } catch (...) {
                 errors[slot] = std::current_exception();
                 return;
             }
+            first = next_.load(std::memory_order_relaxed);
         }
     }
 

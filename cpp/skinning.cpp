@@ -30,11 +30,14 @@ constexpr std::size_t kMinPoseLanes = 8;
 // counted in LBS influences: a vertex-pose with k influences counts k for LBS and 3k for DQS,
 // which costs about three times as much (Model1, one pose on one thread: 41 and 136 us).
 // Below kDefaultMinParallelWork a call runs on the calling thread alone. Measured on an
-// Intel Xeon with 2 vCPUs: on an idle machine two threads gain 1.1-1.3x for LBS from ~20k and
-// 1.3-1.5x for DQS from ~35k; but right after a numpy matmul a one-pose LBS of Model1 (75k)
-// took 0.17 ms on the pool against 0.09 ms inline. 100k keeps that one inline and splits its
-// DQS (225k). `python -m benchmarks --only threads` measures both again on the machine at
-// hand; PYSKIN_MIN_PARALLEL_WORK overrides the cut-off (read once) for such measurements.
+// Intel Xeon with 2 vCPUs: back to back, while the worker still spins from the last call,
+// two threads gain 1.3-1.5x from ~45k (Model1 one pose: LBS 75k, 44 -> 31 us); but with
+// anything between calls (a user's loop) the worker has gone to sleep, and waking it costs
+// tens of microseconds, so the same LBS pose took 0.060 ms pooled against 0.053 ms inline.
+// 100k keeps that one inline and splits Model1's DQS pose (225k, 130 -> 80 us). Beside
+// other work the idle-core rule (threads_for) keeps a call inline whatever its size.
+// `python -m benchmarks --only threads` measures both again on the machine at hand;
+// PYSKIN_MIN_PARALLEL_WORK overrides the cut-off (read once) for such measurements.
 constexpr std::size_t kDefaultMinParallelWork = 100000;
 // Items the work is cut into per thread, at least: threads take them one at a time, so a
 // thread that starts late (its core busy) leaves its share to the others.
