@@ -38,23 +38,6 @@ void check_parts(const Skeleton& skeleton, const Mesh& mesh, const Weights& w) {
 
 }  // namespace
 
-WeightStats normalize_weights(Weights& w, bool normalize) {
-    WeightStats st;
-    for (std::size_t i = 0; i + 1 < w.offsets.size(); ++i) {
-        double sum = 0.0;
-        for (std::uint32_t k = w.offsets[i]; k < w.offsets[i + 1]; ++k) sum += w.weights[k];
-        if (!(sum > 0.0) || !std::isfinite(sum))
-            throw std::invalid_argument("the weights of vertex " + std::to_string(i) + " do not have a positive, finite sum");
-        const double err = std::fabs(sum - 1.0);
-        st.max_row_error = std::max(st.max_row_error, err);
-        if (!normalize) continue;
-        if (err > 1e-6) ++st.rows_renormalised;
-        const double scale = 1.0 / sum;
-        for (std::uint32_t k = w.offsets[i]; k < w.offsets[i + 1]; ++k)
-            w.weights[k] = static_cast<float>(static_cast<double>(w.weights[k]) * scale);
-    }
-    return st;
-}
 
 Model::Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats)
     : skeleton_(std::move(skeleton)), mesh_(std::move(mesh)), weights_(std::move(weights)),

@@ -62,10 +62,5 @@ private:
     mutable bool blend_ready_[2] = {false, false};
 };
 
-// Measures each weight row's sum and, with normalize, divides the row by it, with load_attach's
-// arithmetic (the sum in double in the row's order, each weight times 1/sum in double), so a
-// model built from a file's raw rows gets the bits load_attach(normalize) gives. Throws
-// std::invalid_argument for a row whose sum is not positive and finite.
-WeightStats normalize_weights(Weights& weights, bool normalize);
 
 }  // namespace pyskin

@@ -21,14 +21,12 @@ void Weights::to_dense(float* out) const {
         for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) out[i * num_joints + joints[k]] = weights[k];
 }
 
-Weights load_attach(const std::string& path, std::size_t num_joints, std::size_t num_vertices, bool normalize,
-                    WeightStats* stats) {
+Weights load_attach(const std::string& path, std::size_t num_joints, std::size_t num_vertices) {
     if (num_joints == 0) throw std::invalid_argument("load_attach: the skeleton has no joints");
     TextReader in(path);
     Weights w;
     w.num_joints = num_joints;
     w.offsets.reserve(num_vertices + 1);
-    WeightStats st;
     const std::size_t columns = num_joints - 1;
     std::vector<double> row(columns);
     while (in.next_line()) {
@@ -48,14 +46,10 @@ Weights load_attach(const std::string& path, std::size_t num_joints, std::size_t
         }
         if (!(sum > 0.0)) in.fail("all weights are zero (every vertex needs a positive weight)");
         if (!std::isfinite(sum)) in.fail("the weights' sum overflows");
-        const double err = std::fabs(sum - 1.0);
-        st.max_row_error = std::max(st.max_row_error, err);
-        if (err > 1e-6) ++st.rows_renormalised;
-        const double scale = normalize ? 1.0 / sum : 1.0;
         for (std::size_t c = 0; c < columns; ++c) {
             if (row[c] == 0.0) continue;
             w.joints.push_back(static_cast<std::int32_t>(c + 1));
-            w.weights.push_back(static_cast<float>(row[c] * scale));
+            w.weights.push_back(static_cast<float>(row[c]));
         }
         if (w.joints.size() > UINT32_MAX) in.fail("too many weights");
         w.offsets.push_back(static_cast<std::uint32_t>(w.joints.size()));
@@ -63,9 +57,25 @@ Weights load_attach(const std::string& path, std::size_t num_joints, std::size_t
     if (w.num_vertices() != num_vertices)
         in.fail_file("expected " + std::to_string(num_vertices) + " rows (one per vertex of the mesh), got " +
                      std::to_string(w.num_vertices()));
-    if (!normalize) st.rows_renormalised = 0;
-    if (stats) *stats = st;
     return w;
+}
+
+WeightStats normalize_weights(Weights& w, bool normalize) {
+    WeightStats st;
+    for (std::size_t i = 0; i + 1 < w.offsets.size(); ++i) {
+        double sum = 0.0;
+        for (std::uint32_t k = w.offsets[i]; k < w.offsets[i + 1]; ++k) sum += w.weights[k];
+        if (!(sum > 0.0) || !std::isfinite(sum))
+            throw std::invalid_argument("the weights of vertex " + std::to_string(i) + " do not have a positive, finite sum");
+        const double err = std::fabs(sum - 1.0);
+        st.max_row_error = std::max(st.max_row_error, err);
+        if (!normalize) continue;
+        if (err > 1e-6) ++st.rows_renormalised;
+        const double scale = 1.0 / sum;
+        for (std::uint32_t k = w.offsets[i]; k < w.offsets[i + 1]; ++k)
+            w.weights[k] = static_cast<float>(static_cast<double>(w.weights[k]) * scale);
+    }
+    return st;
 }
 
 }  // namespace pyskin

@@ -1,5 +1,5 @@
 // Weights: per-vertex joint weights stored sparse (compressed rows: for vertex i, entries
-// offsets[i]..offsets[i+1] of joints/weights). Zeros are dropped; the root never appears.
+// offsets[i]..offsets[i+1] of joints/weights). Zeros are dropped.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -27,9 +27,13 @@ struct WeightStats {
 };
 
 // Parses an .attach file: one line per vertex with exactly num_joints-1 weights (joints
-// 1..J-1). Each weight must be finite and >= 0 and each row must have a positive sum. With
-// normalize, rows are divided by their sum. Throws ParseError.
-Weights load_attach(const std::string& path, std::size_t num_joints, std::size_t num_vertices, bool normalize,
-                    WeightStats* stats = nullptr);
+// 1..J-1), kept as written (normalize_weights divides them). Each weight must be finite and
+// >= 0 and each row must have a positive, finite sum. Throws ParseError.
+Weights load_attach(const std::string& path, std::size_t num_joints, std::size_t num_vertices);
+
+// Measures each weight row's sum and, with normalize, divides the row by it: the sum in
+// double in the row's order, each weight times 1/sum in double, rounded to float once.
+// Throws std::invalid_argument for a row whose sum is not positive and finite.
+WeightStats normalize_weights(Weights& weights, bool normalize);
 
 }  // namespace pyskin

@@ -125,7 +125,7 @@ py::tuple load_obj(const std::string& path) {
 py::tuple load_attach(const std::string& path, std::size_t num_joints, std::size_t num_vertices) {
     const pyskin::Weights w = [&] {
         py::gil_scoped_release release;
-        return pyskin::load_attach(path, num_joints, num_vertices, false);
+        return pyskin::load_attach(path, num_joints, num_vertices);
     }();
     return weights_sparse(w);
 }
@@ -221,7 +221,7 @@ void bind_model(py::module_& m) {
     m.def("normalize_weights", &normalize_weights, py::arg("offsets"), py::arg("joints"), py::arg("weights"),
           py::arg("normalize"),
           "(weights (nnz,) float32, rows_renormalised, max_row_error): the rows measured and, with normalize, "
-          "divided by their sums, as load_attach does.");
+          "divided by their sums.");
     m.def("load_skel", &load_skel, py::arg("path"), "(offsets (J, 3) float32, parents (J,) int32)");
     m.def("load_obj", &load_obj, py::arg("path"), "(vertices (V, 3) float32, faces (F, 3) int32)");
     m.def("load_attach", &load_attach, py::arg("path"), py::arg("num_joints"), py::arg("num_vertices"),
