@@ -1,0 +1,538 @@
+"""Read a skinned glTF 2.0 model into the keyword arguments of Model.from_arrays, plus its
+clips, normals and base colour (trimesh's load_kwargs style: reading and building are apart).
+
+What is read (the glTF 2.0 specification, not one exporter's habits):
+- skins[skin]: its joints in any order are reordered parents first (JOINTS_n remapped); several
+  root joints make a forest; non-joint nodes above a joint (an "Armature") or between two
+  joints fold into the joint's rest transform. inverseBindMatrices or identity.
+- Every node that has a mesh and this skin, in node order; each TRIANGLES / TRIANGLE_STRIP /
+  TRIANGLE_FAN primitive in order, concatenated without welding; other modes are skipped and
+  reported. The mesh node's own transform is ignored (the specification says so).
+- JOINTS_n / WEIGHTS_n for every n; the same joint twice in a row is summed.
+- animations: translation / rotation / scale channels of joints become pyskin.Clip tracks;
+  morph-target weights and channels of non-joint nodes are skipped and reported.
+"""
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Tuple
+
+import numpy as np
+
+from ..clip import Clip, KeyframeTrack, trs_matrix
+from .accessors import read_accessor
+from .container import Document, get_int, read_document
+
+__all__ = ["FROM_ARRAYS_KEYS", "load_gltf_arrays"]
+
+# The keys of load_gltf_arrays' dict that Model.from_arrays takes; the others are extras.
+FROM_ARRAYS_KEYS = ("parents", "rest_local", "vertices", "faces", "weights", "inverse_bind", "joint_names",
+                    "source_nodes", "name", "paths")
+TRIANGLES, STRIP, FAN = 4, 5, 6
+MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP"}
+
+
+def _floats(doc: Document, value: Any, n: int, where: str, default: Optional[List[float]] = None) -> np.ndarray:
+    if value is None and default is not None:
+        return np.array(default, np.float64)
+    if not isinstance(value, list) or len(value) != n or not all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
+        raise doc.error(where, f"must be an array of {n} numbers")
+    arr = np.array(value, np.float64)
+    if not np.all(np.isfinite(arr)) or np.abs(arr).max(initial=0) > 3.4e38:
+        raise doc.error(where, "holds a non-finite number")
+    return arr
+
+
+class _Nodes:
+    """The node graph: parents (two parents and cycles refused), local transforms and TRS."""
+
+    def __init__(self, doc: Document) -> None:
+        self.doc = doc
+        nodes = doc.array("nodes")
+        n = len(nodes)
+        self.count = n
+        self.parent = np.full(n, -1, np.int64)
+        self.names: List[str] = []
+        self.local = np.zeros((n, 4, 4))
+        self.trs: List[Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]]] = []
+        for i in range(n):
+            node = doc.item("nodes", i, "nodes")
+            place = f"nodes[{i}]"
+            name = node.get("name")
+            self.names.append(name if isinstance(name, str) and name else f"node{i}")
+            children = node.get("children", [])
+            if not isinstance(children, list):
+                raise doc.error(f"{place}.children", "must be an array")
+            for k, c in enumerate(children):
+                if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c < n:
+                    raise doc.error(f"{place}.children[{k}]", f"refers to node {str(c)[:20]}, which does not exist")
+                if c == i:
+                    raise doc.error(f"{place}.children[{k}]", "a node cannot be its own child (cycle)")
+                if self.parent[c] != -1:
+                    raise doc.error(f"nodes[{c}]", f"has two parents (nodes {self.parent[c]} and {i})")
+                self.parent[c] = i
+            if "matrix" in node:
+                m = _floats(doc, node["matrix"], 16, f"{place}.matrix").reshape(4, 4).T  # column-major in glTF
+                if np.abs(m[3] - [0, 0, 0, 1]).max() > 1e-6:
+                    raise doc.error(f"{place}.matrix", "last row must be 0 0 0 1 (an affine transform)")
+                self.local[i] = m
+                self.trs.append(None)
+            else:
+                t = _floats(doc, node.get("translation"), 3, f"{place}.translation", [0, 0, 0])
+                r = _floats(doc, node.get("rotation"), 4, f"{place}.rotation", [0, 0, 0, 1])
+                s = _floats(doc, node.get("scale"), 3, f"{place}.scale", [1, 1, 1])
+                norm = np.linalg.norm(r)
+                if not norm > 1e-6:
+                    raise doc.error(f"{place}.rotation", "is not a unit quaternion (its length is 0)")
+                r = r / norm
+                self.local[i] = trs_matrix(t, r, s)
+                self.trs.append((t, r, s))
+        # Cycles: walking up from any node must reach a root within n steps.
+        depth = np.full(n, -1, np.int64)
+        for i in range(n):
+            chain = []
+            k = i
+            while k != -1 and depth[k] < 0:
+                chain.append(k)
+                if len(chain) > n:
+                    raise doc.error(f"nodes[{i}]", "is part of a cycle of children")
+                k = int(self.parent[k])
+            base = -1 if k == -1 else int(depth[k])
+            for step, node_index in enumerate(reversed(chain)):
+                depth[node_index] = base + 1 + step
+        self.depth = depth
+
+    def root_of(self, i: int) -> int:
+        while self.parent[i] != -1:
+            i = int(self.parent[i])
+        return i
+
+
+def _scene_roots(doc: Document, nodes: _Nodes) -> set:
+    scenes = doc.array("scenes")
+    if not scenes:
+        return {i for i in range(nodes.count) if nodes.parent[i] == -1}
+    index = get_int(doc, doc.json, "scene", "scene", default=0)
+    scene = doc.item("scenes", index, "scene")
+    roots = scene.get("nodes", [])
+    if not isinstance(roots, list):
+        raise doc.error(f"scenes[{index}].nodes", "must be an array")
+    for k, r in enumerate(roots):
+        if isinstance(r, bool) or not isinstance(r, int) or not 0 <= r < nodes.count:
+            raise doc.error(f"scenes[{index}].nodes[{k}]", f"refers to node {str(r)[:20]}, which does not exist")
+        if nodes.parent[r] != -1:
+            raise doc.error(f"scenes[{index}].nodes[{k}]", f"node {r} is not a root (it has a parent)")
+    return set(roots)
+
+
+def _skeleton(doc: Document, nodes: _Nodes, skin_index: int):
+    """Joints parents first: (order: file joint k -> model index, source nodes, parents, rest_local,
+    prefix, rest TRS, names)."""
+    skin = doc.item("skins", skin_index, "skins")
+    place = f"skins[{skin_index}]"
+    joints = skin.get("joints")
+    if not isinstance(joints, list) or not joints:
+        raise doc.error(f"{place}.joints", "must be a non-empty array of node indices")
+    roots = _scene_roots(doc, nodes)
+    slot: Dict[int, int] = {}
+    for k, node in enumerate(joints):
+        if isinstance(node, bool) or not isinstance(node, int) or not 0 <= node < nodes.count:
+            raise doc.error(f"{place}.joints[{k}]", f"refers to node {str(node)[:20]}, which does not exist")
+        if node in slot:
+            raise doc.error(f"{place}.joints[{k}]", f"node {node} is listed twice")
+        if nodes.root_of(node) not in roots:
+            raise doc.error(f"{place}.joints[{k}]", f"node {node} is not in the scene")
+        slot[node] = k
+    # Each joint's nearest joint ancestor, and the non-joint nodes folded on the way.
+    joint_parent: Dict[int, int] = {}
+    prefix: Dict[int, np.ndarray] = {}
+    for node in joints:
+        m = np.eye(4)
+        k = int(nodes.parent[node])
+        while k != -1 and k not in slot:
+            m = nodes.local[k] @ m
+            k = int(nodes.parent[k])
+        joint_parent[node] = k
+        prefix[node] = m
+    order: List[int] = []
+    placed: Dict[int, int] = {}
+
+    def place_joint(node: int) -> None:
+        chain = []
+        while node not in placed and node != -1:
+            chain.append(node)
+            node = joint_parent[node]
+        for nd in reversed(chain):
+            placed[nd] = len(order)
+            order.append(nd)
+
+    for node in joints:
+        place_joint(node)
+    num = len(order)
+    parents = np.array([placed[joint_parent[nd]] if joint_parent[nd] != -1 else -1 for nd in order], np.int32)
+    pre = np.stack([prefix[nd] for nd in order])
+    rest = np.stack([prefix[nd] @ nodes.local[nd] for nd in order])
+    rest_trs = (np.zeros((num, 3)), np.tile([0.0, 0, 0, 1], (num, 1)), np.ones((num, 3)))
+    for j, nd in enumerate(order):
+        trs = nodes.trs[nd]
+        if trs is not None:
+            rest_trs[0][j], rest_trs[1][j], rest_trs[2][j] = trs
+    names: List[str] = []
+    seen: Dict[str, int] = {}
+    taken = {nodes.names[nd] for nd in order}
+    for nd in order:
+        base = nodes.names[nd]
+        if base in seen:
+            n = seen[base]
+            while f"{base}.{n}" in taken:
+                n += 1
+            seen[base] = n + 1
+            names.append(f"{base}.{n}")
+            taken.add(names[-1])
+        else:
+            seen[base] = 1
+            names.append(base)
+    file_to_model = np.array([placed[nd] for nd in joints], np.int64)
+    ibm = np.broadcast_to(np.eye(4), (num, 4, 4)).copy()
+    if "inverseBindMatrices" in skin:
+        where = f"{place}.inverseBindMatrices"
+        raw = read_accessor(doc, skin["inverseBindMatrices"], where, expect_types=("MAT4",))
+        if raw.dtype.kind != "f" or len(raw) < len(joints):
+            raise doc.error(where, f"must be {len(joints)} float MAT4 (one per joint), has {len(raw)}")
+        mats = np.transpose(raw[: len(joints)], (0, 2, 1))  # column-major in glTF
+        bad = ~np.isfinite(mats).all(axis=(1, 2)) | (np.abs(mats).max(axis=(1, 2)) > 3.4e38)
+        if bad.any():
+            raise doc.error(f"{place}.inverseBindMatrices", f"matrix {int(np.argmax(bad))} is not finite")
+        ibm[file_to_model] = mats
+    return (file_to_model, np.array(order, np.int64), parents, rest, pre, rest_trs, names, ibm)
+
+
+def _triangles(mode: int, indices: np.ndarray) -> np.ndarray:
+    n = len(indices)
+    if mode == TRIANGLES:
+        return indices[: n - n % 3].reshape(-1, 3)
+    if n < 3:
+        return np.zeros((0, 3), np.int64)
+    i = np.arange(n - 2)
+    if mode == STRIP:  # glTF: triangle i is (v_i, v_{i+1+i%2}, v_{i+2-i%2})
+        return np.stack([indices[i], indices[i + 1 + i % 2], indices[i + 2 - i % 2]], 1)
+    return np.stack([indices[i + 1], indices[i + 2], np.full(n - 2, indices[0])], 1)  # FAN
+
+
+def _influences(doc: Document, attrs: Dict[str, Any], count: int, num_joints: int, file_to_model: np.ndarray,
+                where: str) -> Tuple[np.ndarray, np.ndarray]:
+    """(count, 4n) model joint indices and weights from JOINTS_n / WEIGHTS_n."""
+    sets = sorted(int(k[8:]) for k in attrs if k.startswith("WEIGHTS_") and k[8:].isdigit())
+    jsets = sorted(int(k[7:]) for k in attrs if k.startswith("JOINTS_") and k[7:].isdigit())
+    if not sets or sets != jsets:
+        raise doc.error(where, "a skinned primitive needs matching JOINTS_n and WEIGHTS_n attributes")
+    js, ws = [], []
+    for n in sets:
+        jplace, wplace = f"{where}.JOINTS_{n}", f"{where}.WEIGHTS_{n}"
+        j = read_accessor(doc, attrs[f"JOINTS_{n}"], jplace, normalize=False, expect_types=("VEC4",))
+        w = read_accessor(doc, attrs[f"WEIGHTS_{n}"], wplace, expect_types=("VEC4",))
+        if j.dtype.kind == "f" or j.min(initial=0) < 0:
+            raise doc.error(jplace, "must be unsigned byte or short joint indices")
+        if w.dtype.kind != "f":
+            raise doc.error(wplace, "must be float or normalized unsigned byte / short")
+        if len(j) != count or len(w) != count:
+            raise doc.error(where, f"JOINTS_{n}/WEIGHTS_{n} have {len(j)}/{len(w)} rows, POSITION has {count}")
+        if not np.all(np.isfinite(w)):
+            raise doc.error(wplace, f"vertex {int(np.argmax(~np.isfinite(w).all(1)))} has a non-finite weight")
+        if (w < 0).any():
+            raise doc.error(wplace, f"vertex {int(np.argmax((w < 0).any(1)))} has a negative weight")
+        if j.max(initial=0) >= num_joints:
+            v = int(np.argmax((j >= num_joints).any(1)))
+            raise doc.error(jplace, f"vertex {v} uses joint {int(j[v].max())}; the skin has {num_joints} joints")
+        js.append(file_to_model[j])
+        ws.append(w)
+    joints, weights = np.concatenate(js, 1), np.concatenate(ws, 1)
+    zero = ~(weights > 0).any(1)
+    if zero.any():
+        raise doc.error(f"{where}.WEIGHTS_0", f"vertex {int(np.argmax(zero))} has only zero weights")
+    return joints, weights
+
+
+def _csr(joints: np.ndarray, weights: np.ndarray, num_joints: int):
+    """Rows of (joint, weight) slots -> CSR with each joint once (repeats summed), ascending."""
+    v, k = joints.shape
+    keep = weights > 0
+    rows = np.repeat(np.arange(v), k)[keep.ravel()]
+    cols = joints.ravel()[keep.ravel()]
+    vals = weights.ravel()[keep.ravel()]
+    key = rows * num_joints + cols
+    uniq, inverse = np.unique(key, return_inverse=True)
+    summed = np.bincount(inverse, weights=vals, minlength=len(uniq))
+    urow = uniq // num_joints
+    offsets = np.zeros(v + 1, np.int64)
+    np.add.at(offsets, urow + 1, 1)
+    return np.cumsum(offsets), (uniq % num_joints).astype(np.int32), summed
+
+
+def _image(doc: Document, texture_index: Any, where: str, notes: List[str]) -> Optional[np.ndarray]:
+    texture = doc.item("textures", texture_index, where)
+    source = texture.get("source")
+    if source is None:
+        notes.append(f"{where}: texture has no PNG/JPEG source; no texture")
+        return None
+    image = doc.item("images", source, f"textures[{texture_index}].source")
+    iplace = f"images[{source}]"
+    if "uri" in image:
+        data = doc.uri_bytes(image["uri"], f"{iplace}.uri", ("image/png", "image/jpeg"))
+    elif "bufferView" in image:
+        view = doc.item("bufferViews", image["bufferView"], f"{iplace}.bufferView")
+        vplace = f"bufferViews[{image['bufferView']}]"
+        buffer = doc.buffer(view.get("buffer"), f"{vplace}.buffer")
+        off = get_int(doc, view, "byteOffset", vplace, default=0)
+        length = get_int(doc, view, "byteLength", vplace, minimum=1)
+        if off + length > len(buffer):
+            raise doc.error(vplace, f"bytes {off}..{off + length} run past its buffer ({len(buffer)} bytes)")
+        data = buffer[off: off + length]
+    else:
+        raise doc.error(iplace, "has neither uri nor bufferView")
+    if not data.startswith((b"\x89PNG\r\n\x1a\n", b"\xff\xd8\xff")):
+        raise doc.error(iplace, "is not a PNG or JPEG image")
+    try:
+        from PIL import Image
+    except ImportError:
+        notes.append(f"{iplace}: Pillow is not installed (pip install pillow); texture not decoded")
+        return None
+    try:
+        with Image.open(io.BytesIO(data)) as im:
+            size = (im.width, im.height)
+            rgba = None if size[0] * size[1] > 1 << 26 else np.asarray(im.convert("RGBA"), np.uint8).copy()
+    except (OSError, ValueError, SyntaxError, Image.DecompressionBombError) as e:
+        raise doc.error(iplace, f"cannot decode the image: {str(e)[:80]}") from None
+    if rgba is None:
+        raise doc.error(iplace, f"image of {size[0]}x{size[1]} is too large")
+    return rgba
+
+
+def _material(doc: Document, index: Any, where: str, notes: List[str]) -> Tuple[np.ndarray, Optional[np.ndarray]]:
+    if index is None:
+        return np.ones(4), None
+    mat = doc.item("materials", index, where)
+    pbr = mat.get("pbrMetallicRoughness", {})
+    if not isinstance(pbr, dict):
+        raise doc.error(f"materials[{index}].pbrMetallicRoughness", "must be an object")
+    factor = _floats(doc, pbr.get("baseColorFactor"), 4, f"materials[{index}].baseColorFactor", [1, 1, 1, 1])
+    tex = pbr.get("baseColorTexture")
+    image = None
+    if tex is not None:
+        if not isinstance(tex, dict):
+            raise doc.error(f"materials[{index}].baseColorTexture", "must be an object")
+        if get_int(doc, tex, "texCoord", f"materials[{index}].baseColorTexture", default=0) != 0:
+            notes.append(f"materials[{index}]: baseColorTexture uses a texCoord other than 0; not read")
+        else:
+            image = _image(doc, tex.get("index"), f"materials[{index}].baseColorTexture.index", notes)
+    return factor, image
+
+
+def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, file_to_model: np.ndarray,
+                notes: List[str]):
+    positions, normals, texcoords, faces, joints, weights = [], [], [], [], [], []
+    materials: List[Any] = []
+    has_normals, has_uv = True, True
+    base = 0
+    users = []
+    for i in range(nodes.count):
+        node = doc.json["nodes"][i]
+        if "mesh" not in node:
+            continue
+        if "skin" not in node:
+            continue
+        if get_int(doc, node, "skin", f"nodes[{i}]") != skin_index:
+            continue
+        users.append(i)
+    if not users:
+        raise doc.error(f"skins[{skin_index}]", "no node uses this skin with a mesh")
+    width = 0
+    for i in users:
+        mesh_index = doc.json["nodes"][i]["mesh"]
+        mesh = doc.item("meshes", mesh_index, f"nodes[{i}].mesh")
+        prims = mesh.get("primitives")
+        if not isinstance(prims, list) or not prims:
+            raise doc.error(f"meshes[{mesh_index}].primitives", "must be a non-empty array")
+        for p, prim in enumerate(prims):
+            where = f"meshes[{mesh_index}].primitives[{p}]"
+            if not isinstance(prim, dict):
+                raise doc.error(where, "must be an object")
+            mode = get_int(doc, prim, "mode", where, default=TRIANGLES, maximum=6)
+            if mode in MODE_NAMES:
+                notes.append(f"{where}: mode {MODE_NAMES[mode]} skipped (only triangles are skinned)")
+                continue
+            attrs = prim.get("attributes")
+            if not isinstance(attrs, dict) or "POSITION" not in attrs:
+                raise doc.error(f"{where}.attributes", "lacks POSITION")
+            if "targets" in prim:
+                notes.append(f"{where}: morph targets ignored")
+            pos = read_accessor(doc, attrs["POSITION"], f"{where}.POSITION", expect_types=("VEC3",))
+            pos = pos.astype(np.float64)
+            count = len(pos)
+            if not np.all(np.isfinite(pos)) or np.abs(pos).max(initial=0) > 3.4e38:
+                v = int(np.argmax(~(np.isfinite(pos).all(1) & (np.abs(pos) <= 3.4e38).all(1))))
+                raise doc.error(f"{where}.POSITION", f"vertex {v} is not finite")
+            if "indices" in prim:
+                idx = read_accessor(doc, prim["indices"], f"{where}.indices", normalize=False,
+                                    expect_types=("SCALAR",))
+                if idx.dtype.kind == "f" or idx.min(initial=0) < 0:
+                    raise doc.error(f"{where}.indices", "must be unsigned integers")
+                idx = idx.reshape(-1)
+                if idx.size and int(idx.max()) >= count:
+                    raise doc.error(f"{where}.indices", f"index {int(idx.max())} is >= the vertex count {count}")
+            else:
+                idx = np.arange(count, dtype=np.int64)
+            tris = _triangles(mode, idx)
+            j, w = _influences(doc, attrs, count, num_joints, file_to_model, f"{where}.attributes")
+            width = max(width, j.shape[1])
+            if "NORMAL" in attrs:
+                nrm = read_accessor(doc, attrs["NORMAL"], f"{where}.NORMAL", expect_types=("VEC3",))
+                if len(nrm) != count or not np.all(np.isfinite(nrm)):
+                    raise doc.error(f"{where}.NORMAL", f"must be {count} finite VEC3")
+                normals.append(nrm)
+            else:
+                has_normals = False
+                normals.append(np.zeros((count, 3)))
+            if "TEXCOORD_0" in attrs:
+                uv = read_accessor(doc, attrs["TEXCOORD_0"], f"{where}.TEXCOORD_0", expect_types=("VEC2",))
+                if len(uv) != count or uv.dtype.kind != "f" or not np.all(np.isfinite(uv)):
+                    raise doc.error(f"{where}.TEXCOORD_0", f"must be {count} finite VEC2")
+                texcoords.append(uv)
+            else:
+                has_uv = False
+                texcoords.append(np.zeros((count, 2)))
+            positions.append(pos)
+            faces.append(tris + base)
+            joints.append(j)
+            weights.append(w)
+            materials.append((prim.get("material"), f"{where}.material"))
+            base += count
+    if not positions:
+        raise doc.error(f"skins[{skin_index}]", "its meshes have no triangle primitives")
+    pad = [np.pad(a, ((0, 0), (0, width - a.shape[1]))) for a in joints]
+    wpad = [np.pad(a, ((0, 0), (0, width - a.shape[1]))) for a in weights]
+    return (np.concatenate(positions), np.concatenate(faces), np.concatenate(pad), np.concatenate(wpad),
+            np.concatenate(normals) if has_normals else None, np.concatenate(texcoords) if has_uv else None,
+            materials)
+
+
+def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, prefix: np.ndarray, rest_trs,
+           notes: List[str]) -> List[Clip]:
+    joint_of = {int(nd): j for j, nd in enumerate(order)}
+    clips = []
+    for a, anim in enumerate(doc.array("animations")):
+        place = f"animations[{a}]"
+        if not isinstance(anim, dict):
+            raise doc.error(place, "must be an object")
+        name = anim.get("name")
+        name = name if isinstance(name, str) and name else f"animation{a}"
+        samplers = anim.get("samplers", [])
+        channels = anim.get("channels", [])
+        if not isinstance(samplers, list) or not isinstance(channels, list):
+            raise doc.error(place, "samplers and channels must be arrays")
+        tracks = []
+        for c, ch in enumerate(channels):
+            cplace = f"{place}.channels[{c}]"
+            if not isinstance(ch, dict) or not isinstance(ch.get("target"), dict):
+                raise doc.error(cplace, "needs a target object")
+            target = ch["target"]
+            path = target.get("path")
+            if path == "weights":
+                notes.append(f"{cplace}: morph-target weights ignored")
+                continue
+            if path not in ("translation", "rotation", "scale"):
+                notes.append(f"{cplace}: path {str(path)[:30]!r} ignored")
+                continue
+            if "node" not in target:
+                continue
+            node = get_int(doc, target, "node", f"{cplace}.target", maximum=nodes.count - 1)
+            if node not in joint_of:
+                notes.append(f"{cplace}: node {node} is not a joint of the skin; ignored")
+                continue
+            s = get_int(doc, ch, "sampler", cplace, maximum=max(len(samplers) - 1, 0))
+            if s >= len(samplers) or not isinstance(samplers[s], dict):
+                raise doc.error(f"{cplace}.sampler", f"sampler {s} does not exist")
+            sampler = samplers[s]
+            splace = f"{place}.samplers[{s}]"
+            interp = sampler.get("interpolation", "LINEAR")
+            if interp not in ("STEP", "LINEAR", "CUBICSPLINE"):
+                raise doc.error(f"{splace}.interpolation", f"unknown interpolation {str(interp)[:20]!r}")
+            times = read_accessor(doc, sampler.get("input"), f"{splace}.input", expect_types=("SCALAR",))
+            if times.dtype.kind != "f":
+                raise doc.error(f"{splace}.input", "key times must be floats")
+            times = times.reshape(-1)
+            if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
+                raise doc.error(f"{splace}.input", "key times must be finite and increasing")
+            width = 4 if path == "rotation" else 3
+            values = read_accessor(doc, sampler.get("output"), f"{splace}.output",
+                                   expect_types=("VEC4",) if width == 4 else ("VEC3",))
+            if values.dtype.kind != "f":
+                raise doc.error(f"{splace}.output", "must be float or normalized integers")
+            per_key = 3 if interp == "CUBICSPLINE" else 1
+            if len(values) != per_key * len(times):
+                raise doc.error(f"{splace}.output", f"has {len(values)} values for {len(times)} key times "
+                                                    f"({per_key} per key for {interp})")
+            if not np.all(np.isfinite(values)):
+                raise doc.error(f"{splace}.output", "holds a non-finite value")
+            if per_key == 3:
+                values = values.reshape(len(times), 3, width)
+            if path == "rotation":
+                keys = values[:, 1] if per_key == 3 else values
+                if not (np.linalg.norm(keys, axis=-1) > 1e-6).all():
+                    raise doc.error(f"{splace}.output", "holds a zero rotation quaternion")
+            j = joint_of[node]
+            if nodes.trs[node] is None:
+                notes.append(f"{cplace}: node {node} has a matrix; its channels apply to identity TRS")
+            tracks.append(KeyframeTrack(j, path, times, values, interp))
+        if tracks:
+            clips.append(Clip.from_tracks(name, rest, tracks, rest_trs, prefix))
+        else:
+            notes.append(f"{place}: no channel moves a joint of the skin; no clip")
+    return clips
+
+
+def load_gltf_arrays(path, skin: int = 0) -> Dict[str, Any]:
+    """Read skins[skin] of a .gltf / .glb file.
+
+    Returns a dict with Model.from_arrays' keyword arguments (FROM_ARRAYS_KEYS):
+        parents (J,) int32 (-1 for each root, parents first), rest_local (J, 4, 4) float64
+        affine, vertices (V, 3) float32, faces (F, 3) int32, weights CSR (offsets (V+1,),
+        joints (nnz,) int32, weights (nnz,) float64) as the file has them, inverse_bind
+        (J, 4, 4) float64, joint_names [str] (unique), source_nodes (J,) int64 (glTF node of
+        each joint), name (the file's stem), paths {"gltf": Path}
+    and extras: clips [pyskin.Clip], normals (V, 3) float32 or None, texcoords (V, 2) float32
+    or None, base_color_factor (4,) float64, base_color_texture (H, W, 4) uint8 or None,
+    notes [str] (what was skipped or ignored, and why).
+    Raises pyskin.ParseError naming the file and the JSON place (``.line``, e.g. "accessors[3]").
+    """
+    p = Path(os.fspath(path))
+    doc = read_document(p)
+    skins = doc.array("skins")
+    if not skins:
+        raise doc.error("skins", "the file has no skin (pyskin reads skinned meshes)")
+    if isinstance(skin, bool) or not isinstance(skin, int) or not 0 <= skin < len(skins):
+        raise doc.error("skins", f"skin {skin!r} does not exist (the file has {len(skins)})")
+    notes: List[str] = []
+    nodes = _Nodes(doc)
+    file_to_model, order, parents, rest, prefix, rest_trs, names, ibm = _skeleton(doc, nodes, skin)
+    num = len(order)
+    pos, faces, joints, weights, normals, uv, materials = _mesh_parts(doc, nodes, skin, num, file_to_model, notes)
+    csr = _csr(joints, weights, num)
+    factor, image = np.ones(4), None
+    if materials:
+        first = materials[0][0]
+        factor, image = _material(doc, first, materials[0][1], notes)
+        if any(m != first for m, _ in materials[1:]):
+            notes.append("primitives use several materials; the first one's base colour is returned")
+    clips = _clips(doc, nodes, order, rest, prefix, rest_trs, notes)
+    return {
+        "parents": parents, "rest_local": rest, "vertices": pos.astype(np.float32),
+        "faces": faces.astype(np.int32), "weights": csr, "inverse_bind": ibm, "joint_names": names,
+        "source_nodes": order, "name": p.stem, "paths": {"gltf": p},
+        "clips": clips, "normals": None if normals is None else normals.astype(np.float32),
+        "texcoords": None if uv is None else uv.astype(np.float32), "base_color_factor": factor,
+        "base_color_texture": image, "notes": notes,
+    }

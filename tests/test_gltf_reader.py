@@ -1,0 +1,352 @@
+"""The glTF reader (pyskin.gltf.load_gltf_arrays): tiny files made here, checked against values
+computed by hand and against the specification's skinning formula evaluated in numpy:
+skinned v = sum_i w_i (jointWorld_i @ inverseBind_i) v."""
+from __future__ import annotations
+
+import json
+import shutil
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+from gltf_builder import Builder, glb_bytes, quat, trs, two_bone, two_bone_world
+from numpy.testing import assert_allclose, assert_array_equal
+
+import pyskin
+from pyskin.gltf import load_gltf_arrays
+
+SHARED_GLTF = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "gltf"
+W_TIP = np.array([0.0, 0.0, 0.5, 0.5, 1.0, 1.0])
+TRIS = np.array([[0, 1, 3], [0, 3, 2], [2, 3, 5], [2, 5, 4]])
+
+
+def dense(csr, num_joints):
+    offsets, joints, weights = csr
+    out = np.zeros((len(offsets) - 1, num_joints))
+    for v in range(len(offsets) - 1):
+        out[v, joints[offsets[v]: offsets[v + 1]]] = weights[offsets[v]: offsets[v + 1]]
+    return out
+
+
+def world(parents, local):
+    out = np.zeros_like(local)
+    for j, p in enumerate(parents):
+        out[j] = local[j] if p < 0 else out[p] @ local[j]
+    return out
+
+
+def spec_skin(d, local=None):
+    """The specification's formula on the reader's arrays (local: (J,4,4), rest if None)."""
+    w = world(d["parents"], d["rest_local"] if local is None else local)
+    m = w @ d["inverse_bind"]
+    wd = dense(d["weights"], len(d["parents"]))
+    wd = wd / wd.sum(1, keepdims=True)
+    v = np.c_[d["vertices"].astype(np.float64), np.ones(len(d["vertices"]))]
+    return np.einsum("vj,jab,vb->va", wd, m, v)[:, :3]
+
+
+def test_two_bone_arrays(tmp_path):
+    d = load_gltf_arrays(two_bone().write(tmp_path / "m.gltf"))
+    assert_array_equal(d["parents"], [-1, 0])
+    assert d["joint_names"] == ["root", "tip"]
+    assert_array_equal(d["source_nodes"], [1, 2])
+    root, tip = two_bone_world()
+    assert_allclose(d["rest_local"], [root, np.linalg.inv(root) @ tip], atol=1e-12)
+    assert_allclose(d["inverse_bind"], [np.linalg.inv(root), np.linalg.inv(tip)], atol=1e-6)
+    assert d["vertices"].dtype == np.float32
+    assert_allclose(d["vertices"][:, 1], [0, 0, 1, 1, 2, 2])
+    assert_array_equal(d["faces"], TRIS)
+    assert_allclose(dense(d["weights"], 2), np.c_[1 - W_TIP, W_TIP], atol=1e-7)
+    assert_allclose(d["normals"], np.tile([0, 0, 1], (6, 1)))
+    assert d["texcoords"] is None and d["base_color_texture"] is None
+    assert_allclose(d["base_color_factor"], [1, 1, 1, 1])
+    assert d["clips"] == [] and d["notes"] == []
+    # The bind pose reproduces the mesh (inverse bind = inverse of the rest world).
+    assert_allclose(spec_skin(d), d["vertices"], atol=1e-6)
+
+
+def test_joints_in_any_order_are_reordered_parents_first(tmp_path):
+    d = load_gltf_arrays(two_bone(joint_order=(1, 0)).write(tmp_path / "m.gltf"))
+    assert_array_equal(d["parents"], [-1, 0])
+    assert d["joint_names"] == ["root", "tip"]
+    assert_array_equal(d["source_nodes"], [1, 2])
+    assert_allclose(dense(d["weights"], 2), np.c_[1 - W_TIP, W_TIP], atol=1e-7)
+    root, tip = two_bone_world()
+    assert_allclose(d["inverse_bind"], [np.linalg.inv(root), np.linalg.inv(tip)], atol=1e-6)
+
+
+def test_armature_folds_into_the_root_and_the_mesh_node_transform_is_ignored(tmp_path):
+    d = load_gltf_arrays(two_bone(armature=True).write(tmp_path / "m.gltf"))
+    root, tip = two_bone_world(armature=True)
+    assert_allclose(world(d["parents"], d["rest_local"]), [root, tip], atol=1e-12)
+    assert_allclose(d["rest_local"][0][:3, :3], root[:3, :3])  # rotation and 0.5 scale folded in
+    assert_allclose(d["vertices"][:, 0], [-0.5, 0.5] * 3)     # mesh node's translation 5 not applied
+    assert_allclose(spec_skin(d), d["vertices"], atol=1e-6)
+    assert_array_equal(d["source_nodes"], [2, 3])
+
+
+@pytest.mark.parametrize("weight_type", ["uint8", "uint16"])
+def test_ubyte_joints_and_normalized_weights(tmp_path, weight_type):
+    d = load_gltf_arrays(two_bone(ubyte=True, weight_type=weight_type).write(tmp_path / "m.gltf"))
+    scale = 255 if weight_type == "uint8" else 65535
+    expect = np.c_[np.round((1 - W_TIP) * scale), np.round(W_TIP * scale)] / scale
+    assert_allclose(dense(d["weights"], 2), expect, rtol=0, atol=1e-12)
+
+
+def test_two_weight_sets(tmp_path):
+    d = load_gltf_arrays(two_bone(two_sets=True).write(tmp_path / "m.gltf"))
+    assert_allclose(dense(d["weights"], 2), np.c_[1 - W_TIP, W_TIP], atol=1e-7)
+
+
+def test_the_same_joint_in_two_slots_is_summed(tmp_path):
+    b = two_bone()
+    acc = b.json["meshes"][0]["primitives"][0]["attributes"]
+    j = np.zeros((6, 4), np.uint16)
+    j[:, 2] = 1
+    w = np.zeros((6, 4))
+    w[:, 0], w[:, 1], w[:, 2] = 0.25, 0.25, 0.5  # joint 0 twice
+    acc["JOINTS_0"], acc["WEIGHTS_0"] = b.accessor(j, "uint16"), b.accessor(w)
+    d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
+    assert_allclose(dense(d["weights"], 2), np.tile([0.5, 0.5], (6, 1)))
+    assert d["weights"][0].tolist() == list(range(0, 13, 2))
+
+
+def test_non_indexed_strip_and_fan(tmp_path):
+    d = load_gltf_arrays(two_bone(indexed=False).write(tmp_path / "a.gltf"))
+    assert d["vertices"].shape == (12, 3)
+    assert_array_equal(d["faces"], np.arange(12).reshape(4, 3))
+    d = load_gltf_arrays(two_bone(mode=5).write(tmp_path / "b.gltf"))
+    assert_array_equal(d["faces"], [[0, 1, 2], [1, 3, 2], [2, 3, 4], [3, 5, 4]])
+    d = load_gltf_arrays(two_bone(mode=6).write(tmp_path / "c.gltf"))
+    assert_array_equal(d["faces"], [[1, 3, 0], [3, 5, 0], [5, 4, 0], [4, 2, 0]])
+
+
+def test_other_modes_are_skipped_and_reported(tmp_path):
+    b = two_bone()
+    prim = dict(b.json["meshes"][0]["primitives"][0])
+    prim["mode"] = 1
+    b.json["meshes"][0]["primitives"].append(prim)
+    d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
+    assert d["vertices"].shape == (6, 3)
+    assert any("LINES" in n and "primitives[1]" in n for n in d["notes"])
+
+
+def test_node_matrix(tmp_path):
+    d = load_gltf_arrays(two_bone(matrix_node=True).write(tmp_path / "m.gltf"))
+    root, tip = two_bone_world(matrix_node=True)
+    assert_allclose(d["rest_local"][0], root, atol=1e-12)
+    assert_allclose(world(d["parents"], d["rest_local"]), [root, tip], atol=1e-12)
+
+
+@pytest.mark.parametrize("how", ["glb", "bin", "gltf-buffer"])
+def test_containers_give_the_same_arrays(tmp_path, how):
+    ref = load_gltf_arrays(two_bone().write(tmp_path / "ref.gltf"))
+    if how == "glb":
+        path = two_bone().write(tmp_path / "m.glb")
+    elif how == "bin":
+        path = two_bone().write(tmp_path / "m.gltf", how="bin")
+    else:
+        path = two_bone().write(tmp_path / "m.gltf", media="application/gltf-buffer")
+    d = load_gltf_arrays(path)
+    for key in ("parents", "rest_local", "vertices", "faces", "inverse_bind", "source_nodes"):
+        assert_array_equal(d[key], ref[key], err_msg=key)
+    for a, b in zip(d["weights"], ref["weights"]):
+        assert_array_equal(a, b)
+
+
+def test_byte_stride_and_sparse(tmp_path):
+    b = two_bone()
+    attrs = b.json["meshes"][0]["primitives"][0]["attributes"]
+    pos = np.array([[-0.5, 0, 0], [0.5, 0, 0], [-0.5, 1, 0], [0.5, 1, 0], [-0.5, 2, 0], [0.5, 2, 0]], np.float32)
+    attrs["POSITION"] = b.accessor(pos, stride=20)
+    # A sparse accessor: the base positions, vertices 1 and 4 moved.
+    base = b.accessor(pos)
+    moved = np.array([[9, 8, 7], [6, 5, 4]], np.float32)
+    acc = b.json["accessors"][base]
+    acc["sparse"] = {"count": 2, "indices": {"bufferView": b.view(np.array([1, 4], np.uint8).tobytes()),
+                                             "componentType": 5121},
+                     "values": {"bufferView": b.view(moved.tobytes())}}
+    d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
+    assert_array_equal(d["vertices"], pos)
+    attrs["POSITION"] = base
+    d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
+    expect = pos.copy()
+    expect[[1, 4]] = moved
+    assert_array_equal(d["vertices"], expect)
+    # Sparse without a bufferView: zeros with the substitutions.
+    del acc["bufferView"]
+    d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
+    expect = np.zeros_like(pos)
+    expect[[1, 4]] = moved
+    assert_array_equal(d["vertices"], expect)
+
+
+def test_forest_and_repeated_names(tmp_path):
+    b = two_bone()
+    b.json["nodes"][2]["name"] = "root"  # the tip repeats the root's name
+    third = b.node(name="root", translation=[3.0, 0, 0])  # a second root joint, a third "root"
+    b.json["scenes"][0]["nodes"].append(third)
+    b.json["skins"][0]["joints"].append(third)
+    ibm = b.json["skins"][0]["inverseBindMatrices"]
+    mats = np.stack([np.linalg.inv(m) for m in [*two_bone_world(), trs((3, 0, 0))]])
+    b.json["skins"][0]["inverseBindMatrices"] = b.accessor(mats)
+    del ibm
+    d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
+    assert_array_equal(d["parents"], [-1, 0, -1])
+    assert d["joint_names"] == ["root", "root.1", "root.2"]
+    assert_allclose(d["rest_local"][2], trs((3, 0, 0)))
+
+
+def test_no_inverse_bind_matrices_means_identity(tmp_path):
+    b = two_bone()
+    del b.json["skins"][0]["inverseBindMatrices"]
+    d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
+    assert_allclose(d["inverse_bind"], np.broadcast_to(np.eye(4), (2, 4, 4)))
+
+
+def test_base_colour_texture_and_texcoords(tmp_path):
+    pil = pytest.importorskip("PIL.Image")
+    b = two_bone()
+    attrs = b.json["meshes"][0]["primitives"][0]["attributes"]
+    uv = np.random.default_rng(0).uniform(0, 1, (6, 2))
+    attrs["TEXCOORD_0"] = b.accessor(uv)
+    img = np.zeros((3, 5, 4), np.uint8)
+    img[..., 0] = np.arange(5) * 50
+    img[..., 3] = 255
+    pil.fromarray(img).save(tmp_path / "tex.png")
+    b.add("images", {"uri": "tex.png"})
+    b.add("textures", {"source": 0})
+    b.add("materials", {"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.25, 1, 1],
+                                                 "baseColorTexture": {"index": 0}}})
+    b.json["meshes"][0]["primitives"][0]["material"] = 0
+    d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
+    assert_allclose(d["texcoords"], uv.astype(np.float32))
+    assert_allclose(d["base_color_factor"], [0.5, 0.25, 1, 1])
+    assert_array_equal(d["base_color_texture"], img)
+
+
+def test_skin_argument_chooses_the_skin(tmp_path):
+    b = two_bone()
+    b.json["skins"].append({"joints": [2, 1]})  # the same joints listed tip first, no inverse binds
+    b.node(name="mesh2", mesh=0, skin=1)
+    b.json["scenes"][0]["nodes"].append(3)
+    d = load_gltf_arrays(b.write(tmp_path / "m.gltf"), skin=1)
+    assert d["joint_names"] == ["root", "tip"] and d["vertices"].shape == (6, 3)
+    assert_allclose(dense(d["weights"], 2), np.c_[W_TIP, 1 - W_TIP], atol=1e-7)  # slot 0 is the tip here
+    assert_allclose(d["inverse_bind"], np.broadcast_to(np.eye(4), (2, 4, 4)))
+    with pytest.raises(pyskin.ParseError, match="skin 2 does not exist"):
+        load_gltf_arrays(tmp_path / "m.gltf", skin=2)
+
+
+# --- The two shared sample files ------------------------------------------------------------
+
+
+def shared(name: str) -> Path:
+    path = SHARED_GLTF / name
+    if not path.is_file():
+        pytest.skip(f"{path} not found")
+    return path
+
+
+def node_worlds_from_json(doc, overrides=None):
+    """World transform of every node, computed straight from the JSON (an independent walk)."""
+    nodes = doc["nodes"]
+    parent = {c: i for i, n in enumerate(nodes) for c in n.get("children", [])}
+    overrides = overrides or {}
+
+    def local(i):
+        n = nodes[i]
+        if "matrix" in n:
+            return np.array(n["matrix"], float).reshape(4, 4).T
+        t, r, s = n.get("translation", [0, 0, 0]), n.get("rotation", [0, 0, 0, 1]), n.get("scale", [1, 1, 1])
+        o = overrides.get(i, {})
+        return trs(o.get("translation", t), o.get("rotation", r), o.get("scale", s))
+
+    def w(i):
+        return local(i) if i not in parent else w(parent[i]) @ local(i)
+
+    return [w(i) for i in range(len(nodes))]
+
+
+def json_of(path: Path):
+    raw = path.read_bytes()
+    if raw[:4] == b"glTF":
+        n = struct.unpack_from("<I", raw, 12)[0]
+        return json.loads(raw[20: 20 + n])
+    return json.loads(raw)
+
+
+def test_simple_skin():
+    path = shared("SimpleSkin.gltf")
+    d = load_gltf_arrays(path)
+    assert len(d["parents"]) == 2 and d["vertices"].shape == (10, 3) and d["faces"].shape == (8, 3)
+    assert_array_equal(d["source_nodes"], [1, 2])
+    (clip,) = d["clips"]
+    assert (clip.start, clip.end) == (0.0, 5.5)
+    # At a key time the clip's pose is the file's key: rotation keys of node 2.
+    doc = json_of(path)
+    key = np.array([0.0, 0.0, 0.707, 0.707])  # SimpleSkin's key at t=1.5 (index 3)
+    local = clip.sample(1.5)
+    assert_allclose(local[1][:3, :3], trs(q=key)[:3, :3], atol=2e-3)
+    worlds = node_worlds_from_json(doc, {2: {"rotation": clip.tracks[0].values[3]}})
+    assert_allclose(world(d["parents"], local), [worlds[1], worlds[2]], atol=1e-9)
+
+
+def test_fox_against_an_independent_node_walk():
+    path = shared("Fox.glb")
+    d = load_gltf_arrays(path)
+    assert len(d["parents"]) == 23 and d["vertices"].shape == (1728, 3) and d["faces"].shape == (576, 3)
+    assert d["joint_names"][0] == "b_Root"
+    doc = json_of(path)
+    worlds = node_worlds_from_json(doc)
+    assert_allclose(world(d["parents"], d["rest_local"]), [worlds[n] for n in d["source_nodes"]], atol=1e-6)
+    (clip,) = d["clips"]
+    assert clip.start == pytest.approx(0.04, abs=1e-6) and clip.end == pytest.approx(15.96, abs=1e-5)
+    # At a key time every channel's value is its key: an independent walk with those values.
+    t = float(clip.tracks[0].times[10])
+    overrides: dict = {}
+    for tr in clip.tracks:
+        k = int(np.argmin(np.abs(tr.times - t)))
+        assert abs(tr.times[k] - t) < 1e-6
+        overrides.setdefault(int(d["source_nodes"][tr.joint]), {})[tr.path] = tr.values[k]
+    worlds = node_worlds_from_json(doc, overrides)
+    joint_world = np.stack([worlds[n] for n in d["source_nodes"]])
+    local = clip.sample(t)
+    assert_allclose(world(d["parents"], local), joint_world, atol=1e-5)
+    # The specification's skinning at that pose, from the file's own arrays, is what the reader's give.
+    skinned = spec_skin(d, local)
+    ibm = d["inverse_bind"]
+    wd = dense(d["weights"], 23)
+    wd /= wd.sum(1, keepdims=True)
+    v = np.c_[d["vertices"], np.ones(1728)]
+    direct = np.einsum("vj,jab,vb->va", wd, joint_world @ ibm, v)[:, :3]
+    assert_allclose(skinned, direct, atol=1e-5)
+    extent = np.ptp(d["vertices"], axis=0).max()
+    assert np.abs(skinned - d["vertices"]).max() > 0.01 * extent  # the pose moves the fox
+
+
+def test_relative_files_in_a_subfolder_are_read(tmp_path):
+    b = two_bone()
+    (tmp_path / "sub").mkdir()
+    path = b.write(tmp_path / "m.gltf", how="bin")
+    doc = json.loads(path.read_text())
+    shutil.move(tmp_path / "m.bin", tmp_path / "sub" / "m b.bin")
+    doc["buffers"][0]["uri"] = "sub/m%20b.bin"
+    path.write_text(json.dumps(doc))
+    assert load_gltf_arrays(path)["vertices"].shape == (6, 3)
+
+
+def test_glb_with_padding_and_no_bin(tmp_path):
+    b = two_bone()
+    doc = b.finish()
+    import base64
+    doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(bytes(b.data)).decode()
+    (tmp_path / "m.glb").write_bytes(glb_bytes(doc, None))
+    assert load_gltf_arrays(tmp_path / "m.glb")["vertices"].shape == (6, 3)
+
+
+def test_builder_roundtrip_sanity():
+    b = Builder()
+    assert b.accessor(np.zeros((2, 3))) == 0
+    assert quat([0, 0, 1], 0)[3] == 1
