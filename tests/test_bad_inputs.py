@@ -47,7 +47,7 @@ def check_parse_error(err: pyskin.ParseError, path: Path, line, words) -> None:
 
 def test_catalogue_is_complete():
     listed = {e["file"] for e in MALFORMED + VALID} | {f"{CATALOGUE['companion']}.{s}" for s in SLOTS}
-    on_disk = {p.name for p in CATALOGUE_DIR.iterdir()} - {"catalogue.json"}
+    on_disk = {p.name for p in CATALOGUE_DIR.iterdir() if p.is_file()} - {"catalogue.json"}  # gltf/ has its own
     assert listed == on_disk
     assert len(MALFORMED) >= 30
     for slot in SLOTS:
@@ -187,3 +187,26 @@ def test_skin_batch_refuses_a_huge_output_quickly():
     with pytest.raises((MemoryError, ValueError), match=r"10000000"):
         pyskin.skin_batch(m, poses)  # the output would be 10**7 x 14262 x 3 float32 = 1.7 TB
     assert time.perf_counter() - start < 10.0
+
+
+# --- glTF: malformed files in gltf/ (catalogue key "gltf"), each naming its JSON place ---------
+
+GLTF_DIR = CATALOGUE_DIR / "gltf"
+GLTF_MALFORMED = CATALOGUE.get("gltf", {}).get("malformed", [])
+
+
+def test_gltf_catalogue_is_complete():
+    listed = {e["file"] for e in GLTF_MALFORMED}
+    assert listed == {p.name for p in GLTF_DIR.iterdir()} - {"generate.py"}
+    assert len(GLTF_MALFORMED) >= 40
+
+
+@pytest.mark.parametrize("entry", GLTF_MALFORMED, ids=[e["file"] for e in GLTF_MALFORMED])
+def test_malformed_gltf(tmp_path, entry):
+    from pyskin.gltf import load_gltf_arrays
+
+    path = tmp_path / ("m" + Path(entry["file"]).suffix)
+    shutil.copyfile(GLTF_DIR / entry["file"], path)
+    with pytest.raises(pyskin.ParseError) as info:
+        load_gltf_arrays(path)
+    check_parse_error(info.value, path, entry["place"], entry["word"])
