@@ -155,6 +155,52 @@ void dqs_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_
 
 }  // namespace
 
+void dqs_scaled_vertices(const BlendLayout& L, const JointBlend& blend, std::size_t begin, std::size_t end,
+                         float* outP, float* outN) {
+    const std::size_t J = L.num_joints;
+    const float* P = L.positions.data();
+    const float* N = L.normals.data();
+    const float* dual = blend.dual_quaternions.data();
+    const float* sign = blend.flip_signs.data();
+    const float* stretch = blend.stretch.data();
+    const BlendLayout::Influence* inf = L.influences.data();
+    for (std::size_t i = begin; i < end; ++i) {
+        const float* flip = sign + J * static_cast<std::size_t>(L.vertex_pivot[i]);
+        float b[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+        float S[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+        float wsum = 0.0f;
+        for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
+            const std::size_t j = static_cast<std::size_t>(inf[k].joint);
+            const float w = inf[k].weight;
+            const float s = w * flip[j];
+            for (int e = 0; e < 8; ++e) b[e] += s * dual[8 * j + e];
+            for (int e = 0; e < 9; ++e) S[e] += w * stretch[9 * j + e];
+            wsum += w;
+        }
+        const float inv = 1.0f / wsum;  // a vertex's weights have a positive sum
+        for (float& e : S) e *= inv;
+        float r[12];
+        rigid_from_dual_quaternion(b, r);
+        const float px = P[3 * i], py = P[3 * i + 1], pz = P[3 * i + 2];
+        float q[3];
+        for (int c = 0; c < 3; ++c) q[c] = S[3 * c] * px + S[3 * c + 1] * py + S[3 * c + 2] * pz;
+        for (int c = 0; c < 3; ++c) outP[3 * i + c] = r[4 * c] * q[0] + r[4 * c + 1] * q[1] + r[4 * c + 2] * q[2] + r[4 * c + 3];
+        if (outN) {
+            // cof(S) n with S = [s0 s1 s2] by columns: cross(s1, s2) nx + cross(s2, s0) ny + cross(s0, s1) nz
+            const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
+            const float s0[3] = {S[0], S[3], S[6]}, s1[3] = {S[1], S[4], S[7]}, s2[3] = {S[2], S[5], S[8]};
+            auto cross = [](const float* a, const float* c, int k) {
+                return a[(k + 1) % 3] * c[(k + 2) % 3] - a[(k + 2) % 3] * c[(k + 1) % 3];
+            };
+            float m[3];
+            for (int k = 0; k < 3; ++k) m[k] = cross(s1, s2, k) * nx + cross(s2, s0, k) * ny + cross(s0, s1, k) * nz;
+            float* o = outN + 3 * i;
+            for (int c = 0; c < 3; ++c) o[c] = r[4 * c] * m[0] + r[4 * c + 1] * m[1] + r[4 * c + 2] * m[2];
+            normalize3(o);
+        }
+    }
+}
+
 void dqs_chunks(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
                 float* out_positions, float* out_normals) {
     const float* dual = blend.dual_quaternions.data();

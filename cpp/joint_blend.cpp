@@ -1,8 +1,59 @@
 #include "joint_blend.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <glm/gtc/quaternion.hpp>
+#include <glm/mat3x3.hpp>
 
 namespace pyskin {
+
+bool is_rigid(const std::vector<glm::mat4>& M) {
+    for (const glm::mat4& m : M) {
+        const glm::mat3 a(m);
+        const glm::mat3 e = glm::transpose(a) * a;
+        for (int c = 0; c < 3; ++c)
+            for (int r = 0; r < 3; ++r)
+                if (!(std::abs(e[c][r] - (c == r ? 1.0f : 0.0f)) <= kRigidTolerance)) return false;
+    }
+    return true;
+}
+
+namespace {
+
+// The rotation Q of A = Q S (polar decomposition, det A > 0), by Newton's iteration
+// X <- (g X + X^-T / g) / 2 with Frobenius-norm scaling g, in double.
+glm::dmat3 polar_rotation(const glm::dmat3& A) {
+    auto frobenius = [](const glm::dmat3& m) {
+        double s = 0.0;
+        for (int c = 0; c < 3; ++c) s += glm::dot(m[c], m[c]);
+        return std::sqrt(s);
+    };
+    glm::dmat3 X = A;
+    for (int it = 0; it < 64; ++it) {
+        const glm::dmat3 Xit = glm::transpose(glm::inverse(X));
+        const double g = std::sqrt(frobenius(Xit) / frobenius(X));
+        const glm::dmat3 Y = 0.5 * (g * X + (1.0 / g) * Xit);
+        double change = 0.0;
+        for (int c = 0; c < 3; ++c)
+            for (int r = 0; r < 3; ++r) change = std::max(change, std::abs(Y[c][r] - X[c][r]));
+        X = Y;
+        if (change <= 1e-14) break;
+    }
+    return X;
+}
+
+// The dual quaternion (q0, qe) of rotation r and translation t into d[0..7].
+void dual_quaternion(const glm::mat3& r, const glm::vec3& t, float* d) {
+    const glm::quat q = glm::normalize(glm::quat_cast(r));
+    // qe = 0.5 * (0, t) * q0
+    const float ew = -0.5f * glm::dot(t, glm::vec3(q.x, q.y, q.z));
+    const glm::vec3 ev = 0.5f * (q.w * t + glm::cross(t, glm::vec3(q.x, q.y, q.z)));
+    d[0] = q.w; d[1] = q.x; d[2] = q.y; d[3] = q.z;
+    d[4] = ew;  d[5] = ev.x; d[6] = ev.y; d[7] = ev.z;
+}
+
+}  // namespace
 
 void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& out) {
     const std::size_t J = M.size();
@@ -16,15 +67,20 @@ void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& o
         return;
     }
     out.dual_quaternions.resize(J * 8);
-    for (std::size_t j = 0; j < J; ++j) {
-        const glm::quat q = glm::normalize(glm::quat_cast(glm::mat3(M[j])));
-        const glm::vec3 t(M[j][3]);
-        // qe = 0.5 * (0, t) * q0
-        const float ew = -0.5f * glm::dot(t, glm::vec3(q.x, q.y, q.z));
-        const glm::vec3 ev = 0.5f * (q.w * t + glm::cross(t, glm::vec3(q.x, q.y, q.z)));
-        float* d = &out.dual_quaternions[j * 8];
-        d[0] = q.w; d[1] = q.x; d[2] = q.y; d[3] = q.z;
-        d[4] = ew;  d[5] = ev.x; d[6] = ev.y; d[7] = ev.z;
+    if (is_rigid(M)) {
+        out.stretch.clear();
+        for (std::size_t j = 0; j < J; ++j) dual_quaternion(glm::mat3(M[j]), glm::vec3(M[j][3]), &out.dual_quaternions[j * 8]);
+    } else {
+        out.stretch.resize(J * 9);
+        for (std::size_t j = 0; j < J; ++j) {
+            const glm::dmat3 A(glm::mat3(M[j]));
+            const glm::dmat3 Q = polar_rotation(A);
+            const glm::dmat3 S = glm::transpose(Q) * A;
+            dual_quaternion(glm::mat3(Q), glm::vec3(M[j][3]), &out.dual_quaternions[j * 8]);
+            for (int r = 0; r < 3; ++r)
+                for (int c = 0; c < 3; ++c)  // symmetric up to round-off: keep it exactly so
+                    out.stretch[j * 9 + 3 * r + c] = static_cast<float>(0.5 * (S[c][r] + S[r][c]));
+        }
     }
     // The sign flip towards a vertex's pivot depends only on the pair of joints.
     out.flip_signs.resize(J * J);

@@ -16,7 +16,18 @@ struct JointBlend {
     std::vector<float> matrix_columns;    // (J, 16): M_j's columns 0..3, each its rows 0..2 and a 0 (LBS)
     std::vector<float> dual_quaternions;  // (J, 8): q0 (w, x, y, z) then qe (w, x, y, z) of M_j (DQS)
     std::vector<float> flip_signs;        // (J, J): -1 where dot(q0_i, q0_j) < 0, else 1 (DQS)
+    // DQS of joint matrices that are not all rigid (Kavan et al. 2008 on scale): each M_j's 3x3
+    // is split as Q_j S_j (polar decomposition, Q_j a rotation, S_j symmetric positive
+    // definite); dual_quaternions then hold (Q_j, t_j) and stretch holds S_j, (J, 9) row-major.
+    // Empty when every M_j is rigid (is_rigid): the rigid kernels, with no stretch at all.
+    std::vector<float> stretch;
 };
+
+// How far a skinning matrix's 3x3 A may be from a rotation, max |A^T A - I|, for DQS to
+// treat it as rigid. Float32 round-off in a rigid chain is ~1e-6; a stretch below this moves a
+// point by less than 1e-5 of its distance from the joint.
+constexpr float kRigidTolerance = 1e-5f;
+bool is_rigid(const std::vector<glm::mat4>& skinning_matrices);
 
 void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrices, JointBlend& out);
 

@@ -5,6 +5,7 @@
 //   * DQS, one pose (dqs_kernels.cpp): chunks of four vertices grouped by influence count, then
 //     a branch-free structure-of-arrays pass that turns the blended dual quaternions into
 //     matrices.
+//   * DQS with stretched joints (dqs_kernels.cpp): vertex by vertex, one build.
 //   * Both, a block of eight poses: poses in the lanes, so a vertex's influences are read once
 //     per eight poses and no lane gathers; results leave through 4 x 4 transposes.
 // The batch kernels run the one-pose kernels' multiply-adds in the same order, so a vertex
@@ -25,6 +26,13 @@ void lbs_tiles(const BlendLayout& layout, const JointBlend& blend, std::size_t b
 // DQS of chunks [begin, end) for one pose; out_normals may be null.
 void dqs_chunks(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
                 float* out_positions, float* out_normals);
+
+// DQS of vertices [begin, end) for one pose whose joint matrices are not all rigid
+// (blend.stretch is set): S = sum_j w_j S_j / sum_j w_j, then the blended rigid transform of
+// the dual quaternions of (Q_j, t_j) applied to S p; normals: cof(S) n, rotated, normalised.
+// One portable build, used for single poses and batches alike.
+void dqs_scaled_vertices(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
+                         float* out_positions, float* out_normals);
 
 // Vertex blocks [begin, end) of the layout for a block of eight poses: out[p] (and
 // out_normals[p], unless out_normals is null) is pose p's (V, 3) output, for p < lanes.

@@ -62,6 +62,7 @@ void Model::set_rotation(long long j, float rx, float ry, float rz) {
                                 " joints");
     check_angles(rx, ry, rz);
     pose_.rotations[j] = glm::vec3(rx, ry, rz);
+    if (!pose_.use_local.empty()) pose_.use_local[j] = 0;
     dirty_ = true;
 }
 
@@ -69,7 +70,29 @@ void Model::set_pose(const float* r) {
     const std::size_t J = num_joints();
     for (std::size_t j = 0; j < J; ++j) check_angles(r[3 * j], r[3 * j + 1], r[3 * j + 2]);
     for (std::size_t j = 0; j < J; ++j) pose_.rotations[j] = glm::vec3(r[3 * j], r[3 * j + 1], r[3 * j + 2]);
+    pose_.local.clear();
+    pose_.use_local.clear();
     dirty_ = true;
+}
+
+void Model::set_local_transforms(const std::vector<glm::mat4>& local) {
+    const std::size_t J = num_joints();
+    if (local.size() != J) throw std::invalid_argument("local transforms: need one per joint");
+    for (std::size_t j = 0; j < J; ++j)
+        for (int c = 0; c < 4; ++c)
+            for (int r = 0; r < 4; ++r)
+                if (!std::isfinite(local[j][c][r]))
+                    throw std::invalid_argument("local transform of joint " + std::to_string(j) + " must be finite");
+    pose_.local = local;
+    pose_.use_local.assign(J, 1);
+    std::fill(pose_.rotations.begin(), pose_.rotations.end(), glm::vec3(0.0f));
+    dirty_ = true;
+}
+
+std::vector<glm::mat4> Model::local_transforms() const {
+    std::vector<glm::mat4> out(num_joints());
+    for (std::size_t j = 0; j < out.size(); ++j) out[j] = skeleton_.posed_local(pose_, j);
+    return out;
 }
 
 void Model::set_root_translation(const glm::vec3& t) {
@@ -80,7 +103,7 @@ void Model::set_root_translation(const glm::vec3& t) {
 }
 
 void Model::reset_pose() {
-    pose_ = skeleton_.rest_pose();
+    pose_ = skeleton_.rest_pose();  // every joint back to Euler angles
     dirty_ = true;
 }
 

@@ -32,11 +32,18 @@ public:
 
     // Pose. Angles in radians; j out of range -> std::out_of_range, non-finite ->
     // std::invalid_argument. A failed call leaves the pose unchanged.
+    //   set_local_transforms: every joint's posed local transform (J matrices, finite; the root
+    //     translation is still added to the roots), the Euler angles all zero;
+    //   set_rotation(j, ...): joint j back to rest_local[j] * R, the others as they were;
+    //   set_pose: every joint back to Euler angles; reset_pose: the rest pose, no translation.
     const Pose& pose() const { return pose_; }
     void set_rotation(long long j, float rx, float ry, float rz);
     void set_pose(const float* rotations);  // (J, 3)
+    void set_local_transforms(const std::vector<glm::mat4>& local);
     void set_root_translation(const glm::vec3& t);
     void reset_pose();
+    // Every joint's posed local transform (Skeleton::posed_local), J entries.
+    std::vector<glm::mat4> local_transforms() const;
 
     // Joint-to-world for the current pose.
     const std::vector<glm::mat4>& joint_to_world() const;

@@ -16,46 +16,67 @@ glm::mat4 euler_xyz(float rx, float ry, float rz) {
            glm::rotate(I, rz, glm::vec3(0, 0, 1));
 }
 
-Skeleton::Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local)
+Skeleton::Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local, std::vector<glm::mat4> inverse_bind)
     : parents_(std::move(parents)), rest_local_(std::move(rest_local)) {
     const std::size_t J = parents_.size();
     if (J == 0 || rest_local_.size() != J) throw std::invalid_argument("Skeleton: need one rest transform per joint");
-    if (parents_[0] != -1) throw std::invalid_argument("Skeleton: joint 0 must be the root (parent -1)");
+    if (!inverse_bind.empty() && inverse_bind.size() != J)
+        throw std::invalid_argument("Skeleton: need one inverse bind matrix per joint");
     children_.assign(J, {});
-    for (std::size_t j = 1; j < J; ++j) {
+    for (std::size_t j = 0; j < J; ++j) {
+        if (parents_[j] == -1) {
+            roots_.push_back(static_cast<int>(j));
+            continue;
+        }
         if (parents_[j] < 0 || static_cast<std::size_t>(parents_[j]) >= j)
-            throw std::invalid_argument("Skeleton: parent of joint " + std::to_string(j) + " must be in [0, j)");
+            throw std::invalid_argument("Skeleton: parent of joint " + std::to_string(j) + " must be -1 or in [0, j)");
         children_[parents_[j]].push_back(static_cast<int>(j));
     }
-    joint_to_world(rest_pose(), bind_j2w_);
-    bind_w2j_.resize(J);
-    for (std::size_t j = 0; j < J; ++j) bind_w2j_[j] = glm::inverse(bind_j2w_[j]);
+    if (inverse_bind.empty()) {
+        joint_to_world(rest_pose(), bind_j2w_);
+        bind_w2j_.resize(J);
+        for (std::size_t j = 0; j < J; ++j) bind_w2j_[j] = glm::inverse(bind_j2w_[j]);
+    } else {
+        explicit_inverse_bind_ = true;
+        bind_w2j_ = std::move(inverse_bind);
+        bind_j2w_.resize(J);
+        for (std::size_t j = 0; j < J; ++j) bind_j2w_[j] = glm::inverse(bind_w2j_[j]);
+    }
+}
+
+glm::mat4 Skeleton::posed_local(const Pose& pose, std::size_t j) const {
+    if (!pose.use_local.empty() && pose.use_local[j]) return pose.local[j];
+    const glm::vec3& a = pose.rotations[j];
+    return rest_local_[j] * euler_xyz(a.x, a.y, a.z);
 }
 
 void Skeleton::joint_to_world(const Pose& pose, std::vector<glm::mat4>& out) const {
     const std::size_t J = num_joints();
     if (pose.rotations.size() != J) throw std::invalid_argument("Skeleton: pose has the wrong number of joints");
+    if (!pose.use_local.empty() && (pose.use_local.size() != J || pose.local.size() != J))
+        throw std::invalid_argument("Skeleton: pose has the wrong number of local transforms");
     out.resize(J);
     // Iterative depth-first walk (a deep chain must not overflow the C++ stack).
     MatrixStack stack;
     std::vector<std::pair<int, std::size_t>> todo;  // (joint, next child to visit)
     auto enter = [&](int j) {
-        const glm::vec3& a = pose.rotations[j];
-        glm::mat4 local = rest_local_[j] * euler_xyz(a.x, a.y, a.z);
-        if (j == 0) local[3] += glm::vec4(pose.root_translation, 0.0f);
+        glm::mat4 local = posed_local(pose, static_cast<std::size_t>(j));
+        if (parents_[j] == -1) local[3] += glm::vec4(pose.root_translation, 0.0f);
         stack.push(local);
         out[j] = stack.top();
         todo.emplace_back(j, 0);
     };
-    enter(0);
-    while (!todo.empty()) {
-        auto& [j, next] = todo.back();
-        if (next < children_[j].size()) {
-            int child = children_[j][next++];
-            enter(child);
-        } else {
-            stack.pop();
-            todo.pop_back();
+    for (int root : roots_) {  // each tree of the forest from the base identity
+        enter(root);
+        while (!todo.empty()) {
+            auto& [j, next] = todo.back();
+            if (next < children_[j].size()) {
+                int child = children_[j][next++];
+                enter(child);
+            } else {
+                stack.pop();
+                todo.pop_back();
+            }
         }
     }
 }

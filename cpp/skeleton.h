@@ -1,8 +1,10 @@
-// Skeleton: the joint hierarchy of a .skel file. Parents come before their children, so the
-// root is joint 0. Each joint keeps its rest (bind) local transform as a general rigid
-// transform; a pose gives each joint Euler angles (radians, R = Rx*Ry*Rz) that replace the
-// rest rotation's role in the upper-left 3x3 (posed local = rest * R, translation kept), and a
-// translation added to the root.
+// Skeleton: a joint hierarchy (a tree or a forest). Parents come before their children, so
+// joint 0 is a root; any joint with parent -1 is one. Each joint keeps its rest local
+// transform, any affine transform with an invertible 3x3 (rotation, translation and positive,
+// possibly non-uniform scale or shear); a pose gives each joint either Euler angles (radians,
+// R = Rx*Ry*Rz: posed local = rest * R, translation kept) or its posed local transform
+// directly, and a translation added to every root. The inverse bind matrices are the inverse
+// of the rest pose's joint-to-world transforms unless they are given (glTF files give them).
 #pragma once
 #include <cstddef>
 #include <string>
@@ -16,6 +18,11 @@ namespace pyskin {
 struct Pose {
     std::vector<glm::vec3> rotations;  // (J) Euler angles in radians
     glm::vec3 root_translation{0.0f};
+    // Joints whose posed local transform is given directly: where use_local[j] is set, local[j]
+    // is joint j's posed local transform and rotations[j] is not used. Both are empty when no
+    // joint is (the Euler pose), else J entries each.
+    std::vector<glm::mat4> local;
+    std::vector<unsigned char> use_local;
 };
 
 // R = Rx(rx) * Ry(ry) * Rz(rz), as a 4x4 with zero translation.
@@ -23,25 +30,38 @@ glm::mat4 euler_xyz(float rx, float ry, float rz);
 
 class Skeleton {
 public:
-    // parents[j] < j for j > 0, parents[0] == -1; rest_local[j] rigid.
-    Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local);
+    // parents[j] == -1 (a root) or 0 <= parents[j] < j; rest_local[j] affine with an
+    // invertible 3x3 (pyskin/_checks.py checks it). inverse_bind: J world-to-joint bind
+    // transforms, or empty to take the inverse of the rest pose's joint-to-world.
+    Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local, std::vector<glm::mat4> inverse_bind = {});
 
     std::size_t num_joints() const { return parents_.size(); }
     const std::vector<int>& parents() const { return parents_; }
     const std::vector<glm::mat4>& rest_local() const { return rest_local_; }
 
-    // Joint-to-world for a pose, by a depth-first walk with a MatrixStack. out gets J entries.
+    // Joint j's posed local transform, without the root translation: local[j] where the pose
+    // gives it, else rest_local[j] * R(rotations[j]).
+    glm::mat4 posed_local(const Pose& pose, std::size_t j) const;
+    // Joint-to-world for a pose, by a depth-first walk with a MatrixStack from each root in
+    // index order (the root translation added to each root's translation). out gets J entries.
     void joint_to_world(const Pose& pose, std::vector<glm::mat4>& out) const;
-    // The bind pose (all rotations zero, no root translation) and its inverse.
+    // B_j = inverse(inverse_bind_j) and inverse_bind_j. Without given inverse bind matrices,
+    // B_j is the rest pose's joint-to-world (all rotations zero, no root translation).
     const std::vector<glm::mat4>& bind_joint_to_world() const { return bind_j2w_; }
     const std::vector<glm::mat4>& bind_world_to_joint() const { return bind_w2j_; }
+    // Whether the inverse bind matrices were given rather than computed from the rest pose.
+    bool explicit_inverse_bind() const { return explicit_inverse_bind_; }
 
     // Skinning matrices M_j = T_j * inverse(B_j), from a pose or from its joint-to-world
     // transforms T_j (J entries; out may be the same vector). out gets J entries.
     void skinning_matrices(const Pose& pose, std::vector<glm::mat4>& out) const;
     void skinning_matrices(const std::vector<glm::mat4>& joint_to_world, std::vector<glm::mat4>& out) const;
 
-    Pose rest_pose() const { return Pose{std::vector<glm::vec3>(num_joints(), glm::vec3(0.0f)), glm::vec3(0.0f)}; }
+    Pose rest_pose() const {
+        Pose p;
+        p.rotations.assign(num_joints(), glm::vec3(0.0f));
+        return p;
+    }
 
 private:
     std::vector<int> parents_;
@@ -49,6 +69,8 @@ private:
     std::vector<std::vector<int>> children_;
     std::vector<glm::mat4> bind_j2w_;
     std::vector<glm::mat4> bind_w2j_;
+    std::vector<int> roots_;
+    bool explicit_inverse_bind_ = false;
 };
 
 // Parses a .skel file: one joint per line, "x y z parent". Throws ParseError.

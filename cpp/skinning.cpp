@@ -67,6 +67,10 @@ void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& ble
                  std::size_t end, float* out_positions, float* out_normals) {
     if (method == Method::LBS)
         return lbs_tiles(layout, blend, layout.tile_block[begin], layout.tile_block[end], out_positions, out_normals);
+    if (!blend.stretch.empty())
+        return dqs_scaled_vertices(layout, blend, begin * BlendLayout::kBlockVertices,
+                                   std::min(layout.num_vertices, end * BlendLayout::kBlockVertices), out_positions,
+                                   out_normals);
     dqs_chunks(layout, blend, layout.block[begin], layout.block[end], out_positions, out_normals);
 }
 
@@ -80,14 +84,18 @@ void skin(Method method, const BlendLayout& layout, const JointBlend& blend, flo
 }
 
 void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
-                std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads) {
+                std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads,
+                PoseKind kind) {
     const std::size_t J = skeleton.num_joints();
     const std::size_t V = layout.num_vertices;
     const std::size_t B = layout.block.size() - 1;
-    for (std::size_t i = 0; i < num_poses * J * 3; ++i)
+    const std::size_t stride = kind == PoseKind::EulerAngles ? J * 3 : J * 16;
+    for (std::size_t i = 0; i < num_poses * stride; ++i)
         if (!std::isfinite(poses[i]))
-            throw std::invalid_argument("pose " + std::to_string(i / (J * 3)) + ", joint " +
-                                        std::to_string(i / 3 % J) + ": rotation angles must be finite");
+            throw std::invalid_argument("pose " + std::to_string(i / stride) + ", joint " +
+                                        std::to_string(i % stride / (stride / J)) +
+                                        (kind == PoseKind::EulerAngles ? ": rotation angles must be finite"
+                                                                       : ": local transforms must be finite"));
     const int t = threads_for(method, num_poses * layout.influences.size(), threads);
     constexpr std::size_t kNone = static_cast<std::size_t>(-1);
     // What a thread keeps between its items: the pose (or block of poses) it last prepared.
@@ -99,15 +107,36 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         std::size_t prepared = kNone;
     };
     std::unique_ptr<Scratch[]> scratch(new Scratch[static_cast<std::size_t>(t)]);
-    auto prepare = [&](std::size_t n, Scratch& s) {
-        const float* p = poses + n * J * 3;
-        s.pose.rotations.resize(J);
+    auto matrices = [&](std::size_t n, Scratch& s) {
+        const float* p = poses + n * stride;
+        s.pose.rotations.assign(J, glm::vec3(0.0f));
         s.pose.root_translation = root_translation;
-        for (std::size_t j = 0; j < J; ++j) s.pose.rotations[j] = glm::vec3(p[3 * j], p[3 * j + 1], p[3 * j + 2]);
+        if (kind == PoseKind::EulerAngles) {
+            for (std::size_t j = 0; j < J; ++j) s.pose.rotations[j] = glm::vec3(p[3 * j], p[3 * j + 1], p[3 * j + 2]);
+        } else {
+            s.pose.local.resize(J);
+            s.pose.use_local.assign(J, 1);
+            for (std::size_t j = 0; j < J; ++j)  // row-major (J, 4, 4) -> glm's columns
+                for (int r = 0; r < 4; ++r)
+                    for (int c = 0; c < 4; ++c) s.pose.local[j][c][r] = p[16 * j + 4 * r + c];
+        }
         skeleton.skinning_matrices(s.pose, s.mats);
+    };
+    auto prepare = [&](std::size_t n, Scratch& s) {
+        matrices(n, s);
         prepare_blend(method, s.mats, s.blend);
     };
-    if (num_poses < kMinPoseLanes) {
+    // DQS of stretched joints has no poses-in-lanes kernel: a batch with such a pose goes pose
+    // by pose, where each pose takes the kernel its single skin would (the same bits).
+    bool any_stretched = false;
+    if (method == Method::DQS && num_poses >= kMinPoseLanes) {
+        Scratch s;
+        for (std::size_t n = 0; n < num_poses && !any_stretched; ++n) {
+            matrices(n, s);
+            any_stretched = !is_rigid(s.mats);
+        }
+    }
+    if (num_poses < kMinPoseLanes || any_stretched) {
         // Pose by pose, each cut into blocks of vertices: items are (pose, block).
         run_parallel(num_poses * B, t, [&](std::size_t item, int slot) {
             Scratch& s = scratch[static_cast<std::size_t>(slot)];

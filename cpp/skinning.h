@@ -30,12 +30,17 @@ void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& ble
 void skin(Method method, const BlendLayout& layout, const JointBlend& blend, float* out_positions, float* out_normals,
           int threads);
 
-// N poses (N, J, 3) radians with a shared root translation, into out (N, V, 3), and the
-// normals into out_normals (N, V, 3) unless it is null. Below eight poses, pose by pose over
-// joint tiles; from eight, blocks of eight poses in the lanes. Memory: O(J) per thread
-// besides the outputs. Throws std::invalid_argument, before writing anything, if an angle is
-// NaN or infinite.
+// What a batch's poses are: Euler angles (N, J, 3) radians, or every joint's posed local
+// transform (N, J, 4, 4) row-major (Model::set_local_transforms).
+enum class PoseKind { EulerAngles, LocalTransforms };
+
+// N poses with a shared root translation, into out (N, V, 3), and the normals into
+// out_normals (N, V, 3) unless it is null. Below eight poses, pose by pose over joint tiles;
+// from eight, blocks of eight poses in the lanes (DQS: unless a pose's joint matrices are not
+// all rigid, then pose by pose). Memory: O(J) per thread besides the outputs. Throws
+// std::invalid_argument, before writing anything, if a value is NaN or infinite.
 void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
-                std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads);
+                std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads,
+                PoseKind kind = PoseKind::EulerAngles);
 
 }  // namespace pyskin

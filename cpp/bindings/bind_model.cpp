@@ -79,10 +79,14 @@ pyskin::Weights to_weights(const UIntArray& offsets, const IntArray& joints, con
 // The constructor behind Model.from_arrays: arrays in, checked again in C++ (Model's constructor).
 Model make_model(const IntArray& parents, const FloatArray& rest_local, const FloatArray& vertices,
                  const IntArray& faces, const UIntArray& weight_offsets, const IntArray& weight_joints,
-                 const FloatArray& weights, std::size_t rows_renormalised, double max_row_error) {
+                 const FloatArray& weights, std::size_t rows_renormalised, double max_row_error,
+                 const py::object& inverse_bind) {
     require_shape(parents, {-1}, "parents");
     const py::ssize_t J = parents.shape(0);
     require_shape(rest_local, {J, 4, 4}, "rest_local");
+    FloatArray ibm;
+    std::vector<glm::mat4> inverse_bind_matrices;
+    if (optional_array(inverse_bind, {J, 4, 4}, "inverse_bind", ibm)) inverse_bind_matrices = to_mat4s(ibm);
     require_shape(vertices, {-1, 3}, "vertices");
     require_shape(faces, {-1, 3}, "faces");
     pyskin::Mesh mesh;
@@ -94,7 +98,8 @@ Model make_model(const IntArray& parents, const FloatArray& rest_local, const Fl
     std::vector<int> par(parents.data(), parents.data() + J);
     std::vector<glm::mat4> rest = to_mat4s(rest_local);
     py::gil_scoped_release release;
-    return Model(pyskin::Skeleton(std::move(par), std::move(rest)), std::move(mesh), std::move(w),
+    return Model(pyskin::Skeleton(std::move(par), std::move(rest), std::move(inverse_bind_matrices)), std::move(mesh),
+                 std::move(w),
                  pyskin::WeightStats{rows_renormalised, max_row_error});
 }
 
@@ -145,6 +150,18 @@ void set_pose(Model& model, const FloatArray& rotations) {
     model.set_pose(rotations.data());
 }
 
+void set_local_transforms(Model& model, const FloatArray& local) {
+    require_shape(local, {static_cast<py::ssize_t>(model.num_joints()), 4, 4}, "local transforms");
+    model.set_local_transforms(to_mat4s(local));
+}
+
+IntArray local_mask(const Model& model) {
+    const auto& use = model.pose().use_local;
+    IntArray out(static_cast<py::ssize_t>(model.num_joints()));
+    for (std::size_t j = 0; j < model.num_joints(); ++j) out.mutable_data()[j] = use.empty() ? 0 : use[j];
+    return out;
+}
+
 void skin(const Model& model, const std::string& method, FloatArray out_positions, py::object out_normals, int threads) {
     const auto V = static_cast<py::ssize_t>(model.num_vertices());
     require_shape(out_positions, {V, 3}, "out");
@@ -158,7 +175,11 @@ void skin_batch(const Model& model, const FloatArray& poses, const std::string& 
                 py::object out_normals) {
     const auto J = static_cast<py::ssize_t>(model.num_joints());
     const auto V = static_cast<py::ssize_t>(model.num_vertices());
-    require_shape(poses, {-1, J, 3}, "poses");
+    const bool local = poses.ndim() == 4;
+    if (local)
+        require_shape(poses, {-1, J, 4, 4}, "poses");
+    else
+        require_shape(poses, {-1, J, 3}, "poses");
     const py::ssize_t N = poses.shape(0);
     require_shape(out, {N, V, 3}, "out");
     FloatArray n;
@@ -169,7 +190,7 @@ void skin_batch(const Model& model, const FloatArray& poses, const std::string& 
     float* o = out.mutable_data();
     py::gil_scoped_release release;
     pyskin::skin_batch(m, model.skeleton(), model.blend_layout(), p, static_cast<std::size_t>(N), root, o, normals,
-                       threads);
+                       threads, local ? pyskin::PoseKind::LocalTransforms : pyskin::PoseKind::EulerAngles);
 }
 
 void save_obj(const std::string& path, const FloatArray& vertices, const IntArray& faces) {
@@ -188,10 +209,11 @@ void bind_model(py::module_& m) {
     py::class_<Model>(m, "Model", "Skeleton + bind mesh + weights + current pose (use pyskin.Model).")
         .def(py::init(&make_model), py::arg("parents"), py::arg("rest_local"), py::arg("vertices"), py::arg("faces"),
              py::arg("weight_offsets"), py::arg("weight_joints"), py::arg("weights"), py::arg("rows_renormalised"),
-             py::arg("max_row_error"),
+             py::arg("max_row_error"), py::arg("inverse_bind") = py::none(),
              "parents (J,) int32, rest_local (J, 4, 4) float32 row-major, vertices (V, 3) float32, faces (F, 3) "
              "int32, weights as CSR (offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32), used as "
-             "given; rows_renormalised and max_row_error describe them (normalize_weights).")
+             "given; rows_renormalised and max_row_error describe them (normalize_weights); inverse_bind "
+             "(J, 4, 4) float32 or None (the inverse of the rest pose's joint-to-world).")
         .def_property_readonly("num_joints", &Model::num_joints)
         .def_property_readonly("num_vertices", &Model::num_vertices)
         .def_property_readonly("num_faces", &Model::num_faces)
@@ -213,6 +235,11 @@ void bind_model(py::module_& m) {
         .def("set_pose", &set_pose, py::arg("rotations"))
         .def("set_root_translation", [](Model& s, float x, float y, float z) { s.set_root_translation({x, y, z}); })
         .def("reset_pose", &Model::reset_pose)
+        .def("set_local_transforms", &set_local_transforms, py::arg("local"),
+             "(J, 4, 4) float32 row-major: every joint's posed local transform; Euler angles become 0.")
+        .def("local_transforms", [](const Model& s) { return from_mat4s(s.local_transforms()); })
+        .def("local_mask", &local_mask, "(J,) int32: 1 where the joint's posed local transform was given directly")
+        .def("explicit_inverse_bind", [](const Model& s) { return s.skeleton().explicit_inverse_bind(); })
         .def("joint_to_world", [](const Model& s) { return from_mat4s(s.joint_to_world()); })
         .def("bind_joint_to_world", [](const Model& s) { return from_mat4s(s.skeleton().bind_joint_to_world()); })
         .def("bind_world_to_joint", [](const Model& s) { return from_mat4s(s.skeleton().bind_world_to_joint()); })
@@ -227,6 +254,7 @@ void bind_model(py::module_& m) {
     m.def("load_attach", &load_attach, py::arg("path"), py::arg("num_joints"), py::arg("num_vertices"),
           "The raw rows as CSR: (offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32).");
     m.def("skin_batch", &skin_batch, py::arg("model"), py::arg("poses"), py::arg("method"), py::arg("threads"),
-          py::arg("out"), py::arg("out_normals"));
+          py::arg("out"), py::arg("out_normals"),
+          "poses (N, J, 3) float32 Euler angles or (N, J, 4, 4) float32 row-major local transforms.");
     m.def("save_obj", &save_obj, py::arg("path"), py::arg("vertices"), py::arg("faces"));
 }
