@@ -1,0 +1,216 @@
+"""Write a model (and clips) as glTF 2.0: .glb, or .gltf with a .bin beside it, by suffix.
+
+One node per joint (names, TRS decomposed from the rest local transforms, or a matrix where a
+transform is not translation @ rotation @ positive scale), one skin with inverse bind
+matrices, one mesh node (TRIANGLES, POSITION, NORMAL, as many JOINTS_n / WEIGHTS_n sets as the
+weights need), and each clip as an animation with LINEAR translation / rotation / scale channels
+sampled at the clip's key times.
+"""
+from __future__ import annotations
+
+import json
+import os
+import struct
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence
+
+import numpy as np
+
+from ..clip import Clip, decompose_trs
+from .container import CHUNK_BIN, CHUNK_JSON, GLB_MAGIC
+
+__all__ = ["save_gltf"]
+
+ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
+FLOAT, UBYTE, USHORT, UINT = 5126, 5121, 5123, 5125
+
+
+class _Packer:
+    def __init__(self) -> None:
+        self.data = bytearray()
+        self.views: List[Dict[str, Any]] = []
+        self.accessors: List[Dict[str, Any]] = []
+
+    def add(self, arr: np.ndarray, ctype: int, kind: str, target: Optional[int] = None, minmax: bool = False) -> int:
+        arr = np.ascontiguousarray(arr)
+        self.data += b"\0" * (-len(self.data) % 4)
+        view: Dict[str, Any] = {"buffer": 0, "byteOffset": len(self.data), "byteLength": arr.nbytes}
+        if target is not None:
+            view["target"] = target
+        self.data += arr.tobytes()
+        self.views.append(view)
+        count = arr.shape[0]
+        acc: Dict[str, Any] = {"bufferView": len(self.views) - 1, "componentType": ctype, "count": count,
+                               "type": kind}
+        if minmax:
+            flat = arr.reshape(count, -1)
+            acc["min"] = [float(x) if ctype == FLOAT else int(x) for x in flat.min(0)]
+            acc["max"] = [float(x) if ctype == FLOAT else int(x) for x in flat.max(0)]
+        self.accessors.append(acc)
+        return len(self.accessors) - 1
+
+
+def _node_transform(m: np.ndarray) -> Dict[str, Any]:
+    parts = decompose_trs(m)
+    if parts is None:
+        return {"matrix": [float(x) for x in np.asarray(m, np.float64).T.ravel()]}
+    t, q, s = parts
+    out: Dict[str, Any] = {}
+    if np.any(t != 0):
+        out["translation"] = [float(x) for x in t]
+    if np.abs(q - [0, 0, 0, 1]).max() > 0:
+        out["rotation"] = [float(x) for x in q]
+    if np.abs(s - 1).max() > 1e-7:
+        out["scale"] = [float(x) for x in s]
+    return out
+
+
+def _unique_names(names: Sequence[str]) -> List[str]:
+    out: List[str] = []
+    taken = set()
+    for name in names:
+        n, k = str(name), 1
+        while n in taken:
+            n, k = f"{name}.{k}", k + 1
+        taken.add(n)
+        out.append(n)
+    return out
+
+
+def _influence_sets(model, max_influences: Optional[int]):
+    """(V, 4n) joint indices and float32 weights, the largest first, padded with weight 0."""
+    csr = model.weights_sparse()
+    offsets = np.asarray(csr[0], np.int64)
+    joints, weights = np.asarray(csr[1], np.int64), np.asarray(csr[2], np.float64)
+    v = len(offsets) - 1
+    counts = np.diff(offsets)
+    k = int(counts.max(initial=1))
+    rows = np.repeat(np.arange(v), counts)
+    slot = np.arange(len(joints)) - np.repeat(offsets[:-1], counts)
+    j = np.zeros((v, k), np.int64)
+    w = np.zeros((v, k), np.float64)
+    j[rows, slot], w[rows, slot] = joints, weights
+    order = np.argsort(-w, axis=1, kind="stable")
+    j, w = np.take_along_axis(j, order, 1), np.take_along_axis(w, order, 1)
+    if max_influences is not None:
+        if max_influences < 1:
+            raise ValueError(f"max_influences must be >= 1, not {max_influences}")
+        if k > max_influences:
+            j, w = j[:, :max_influences], w[:, :max_influences]
+            w = w / w.sum(1, keepdims=True)
+            k = max_influences
+    width = 4 * -(-k // 4)
+    j = np.pad(j, ((0, 0), (0, width - k)))
+    w = np.pad(w, ((0, 0), (0, width - k)))
+    j[w == 0] = 0
+    return j, w.astype(np.float32)
+
+
+def _clip_channels(packer: _Packer, clip: Clip, rest: np.ndarray, node_of: List[int], index: int) -> Dict[str, Any]:
+    times = clip.times() if hasattr(clip, "times") else np.array([clip.start, clip.end])
+    times = np.unique(np.asarray(times, np.float64))
+    mats = np.stack([clip.sample(t) for t in times])
+    if mats.shape[1:] != rest.shape:
+        raise ValueError(f"clips[{index}] samples {mats.shape[1:]} transforms; the model has {rest.shape}")
+    time_acc = packer.add(times.astype(np.float32), FLOAT, "SCALAR", minmax=True)
+    samplers: List[Dict[str, Any]] = []
+    channels: List[Dict[str, Any]] = []
+    for j in range(rest.shape[0]):
+        if np.abs(mats[:, j] - rest[j]).max() == 0:
+            continue
+        trs = np.zeros((len(times), 10))
+        for k in range(len(times)):
+            parts = decompose_trs(mats[k, j])
+            if parts is None:
+                raise ValueError(f"clips[{index}] joint {j} at t={times[k]:g} is not translation @ rotation @ "
+                                 "positive scale; glTF channels cannot hold it")
+            trs[k, :3], trs[k, 3:7], trs[k, 7:] = parts
+            if k and np.dot(trs[k - 1, 3:7], trs[k, 3:7]) < 0:  # one hemisphere: slerp goes the short way
+                trs[k, 3:7] *= -1
+        for path, cols, kind in (("translation", slice(0, 3), "VEC3"), ("rotation", slice(3, 7), "VEC4"),
+                                 ("scale", slice(7, 10), "VEC3")):
+            out = packer.add(trs[:, cols].astype(np.float32), FLOAT, kind)
+            samplers.append({"input": time_acc, "output": out, "interpolation": "LINEAR"})
+            channels.append({"sampler": len(samplers) - 1, "target": {"node": node_of[j], "path": path}})
+    if not channels:  # a clip that moves nothing still needs a channel: the root's rest translation
+        out = packer.add(np.tile(rest[0][:3, 3], (len(times), 1)).astype(np.float32), FLOAT, "VEC3")
+        samplers.append({"input": time_acc, "output": out, "interpolation": "LINEAR"})
+        channels.append({"sampler": 0, "target": {"node": node_of[0], "path": "translation"}})
+    return {"name": clip.name, "samplers": samplers, "channels": channels}
+
+
+def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influences: Optional[int] = None) -> Path:
+    """Write model (pyskin or pyskin.reference Model) and clips to path (.glb or .gltf + .bin).
+
+    max_influences: keep the largest weights of each vertex and renormalise (glTF viewers often
+    read only JOINTS_0 / WEIGHTS_0: max_influences=4); None writes every influence (ceil(k / 4)
+    sets). Clips are written LINEAR, sampled at their key times. Returns the path written.
+    """
+    p = Path(os.fspath(path))
+    suffix = p.suffix.lower()
+    if suffix not in (".glb", ".gltf"):
+        raise ValueError(f"save_gltf writes .glb or .gltf, not {p.suffix!r}")
+    rest_fn = getattr(model, "rest_local_transforms", None)
+    rest = np.asarray(rest_fn() if callable(rest_fn) else model.rest_local, np.float64)
+    parents = np.asarray(model.parents, np.int64)
+    num = len(parents)
+    ibm = getattr(model, "inverse_bind", None)
+    ibm = np.asarray(ibm() if callable(ibm) else ibm if ibm is not None else model.bind_world_to_joint(), np.float64)
+    names = _unique_names(list(getattr(model, "joint_names", None) or [f"joint{j}" for j in range(num)]))
+    packer = _Packer()
+    verts = np.asarray(model.bind_vertices, np.float32)
+    normals = np.array(model.bind_normals, np.float32)
+    length = np.linalg.norm(normals, axis=1)
+    normals[~(length > 0)] = [0, 0, 1]  # glTF normals are unit vectors; unused vertices get +z
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    faces = np.asarray(model.faces, np.int64)
+    attrs: Dict[str, int] = {
+        "POSITION": packer.add(verts, FLOAT, "VEC3", ARRAY_BUFFER, minmax=True),
+        "NORMAL": packer.add(normals, FLOAT, "VEC3", ARRAY_BUFFER),
+    }
+    j, w = _influence_sets(model, max_influences)
+    jtype, jdtype = (UBYTE, np.uint8) if num <= 256 else (USHORT, np.uint16)
+    for n in range(j.shape[1] // 4):
+        attrs[f"JOINTS_{n}"] = packer.add(j[:, 4 * n: 4 * n + 4].astype(jdtype), jtype, "VEC4", ARRAY_BUFFER)
+        attrs[f"WEIGHTS_{n}"] = packer.add(w[:, 4 * n: 4 * n + 4], FLOAT, "VEC4", ARRAY_BUFFER)
+    prim: Dict[str, Any] = {"attributes": attrs, "mode": 4}
+    if len(faces):
+        itype, idtype = (USHORT, np.uint16) if len(verts) < 65535 else (UINT, np.uint32)
+        prim["indices"] = packer.add(faces.reshape(-1).astype(idtype), itype, "SCALAR", ELEMENT_ARRAY_BUFFER)
+    else:
+        prim["mode"] = 0  # no triangles: points, which readers skip
+    node_of = [1 + k for k in range(num)]
+    nodes: List[Dict[str, Any]] = [{"name": getattr(model, "name", "model"), "mesh": 0, "skin": 0}]
+    for k in range(num):
+        node: Dict[str, Any] = {"name": names[k], **_node_transform(rest[k])}
+        children = [node_of[c] for c in range(num) if parents[c] == k]
+        if children:
+            node["children"] = children
+        nodes.append(node)
+    ibm_acc = packer.add(np.transpose(ibm, (0, 2, 1)).astype(np.float32), FLOAT, "MAT4")
+    doc: Dict[str, Any] = {
+        "asset": {"version": "2.0", "generator": "pyskin"},
+        "scene": 0,
+        "scenes": [{"nodes": [0] + [node_of[k] for k in range(num) if parents[k] < 0]}],
+        "nodes": nodes,
+        "meshes": [{"name": getattr(model, "name", "model"), "primitives": [prim]}],
+        "skins": [{"joints": node_of, "inverseBindMatrices": ibm_acc}],
+    }
+    animations = [_clip_channels(packer, c, rest, node_of, i) for i, c in enumerate(clips or [])]
+    if animations:
+        doc["animations"] = animations
+    doc["accessors"] = packer.accessors
+    doc["bufferViews"] = packer.views
+    data = bytes(packer.data) + b"\0" * (-len(packer.data) % 4)
+    doc["buffers"] = [{"byteLength": len(data)}]
+    if suffix == ".gltf":
+        bin_path = p.with_suffix(".bin")
+        doc["buffers"][0]["uri"] = bin_path.name
+        bin_path.write_bytes(data)
+        p.write_text(json.dumps(doc, indent=1))
+        return p
+    text = json.dumps(doc, separators=(",", ":")).encode()
+    text += b" " * (-len(text) % 4)
+    body = struct.pack("<II", len(text), CHUNK_JSON) + text + struct.pack("<II", len(data), CHUNK_BIN) + data
+    p.write_bytes(struct.pack("<4sII", GLB_MAGIC, 2, 12 + len(body)) + body)
+    return p
