@@ -23,7 +23,7 @@ import numpy as np
 from .errors import ParseError
 
 __all__ = ["check_shape", "real_array", "index_array", "faces_array", "out_array", "joint_index", "finite_scalar",
-           "check_threads", "ModelArrays", "model_arrays", "check_skinnable", "METHODS", "check_method",
+           "check_threads", "affine_array", "ModelArrays", "model_arrays", "check_skinnable", "METHODS", "check_method",
            "MODEL_SUFFIXES", "model_paths"]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -142,30 +142,64 @@ class ModelArrays(NamedTuple):
     """A model's arrays, checked and in canonical form (what both backends store)."""
 
     parents: np.ndarray          # (J,) int32
-    rest_local: np.ndarray       # (J, 4, 4) float64, rigid
+    rest_local: np.ndarray       # (J, 4, 4) float64, affine with an invertible 3x3 of positive determinant
     vertices: np.ndarray         # (V, 3) float32
     faces: np.ndarray            # (F, 3) int32
     weight_offsets: np.ndarray   # (V+1,) uint32: row i is entries offsets[i]..offsets[i+1]
     weight_joints: np.ndarray    # (nnz,) int32, ascending within a row
     weights: np.ndarray          # (nnz,) float32, > 0 (zeros dropped)
+    inverse_bind: Optional[np.ndarray] = None  # (J, 4, 4) float64 like rest_local, or None (computed)
+    joint_names: Tuple[str, ...] = ()          # (J) unique
+    source_nodes: Optional[np.ndarray] = None  # (J,) int32, unique and >= 0
 
 
-RIGID_TOLERANCE = 1e-5
-"""How far a rest transform's 3x3 may be from a rotation (max |R^T R - I|), and its last row
-from (0, 0, 0, 1)."""
+AFFINE_TOLERANCE = 1e-5
+"""How far a transform's last row may be from (0, 0, 0, 1)."""
+SINGULAR_TOLERANCE = 1e-6
+"""The least det(A) / (|a0| |a1| |a2|) (1 for a rotation times a scale, 0 for a singular A) of a
+transform's 3x3 A = [a0 a1 a2]: below it the 3x3 counts as singular."""
+
+
+def _index_str(index: Tuple[int, ...]) -> str:
+    return "".join(f"[{int(i)}]" for i in index)
+
+
+def affine_array(value, shape: Sequence[Optional[int]], what: str) -> np.ndarray:
+    """(..., 4, 4) affine transforms as float64: finite, last row (0, 0, 0, 1) within
+    AFFINE_TOLERANCE, and a 3x3 that is invertible (SINGULAR_TOLERANCE) with a positive
+    determinant (rotation, translation, positive scale and shear; no mirroring).
+    ValueError names the array, the first bad matrix and the reason."""
+    out = real_array(value, shape, what, dtype=np.float64)
+    if out.size == 0:
+        return out
+    a = out[..., :3, :3]
+    off = np.abs(out[..., 3, :] - (0.0, 0.0, 0.0, 1.0)).max(axis=-1)
+    det = np.linalg.det(a)
+    norms = np.prod(np.linalg.norm(a, axis=-2), axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(norms > 0.0, det / np.where(norms > 0.0, norms, 1.0), 0.0)
+    bad = np.argwhere((off > AFFINE_TOLERANCE) | ~(np.abs(ratio) >= SINGULAR_TOLERANCE) | (det <= 0.0))
+    if len(bad):
+        k = tuple(bad[0])
+        if off[k] > AFFINE_TOLERANCE:
+            reason = f"its last row must be 0 0 0 1, but it is off by {off[k]:.3g}"
+        elif not abs(ratio[k]) >= SINGULAR_TOLERANCE:
+            reason = f"its 3x3 is singular (det {det[k]:.3g})"
+        else:
+            reason = f"its 3x3 has a negative determinant ({det[k]:.3g}): mirroring (negative scale) is not supported"
+        raise ValueError(f"{what}{_index_str(k)} must be an affine transform with an invertible 3x3, but {reason}")
+    return out
 
 
 def _parents(value) -> np.ndarray:
     if np.size(value) == 0:
         raise ValueError(f"parents must name at least one joint (the root), got shape {np.shape(value)}")
     p = index_array(value, (None,), "parents")
-    if p[0] != -1:
-        raise ValueError(f"parents[0] must be -1 (joint 0 is the root), got {p[0]}")
-    bad = np.flatnonzero((p[1:] < 0) | (p[1:] >= np.arange(1, len(p)))) + 1
+    bad = np.flatnonzero((p != -1) & ((p < 0) | (p >= np.arange(len(p)))))
     if bad.size:
         j = int(bad[0])
-        raise ValueError(f"parents[{j}] is {p[j]}: a joint's parent must be in [0, {j}) "
-                         "(parents come before their children, and only joint 0 is a root)")
+        raise ValueError(f"parents[{j}] is {p[j]}: a joint's parent must be -1 (a root) or in [0, {j}) "
+                         "(parents come before their children)")
     return p
 
 
@@ -176,16 +210,38 @@ def _rest_local(value, num_joints: int) -> np.ndarray:
         out = np.tile(np.eye(4), (num_joints, 1, 1))
         out[:, :3, 3] = t
         return out
-    out = real_array(r, (num_joints, 4, 4), "rest_local", dtype=np.float64)
-    rot = out[:, :3, :3]
-    off = np.abs(np.einsum("jki,jkl->jil", rot, rot) - np.eye(3)).max(axis=(1, 2))
-    off = np.maximum(off, np.abs(out[:, 3, :] - (0.0, 0.0, 0.0, 1.0)).max(axis=1))
-    bad = np.flatnonzero((off > RIGID_TOLERANCE) | (np.linalg.det(rot) <= 0.0))
-    if bad.size:
-        j = int(bad[0])
-        raise ValueError(f"rest_local[{j}] must be rigid (a rotation, a translation and a last row 0 0 0 1), "
-                         f"but it is off by {off[j]:.3g}" + (" and mirrors" if np.linalg.det(rot[j]) <= 0 else ""))
-    return out
+    return affine_array(r, (num_joints, 4, 4), "rest_local")
+
+
+def _joint_names(value, num_joints: int) -> Tuple[str, ...]:
+    if value is None:
+        return tuple(f"joint {j}" for j in range(num_joints))
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"joint_names must be a list of {num_joints} strings, got a single string")
+    names = tuple(value)
+    if len(names) != num_joints:
+        raise ValueError(f"joint_names must hold {num_joints} names (one per joint), got {len(names)}")
+    for j, n in enumerate(names):
+        if not isinstance(n, str):
+            raise ValueError(f"joint_names[{j}] must be a string, got {type(n).__name__}")
+    if len(set(names)) != num_joints:
+        seen: Dict[str, int] = {}
+        for j, n in enumerate(names):
+            if n in seen:
+                raise ValueError(f"joint_names must be unique, but joints {seen[n]} and {j} are both {n!r}")
+            seen[n] = j
+    return names
+
+
+def _source_nodes(value, num_joints: int) -> Optional[np.ndarray]:
+    if value is None:
+        return None
+    nodes = index_array(value, (num_joints,), "source_nodes")
+    if nodes.size and nodes.min() < 0:
+        raise ValueError(f"source_nodes must be >= 0 (glTF node indices), got {nodes.min()}")
+    if len(np.unique(nodes)) != num_joints:
+        raise ValueError("source_nodes must be unique (a node is one joint)")
+    return nodes
 
 
 def _weights_csr(value, num_vertices: int, num_joints: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -231,17 +287,22 @@ def _weights_csr(value, num_vertices: int, num_joints: int) -> Tuple[np.ndarray,
     return offsets, np.ascontiguousarray(joints, np.int32), np.ascontiguousarray(weights, np.float32)
 
 
-def model_arrays(parents, rest_local, vertices, faces, weights) -> ModelArrays:
+def model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind=None, joint_names=None,
+                 source_nodes=None) -> ModelArrays:
     """Check and canonicalise the arguments of Model.from_arrays (see there); ValueError names
     the array at fault and what is wrong with it."""
     p = _parents(parents)
+    ibm = None if inverse_bind is None else affine_array(inverse_bind, (len(p), 4, 4), "inverse_bind")
+    names = _joint_names(joint_names, len(p))
+    nodes = _source_nodes(source_nodes, len(p))
     v = real_array(vertices, (None, 3), "vertices")
     if len(v) == 0:
         raise ValueError("vertices must hold at least one vertex, got shape (0, 3)")
     if len(v) > np.iinfo(np.int32).max:
         raise ValueError(f"too many vertices for int32 face indices: {len(v)}")
     return ModelArrays(p, _rest_local(rest_local, len(p)), v, faces_array(faces, len(v)),
-                       *_weights_csr(weights, len(v), len(p)))
+                       *_weights_csr(weights, len(v), len(p)), inverse_bind=ibm, joint_names=names,
+                       source_nodes=nodes)
 
 
 def check_skinnable(skel_path: PathLike, num_joints: int) -> None:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Callable, Dict, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -16,6 +16,7 @@ from . import _core
 from ._checks import (
     METHODS,
     PathLike,
+    affine_array,
     check_method,
     check_shape,
     check_skinnable,
@@ -35,28 +36,45 @@ __all__ = ["Model", "load_model", "load_arrays", "skin_batch", "save_obj", "mode
 class Model:
     """A skeleton, its bind-pose mesh and skinning weights, and a current pose.
 
-    Conventions (docs/conventions.md): angles in radians, R = Rx @ Ry @ Rz replaces the
-    upper-left 3x3 of a joint's local transform (its translation is kept); 4x4 transforms
-    are row-major and act on column vectors.
+    Conventions (docs/conventions.md): angles in radians, a joint's posed local transform is
+    rest_local[j] @ [[R, 0], [0, 1]] with R = Rx @ Ry @ Rz (for .skel models R replaces the
+    upper-left 3x3 and the translation is kept), or given directly (set_local_transforms);
+    4x4 transforms are row-major and act on column vectors.
     """
 
-    def __init__(self, core: _core.Model, name: str = "model", paths: Optional[Dict[str, Path]] = None):
+    def __init__(self, core: _core.Model, name: str = "model", paths: Optional[Dict[str, Path]] = None,
+                 joint_names: Optional[Sequence[str]] = None, source_nodes: Optional[np.ndarray] = None):
         """Wraps a core model; use Model.from_arrays or load_model."""
         self._core = core
         self.name = name
         self.paths = dict(paths or {})
+        J = core.num_joints
+        self._joint_names: Tuple[str, ...] = (tuple(joint_names) if joint_names is not None
+                                              else tuple(f"joint {j}" for j in range(J)))
+        nodes = np.arange(J, dtype=np.int32) if source_nodes is None else np.array(source_nodes, np.int32)
+        nodes.setflags(write=False)
+        self._source_nodes = nodes
         self._cache: Dict[str, np.ndarray] = {}
 
     @classmethod
-    def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, normalize: bool = False,
+    def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
+                    joint_names: Optional[Sequence[str]] = None, source_nodes=None, normalize: bool = False,
                     name: str = "model", paths: Optional[Dict[str, Path]] = None) -> Model:
         """A model built from arrays; every reader (load_model) ends here.
 
-        parents: (J,) int, ``parents[0] == -1`` and ``0 <= parents[j] < j`` (parents first).
-        rest_local: each joint's rest transform relative to its parent, either (J, 4, 4) rigid
-            transforms (row-major, acting on column vectors) or (J, 3) translations with
-            identity rotations (the offsets of a .skel file). A pose's rotation R_j gives the
-            local transform rest_local[j] @ [[R_j, 0], [0, 1]].
+        parents: (J,) int, each -1 (a root; several roots make a forest) or ``0 <= parents[j] < j``
+            (parents come before their children, so joint 0 is a root).
+        rest_local: each joint's rest transform relative to its parent, either (J, 4, 4) affine
+            transforms (row-major, acting on column vectors; last row 0 0 0 1; the 3x3 invertible
+            with a positive determinant: rotation, positive and possibly non-uniform scale,
+            shear) or (J, 3) translations with identity rotations (the offsets of a .skel file).
+            A pose's rotation R_j gives the local transform rest_local[j] @ [[R_j, 0], [0, 1]].
+        inverse_bind: (J, 4, 4) world-to-joint bind transforms (a glTF skin's
+            inverseBindMatrices), used as given, checked like rest_local; None (default):
+            the inverse of the rest pose's joint-to-world transforms.
+        joint_names: J unique strings (Model.joint_names); None: "joint 0", "joint 1", ...
+        source_nodes: (J,) unique ints >= 0, each joint's node in the file it came from
+            (Model.source_nodes); None: 0 .. J-1.
         vertices: (V, 3) float bind-pose positions, V >= 1 (stored as float32).
         faces: (F, 3) int triangles, indices into vertices; F may be 0.
         weights: (V, J) dense, or the CSR tuple (offsets (V+1,), joints (nnz,), weights (nnz,))
@@ -67,12 +85,13 @@ class Model:
         name, paths: a label and the files the arrays came from (Model.name, Model.paths).
         ValueError names the array at fault and what is wrong with it.
         """
-        a = model_arrays(parents, rest_local, vertices, faces, weights)
+        a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes)
         values, renormalised, row_error = _core.normalize_weights(a.weight_offsets, a.weight_joints, a.weights,
                                                                    bool(normalize))
+        ibm = None if a.inverse_bind is None else a.inverse_bind.astype(np.float32)
         core = _core.Model(a.parents, a.rest_local.astype(np.float32), a.vertices, a.faces, a.weight_offsets,
-                           a.weight_joints, values, renormalised, row_error)
-        return cls(core, str(name), paths)
+                           a.weight_joints, values, renormalised, row_error, ibm)
+        return cls(core, str(name), paths, a.joint_names, a.source_nodes)
 
     def _const(self, key: str) -> np.ndarray:
         arr = self._cache.get(key)
@@ -104,8 +123,23 @@ class Model:
 
     @property
     def parents(self) -> np.ndarray:
-        """(J,) int32: each joint's parent, -1 for the root; parents[j] < j."""
+        """(J,) int32: each joint's parent, -1 for a root (joint 0 and any other); parents[j] < j."""
         return self._const("parents")
+
+    @property
+    def joint_names(self) -> List[str]:
+        """J unique joint names ("joint 0", ... unless from_arrays was given names)."""
+        return list(self._joint_names)
+
+    @property
+    def source_nodes(self) -> np.ndarray:
+        """(J,) int32 (read-only): each joint's node index in its source file (0 .. J-1 unless given)."""
+        return self._source_nodes
+
+    @property
+    def explicit_inverse_bind(self) -> bool:
+        """True if from_arrays was given inverse_bind (bind_world_to_joint returns it as given)."""
+        return bool(self._core.explicit_inverse_bind())
 
     @property
     def offsets(self) -> np.ndarray:
@@ -173,7 +207,8 @@ class Model:
     # -- pose -------------------------------------------------------------------------------
     @property
     def pose(self) -> np.ndarray:
-        """(J, 3) float64 copy of the Euler angles (rx, ry, rz) in radians."""
+        """(J, 3) float64 copy of the Euler angles (rx, ry, rz) in radians; 0 for a joint whose
+        local transform was set directly (set_local_transforms, until set_rotation/set_pose/reset_pose)."""
         return self._core.pose().astype(np.float64)
 
     @pose.setter
@@ -208,8 +243,30 @@ class Model:
         self._core.set_root_translation(float(x), float(y), float(z))
 
     def reset_pose(self) -> None:
-        """Zero every rotation and the root translation (the bind pose)."""
+        """Zero every rotation and the root translation (the rest pose); every joint is posed by
+        Euler angles again."""
         self._core.reset_pose()
+
+    def set_local_transforms(self, local) -> None:
+        """Set every joint's posed local transform directly: (J, 4, 4), row-major, affine with an
+        invertible 3x3 of positive determinant (as rest_local). Overrides the Euler pose:
+        ``pose`` then reports zeros; ``set_rotation(j, ...)`` poses joint j by Euler angles
+        again (rest_local[j] @ R) and keeps the others' local transforms; ``set_pose`` and
+        ``reset_pose`` pose every joint by Euler angles. The root translation is still added to
+        each root's translation. ValueError names a bad matrix and why.
+        """
+        L = affine_array(local, (self.num_joints, 4, 4), "local transforms")
+        self._core.set_local_transforms(L.astype(np.float32))
+
+    def local_transforms(self) -> np.ndarray:
+        """(J, 4, 4) float32: every joint's current posed local transform, without the root
+        translation (as set_local_transforms takes it): the matrix set directly, else
+        rest_local[j] @ [[R_j, 0], [0, 1]]."""
+        return self._core.local_transforms()
+
+    def rest_local_transforms(self) -> np.ndarray:
+        """(J, 4, 4) float32: the rest local transforms (rest_local), a new array."""
+        return self._core.rest_local()
 
     # -- transforms -------------------------------------------------------------------------
     def joint_to_world(self) -> np.ndarray:
@@ -262,7 +319,7 @@ class Model:
 
     def copy(self) -> Model:
         """An independent copy (pose included)."""
-        return Model(self._core.copy(), self.name, self.paths)
+        return Model(self._core.copy(), self.name, self.paths, self._joint_names, self._source_nodes)
 
     def __copy__(self) -> Model:
         return self.copy()  # a model shares nothing mutable with its copies
@@ -276,7 +333,10 @@ class Model:
         state = {"parents": c.parents(), "rest_local": c.rest_local(), "vertices": c.bind_vertices(),
                  "faces": c.faces(), "weights": c.weights_sparse(), "rows_renormalised": c.rows_renormalised(),
                  "max_row_error": c.max_row_error(), "pose": c.pose(), "root_translation": c.root_translation(),
-                 "name": self.name, "paths": self.paths}
+                 "name": self.name, "paths": self.paths,
+                 "inverse_bind": c.bind_world_to_joint() if c.explicit_inverse_bind() else None,
+                 "local_mask": c.local_mask(), "local_transforms": c.local_transforms(),
+                 "joint_names": self._joint_names, "source_nodes": self._source_nodes}
         return (_unpickle_model, (state,))
 
 
@@ -285,10 +345,16 @@ def _unpickle_model(state: Dict[str, Any]) -> Model:
     beyond the C++ constructor's, and the stored weights are used as they are."""
     offsets, joints, weights = state["weights"]
     core = _core.Model(state["parents"], state["rest_local"], state["vertices"], state["faces"], offsets, joints,
-                       weights, state["rows_renormalised"], state["max_row_error"])
-    core.set_pose(state["pose"])
+                       weights, state["rows_renormalised"], state["max_row_error"], state.get("inverse_bind"))
+    mask = state.get("local_mask")
+    if mask is not None and mask.any():  # joints posed by local transforms, the others by angles
+        core.set_local_transforms(state["local_transforms"])
+        for j in np.flatnonzero(mask == 0):
+            core.set_rotation(int(j), *(float(a) for a in state["pose"][j]))
+    else:
+        core.set_pose(state["pose"])
     core.set_root_translation(*(float(t) for t in state["root_translation"].reshape(3)))
-    return Model(core, state["name"], state["paths"])
+    return Model(core, state["name"], state["paths"], state.get("joint_names"), state.get("source_nodes"))
 
 
 def _read_skel_obj_attach(path: PathLike) -> Dict[str, Any]:
@@ -373,9 +439,13 @@ def _alloc(shape: Tuple[int, int, int], what: str) -> np.ndarray:
 def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] = None,
                out: Optional[np.ndarray] = None, normals: bool = False,
                out_normals: Optional[np.ndarray] = None):
-    """Skin N poses at once: poses (N, J, 3) radians -> (N, V, 3) float32 positions.
+    """Skin N poses at once: poses (N, J, 3) radians or (N, J, 4, 4) local transforms -> (N, V, 3)
+    float32 positions.
 
-    Uses the model's root translation and leaves its pose unchanged. The work is spread
+    Each (J, 4, 4) pose is every joint's posed local transform, as Model.set_local_transforms
+    takes it (row-major, affine, invertible 3x3 with a positive determinant); results equal
+    set_local_transforms then skin, bit for bit. Uses the model's root translation and leaves
+    its pose unchanged. The work is spread
     over ``threads`` threads (None: one per core) with the GIL released; results do not
     depend on the number of threads. out: optional (N, V, 3) float32 array to fill.
     normals: also return the skinned normals, as ``(positions, normals)``; out_normals is
@@ -383,11 +453,15 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
     """
     check_method(method)
     poses = np.asarray(poses)
-    pose_shape = (None, model.num_joints, 3)
+    local = poses.ndim == 4
+    pose_shape: Tuple[Optional[int], ...] = (None, model.num_joints, 4, 4) if local else (None, model.num_joints, 3)
     check_shape(poses, pose_shape, "poses")
     shape = (poses.shape[0], model.num_vertices, 3)
+    if local:
+        p = affine_array(poses, pose_shape, "poses").astype(np.float32)
     out = _alloc(shape, "the output") if out is None else out_array(out, shape)
-    p = real_array(poses, pose_shape, "poses", finite=False)
+    if not local:
+        p = real_array(poses, pose_shape, "poses", finite=False)
     if normals or out_normals is not None:
         normals = True
         if out_normals is None:

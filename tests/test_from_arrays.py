@@ -197,9 +197,9 @@ def _sparse():
     return (np.array([0, 1, 3, 4, 5]), np.array([1, 1, 2, 2, 2]), np.array([1.0, 0.5, 0.5, 1.0, 1.0]))
 
 
-def _scaled():
+def _singular():
     r = np.tile(np.eye(4), (3, 1, 1))
-    r[1, 0, 0] = 2.0
+    r[1, 0, 0] = 0.0
     return r
 
 
@@ -216,16 +216,17 @@ def _projective():
 
 
 BAD = [
-    ({"parents": [0, 0, 1]}, r"parents\[0\] must be -1"),
-    ({"parents": [-1, 2, 0]}, r"parents\[1\] is 2: a joint's parent must be in \[0, 1\)"),
-    ({"parents": [-1, 0, -1]}, r"parents\[2\] is -1"),
+    ({"parents": [0, 0, 1]}, r"parents\[0\] is 0: a joint's parent must be -1 \(a root\) or in \[0, 0\)"),
+    ({"parents": [-1, 2, 0]}, r"parents\[1\] is 2: a joint's parent must be -1 \(a root\) or in \[0, 1\)"),
+    ({"parents": [-1, 0, -2]}, r"parents\[2\] is -2"),
     ({"parents": [-1.0, 0.0, 1.0]}, r"parents must hold integers"),
     ({"parents": []}, r"parents must name at least one joint"),
     ({"rest_local": [[0, 0, 0], [1, 0, 0]]}, r"rest_local \(translations\) must have shape \(3, 3\), got \(2, 3\)"),
     ({"rest_local": np.zeros((3, 3, 3))}, r"rest_local must have shape \(3, 4, 4\)"),
-    ({"rest_local": _scaled()}, r"rest_local\[1\] must be rigid .* off by 3"),
-    ({"rest_local": _mirrored()}, r"rest_local\[2\] must be rigid .* mirrors"),
-    ({"rest_local": _projective()}, r"rest_local\[0\] must be rigid .* off by 0.5"),
+    ({"rest_local": _singular()}, r"rest_local\[1\] must be an affine transform .* singular"),
+    ({"rest_local": _mirrored()}, r"rest_local\[2\] must be an affine .* negative determinant"),
+    ({"rest_local": _projective()}, r"rest_local\[0\] must be an affine .* off by 0.5"),
+    ({"rest_local": np.where(np.eye(4) > 0, np.nan, 0.0)[None].repeat(3, 0)}, r"rest_local must be finite"),
     ({"rest_local": [[0, 0, 0], [1, np.nan, 0], [1, 0, 0]]}, r"rest_local \(translations\) must be finite"),
     ({"vertices": np.zeros((0, 3)), "faces": [], "weights": np.zeros((0, 3))}, r"at least one vertex"),
     ({"vertices": [[0, 0, 0], [1, 0, 0], [2, 0, np.inf], [2, 1, 0]]}, r"vertices must be finite"),

@@ -67,3 +67,63 @@ def test_parity_on_course_models(shared_model_dir, name):
     rng = np.random.default_rng(5)
     poses = [rng.uniform(-0.8, 0.8, (18, 3)) for _ in range(2)]
     check_parity(shared_model_dir / name, poses)
+
+
+def check_general_parity(arrays, euler_poses, local_poses_, root=(0.0, 0.0, 0.0)):
+    """Core against reference for a model from arrays, Euler and local-transform poses, one at a
+    time and batched, LBS and DQS, positions and normals."""
+    core, py = pyskin.Model.from_arrays(**arrays), ref.Model.from_arrays(**arrays)
+    tol = TOL * extent(py)
+    assert_allclose(core.bind_world_to_joint(), py.bind_world_to_joint(), atol=tol, rtol=1e-5)
+    for m in (core, py):
+        m.set_root_translation(root)
+    for kind, poses in (("euler", euler_poses), ("local", local_poses_)):
+        for pose in poses:
+            for m in (core, py):
+                m.set_pose(pose) if kind == "euler" else m.set_local_transforms(pose)
+            assert_allclose(core.local_transforms(), py.local_transforms(), atol=1e-5, err_msg=kind)
+            assert_allclose(core.joint_to_world(), py.joint_to_world(), atol=tol, err_msg=kind)
+            for method in ("lbs", "dqs"):
+                p_core, n_core = core.skin_with_normals(method)
+                p_py, n_py = py.skin_with_normals(method)
+                assert_allclose(p_core, p_py, atol=tol, err_msg=f"{kind} {method}")
+                ok = np.linalg.norm(n_py, axis=1) > 0.5
+                assert_allclose(n_core[ok], n_py[ok], atol=1e-4, err_msg=f"{kind} {method}")
+        batch = np.asarray(poses)
+        for method in ("lbs", "dqs"):
+            p_core, n_core = pyskin.skin_batch(core, batch, method, normals=True)
+            p_py, n_py = ref.skin_batch(py, batch, method, normals=True)
+            assert_allclose(p_core, p_py, atol=tol, err_msg=f"{kind} {method} batch")
+            ok = np.linalg.norm(n_py, axis=2) > 0.5
+            assert_allclose(n_core[ok], n_py[ok], atol=1e-4, err_msg=f"{kind} {method} batch")
+
+
+@pytest.mark.parametrize(("seed", "roots", "inverse_bind"), [
+    (0, 1, None), (1, 1, "rest"), (2, 1, "other"), (3, 3, None), (4, 2, "other"), (5, 4, "rest"),
+])
+def test_parity_on_general_skeletons(seed, roots, inverse_bind):
+    """Scaled, sheared rest transforms, forests, explicit inverse bind matrices; poses as angles
+    and as (scaled) local transforms, 9 poses so that batches take the poses-in-lanes path too."""
+    from general_models import general_arrays, local_poses
+
+    rng = np.random.default_rng(300 + seed)
+    J = int(rng.integers(max(2, roots), 14))
+    a = general_arrays(rng, J, int(rng.integers(20, 600)), roots=roots, inverse_bind=inverse_bind,
+                       max_influences=5)
+    euler = [rng.uniform(-1.5, 1.5, (J, 3)) for _ in range(9)]
+    check_general_parity(a, euler, list(local_poses(rng, a["rest_local"], 9)), root=rng.normal(0, 0.3, 3))
+
+
+def test_parity_on_a_course_model_posed_by_local_transforms():
+    """Rigid local transforms on the bundled humanoid (the rigid DQS kernels) and stretched ones
+    (the stretch kernel)."""
+    from general_models import local_poses
+
+    a = pyskin.load_arrays(DATA / "humanoid")
+    a.pop("name"), a.pop("paths")
+    a["normalize"] = True
+    rest = pyskin.Model.from_arrays(**a).rest_local_transforms().astype(np.float64)
+    rng = np.random.default_rng(9)
+    J = len(rest)
+    rigid = list(local_poses(rng, rest, 3, scale=(1.0, 1.0), shear=0.0))
+    check_general_parity(a, [rng.uniform(-1, 1, (J, 3))], rigid + list(local_poses(rng, rest, 2)))

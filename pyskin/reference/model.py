@@ -4,12 +4,13 @@ from __future__ import annotations
 import copy as _copy
 import os
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from pyskin._checks import (
     METHODS,
+    affine_array,
     check_method,
     check_skinnable,
     check_threads,
@@ -46,12 +47,14 @@ class Model:
 
     Made by :meth:`from_arrays` (the constructor takes the same arguments) or
     :func:`load_model`. All transforms are (4, 4), row-major, acting on column vectors.
-    Rotations are Euler angles in radians with ``R = Rx @ Ry @ Rz``.
+    Rotations are Euler angles in radians with ``R = Rx @ Ry @ Rz``; a joint's posed local
+    transform is ``rest_local[j] @ [[R, 0], [0, 1]]`` or given directly (set_local_transforms).
     """
 
-    def __init__(self, parents, rest_local, vertices, faces, weights, *, normalize: bool = False,
+    def __init__(self, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
+                 joint_names: Optional[Sequence[str]] = None, source_nodes=None, normalize: bool = False,
                  name: str = "model", paths: Optional[Dict[str, Path]] = None) -> None:
-        a = model_arrays(parents, rest_local, vertices, faces, weights)
+        a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes)
         num_joints, num_vertices = len(a.parents), len(a.vertices)
         counts = a.weight_offsets[1:].astype(np.int64) - a.weight_offsets[:-1]
         rows = np.repeat(np.arange(num_vertices), counts)
@@ -75,24 +78,46 @@ class Model:
         self._w64 = weights.astype(np.float64)
         self._normals = _area_weighted_normals(self._p64, self._faces).astype(np.float32)
         self._n64 = self._normals.astype(np.float64)
+        self._joint_names = a.joint_names
+        self._source_nodes = (np.arange(num_joints, dtype=np.int32) if a.source_nodes is None
+                              else a.source_nodes.copy())
+        self._source_nodes.setflags(write=False)
         self._children: List[List[int]] = [[] for _ in range(num_joints)]
-        for j in range(1, num_joints):
-            self._children[int(a.parents[j])].append(j)
+        self._roots: List[int] = []
+        for j in range(num_joints):
+            if a.parents[j] == -1:
+                self._roots.append(j)
+            else:
+                self._children[int(a.parents[j])].append(j)
         self._pose = np.zeros((num_joints, 3))
         self._root_translation = np.zeros(3)
-        bind = self._walk(np.zeros((num_joints, 3)), np.zeros(3))
-        self._bind = bind
-        self._bind_inv = np.linalg.inv(bind)
+        # Joints posed by a local transform given directly: _local[j] where _use_local[j].
+        self._local = np.tile(np.eye(4), (num_joints, 1, 1))
+        self._use_local = np.zeros(num_joints, bool)
+        self._explicit_inverse_bind = a.inverse_bind is not None
+        if a.inverse_bind is None:
+            bind = self._walk(np.zeros((num_joints, 3)), np.zeros(3))
+            self._bind = bind
+            self._bind_inv = np.linalg.inv(bind)
+        else:
+            self._bind_inv = a.inverse_bind
+            self._bind = np.linalg.inv(a.inverse_bind)
 
     @classmethod
-    def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, normalize: bool = False,
+    def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
+                    joint_names: Optional[Sequence[str]] = None, source_nodes=None, normalize: bool = False,
                     name: str = "model", paths: Optional[Dict[str, Path]] = None) -> Model:
         """A model built from arrays; every reader (load_model) ends here.
 
-        parents: (J,) int, ``parents[0] == -1`` and ``0 <= parents[j] < j`` (parents first).
-        rest_local: each joint's rest transform relative to its parent, either (J, 4, 4) rigid
-            transforms or (J, 3) translations with identity rotations (.skel offsets). A pose's
-            rotation R_j gives the local transform ``rest_local[j] @ [[R_j, 0], [0, 1]]``.
+        parents: (J,) int, each -1 (a root; several make a forest) or ``0 <= parents[j] < j``.
+        rest_local: each joint's rest transform relative to its parent, either (J, 4, 4) affine
+            transforms (invertible 3x3 with a positive determinant) or (J, 3) translations with
+            identity rotations (.skel offsets). A pose's rotation R_j gives the local transform
+            ``rest_local[j] @ [[R_j, 0], [0, 1]]``.
+        inverse_bind: (J, 4, 4) world-to-joint bind transforms used as given, or None: the
+            inverse of the rest pose's joint-to-world.
+        joint_names: J unique strings, or None ("joint 0", ...); source_nodes: (J,) unique
+            ints >= 0, or None (0 .. J-1).
         vertices: (V, 3) float bind-pose positions, V >= 1 (stored as float32).
         faces: (F, 3) int triangles, indices into vertices; F may be 0.
         weights: (V, J) dense, or the CSR tuple (offsets (V+1,), joints (nnz,), weights (nnz,))
@@ -102,7 +127,8 @@ class Model:
         name, paths: a label and the files the arrays came from.
         ValueError names the array at fault and what is wrong with it.
         """
-        return cls(parents, rest_local, vertices, faces, weights, normalize=normalize, name=name, paths=paths)
+        return cls(parents, rest_local, vertices, faces, weights, inverse_bind=inverse_bind, joint_names=joint_names,
+                   source_nodes=source_nodes, normalize=normalize, name=name, paths=paths)
 
     # ---- read-only data (copies, so the model cannot be changed by accident) ----
     @property
@@ -119,8 +145,23 @@ class Model:
 
     @property
     def parents(self) -> np.ndarray:
-        """(J,) int32 parent indices, -1 for the root."""
+        """(J,) int32 parent indices, -1 for a root."""
         return self._parents.copy()
+
+    @property
+    def joint_names(self) -> List[str]:
+        """J unique joint names."""
+        return list(self._joint_names)
+
+    @property
+    def source_nodes(self) -> np.ndarray:
+        """(J,) int32 (read-only): each joint's node index in its source file."""
+        return self._source_nodes
+
+    @property
+    def explicit_inverse_bind(self) -> bool:
+        """True if from_arrays was given inverse_bind."""
+        return self._explicit_inverse_bind
 
     @property
     def offsets(self) -> np.ndarray:
@@ -185,7 +226,8 @@ class Model:
     # ---- pose ----
     @property
     def pose(self) -> np.ndarray:
-        """(J, 3) float64 copy of the per-joint Euler angles (rx, ry, rz), radians."""
+        """(J, 3) float64 copy of the per-joint Euler angles (rx, ry, rz), radians; 0 for a joint
+        whose local transform was set directly."""
         return self._pose.copy()
 
     @pose.setter
@@ -201,10 +243,27 @@ class Model:
         """Set joint j's rotation to ``Rx(rx) @ Ry(ry) @ Rz(rz)`` (radians)."""
         j = joint_index(j, self.num_joints)
         self._pose[j] = (finite_scalar(rx, "rx"), finite_scalar(ry, "ry"), finite_scalar(rz, "rz"))
+        self._use_local[j] = False
 
     def set_pose(self, rotations) -> None:
         """Set every joint's rotation from a (J, 3) array of Euler angles in radians."""
         self._pose = self._check_pose(rotations)
+        self._use_local[:] = False
+
+    def set_local_transforms(self, local) -> None:
+        """Set every joint's posed local transform, (J, 4, 4) affine; ``pose`` then reports zeros
+        (see pyskin.Model.set_local_transforms)."""
+        self._local = affine_array(local, (self.num_joints, 4, 4), "local transforms")
+        self._use_local[:] = True
+        self._pose = np.zeros((self.num_joints, 3))
+
+    def local_transforms(self) -> np.ndarray:
+        """(J, 4, 4) float64: every joint's posed local transform, without the root translation."""
+        return self._locals(self._pose, self._local, self._use_local)
+
+    def rest_local_transforms(self) -> np.ndarray:
+        """(J, 4, 4) float64 rest local transforms."""
+        return self._rest_local.copy()
 
     def set_root_translation(self, t) -> None:
         """Set the (3,) translation added to the root joint's rest translation."""
@@ -214,22 +273,34 @@ class Model:
         """All rotations zero and root translation zero (the bind pose)."""
         self._pose = np.zeros((self.num_joints, 3))
         self._root_translation = np.zeros(3)
+        self._use_local[:] = False
 
     def _check_pose(self, poses) -> np.ndarray:
         return real_array(poses, (self.num_joints, 3), "pose", dtype=np.float64)
 
     # ---- transforms ----
-    def _walk(self, pose: np.ndarray, root_translation: np.ndarray) -> np.ndarray:
-        """(J, 4, 4) joint-to-world by a depth-first walk with a MatrixStack."""
-        num_joints = self.num_joints
+    def _locals(self, pose: np.ndarray, given: Optional[np.ndarray] = None,
+                use_given: Optional[np.ndarray] = None) -> np.ndarray:
+        """(J, 4, 4) posed local transforms: given[j] where use_given[j], else
+        rest_local[j] @ [[R_j, 0], [0, 1]] (the translation is kept)."""
         local = self._rest_local.copy()
-        for j in range(num_joints):  # rest_local[j] @ [[R_j, 0], [0, 1]]: the translation is kept
-            local[j, :3, :3] = self._rest_local[j, :3, :3] @ rotation_matrix(*pose[j])
-        local[0, :3, 3] += root_translation
+        for j in range(self.num_joints):
+            if use_given is not None and use_given[j]:
+                local[j] = given[j]  # type: ignore[index]
+            else:
+                local[j, :3, :3] = self._rest_local[j, :3, :3] @ rotation_matrix(*pose[j])
+        return local
+
+    def _walk(self, pose: np.ndarray, root_translation: np.ndarray, given: Optional[np.ndarray] = None,
+              use_given: Optional[np.ndarray] = None) -> np.ndarray:
+        """(J, 4, 4) joint-to-world by a depth-first walk with a MatrixStack from each root."""
+        num_joints = self.num_joints
+        local = self._locals(pose, given, use_given)
+        local[self._roots, :3, 3] += root_translation
         world = np.empty((num_joints, 4, 4))
         stack = MatrixStack()
         # Iterative form of: visit(j): push(L_j); world[j] = top; visit children; pop.
-        todo = [(0, False)]
+        todo = [(r, False) for r in reversed(self._roots)]
         while todo:
             j, leaving = todo.pop()
             if leaving:
@@ -243,7 +314,7 @@ class Model:
 
     def joint_to_world(self) -> np.ndarray:
         """(J, 4, 4) float64 ``T_j`` for the current pose."""
-        return self._walk(self._pose, self._root_translation)
+        return self._walk(self._pose, self._root_translation, self._local, self._use_local)
 
     def bind_joint_to_world(self) -> np.ndarray:
         """(J, 4, 4) float64 ``B_j``: the walk with zero rotations and zero root translation."""
@@ -253,8 +324,8 @@ class Model:
         """(J, 4, 4) float64 ``inv(B_j)``."""
         return self._bind_inv.copy()
 
-    def _skinning_matrices(self, pose, root_translation) -> np.ndarray:
-        return self._walk(pose, root_translation) @ self._bind_inv
+    def _skinning_matrices(self, pose, root_translation, given=None, use_given=None) -> np.ndarray:
+        return self._walk(pose, root_translation, given, use_given) @ self._bind_inv
 
     # ---- skinning ----
     def skin(self, method: str = "lbs", out: Optional[np.ndarray] = None) -> np.ndarray:
@@ -265,7 +336,7 @@ class Model:
         method = check_method(method)
         if out is not None:
             out_array(out, (self.num_vertices, 3))
-        M = self._skinning_matrices(self._pose, self._root_translation)
+        M = self._skinning_matrices(self._pose, self._root_translation, self._local, self._use_local)
         positions = (lbs if method == "lbs" else dqs)(M, self._w64, self._p64)
         if out is None:
             return np.ascontiguousarray(positions, dtype=np.float32)
@@ -291,7 +362,7 @@ class Model:
             out_normals = np.empty(shape, np.float32)
         else:
             out_array(out_normals, shape, "out_normals")
-        M = self._skinning_matrices(self._pose, self._root_translation)
+        M = self._skinning_matrices(self._pose, self._root_translation, self._local, self._use_local)
         out[...], out_normals[...] = (lbs if method == "lbs" else dqs)(M, self._w64, self._p64, self._n64)
         return out, out_normals
 
@@ -306,7 +377,8 @@ class Model:
 
 def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None, normals: bool = False,
                out_normals=None):
-    """Skin many poses at once: (N, J, 3) radians -> (N, V, 3) float32 positions.
+    """Skin many poses at once: (N, J, 3) radians or (N, J, 4, 4) local transforms (as
+    Model.set_local_transforms takes them) -> (N, V, 3) float32 positions.
 
     Uses the model's root translation; the model's own pose is not changed. ``threads``
     (None or a positive int) is checked like the C++ backend's and otherwise ignored. ``out``, if given, must be a
@@ -315,7 +387,11 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
     """
     method = check_method(method)
     check_threads(threads)
-    p = real_array(poses, (None, model.num_joints, 3), "poses", dtype=np.float64)
+    local = np.ndim(poses) == 4
+    if local:
+        p = affine_array(poses, (None, model.num_joints, 4, 4), "poses")
+    else:
+        p = real_array(poses, (None, model.num_joints, 3), "poses", dtype=np.float64)
     result_shape = (len(p), model.num_vertices, 3)
     out = np.empty(result_shape, dtype=np.float32) if out is None else out_array(out, result_shape)
     want_normals = normals or out_normals is not None
@@ -323,8 +399,12 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
         out_normals = (np.empty(result_shape, dtype=np.float32) if out_normals is None
                        else out_array(out_normals, result_shape, "out_normals"))
     skin = lbs if method == "lbs" else dqs
+    zeros, every = np.zeros((model.num_joints, 3)), np.ones(model.num_joints, bool)
     for n, pose in enumerate(p):
-        M = model._skinning_matrices(pose, model._root_translation)
+        if local:
+            M = model._skinning_matrices(zeros, model._root_translation, pose, every)
+        else:
+            M = model._skinning_matrices(pose, model._root_translation)
         if want_normals:
             out[n], out_normals[n] = skin(M, model._w64, model._p64, model._n64)
         else:

@@ -11,7 +11,7 @@ import numpy as np
 
 from .transforms import matrix_to_quaternion, quaternion_multiply, quaternion_rotate
 
-__all__ = ["lbs", "dqs", "dual_quaternions"]
+__all__ = ["lbs", "dqs", "dual_quaternions", "polar"]
 
 
 def _normalize_rows(n: np.ndarray) -> np.ndarray:
@@ -39,6 +39,21 @@ def lbs(M: np.ndarray, W: np.ndarray, P: np.ndarray, N: Optional[np.ndarray] = N
     return positions, _normalize_rows(cofactor_normals)
 
 
+def _cofactor_apply(A: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """cof(A) @ n per vertex for (V, 3, 3) A: columns cross(a1, a2), cross(a2, a0), cross(a0, a1)."""
+    a0, a1, a2 = A[:, :, 0], A[:, :, 1], A[:, :, 2]
+    return np.cross(a1, a2) * N[:, 0:1] + np.cross(a2, a0) * N[:, 1:2] + np.cross(a0, a1) * N[:, 2:3]
+
+
+def polar(A: np.ndarray):
+    """Polar decomposition of (J, 3, 3) matrices with det > 0: A = Q @ S, Q a rotation and S
+    symmetric positive definite, from the SVD A = U diag(s) Vt: Q = U Vt, S = Vt^T diag(s) Vt."""
+    U, sigma, Vt = np.linalg.svd(A)
+    Q = U @ Vt
+    S = np.einsum("jki,jk,jkl->jil", Vt, sigma, Vt)
+    return Q, S
+
+
 def dual_quaternions(M: np.ndarray):
     """Unit dual quaternions of rigid (J, 4, 4) transforms.
 
@@ -52,16 +67,21 @@ def dual_quaternions(M: np.ndarray):
 
 
 def dqs(M: np.ndarray, W: np.ndarray, P: np.ndarray, N: Optional[np.ndarray] = None):
-    """Dual quaternion skinning (Kavan et al. 2008).
+    """Dual quaternion skinning (Kavan et al. 2008), with scale and shear (their section on it).
 
-    The pivot of a vertex is its largest-weight influence (ties: lowest joint index);
-    influences with ``dot(q0_j, q0_pivot) < 0`` are negated, then
-    ``b = sum_j w_j q_j``, both parts divided by ``|b0|``, ``p' = rotate(b0, p) + t`` with
-    ``t = 2 vec(be * conj(b0))``, and ``n' = normalize(rotate(b0, n))``.
+    Each M_j = [A_j t_j] is split as A_j = Q_j S_j (polar); the rigid parts (Q_j, t_j) become
+    unit dual quaternions. The pivot of a vertex is its largest-weight influence (ties: lowest
+    joint index); influences with ``dot(q0_j, q0_pivot) < 0`` are negated, then
+    ``b = sum_j w_j q_j``, both parts divided by ``|b0|``; ``S = sum_j w_j S_j / sum_j w_j``;
+    ``p' = rotate(b0, S p) + t`` with ``t = 2 vec(be * conj(b0))``, and
+    ``n' = normalize(rotate(b0, cof(S) n))``. For rigid M_j, S_j = I and this is plain DQS.
 
     Returns (V, 3) float64 positions, and normals too when ``N`` is given.
     """
-    q0, qe = dual_quaternions(M)
+    Q, S = polar(M[:, :3, :3])
+    rigid = M.copy()
+    rigid[:, :3, :3] = Q
+    q0, qe = dual_quaternions(rigid)
     pivot = np.argmax(W, axis=1)  # first maximum = lowest joint index on ties
     signs = np.where((q0 @ q0.T)[pivot] < 0.0, -1.0, 1.0)  # (V, J); zero weights add nothing
     signed = W * signs
@@ -73,7 +93,8 @@ def dqs(M: np.ndarray, W: np.ndarray, P: np.ndarray, N: Optional[np.ndarray] = N
     w0, v0 = b0[:, :1], b0[:, 1:]
     we, ve = be[:, :1], be[:, 1:]
     translation = 2.0 * (w0 * ve - we * v0 + np.cross(v0, ve))  # 2 vec(be * conj(b0))
-    positions = quaternion_rotate(b0, P) + translation
+    stretch = np.einsum("vj,jab->vab", W, S) / W.sum(axis=1)[:, None, None]  # (V, 3, 3)
+    positions = quaternion_rotate(b0, np.einsum("vab,vb->va", stretch, P)) + translation
     if N is None:
         return positions
-    return positions, _normalize_rows(quaternion_rotate(b0, N))
+    return positions, _normalize_rows(quaternion_rotate(b0, _cofactor_apply(stretch, N)))
