@@ -350,3 +350,44 @@ def test_builder_roundtrip_sanity():
     b = Builder()
     assert b.accessor(np.zeros((2, 3))) == 0
     assert quat([0, 0, 1], 0)[3] == 1
+
+
+# --- End to end through Model.from_arrays (the affine / inverse-bind core API) ----------------
+
+NEW_API = "inverse_bind" in __import__("inspect").signature(pyskin.Model.from_arrays).parameters
+
+
+@pytest.mark.skipif(not NEW_API, reason="Model.from_arrays has no inverse_bind yet")
+@pytest.mark.parametrize("name", ["SimpleSkin.gltf", "Fox.glb"])
+def test_posed_model_matches_the_spec_formula(backend, name):
+    from pyskin.gltf import load_gltf_model
+
+    path = shared(name)
+    m = load_gltf_model(path, backend=backend)
+    d = load_gltf_arrays(path)
+    assert list(m.joint_names) == d["joint_names"]
+    assert_array_equal(m.source_nodes, d["source_nodes"])
+    doc = json_of(path)
+    (clip,) = m.clips
+    checked = 0
+    for k in (0, 3, 7):
+        t = float(clip.tracks[0].times[k])
+        overrides: dict = {}
+        for tr in clip.tracks:
+            i = int(np.argmin(np.abs(tr.times - t)))
+            if abs(tr.times[i] - t) < 1e-6:
+                overrides.setdefault(int(d["source_nodes"][tr.joint]), {})[tr.path] = tr.values[i]
+        if len(overrides) < len({tr.joint for tr in clip.tracks}):
+            continue  # not a key of every track: the walk below would need interpolation
+        worlds = node_worlds_from_json(doc, overrides)
+        joint_world = np.stack([worlds[n] for n in d["source_nodes"]])
+        wd = dense(d["weights"], len(d["parents"]))
+        wd /= wd.sum(1, keepdims=True)
+        v = np.c_[d["vertices"], np.ones(len(d["vertices"]))]
+        expect = np.einsum("vj,jab,vb->va", wd, joint_world @ d["inverse_bind"], v)[:, :3]
+        m.set_local_transforms(clip.sample(t))
+        got = m.skin("lbs")
+        assert np.abs(got - expect).max() <= 1e-6 * m.extent(), (name, t)
+        assert np.abs(got - d["vertices"]).max() > 1e-3 * m.extent() or k == 0  # the pose moves it
+        checked += 1
+    assert checked >= 2
