@@ -597,10 +597,29 @@ void Rasterizer::draw_skeleton(Framebuffer& fb, const glm::mat4* joint_to_world,
     // points from the parent to the child, placed in the parent's frame.
     const UnitMesh& cube = unit_cube();
     s.base_color = style.bone_color;
+    // A parent frame with scale or shear (glTF joints) would stretch the box's width: the box
+    // is then placed in the frame's rigid part (its 3x3 orthonormalised by Gram-Schmidt,
+    // x first); a rigid frame is used as it is.
+    auto rigid_frame = [](const glm::mat4& m) {
+        const glm::mat3 a(m);
+        const glm::mat3 e = glm::transpose(a) * a;
+        bool rigid = true;
+        for (int c = 0; c < 3; ++c)
+            for (int r = 0; r < 3; ++r) rigid = rigid && std::abs(e[c][r] - (c == r ? 1.0f : 0.0f)) <= 1e-4f;
+        if (rigid) return m;
+        const glm::vec3 x = glm::normalize(a[0]);
+        const glm::vec3 y = glm::normalize(a[1] - glm::dot(a[1], x) * x);
+        glm::mat4 out(1.0f);
+        out[0] = glm::vec4(x, 0.0f);
+        out[1] = glm::vec4(y, 0.0f);
+        out[2] = glm::vec4(glm::cross(x, y), 0.0f);
+        out[3] = m[3];
+        return out;
+    };
     for (std::size_t j = 0; j < num_joints; ++j) {
         const int p = parents[j];
         if (p < 0) continue;
-        const glm::mat4& Tp = joint_to_world[p];
+        const glm::mat4 Tp = rigid_frame(joint_to_world[p]);
         const glm::vec3 d = glm::vec3(glm::inverse(Tp) * joint_to_world[j][3]);
         const float L = glm::length(d);
         if (!(L > 0.0f)) continue;
