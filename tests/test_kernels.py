@@ -86,3 +86,24 @@ def test_vertices_sharing_a_tile_do_not_change_each_others_result(tmp_path):
         alone = pyskin.load_model(stem)
         alone.set_pose(pose)
         assert_array_equal(alone.skin("lbs")[0], together[i])
+
+
+@pytest.mark.parametrize("num_vertices", (9, 513))
+@pytest.mark.parametrize("num_poses", (7, 8, 9))
+@pytest.mark.parametrize("stretch", [(1.0, 1.0), (0.6, 1.5)], ids=["rigid", "stretched"])
+def test_local_transform_batches_equal_one_pose_at_a_time_bit_for_bit(tmp_path, num_vertices, num_poses, stretch):
+    """(N, J, 4, 4) batches: rigid ones through the same kernels as Euler batches (lanes from
+    eight poses), stretched ones pose by pose through the stretch kernel; each pose's bits are
+    those of set_local_transforms + skin."""
+    from general_models import local_poses
+
+    core, _, rng = models(tmp_path, num_vertices, seed=13)
+    rest = core.rest_local_transforms().astype(np.float64)
+    L = local_poses(rng, rest, num_poses, scale=stretch, shear=0.0 if stretch == (1.0, 1.0) else 0.2)
+    for method in ("lbs", "dqs"):
+        batch, batch_normals = pyskin.skin_batch(core, L, method, normals=True)
+        for n in range(num_poses):
+            core.set_local_transforms(L[n])
+            p, nn = core.skin_with_normals(method)
+            assert_array_equal(batch[n], p, err_msg=f"{method} pose {n}")
+            assert_allclose(batch_normals[n], nn, rtol=0, atol=1e-6, err_msg=f"{method} pose {n}")
