@@ -298,6 +298,7 @@ def test_fox_against_an_independent_node_walk():
     d = load_gltf_arrays(path)
     assert len(d["parents"]) == 23 and d["vertices"].shape == (1728, 3) and d["faces"].shape == (576, 3)
     assert d["joint_names"][0] == "b_Root"
+    assert sum("mesh without a skin skipped" in n for n in d["notes"]) == 4  # the display base
     doc = json_of(path)
     worlds = node_worlds_from_json(doc)
     assert_allclose(world(d["parents"], d["rest_local"]), [worlds[n] for n in d["source_nodes"]], atol=1e-6)
@@ -363,7 +364,7 @@ def test_posed_model_matches_the_spec_formula(backend, name):
     from pyskin.gltf import load_gltf_model
 
     path = shared(name)
-    m = load_gltf_model(path, backend=backend)
+    m = load_gltf_model(path, model_class=backend.Model)
     d = load_gltf_arrays(path)
     assert list(m.joint_names) == d["joint_names"]
     assert_array_equal(m.source_nodes, d["source_nodes"])

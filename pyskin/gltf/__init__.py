@@ -11,7 +11,8 @@ from typing import Any, Dict, Tuple
 from .reader import FROM_ARRAYS_KEYS, load_gltf_arrays
 from .writer import save_gltf
 
-__all__ = ["EXTRA_KEYS", "FROM_ARRAYS_KEYS", "load_gltf_arrays", "load_gltf_model", "save_gltf", "split_arrays"]
+__all__ = ["EXTRA_KEYS", "FROM_ARRAYS_KEYS", "load_gltf_arrays", "load_gltf_model", "read_gltf_kwargs", "save_gltf",
+           "split_arrays"]
 
 EXTRA_KEYS = ("clips", "normals", "texcoords", "base_color_factor", "base_color_texture", "notes")
 
@@ -21,14 +22,19 @@ def split_arrays(arrays: Dict[str, Any]) -> Tuple[Dict[str, Any], Dict[str, Any]
     return ({k: arrays[k] for k in FROM_ARRAYS_KEYS}, {k: arrays[k] for k in EXTRA_KEYS})
 
 
-def load_gltf_model(path, skin: int = 0, normalize: bool = True, backend: Any = None):
-    """skins[skin] of a .gltf / .glb as a Model of backend (pyskin by default, or
-    pyskin.reference), with the extras attached: model.clips, model.texcoords,
+def read_gltf_kwargs(path, skin: int = 0) -> Dict[str, Any]:
+    """Only Model.from_arrays' keyword arguments of skins[skin] (the load_arrays reader)."""
+    return split_arrays(load_gltf_arrays(path, skin=skin))[0]
+
+
+def load_gltf_model(path, skin: int = 0, normalize: bool = True, model_class: Any = None):
+    """skins[skin] of a .gltf / .glb as model_class.from_arrays(...) (pyskin.Model by default,
+    or pyskin.reference.Model), with the extras attached: model.clips, model.texcoords,
     model.base_color_factor, model.base_color_texture, model.file_normals, model.notes."""
-    if backend is None:
-        import pyskin as backend
+    if model_class is None:
+        from ..model import Model as model_class
     kwargs, extras = split_arrays(load_gltf_arrays(path, skin=skin))
-    model = backend.Model.from_arrays(**kwargs, normalize=normalize)
+    model = model_class.from_arrays(**kwargs, normalize=normalize)
     model.clips = extras["clips"]
     model.texcoords = extras["texcoords"]
     model.base_color_factor = extras["base_color_factor"]

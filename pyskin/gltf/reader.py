@@ -343,8 +343,11 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
         if "mesh" not in node:
             continue
         if "skin" not in node:
+            notes.append(f"nodes[{i}]: mesh without a skin skipped")
             continue
-        if get_int(doc, node, "skin", f"nodes[{i}]") != skin_index:
+        other = get_int(doc, node, "skin", f"nodes[{i}]")
+        if other != skin_index:
+            notes.append(f"nodes[{i}]: mesh of skins[{other}] skipped (reading skins[{skin_index}])")
             continue
         users.append(i)
     if not users:
