@@ -2,6 +2,7 @@
 #include "skinning.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
@@ -107,7 +108,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         std::size_t prepared = kNone;
     };
     std::unique_ptr<Scratch[]> scratch(new Scratch[static_cast<std::size_t>(t)]);
-    auto matrices = [&](std::size_t n, Scratch& s) {
+    auto prepare = [&](std::size_t n, Scratch& s) {
         const float* p = poses + n * stride;
         s.pose.rotations.assign(J, glm::vec3(0.0f));
         s.pose.root_translation = root_translation;
@@ -121,51 +122,51 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
                     for (int c = 0; c < 4; ++c) s.pose.local[j][c][r] = p[16 * j + 4 * r + c];
         }
         skeleton.skinning_matrices(s.pose, s.mats);
-    };
-    auto prepare = [&](std::size_t n, Scratch& s) {
-        matrices(n, s);
         prepare_blend(method, s.mats, s.blend);
     };
-    // DQS of stretched joints has no poses-in-lanes kernel: a batch with such a pose goes pose
-    // by pose, where each pose takes the kernel its single skin would (the same bits).
-    bool any_stretched = false;
-    if (method == Method::DQS && num_poses >= kMinPoseLanes) {
-        Scratch s;
-        for (std::size_t n = 0; n < num_poses && !any_stretched; ++n) {
-            matrices(n, s);
-            any_stretched = !is_rigid(s.mats);
-        }
-    }
-    if (num_poses < kMinPoseLanes || any_stretched) {
-        // Pose by pose, each cut into blocks of vertices: items are (pose, block).
-        run_parallel(num_poses * B, t, [&](std::size_t item, int slot) {
+    // Pose by pose, each cut into blocks of vertices: items are (pose, block) for the poses
+    // first[0 .. count) (or 0 .. count when first is null).
+    auto pose_by_pose = [&](const std::size_t* first, std::size_t count) {
+        for (std::size_t k = 0; k < static_cast<std::size_t>(t); ++k) scratch[k].prepared = kNone;
+        run_parallel(count * B, t, [&](std::size_t item, int slot) {
             Scratch& s = scratch[static_cast<std::size_t>(slot)];
-            const std::size_t n = item / B, b = item % B;
+            const std::size_t n = first ? first[item / B] : item / B, b = item % B;
             if (s.prepared != n) prepare(n, s), s.prepared = n;
             skin_blocks(method, layout, s.blend, b, b + 1, out + n * V * 3,
                         out_normals ? out_normals + n * V * 3 : nullptr);
         });
-        return;
-    }
+    };
+    if (num_poses < kMinPoseLanes) return pose_by_pose(nullptr, num_poses);
     // Blocks of eight poses in the lanes. Items are (pose block, segment of vertex blocks):
     // one segment per pose block when there are enough of those, else as many as give every
     // thread kItemsPerThread items.
     const std::size_t blocks = (num_poses + kPoseLanes - 1) / kPoseLanes;
     const std::size_t want = kItemsPerThread * static_cast<std::size_t>(t);
     const std::size_t segments = t == 1 ? 1 : std::min(B, (want + blocks - 1) / blocks);
+    // DQS of stretched joints has no poses-in-lanes kernel: a block of poses with a stretched
+    // one is skipped here (every thread that prepares it sees the same) and its poses are
+    // skinned pose by pose afterwards, each with the kernel its single skin takes (same bits).
+    std::unique_ptr<std::atomic<unsigned char>[]> stretched(new std::atomic<unsigned char>[blocks]);
+    for (std::size_t nb = 0; nb < blocks; ++nb) stretched[nb].store(0, std::memory_order_relaxed);
+    std::unique_ptr<bool[]> skip(new bool[static_cast<std::size_t>(t)]());
     run_parallel(blocks * segments, t, [&](std::size_t item, int slot) {
         Scratch& s = scratch[static_cast<std::size_t>(slot)];
         const std::size_t nb = item / segments, seg = item % segments;
         const std::size_t first = nb * kPoseLanes;
         const std::size_t lanes = std::min(kPoseLanes, num_poses - first);
         if (s.prepared == kNone) s.block.resize(method, J);
+        bool& skip_block = skip[static_cast<std::size_t>(slot)];
         if (s.prepared != nb) {
-            for (std::size_t p = 0; p < kPoseLanes; ++p) {
+            skip_block = false;
+            for (std::size_t p = 0; p < kPoseLanes && !skip_block; ++p) {
                 prepare(first + std::min(p, lanes - 1), s);  // padding repeats a pose
+                skip_block = !s.blend.stretch.empty();
                 s.block.set_lane(method, p, s.blend);
             }
             s.prepared = nb;
+            if (skip_block) stretched[nb].store(1, std::memory_order_relaxed);
         }
+        if (skip_block) return;
         float* op[kPoseLanes];
         float* on[kPoseLanes];
         for (std::size_t p = 0; p < lanes; ++p) {
@@ -178,6 +179,11 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         else
             dqs_pose_block(layout, s.block, b0, b1, op, out_normals ? on : nullptr, lanes);
     });
+    std::vector<std::size_t> rest;  // the poses of the skipped blocks
+    for (std::size_t nb = 0; nb < blocks; ++nb)
+        if (stretched[nb].load(std::memory_order_relaxed))
+            for (std::size_t n = nb * kPoseLanes; n < std::min(num_poses, (nb + 1) * kPoseLanes); ++n) rest.push_back(n);
+    if (!rest.empty()) pose_by_pose(rest.data(), rest.size());
 }
 
 }  // namespace pyskin
