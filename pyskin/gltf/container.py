@@ -26,8 +26,8 @@ CHUNK_BIN = 0x004E4942
 BUFFER_MEDIA = ("application/octet-stream", "application/gltf-buffer")
 IMAGE_MEDIA = ("image/png", "image/jpeg")
 # Extensions pyskin understands or may ignore safely; any other in extensionsRequired is refused.
-SUPPORTED_EXTENSIONS = frozenset({"KHR_materials_emissive_strength", "KHR_texture_transform",
-                                  "KHR_materials_unlit", "KHR_mesh_quantization"})
+# (KHR_mesh_quantization: integer and normalized attributes are read like any accessor.)
+SUPPORTED_EXTENSIONS = frozenset({"KHR_materials_emissive_strength", "KHR_materials_unlit", "KHR_mesh_quantization"})
 MAX_FILE_BYTES = 1 << 31
 
 

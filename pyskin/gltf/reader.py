@@ -21,6 +21,7 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from .._checks import affine_array
 from ..clip import Clip, KeyframeTrack, trs_matrix
 from .accessors import read_accessor
 from .container import Document, get_int, read_document
@@ -207,7 +208,20 @@ def _skeleton(doc: Document, nodes: _Nodes, skin_index: int):
         if bad.any():
             raise doc.error(f"{place}.inverseBindMatrices", f"matrix {int(np.argmax(bad))} is not finite")
         ibm[file_to_model] = mats
+    # Model.from_arrays refuses singular and mirroring transforms; say so here, at the file's place.
+    for j, nd in enumerate(order):
+        _check_affine(doc, rest[j], f"nodes[{nd}]", "its rest transform (ancestors folded in)")
+    for k in range(len(joints)):
+        _check_affine(doc, ibm[file_to_model[k]], f"{place}.inverseBindMatrices", f"matrix {k}")
     return (file_to_model, np.array(order, np.int64), parents, rest, pre, rest_trs, names, ibm)
+
+
+def _check_affine(doc: Document, m: np.ndarray, where: str, what: str) -> None:
+    try:
+        affine_array(m, (4, 4), "m")
+    except ValueError as e:
+        reason = str(e).split(", but ", 1)[-1]
+        raise doc.error(where, f"{what} is not usable: {reason}") from None
 
 
 def _triangles(mode: int, indices: np.ndarray) -> np.ndarray:
@@ -401,7 +415,8 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
                 normals.append(np.zeros((count, 3)))
             if "TEXCOORD_0" in attrs:
                 uv = read_accessor(doc, attrs["TEXCOORD_0"], f"{where}.TEXCOORD_0", expect_types=("VEC2",))
-                if len(uv) != count or uv.dtype.kind != "f" or not np.all(np.isfinite(uv)):
+                uv = uv.astype(np.float64)  # integer texcoords: KHR_mesh_quantization
+                if len(uv) != count or not np.all(np.isfinite(uv)):
                     raise doc.error(f"{where}.TEXCOORD_0", f"must be {count} finite VEC2")
                 texcoords.append(uv)
             else:

@@ -164,6 +164,21 @@ def cases():
     text = json.dumps(doc).replace('"matrix": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 1, 0, 1]',
                                    '"matrix": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1e999, 0, 0, 1, 0, 1]')
     add("node_matrix_infinite.gltf", text.encode(), "nodes[2].matrix", "non-finite", "a node matrix with 1e999")
+    add("node_zero_scale.gltf", edit(lambda b: b.json["nodes"][2].update(scale=[1, 0, 1])), "nodes[2]", "singular",
+        "a joint scaled to zero on y")
+    add("node_negative_scale.gltf", edit(lambda b: b.json["nodes"][1].update(scale=[-1, 1, 1])), "nodes[1]",
+        "mirroring", "a mirrored root joint")
+    add("inverse_bind_singular.gltf",
+        edit(lambda b: b.json["skins"][0].update(inverseBindMatrices=b.accessor(np.diag([1.0, 0, 1, 1])[None]
+                                                                              .repeat(2, 0)))),
+        "skins[0].inverseBindMatrices", "singular", "inverse bind matrices that flatten y")
+
+    def image_escape(b):
+        b.add("images", {"uri": "../../secret.png"})
+        b.add("textures", {"source": 0})
+        b.add("materials", {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}})
+        b.json["meshes"][0]["primitives"][0]["material"] = 0
+    add("image_uri_leaves_folder.gltf", edit(image_escape), "images[0].uri", "leaves", "texture ../../secret.png")
     add("node_two_parents.gltf", edit(lambda b: b.json["nodes"][0].update(children=[2])), "nodes[2]",
         "two parents", "a node listed as the child of two nodes")
     add("node_cycle.gltf", edit(lambda b: (b.json["nodes"][2].update(children=[1]),
