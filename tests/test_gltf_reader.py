@@ -392,3 +392,35 @@ def test_posed_model_matches_the_spec_formula(backend, name):
         assert np.abs(got - d["vertices"]).max() > 1e-3 * m.extent() or k == 0  # the pose moves it
         checked += 1
     assert checked >= 2
+
+
+def test_primitives_and_mesh_nodes_concatenate_in_order(tmp_path):
+    b = two_bone()
+    prim = b.json["meshes"][0]["primitives"][0]
+    shifted = np.array([[-0.5, 0, 1], [0.5, 0, 1], [-0.5, 1, 1], [0.5, 1, 1], [-0.5, 2, 1], [0.5, 2, 1]], np.float32)
+    second = {"attributes": {**prim["attributes"], "POSITION": b.accessor(shifted)},
+              "indices": b.accessor(np.array([5, 4, 3], np.uint8), "uint8")}
+    b.json["meshes"][0]["primitives"].append(second)
+    b.json["meshes"].append({"primitives": [prim]})
+    b.node(name="mesh again", mesh=1, skin=0)  # node 3: a second mesh node after the joints
+    b.json["scenes"][0]["nodes"].append(3)
+    d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
+    assert d["vertices"].shape == (18, 3)
+    assert_allclose(d["vertices"][6:12], shifted)
+    assert_array_equal(d["faces"], np.r_[TRIS, [[11, 10, 9]], TRIS + 12])
+    assert_allclose(dense(d["weights"], 2), np.tile(np.c_[1 - W_TIP, W_TIP], (3, 1)), atol=1e-7)
+
+
+def test_cubic_spline_channel_from_a_file(tmp_path):
+    b = two_bone()
+    t = b.accessor(np.array([1.0, 3.0], np.float32))
+    # (in-tangent, value, out-tangent) per key: translation x goes 0 -> 1, out-tangent of key 0 is 2.
+    vals = np.array([[0, 0, 0], [0, 1, 0], [2, 0, 0], [0, 0, 0], [1, 1, 0], [0, 0, 0]], np.float32)
+    b.json["animations"] = [{"samplers": [{"input": t, "output": b.accessor(vals), "interpolation": "CUBICSPLINE"}],
+                             "channels": [{"sampler": 0, "target": {"node": 2, "path": "translation"}}]}]
+    (clip,) = load_gltf_arrays(b.write(tmp_path / "m.gltf"))["clips"]
+    assert (clip.name, clip.start, clip.end) == ("animation0", 1.0, 3.0)
+    local = clip.sample(2.0)
+    assert_allclose(local[1][:3, 3], [1.0, 1.0, 0.0], atol=1e-6)  # 0.125 * 2 * 2 + 0.5 * 1; y stays 1
+    _, tip = two_bone_world()
+    assert_allclose(local[1][:3, :3], tip[:3, :3], atol=1e-6)  # rotation and scale keep the rest
