@@ -528,6 +528,13 @@ def load_gltf_arrays(path, skin: int = 0) -> Dict[str, Any]:
     """
     p = Path(os.fspath(path))
     doc = read_document(p)
+    # A file's NaNs and huge values are refused by explicit checks (a ParseError naming the
+    # place); numpy's warnings on the way (a NaN cast to float64, an overflow) would only repeat it.
+    with np.errstate(all="ignore"):
+        return _read(p, doc, skin)
+
+
+def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
     skins = doc.array("skins")
     if not skins:
         raise doc.error("skins", "the file has no skin (pyskin reads skinned meshes)")

@@ -4,10 +4,11 @@
     python tests/fuzz/fuzz_gltf.py -max_total_time=60 .fuzz/corpus/gltf tests/fuzz/corpus/gltf
 
 Each input is written as m.glb when it starts with b"glTF", else as m.gltf, in a folder that
-also holds a valid m.bin (the buffer of the seeds that use a relative URI) and a secret file
-one folder up that no input may read. load_gltf_arrays must return arrays of the documented
-shapes or raise pyskin.ParseError naming the input and a JSON place (str) or None: any other
-exception is a finding. Loaded inputs are built into a model (Model.from_arrays, where a
+also holds a valid m.bin (the buffer of the seeds that use a relative URI), with a secret.bin
+one folder up. load_gltf_arrays must return arrays of the documented shapes or raise
+pyskin.ParseError naming the input and a JSON place (str) or None: any other exception is a
+finding, and so is opening any file outside the model's folder (an audit hook records every
+open() the reader makes). Loaded inputs are built into a model (Model.from_arrays, where a
 ValueError is accepted) and skinned once, and every clip is sampled at its start, middle and end.
 
 --differential also builds the model with pyskin.reference and requires the same vertices.
@@ -22,6 +23,7 @@ import inspect
 import os
 import sys
 import tempfile
+import warnings
 
 import atheris
 
@@ -45,6 +47,13 @@ for _module in list(sys.modules.values()):
                     if inspect.isfunction(_method):
                         setattr(_value, _name, atheris.instrument_func(_method))
 
+try:  # Pillow loads its plugins on first use: load them now, outside the audited reads
+    from PIL import Image
+
+    Image.init()
+except ImportError:
+    pass
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 SEEDS = os.path.join(HERE, "corpus", "gltf")
 NEW_API = "inverse_bind" in inspect.signature(pyskin.Model.from_arrays).parameters
@@ -64,19 +73,38 @@ class Harness:
             with open(bin_seed, "rb") as src, open(os.path.join(self.dir, "m.bin"), "wb") as dst:
                 dst.write(src.read())
         self.paths = {s: os.path.join(self.dir, "m" + s) for s in (".glb", ".gltf")}
+        self.opened: list = []
+        self.watch = False
+        sys.addaudithook(self._audit)
+
+    def _audit(self, event: str, args) -> None:
+        if self.watch and event == "open" and isinstance(args[0], (str, bytes, os.PathLike)):
+            self.opened.append(os.fsdecode(args[0]))
 
     def one_input(self, data: bytes) -> None:
         path = self.paths[".glb" if data[:4] == b"glTF" else ".gltf"]
         with open(path, "wb") as f:
             f.write(data)
+        self.opened.clear()
+        self.watch = True
         try:
             arrays = load_gltf_arrays(path)
         except pyskin.ParseError as e:
+            self.watch = False
+            self._check_opened()
             assert e.path == path, e.path
             assert e.line is None or (isinstance(e.line, str) and e.line), e.line
             assert e.reason and len(str(e)) < 1000 and str(e).isprintable(), repr(str(e))
             return
+        finally:
+            self.watch = False
+        self._check_opened()
         self._check(arrays)
+
+    def _check_opened(self) -> None:
+        inside = os.path.realpath(self.dir) + os.sep
+        outside = [f for f in self.opened if not os.path.realpath(f).startswith(inside)]
+        assert not outside, f"the reader opened files outside the model's folder: {outside}"
 
     def _check(self, d) -> None:
         j, v = len(d["parents"]), len(d["vertices"])
@@ -112,6 +140,7 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], add_help=False)
     ap.add_argument("--differential", action="store_true")
     ours, rest = ap.parse_known_args(argv[1:])
+    warnings.simplefilter("error")  # as under pytest: a warning is a finding
     harness = Harness(ours.differential)
     atheris.Setup([argv[0]] + rest, harness.one_input)
     atheris.Fuzz()

@@ -149,6 +149,11 @@ def cases():
     add("position_inf.gltf", edit(lambda b: put(b, "POSITION", p, "float32")), f"{PRIM}.POSITION", "finite",
         "an infinite position")
 
+    snan = np.zeros((6, 3), np.float32)
+    snan.view(np.uint32)[2, 0] = 0x7F800001  # a signalling NaN: numpy warns when it casts one
+    add("position_signalling_nan.gltf", edit(lambda b: put(b, "POSITION", snan, "float32")), f"{PRIM}.POSITION",
+        "finite", "a signalling NaN position (found by fuzzing: a RuntimeWarning under -W error)")
+
     def bad_index(b):
         b.json["meshes"][0]["primitives"][0]["indices"] = b.accessor(np.array([0, 1, 6], np.uint16), "uint16")
     add("index_past_vertex_count.gltf", edit(bad_index), f"{PRIM}.indices", "vertex count",
