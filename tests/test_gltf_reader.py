@@ -424,3 +424,24 @@ def test_cubic_spline_channel_from_a_file(tmp_path):
     assert_allclose(local[1][:3, 3], [1.0, 1.0, 0.0], atol=1e-6)  # 0.125 * 2 * 2 + 0.5 * 1; y stays 1
     _, tip = two_bone_world()
     assert_allclose(local[1][:3, :3], tip[:3, :3], atol=1e-6)  # rotation and scale keep the rest
+
+
+def _wired(backend) -> bool:
+    """Whether backend.load_model reads .gltf/.glb yet (the lead connects pyskin.gltf to it)."""
+    import sys
+
+    return ".glb" in getattr(sys.modules[backend.Model.__module__], "_READERS", {})
+
+
+def test_load_model_reads_gltf_once_wired(backend):
+    if not _wired(backend):
+        pytest.skip("load_model does not read .gltf/.glb yet (see pyskin.gltf.load_gltf_model)")
+    from pyskin.gltf import load_gltf_model
+
+    path = shared("Fox.glb")
+    m = backend.load_model(path)
+    ref = load_gltf_model(path, model_class=backend.Model)
+    assert m.joint_names == ref.joint_names
+    assert_array_equal(m.bind_vertices, ref.bind_vertices)
+    assert_array_equal(m.weights_dense(), ref.weights_dense())
+    assert [c.name for c in getattr(m, "clips", [])] == [c.name for c in ref.clips]
