@@ -133,6 +133,78 @@ PYSKIN_INLINE void dqs_pose_block_kernel(const BlendLayout& L, const PoseBlock& 
     dqs_pose_lanes_kernel<false>(L, D, S, P, N, v0, v1, out, outN, lanes);
 }
 
+// DQS with stretch (joint_blend.h): one vertex's blend in eight lanes is finished here.
+// b: the blended dual quaternion; S: the weighted sum of the stretches, divided here by the
+// sum of the weights; p (and n, with kNormals) get the skinned position (and normal, not yet
+// normalised): p' = rigid(b) (S p), n' = rotation(b) cof(S) n.
+template <bool kNormals, class T>
+PYSKIN_INLINE void stretched_vertex(const T* b, T* S, float wsum, const float* P3, const float* N3, T* p, T* n) {
+    const float inv = 1.0f / wsum;  // a vertex's weights have a positive sum
+    for (int e = 0; e < 9; ++e) S[e] = S[e] * inv;
+    T r[12];
+    rigid_from_dual_quaternion(b, r);
+    const float px = P3[0], py = P3[1], pz = P3[2];
+    T q[3];
+    for (int c = 0; c < 3; ++c) q[c] = S[3 * c] * px + S[3 * c + 1] * py + S[3 * c + 2] * pz;
+    for (int c = 0; c < 3; ++c) p[c] = r[4 * c] * q[0] + r[4 * c + 1] * q[1] + r[4 * c + 2] * q[2] + r[4 * c + 3];
+    if (!kNormals) return;
+    // cof(S) n with S = [s0 s1 s2] by columns: cross(s1, s2) nx + cross(s2, s0) ny + cross(s0, s1) nz
+    const float nx = N3[0], ny = N3[1], nz = N3[2];
+    const T s0[3] = {S[0], S[3], S[6]}, s1[3] = {S[1], S[4], S[7]}, s2[3] = {S[2], S[5], S[8]};
+    T m[3];
+    for (int k = 0; k < 3; ++k) {
+        const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+        m[k] = (s1[k1] * s2[k2] - s1[k2] * s2[k1]) * nx + (s2[k1] * s0[k2] - s2[k2] * s0[k1]) * ny +
+               (s0[k1] * s1[k2] - s0[k2] * s1[k1]) * nz;
+    }
+    for (int c = 0; c < 3; ++c) n[c] = r[4 * c] * m[0] + r[4 * c + 1] * m[1] + r[4 * c + 2] * m[2];
+}
+
+// Stretched DQS for a block of eight poses (also one pose, in all eight lanes).
+template <bool kNormals>
+PYSKIN_INLINE void dqs_stretched_lanes_kernel(const BlendLayout& L, const PoseBlock& B, std::size_t v0,
+                                              std::size_t v1, float* const* out, float* const* outN,
+                                              std::size_t lanes) {
+    const std::size_t J = L.num_joints;
+    const AlignedFloat8* D = B.dual_quaternions.data();
+    const AlignedFloat8* F = B.flip_signs.data();
+    const AlignedFloat8* ST = B.stretch.data();
+    const BlendLayout::Influence* inf = L.influences.data();
+    pose_lane_vertices<kNormals>(v0, v1, out, outN, lanes, [&](std::size_t i, float8_t* p, float8_t* n) PYSKIN_LAMBDA_INLINE {
+        const float8_t zero{0, 0, 0, 0, 0, 0, 0, 0};
+        const AlignedFloat8* flip = F + J * static_cast<std::size_t>(L.vertex_pivot[i]);
+        float8_t b[8], S[9];
+        for (auto& e : b) e = zero;
+        for (auto& e : S) e = zero;
+        float wsum = 0.0f;
+        for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
+            const std::size_t j = static_cast<std::size_t>(inf[k].joint);
+            const float w = inf[k].weight;
+            const float8_t sw = w * flip[j].v;
+            const AlignedFloat8* d = D + 8 * j;
+            for (int e = 0; e < 8; ++e) b[e] += sw * d[e].v;
+            const AlignedFloat8* st = ST + 9 * j;
+            for (int e = 0; e < 9; ++e) S[e] += w * st[e].v;
+            wsum += w;
+        }
+        stretched_vertex<kNormals>(b, S, wsum, L.positions.data() + 3 * i, L.normals.data() + 3 * i, p, n);
+        if (kNormals) {
+            const float8_t len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            const float8_t ninv = len > 0.0f ? 1.0f / len : zero;
+            for (int c = 0; c < 3; ++c) n[c] *= ninv;
+        }
+    });
+}
+
+PYSKIN_INLINE void dqs_stretched_pose_block_kernel(const BlendLayout& L, const PoseBlock& B, std::size_t b0,
+                                                   std::size_t b1, float* const* out, float* const* outN,
+                                                   std::size_t lanes) {
+    const std::size_t v0 = b0 * BlendLayout::kBlockVertices;
+    const std::size_t v1 = std::min(L.num_vertices, b1 * BlendLayout::kBlockVertices);
+    if (outN) return dqs_stretched_lanes_kernel<true>(L, B, v0, v1, out, outN, lanes);
+    dqs_stretched_lanes_kernel<false>(L, B, v0, v1, out, outN, lanes);
+}
+
 // The two builds of each kernel.
 #ifdef PYSKIN_HAVE_AVX2_BUILD
 PYSKIN_TARGET_AVX2 void dqs_chunks_avx2(const BlendLayout& L, const float* dual, const float* sign, std::size_t b,
@@ -143,6 +215,11 @@ PYSKIN_TARGET_AVX2 void dqs_pose_block_avx2(const BlendLayout& L, const PoseBloc
                                             float* const* o, float* const* oN, std::size_t lanes) {
     dqs_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
 }
+PYSKIN_TARGET_AVX2 void dqs_stretched_pose_block_avx2(const BlendLayout& L, const PoseBlock& B, std::size_t b0,
+                                                      std::size_t b1, float* const* o, float* const* oN,
+                                                      std::size_t lanes) {
+    dqs_stretched_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
+}
 #endif
 void dqs_chunks_generic(const BlendLayout& L, const float* dual, const float* sign, std::size_t b, std::size_t e,
                         float* oP, float* oN) {
@@ -152,54 +229,12 @@ void dqs_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_
                             float* const* o, float* const* oN, std::size_t lanes) {
     dqs_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
 }
+void dqs_stretched_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
+                                      float* const* o, float* const* oN, std::size_t lanes) {
+    dqs_stretched_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
+}
 
 }  // namespace
-
-void dqs_scaled_vertices(const BlendLayout& L, const JointBlend& blend, std::size_t begin, std::size_t end,
-                         float* outP, float* outN) {
-    const std::size_t J = L.num_joints;
-    const float* P = L.positions.data();
-    const float* N = L.normals.data();
-    const float* dual = blend.dual_quaternions.data();
-    const float* sign = blend.flip_signs.data();
-    const float* stretch = blend.stretch.data();
-    const BlendLayout::Influence* inf = L.influences.data();
-    for (std::size_t i = begin; i < end; ++i) {
-        const float* flip = sign + J * static_cast<std::size_t>(L.vertex_pivot[i]);
-        float b[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-        float S[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-        float wsum = 0.0f;
-        for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
-            const std::size_t j = static_cast<std::size_t>(inf[k].joint);
-            const float w = inf[k].weight;
-            const float s = w * flip[j];
-            for (int e = 0; e < 8; ++e) b[e] += s * dual[8 * j + e];
-            for (int e = 0; e < 9; ++e) S[e] += w * stretch[9 * j + e];
-            wsum += w;
-        }
-        const float inv = 1.0f / wsum;  // a vertex's weights have a positive sum
-        for (float& e : S) e *= inv;
-        float r[12];
-        rigid_from_dual_quaternion(b, r);
-        const float px = P[3 * i], py = P[3 * i + 1], pz = P[3 * i + 2];
-        float q[3];
-        for (int c = 0; c < 3; ++c) q[c] = S[3 * c] * px + S[3 * c + 1] * py + S[3 * c + 2] * pz;
-        for (int c = 0; c < 3; ++c) outP[3 * i + c] = r[4 * c] * q[0] + r[4 * c + 1] * q[1] + r[4 * c + 2] * q[2] + r[4 * c + 3];
-        if (outN) {
-            // cof(S) n with S = [s0 s1 s2] by columns: cross(s1, s2) nx + cross(s2, s0) ny + cross(s0, s1) nz
-            const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
-            const float s0[3] = {S[0], S[3], S[6]}, s1[3] = {S[1], S[4], S[7]}, s2[3] = {S[2], S[5], S[8]};
-            auto cross = [](const float* a, const float* c, int k) {
-                return a[(k + 1) % 3] * c[(k + 2) % 3] - a[(k + 2) % 3] * c[(k + 1) % 3];
-            };
-            float m[3];
-            for (int k = 0; k < 3; ++k) m[k] = cross(s1, s2, k) * nx + cross(s2, s0, k) * ny + cross(s0, s1, k) * nz;
-            float* o = outN + 3 * i;
-            for (int c = 0; c < 3; ++c) o[c] = r[4 * c] * m[0] + r[4 * c + 1] * m[1] + r[4 * c + 2] * m[2];
-            normalize3(o);
-        }
-    }
-}
 
 void dqs_chunks(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
                 float* out_positions, float* out_normals) {
@@ -217,6 +252,14 @@ void dqs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size
     if (use_avx2_fma()) return dqs_pose_block_avx2(layout, poses, begin, end, out, out_normals, lanes);
 #endif
     dqs_pose_block_generic(layout, poses, begin, end, out, out_normals, lanes);
+}
+
+void dqs_stretched_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
+                              float* const* out, float* const* out_normals, std::size_t lanes) {
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+    if (use_avx2_fma()) return dqs_stretched_pose_block_avx2(layout, poses, begin, end, out, out_normals, lanes);
+#endif
+    dqs_stretched_pose_block_generic(layout, poses, begin, end, out, out_normals, lanes);
 }
 
 }  // namespace pyskin

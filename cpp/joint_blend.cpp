@@ -55,7 +55,7 @@ void dual_quaternion(const glm::mat3& r, const glm::vec3& t, float* d) {
 
 }  // namespace
 
-void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& out) {
+void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& out, bool with_lanes) {
     const std::size_t J = M.size();
     if (method == Method::LBS) {
         out.matrix_columns.resize(J * 16);
@@ -67,6 +67,7 @@ void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& o
         return;
     }
     out.dual_quaternions.resize(J * 8);
+    out.stretched_lanes.reset();
     if (is_rigid(M)) {
         out.stretch.clear();
         for (std::size_t j = 0; j < J; ++j) dual_quaternion(glm::mat3(M[j]), glm::vec3(M[j][3]), &out.dual_quaternions[j * 8]);
@@ -90,12 +91,19 @@ void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& o
             const float* b = &out.dual_quaternions[j * 8];
             out.flip_signs[i * J + j] = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] < 0.0f ? -1.0f : 1.0f;
         }
+    if (!out.stretch.empty() && with_lanes) {
+        auto lanes = std::make_shared<PoseBlock>();
+        lanes->resize(method, J);
+        for (std::size_t p = 0; p < kPoseLanes; ++p) lanes->set_lane(method, p, out);
+        out.stretched_lanes = std::move(lanes);
+    }
 }
 
 void PoseBlock::resize(Method method, std::size_t J) {
     matrix_rows.resize(method == Method::LBS ? J * 12 : 0);
     dual_quaternions.resize(method == Method::DQS ? J * 8 : 0);
     flip_signs.resize(method == Method::DQS ? J * J : 0);
+    stretch.resize(method == Method::DQS ? J * 9 : 0);
 }
 
 void PoseBlock::set_lane(Method method, std::size_t p, const JointBlend& blend) {
@@ -109,6 +117,7 @@ void PoseBlock::set_lane(Method method, std::size_t p, const JointBlend& blend) 
     }
     for (std::size_t k = 0; k < blend.dual_quaternions.size(); ++k) dual_quaternions[k].v[p] = blend.dual_quaternions[k];
     for (std::size_t k = 0; k < blend.flip_signs.size(); ++k) flip_signs[k].v[p] = blend.flip_signs[k];
+    for (std::size_t k = 0; k < blend.stretch.size(); ++k) stretch[k].v[p] = blend.stretch[k];
 }
 
 }  // namespace pyskin

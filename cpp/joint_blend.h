@@ -3,6 +3,7 @@
 // side, one per lane (PoseBlock, for the batch kernels).
 #pragma once
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include <glm/mat4x4.hpp>
@@ -11,6 +12,8 @@
 #include "simd.h"
 
 namespace pyskin {
+
+struct PoseBlock;
 
 struct JointBlend {
     std::vector<float> matrix_columns;    // (J, 16): M_j's columns 0..3, each its rows 0..2 and a 0 (LBS)
@@ -21,6 +24,12 @@ struct JointBlend {
     // definite); dual_quaternions then hold (Q_j, t_j) and stretch holds S_j, (J, 9) row-major.
     // Empty when every M_j is rigid (is_rigid): the rigid kernels, with no stretch at all.
     std::vector<float> stretch;
+    // With stretch: this pose in all eight lanes of a PoseBlock. Stretched DQS has one kernel,
+    // the poses-in-lanes one, for single poses too (which then use lane 0 only, at about the
+    // cost of a scalar loop): one piece of code gives a pose the same bits alone and in any
+    // batch, whatever the compiler contracts or vectorises. Shared and never changed once made
+    // (a new pose makes a new one), so copies of a JointBlend may share it.
+    std::shared_ptr<const PoseBlock> stretched_lanes;
 };
 
 // How far a skinning matrix's 3x3 A may be from a rotation, max |A^T A - I|, for DQS to
@@ -29,7 +38,10 @@ struct JointBlend {
 constexpr float kRigidTolerance = 1e-5f;
 bool is_rigid(const std::vector<glm::mat4>& skinning_matrices);
 
-void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrices, JointBlend& out);
+// The blend of one pose. with_lanes: also make stretched_lanes when the pose is stretched (the
+// batch kernels, which put the pose in a lane of their own block, do without).
+void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrices, JointBlend& out,
+                   bool with_lanes = true);
 
 // Eight poses in the lanes: lane p of every entry belongs to pose p of a block of eight.
 constexpr std::size_t kPoseLanes = 8;
@@ -38,6 +50,7 @@ struct PoseBlock {
     AlignedFloat8Array matrix_rows;       // (J, 12): row r, column c of M_j at 4r + c (LBS)
     AlignedFloat8Array dual_quaternions;  // (J, 8) as JointBlend::dual_quaternions (DQS)
     AlignedFloat8Array flip_signs;        // (J, J) as JointBlend::flip_signs (DQS)
+    AlignedFloat8Array stretch;           // (J, 9) as JointBlend::stretch (DQS; a lane of a rigid pose keeps old values)
 
     // Sizes the arrays for J joints (zeroed).
     void resize(Method method, std::size_t num_joints);

@@ -5,7 +5,8 @@
 //   * DQS, one pose (dqs_kernels.cpp): chunks of four vertices grouped by influence count, then
 //     a branch-free structure-of-arrays pass that turns the blended dual quaternions into
 //     matrices.
-//   * DQS with stretched joints (dqs_kernels.cpp): vertex by vertex, one build.
+//   * DQS with stretched joints (dqs_kernels.cpp): poses in the lanes only, vertex by vertex;
+//     a single pose fills all eight lanes.
 //   * Both, a block of eight poses: poses in the lanes, so a vertex's influences are read once
 //     per eight poses and no lane gathers; results leave through 4 x 4 transposes.
 // The batch kernels run the one-pose kernels' multiply-adds in the same order, so a vertex
@@ -27,12 +28,6 @@ void lbs_tiles(const BlendLayout& layout, const JointBlend& blend, std::size_t b
 void dqs_chunks(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
                 float* out_positions, float* out_normals);
 
-// DQS of vertices [begin, end) for one pose whose joint matrices are not all rigid
-// (blend.stretch is set): S = sum_j w_j S_j / sum_j w_j, then the blended rigid transform of
-// the dual quaternions of (Q_j, t_j) applied to S p; normals: cof(S) n, rotated, normalised.
-// One portable build, used for single poses and batches alike.
-void dqs_scaled_vertices(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
-                         float* out_positions, float* out_normals);
 
 // Vertex blocks [begin, end) of the layout for a block of eight poses: out[p] (and
 // out_normals[p], unless out_normals is null) is pose p's (V, 3) output, for p < lanes.
@@ -40,5 +35,11 @@ void lbs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size
                     float* const* out, float* const* out_normals, std::size_t lanes);
 void dqs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
                     float* const* out, float* const* out_normals, std::size_t lanes);
+// DQS of poses whose joint matrices are not all rigid (PoseBlock::stretch set in every lane):
+// S = sum_j w_j S_j / sum_j w_j, then the blended rigid transform of the dual quaternions of
+// (Q_j, t_j) applied to S p; normals: cof(S) n, rotated, normalised. Single poses run here too,
+// in all eight lanes (JointBlend::stretched_lanes) with lanes = 1.
+void dqs_stretched_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
+                              float* const* out, float* const* out_normals, std::size_t lanes);
 
 }  // namespace pyskin

@@ -68,10 +68,11 @@ void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& ble
                  std::size_t end, float* out_positions, float* out_normals) {
     if (method == Method::LBS)
         return lbs_tiles(layout, blend, layout.tile_block[begin], layout.tile_block[end], out_positions, out_normals);
-    if (!blend.stretch.empty())
-        return dqs_scaled_vertices(layout, blend, begin * BlendLayout::kBlockVertices,
-                                   std::min(layout.num_vertices, end * BlendLayout::kBlockVertices), out_positions,
-                                   out_normals);
+    if (!blend.stretch.empty()) {  // lane 0 of the pose in all eight lanes (JointBlend::stretched_lanes)
+        float* const op[1] = {out_positions};
+        float* const on[1] = {out_normals};
+        return dqs_stretched_pose_block(layout, *blend.stretched_lanes, begin, end, op, out_normals ? on : nullptr, 1);
+    }
     dqs_chunks(layout, blend, layout.block[begin], layout.block[end], out_positions, out_normals);
 }
 
@@ -108,7 +109,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         std::size_t prepared = kNone;
     };
     std::unique_ptr<Scratch[]> scratch(new Scratch[static_cast<std::size_t>(t)]);
-    auto prepare = [&](std::size_t n, Scratch& s) {
+    auto prepare = [&](std::size_t n, Scratch& s, bool with_lanes) {
         const float* p = poses + n * stride;
         s.pose.rotations.assign(J, glm::vec3(0.0f));
         s.pose.root_translation = root_translation;
@@ -122,7 +123,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
                     for (int c = 0; c < 4; ++c) s.pose.local[j][c][r] = p[16 * j + 4 * r + c];
         }
         skeleton.skinning_matrices(s.pose, s.mats);
-        prepare_blend(method, s.mats, s.blend);
+        prepare_blend(method, s.mats, s.blend, with_lanes);
     };
     // Pose by pose, each cut into blocks of vertices: items are (pose, block) for the poses
     // first[0 .. count) (or 0 .. count when first is null).
@@ -131,7 +132,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         run_parallel(count * B, t, [&](std::size_t item, int slot) {
             Scratch& s = scratch[static_cast<std::size_t>(slot)];
             const std::size_t n = first ? first[item / B] : item / B, b = item % B;
-            if (s.prepared != n) prepare(n, s), s.prepared = n;
+            if (s.prepared != n) prepare(n, s, true), s.prepared = n;
             skin_blocks(method, layout, s.blend, b, b + 1, out + n * V * 3,
                         out_normals ? out_normals + n * V * 3 : nullptr);
         });
@@ -143,12 +144,13 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
     const std::size_t blocks = (num_poses + kPoseLanes - 1) / kPoseLanes;
     const std::size_t want = kItemsPerThread * static_cast<std::size_t>(t);
     const std::size_t segments = t == 1 ? 1 : std::min(B, (want + blocks - 1) / blocks);
-    // DQS of stretched joints has no poses-in-lanes kernel: a block of poses with a stretched
-    // one is skipped here (every thread that prepares it sees the same) and its poses are
-    // skinned pose by pose afterwards, each with the kernel its single skin takes (same bits).
-    std::unique_ptr<std::atomic<unsigned char>[]> stretched(new std::atomic<unsigned char>[blocks]);
-    for (std::size_t nb = 0; nb < blocks; ++nb) stretched[nb].store(0, std::memory_order_relaxed);
+    // DQS: a block whose poses are all rigid or all stretched runs in the lanes with the kernel
+    // its single poses take; a block that mixes them is skipped here (every thread that
+    // prepares it sees the same) and its poses are skinned pose by pose afterwards.
+    std::unique_ptr<std::atomic<unsigned char>[]> mixed(new std::atomic<unsigned char>[blocks]);
+    for (std::size_t nb = 0; nb < blocks; ++nb) mixed[nb].store(0, std::memory_order_relaxed);
     std::unique_ptr<bool[]> skip(new bool[static_cast<std::size_t>(t)]());
+    std::unique_ptr<bool[]> stretched_lanes(new bool[static_cast<std::size_t>(t)]());
     run_parallel(blocks * segments, t, [&](std::size_t item, int slot) {
         Scratch& s = scratch[static_cast<std::size_t>(slot)];
         const std::size_t nb = item / segments, seg = item % segments;
@@ -156,15 +158,18 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         const std::size_t lanes = std::min(kPoseLanes, num_poses - first);
         if (s.prepared == kNone) s.block.resize(method, J);
         bool& skip_block = skip[static_cast<std::size_t>(slot)];
+        bool& stretched_block = stretched_lanes[static_cast<std::size_t>(slot)];
         if (s.prepared != nb) {
             skip_block = false;
             for (std::size_t p = 0; p < kPoseLanes && !skip_block; ++p) {
-                prepare(first + std::min(p, lanes - 1), s);  // padding repeats a pose
-                skip_block = !s.blend.stretch.empty();
+                prepare(first + std::min(p, lanes - 1), s, false);  // padding repeats a pose
+                const bool lane_stretched = !s.blend.stretch.empty();
+                if (p == 0) stretched_block = lane_stretched;
+                skip_block = lane_stretched != stretched_block;
                 s.block.set_lane(method, p, s.blend);
             }
             s.prepared = nb;
-            if (skip_block) stretched[nb].store(1, std::memory_order_relaxed);
+            if (skip_block) mixed[nb].store(1, std::memory_order_relaxed);
         }
         if (skip_block) return;
         float* op[kPoseLanes];
@@ -176,12 +181,14 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         const std::size_t b0 = B * seg / segments, b1 = B * (seg + 1) / segments;
         if (method == Method::LBS)
             lbs_pose_block(layout, s.block, b0, b1, op, out_normals ? on : nullptr, lanes);
+        else if (stretched_block)
+            dqs_stretched_pose_block(layout, s.block, b0, b1, op, out_normals ? on : nullptr, lanes);
         else
             dqs_pose_block(layout, s.block, b0, b1, op, out_normals ? on : nullptr, lanes);
     });
     std::vector<std::size_t> rest;  // the poses of the skipped blocks
     for (std::size_t nb = 0; nb < blocks; ++nb)
-        if (stretched[nb].load(std::memory_order_relaxed))
+        if (mixed[nb].load(std::memory_order_relaxed))
             for (std::size_t n = nb * kPoseLanes; n < std::min(num_poses, (nb + 1) * kPoseLanes); ++n) rest.push_back(n);
     if (!rest.empty()) pose_by_pose(rest.data(), rest.size());
 }
