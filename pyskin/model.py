@@ -202,7 +202,7 @@ class Model:
     def extent(self) -> float:
         """The diagonal of the bind mesh's bounding box."""
         lo, hi = self.bounds()
-        return float(np.linalg.norm(hi - lo))
+        return float(np.linalg.norm(hi.astype(np.float64) - lo))  # float32 would overflow beyond ~1.8e19
 
     # -- pose -------------------------------------------------------------------------------
     @property

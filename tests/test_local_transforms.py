@@ -250,3 +250,8 @@ def test_skin_batch_of_local_transforms_equals_one_at_a_time(backend):
         for n in range(3):
             m.set_local_transforms(L[n])
             assert_allclose(batch[n], m.skin(method), atol=1e-6, err_msg=method)
+
+
+def test_extent_of_huge_coordinates_is_computed_in_float64(backend):
+    m = backend.Model.from_arrays([-1], np.eye(4)[None], [[-3e38, 0, 0], [3e38, 0, 0]], [], [[1.0], [1.0]])
+    assert m.extent() == pytest.approx(6e38, rel=1e-6)  # no overflow warning (an error under pytest)
