@@ -24,12 +24,14 @@ from .errors import ParseError
 
 __all__ = ["check_shape", "real_array", "index_array", "faces_array", "out_array", "joint_index", "finite_scalar",
            "check_threads", "affine_array", "ModelArrays", "model_arrays", "check_skinnable", "METHODS", "check_method",
-           "MODEL_SUFFIXES", "model_paths"]
+           "MODEL_SUFFIXES", "model_paths", "GLTF_SUFFIXES"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 METHODS = ("lbs", "dqs")
 """The skinning methods (pyskin::Method in C++): linear blend and dual quaternion skinning."""
 MODEL_SUFFIXES = (".skel", ".obj", ".attach")
+# glTF 2.0 files (pyskin.gltf), the other format load_model reads.
+GLTF_SUFFIXES = (".gltf", ".glb")
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from . import _core
 from ._checks import (
+    GLTF_SUFFIXES,
     METHODS,
     PathLike,
     affine_array,
@@ -29,6 +30,8 @@ from ._checks import (
     out_array,
     real_array,
 )
+from .extras import extras_of, set_extras
+from .gltf import load_gltf_model, read_gltf_kwargs
 
 __all__ = ["Model", "load_model", "load_arrays", "skin_batch", "save_obj", "model_paths", "METHODS"]
 
@@ -55,6 +58,7 @@ class Model:
         nodes.setflags(write=False)
         self._source_nodes = nodes
         self._cache: Dict[str, np.ndarray] = {}
+        set_extras(self)  # clips, notes, material: what the file carried beyond the model
 
     @classmethod
     def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
@@ -319,7 +323,9 @@ class Model:
 
     def copy(self) -> Model:
         """An independent copy (pose included)."""
-        return Model(self._core.copy(), self.name, self.paths, self._joint_names, self._source_nodes)
+        other = Model(self._core.copy(), self.name, self.paths, self._joint_names, self._source_nodes)
+        set_extras(other, extras_of(self))
+        return other
 
     def __copy__(self) -> Model:
         return self.copy()  # a model shares nothing mutable with its copies
@@ -336,7 +342,8 @@ class Model:
                  "name": self.name, "paths": self.paths,
                  "inverse_bind": c.bind_world_to_joint() if c.explicit_inverse_bind() else None,
                  "local_mask": c.local_mask(), "local_transforms": c.local_transforms(),
-                 "joint_names": self._joint_names, "source_nodes": self._source_nodes}
+                 "joint_names": self._joint_names, "source_nodes": self._source_nodes,
+                 "extras": extras_of(self)}
         return (_unpickle_model, (state,))
 
 
@@ -354,7 +361,9 @@ def _unpickle_model(state: Dict[str, Any]) -> Model:
     else:
         core.set_pose(state["pose"])
     core.set_root_translation(*(float(t) for t in state["root_translation"].reshape(3)))
-    return Model(core, state["name"], state["paths"], state.get("joint_names"), state.get("source_nodes"))
+    model = Model(core, state["name"], state["paths"], state.get("joint_names"), state.get("source_nodes"))
+    set_extras(model, state.get("extras"))
+    return model
 
 
 def _read_skel_obj_attach(path: PathLike) -> Dict[str, Any]:
@@ -374,6 +383,8 @@ _READERS: Dict[str, Callable[[PathLike], Dict[str, Any]]] = {
     ".skel": _read_skel_obj_attach,
     ".obj": _read_skel_obj_attach,
     ".attach": _read_skel_obj_attach,
+    ".gltf": read_gltf_kwargs,
+    ".glb": read_gltf_kwargs,
 }
 
 
@@ -388,15 +399,20 @@ def load_arrays(path: PathLike) -> Dict[str, Any]:
 
 
 def load_model(path: PathLike, normalize: bool = True) -> Model:
-    """Load a model's .skel, .obj and .attach files.
+    """Load a model: a .gltf / .glb file (its first skin; pyskin.gltf.load_gltf_model for
+    another, with the file's clips, material and notes on the model), or .skel, .obj and
+    .attach files.
 
-    path: the common stem (``models/foo``), any one of the three files, or a bundled model's
-        name (``"humanoid"``; a path that exists wins, see model_paths).
+    path: a .gltf/.glb file, or the common stem (``models/foo``), any one of the three course
+        files, or a bundled model's name (``"humanoid"``; a path that exists wins, see
+        model_paths).
     normalize: divide each weight row by its sum (default), so the bind pose reproduces the
         bind mesh; False keeps the raw weights.
     Raises FileNotFoundError for a missing file and pyskin.ParseError (a ValueError with
     ``.path`` and ``.line``) for a malformed one; nothing is half-built.
     """
+    if Path(os.fspath(path)).suffix in GLTF_SUFFIXES:
+        return load_gltf_model(path, normalize=normalize, model_class=Model)
     return Model.from_arrays(**load_arrays(path), normalize=normalize)
 
 

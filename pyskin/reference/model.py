@@ -9,6 +9,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from pyskin._checks import (
+    GLTF_SUFFIXES,
     METHODS,
     affine_array,
     check_method,
@@ -21,6 +22,8 @@ from pyskin._checks import (
     out_array,
     real_array,
 )
+from pyskin.extras import set_extras
+from pyskin.gltf import load_gltf_model, read_gltf_kwargs
 
 from .matrix_stack import MatrixStack
 from .parsers import PathLike, load_attach, load_obj, load_skel
@@ -68,6 +71,7 @@ class Model:
 
         self.name = str(name)
         self.paths: Dict[str, Path] = dict(paths or {})
+        set_extras(self)  # clips, notes, material: what the file carried beyond the model
         self._parents = a.parents
         self._rest_local = a.rest_local
         self._vertices = a.vertices
@@ -429,6 +433,8 @@ _READERS: Dict[str, Callable[[PathLike], Dict[str, Any]]] = {
     ".skel": _read_skel_obj_attach,
     ".obj": _read_skel_obj_attach,
     ".attach": _read_skel_obj_attach,
+    ".gltf": read_gltf_kwargs,  # the file reader is plumbing both backends share
+    ".glb": read_gltf_kwargs,
 }
 
 
@@ -447,6 +453,9 @@ def load_model(path: PathLike, normalize: bool = True) -> Model:
     ``path`` is the common stem (``models/foo``), any one of the three files, or a bundled
     model's name (``"humanoid"``; a path that exists wins, see model_paths). A missing
     file raises FileNotFoundError naming it; a bad file raises ParseError. ``normalize``
-    divides each weight row by its sum; False keeps the raw weights.
+    divides each weight row by its sum; False keeps the raw weights. A .gltf / .glb file gives
+    its first skin, with the file's clips, material and notes (pyskin.extras).
     """
+    if Path(os.fspath(path)).suffix in GLTF_SUFFIXES:
+        return load_gltf_model(path, normalize=normalize, model_class=Model)
     return Model.from_arrays(**load_arrays(path), normalize=normalize)

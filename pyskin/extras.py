@@ -1,0 +1,42 @@
+"""What a model file may carry beyond the skinned model itself, kept on every Model of both
+backends (empty for formats that have none, such as the course's .skel/.obj/.attach):
+
+* ``clips``: list of pyskin.Clip (glTF animations);
+* ``notes``: list of str, what a reader skipped or could not use (e.g. meshes of another skin);
+* ``texcoords``: (V, 2) float32 TEXCOORD_0 or None; ``base_color_factor``: (4,) float32 or
+  None; ``base_color_texture``: (H, W, 4) uint8 or None (the glTF material's base colour);
+* ``file_normals``: (V, 3) float32 normals as the file gave them, or None (skinning uses
+  normals computed from the bind mesh either way).
+
+Plain data, no C++: readers fill it (pyskin.gltf.load_gltf_model); pickling and copies keep it.
+"""
+from __future__ import annotations
+
+import copy
+from typing import Any, Dict
+
+__all__ = ["EXTRA_ATTRIBUTES", "extras_of", "set_extras"]
+
+EXTRA_ATTRIBUTES = ("clips", "notes", "texcoords", "base_color_factor", "base_color_texture", "file_normals")
+
+
+def _defaults() -> Dict[str, Any]:
+    return {"clips": [], "notes": [], "texcoords": None, "base_color_factor": None, "base_color_texture": None,
+            "file_normals": None}
+
+
+def set_extras(model: Any, extras: Any = None) -> None:
+    """Give ``model`` every extra attribute: the defaults, then those in ``extras`` (a dict)."""
+    values = _defaults()
+    if extras:
+        unknown = set(extras) - set(EXTRA_ATTRIBUTES)
+        if unknown:
+            raise ValueError(f"unknown model extras: {', '.join(sorted(unknown))}")
+        values.update(extras)
+    for name, value in values.items():
+        setattr(model, name, value)
+
+
+def extras_of(model: Any) -> Dict[str, Any]:
+    """A deep copy of ``model``'s extras (for pickling and copies: a copy shares no list)."""
+    return copy.deepcopy({name: getattr(model, name) for name in EXTRA_ATTRIBUTES})
