@@ -2,10 +2,11 @@
 (issue #10). Skipped, saying so, where `blender` is not on PATH (Debian:
 `apt-get install blender python3-numpy`). Select them with `pytest tests/interop`.
 
-Per character (Model1 from the course files, or the bundled humanoid, with a generated clip;
-Fox.glb read by pyskin) one Blender run (tests/interop/blender_eval.py, background mode, with a
-timeout) imports pyskin's export, evaluates the deformed mesh at clip times and exports the scene
-again with Blender's exporter. Then:
+Per case (Model1 from the course files, or the bundled humanoid, with a generated clip; Fox.glb
+read by pyskin; and "fox_original", where Blender imports Fox.glb itself rather than pyskin's
+export of it) one Blender run (tests/interop/blender_eval.py, background mode, with a timeout)
+imports pyskin's export, evaluates the deformed mesh at clip times and exports the scene again
+with Blender's exporter. Then:
 - Blender's import of pyskin's export matches pyskin: pyskin's LBS of the model posed by the clip
   (clip.sample(t) -> set_local_transforms -> skin) against Blender's evaluated mesh at t;
 - pyskin's import of Blender's export matches Blender: pyskin skins Blender's file at its key
@@ -125,11 +126,12 @@ def generated_clip(model, seconds: float = 2.0, step: float = 0.25, seed: int = 
 class Case:
     """One character: pyskin's model and clip, pyskin's export, Blender's evaluation and export."""
 
-    def __init__(self, name, model, clip, key_times, between_times, tmp: Path) -> None:
+    def __init__(self, name, model, clip, key_times, between_times, tmp: Path, source=None) -> None:
         self.name, self.model, self.clip = name, model, clip
         self.key_times, self.between_times = list(key_times), list(between_times)
         self.extent = model.extent()
-        self.export = save_gltf(tmp / f"{name}_pyskin.glb", model, clips=[clip])
+        # What Blender imports: pyskin's export, or (source) the file pyskin read the model from.
+        self.export = source or save_gltf(tmp / f"{name}_pyskin.glb", model, clips=[clip])
         # Blender's exporter keys its action at f0 + k frames (f0: the first key's frame).
         f0 = clip.start * FPS
         last = math.floor(clip.end * FPS - f0 + 1e-4)
@@ -171,21 +173,26 @@ def model1_case(tmp: Path) -> Case:
                 key_times=[0.25, 0.5, 1.25, 2.0], between_times=[0.3, 1.1, 1.625], tmp=tmp)
 
 
-def fox_case(tmp: Path) -> Case:
+def fox_case(tmp: Path, original: bool = False) -> Case:
+    """Fox.glb read by pyskin; Blender imports pyskin's export of it, or (original) Fox.glb itself."""
     src = SHARED / "gltf" / "Fox.glb"
     if not src.is_file():
         pytest.skip(f"{src} not found")
-    model = load_gltf_model(src)
+    model = pyskin.load_model(src)
     (clip,) = model.clips
     keys = clip.times()
-    return Case("fox", model, clip, key_times=[float(keys[k]) for k in (0, 24, 49, 187, len(keys) - 1)],
-                between_times=[float(keys[100] + keys[101]) / 2, float(keys[300] * 0.7 + keys[301] * 0.3)], tmp=tmp)
+    return Case("fox_original" if original else "fox", model, clip,
+                key_times=[float(keys[k]) for k in (0, 24, 49, 187, len(keys) - 1)],
+                between_times=[float(keys[100] + keys[101]) / 2, float(keys[300] * 0.7 + keys[301] * 0.3)], tmp=tmp,
+                source=src if original else None)
 
 
-@pytest.fixture(scope="module", params=["model1", "fox"])
+CASES = {"model1": model1_case, "fox": fox_case, "fox_original": lambda tmp: fox_case(tmp, original=True)}
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
 def case(request, tmp_path_factory):
-    tmp = tmp_path_factory.mktemp(request.param)
-    return model1_case(tmp) if request.param == "model1" else fox_case(tmp)
+    return CASES[request.param](tmp_path_factory.mktemp(request.param))
 
 
 def report(case: Case, what: str, t: float, d) -> None:
@@ -194,7 +201,8 @@ def report(case: Case, what: str, t: float, d) -> None:
 
 
 def test_blender_reads_pyskins_export_like_pyskin(case):
-    """Blender's import of save_gltf's file, evaluated at clip keys, is pyskin's skinned mesh."""
+    """Blender's import of save_gltf's file (fox_original: of the file pyskin read), evaluated at
+    clip keys, is pyskin's skinned mesh."""
     moved = 0.0
     for t in case.key_times:
         ours = case.pyskin_at(t)
