@@ -13,7 +13,7 @@ with Blender's exporter. Then:
   times against Blender's evaluated mesh of the same scene.
 Blender may reorder, split or weld vertices, so the point sets are compared: the largest
 nearest-neighbour distance, both ways, within 1e-5 of the model's extent (Blender follows the
-glTF specification to ~4e-7 of a model's size at key times; measured here ~2e-6 and ~5e-8).
+glTF specification to ~4e-7 of a model's size at key times; measured here at most 1.7e-6).
 
 Times are clip keys. Between two keys the glTF specification slerps a LINEAR rotation while
 Blender's importer keys each quaternion component linearly (nlerp after normalising), so with keys
