@@ -74,7 +74,7 @@ void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& o
     } else {
         out.stretch.resize(J * 9);
         for (std::size_t j = 0; j < J; ++j) {
-            const glm::dmat3 A(glm::mat3(M[j]));
+            const glm::dmat3 A = glm::dmat3(glm::mat3(M[j]));  // not A(glm::mat3(M[j])): clang reads that as a function
             const glm::dmat3 Q = polar_rotation(A);
             const glm::dmat3 S = glm::transpose(Q) * A;
             dual_quaternion(glm::mat3(Q), glm::vec3(M[j][3]), &out.dual_quaternions[j * 8]);
