@@ -30,6 +30,7 @@ from ._checks import (
     out_array,
     real_array,
 )
+from .clip import Clip
 from .extras import extras_of, set_extras
 from .gltf import load_gltf_model, read_gltf_kwargs
 
@@ -44,6 +45,14 @@ class Model:
     upper-left 3x3 and the translation is kept), or given directly (set_local_transforms);
     4x4 transforms are row-major and act on column vectors.
     """
+
+    # What the file carried beyond the model (pyskin.extras), set on every model.
+    clips: List[Clip]
+    notes: List[str]
+    texcoords: Optional[np.ndarray]
+    base_color_factor: Optional[np.ndarray]
+    base_color_texture: Optional[np.ndarray]
+    file_normals: Optional[np.ndarray]
 
     def __init__(self, core: _core.Model, name: str = "model", paths: Optional[Dict[str, Path]] = None,
                  joint_names: Optional[Sequence[str]] = None, source_nodes: Optional[np.ndarray] = None):
@@ -398,10 +407,9 @@ def load_arrays(path: PathLike) -> Dict[str, Any]:
     return _READERS.get(Path(os.fspath(path)).suffix, _read_skel_obj_attach)(path)
 
 
-def load_model(path: PathLike, normalize: bool = True) -> Model:
-    """Load a model: a .gltf / .glb file (its first skin; pyskin.gltf.load_gltf_model for
-    another, with the file's clips, material and notes on the model), or .skel, .obj and
-    .attach files.
+def load_model(path: PathLike, normalize: bool = True, skin: int = 0) -> Model:
+    """Load a model: a .gltf / .glb file (its skins[skin], with the file's clips, material and
+    notes on the model, pyskin.extras), or .skel, .obj and .attach files.
 
     path: a .gltf/.glb file, or the common stem (``models/foo``), any one of the three course
         files, or a bundled model's name (``"humanoid"``; a path that exists wins, see
@@ -412,7 +420,7 @@ def load_model(path: PathLike, normalize: bool = True) -> Model:
     ``.path`` and ``.line``) for a malformed one; nothing is half-built.
     """
     if Path(os.fspath(path)).suffix in GLTF_SUFFIXES:
-        return load_gltf_model(path, normalize=normalize, model_class=Model)
+        return load_gltf_model(path, skin=skin, normalize=normalize, model_class=Model)
     return Model.from_arrays(**load_arrays(path), normalize=normalize)
 
 
