@@ -1,4 +1,4 @@
-"""The ``pyskin`` command line: ``info``, ``pose`` and ``render``.
+"""The ``pyskin`` command line: ``info``, ``pose``, ``render`` and ``convert``.
 
 The only module that knows argparse and Pillow: the commands parse their arguments here and
 call the library (pyskin.model, pyskin.render), which neither parses nor writes images.
@@ -8,12 +8,15 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from . import data
-from ._checks import METHODS
+from ._checks import GLTF_SUFFIXES, METHODS
+from .gltf import save_gltf
+from .gltf.container import read_document
 from .model import Model, load_model, save_obj
 from .render import render, weight_colors
 
@@ -23,7 +26,8 @@ __all__ = ["main", "build_parser", "model_help", "parse_rotation", "parse_size",
 
 def model_help() -> str:
     """The help text of a MODEL argument: what names a model, with the bundled names."""
-    return f"model stem, any of its .skel/.obj/.attach files, or a bundled model ({', '.join(data.names())})"
+    return (f"a .gltf/.glb file, a model stem or any of its .skel/.obj/.attach files, or a bundled model "
+            f"({', '.join(data.names())})")
 
 
 def parse_rotation(text: str) -> Tuple[int, float, float, float]:
@@ -65,34 +69,72 @@ def apply_rotations(model: Model, rotations: Sequence[Tuple[int, float, float, f
 
 
 def weight_report(model: Model) -> List[str]:
-    """Lines describing the model's weights: renormalised rows, influences, unused joints."""
+    """Lines describing the model's weights: renormalised rows, influences, joints without
+    weight."""
     offsets, joints, _ = model.weights_sparse()
     counts = np.diff(offsets.astype(np.int64))
     used = np.zeros(model.num_joints, bool)
     used[joints] = True
-    unused = [j for j in range(1, model.num_joints) if not used[j]]
+    unused = [j for j in range(model.num_joints) if not used[j]]
     return [
         f"rows renormalised: {model.rows_renormalised} of {model.num_vertices} "
         f"(largest |sum - 1| before: {model.max_row_error:.3g})",
         f"influences per vertex: max {int(counts.max())}, mean {counts.mean():.2f}",
-        "unused joints: " + (", ".join(map(str, unused)) if unused else "none")
-        + " (the root, joint 0, never has weight)",
+        "joints without weight: " + (", ".join(map(str, unused)) if unused else "none"),
     ]
 
 
+def _load(args: argparse.Namespace) -> Model:
+    """The MODEL argument, with --skin for glTF files."""
+    skin = getattr(args, "skin", 0)
+    if Path(args.model).suffix in GLTF_SUFFIXES:
+        return load_model(args.model, skin=skin)
+    if skin:
+        raise ValueError(f"--skin applies to .gltf/.glb files only, not {args.model}")
+    return load_model(args.model)
+
+
+def apply_clip(model: Model, name: Optional[str], time: Optional[float]) -> None:
+    """Pose the model by its clip ``name`` (the first clip when None) at ``time`` seconds
+    (the clip's start when None); ValueError names the clips there are."""
+    if name is None and time is None:
+        return
+    if not model.clips:
+        raise ValueError(f"{model.name} has no clips")
+    names = [c.name for c in model.clips]
+    if name is None:
+        clip = model.clips[0]
+    elif name in names:
+        clip = model.clips[names.index(name)]
+    else:
+        raise ValueError(f"{model.name} has no clip named {name!r} (clips: {', '.join(map(repr, names))})")
+    model.set_local_transforms(clip.sample(clip.start if time is None else time))
+
+
 def _info(args: argparse.Namespace) -> int:
-    model = load_model(args.model)
+    model = _load(args)
     lo, hi = model.bounds()
-    print(f"model: {model.name} ({model.paths['skel'].parent})")
-    print(f"joints: {model.num_joints}, vertices: {model.num_vertices}, triangles: {model.num_faces}")
+    source = next(iter(model.paths.values()), None)
+    print(f"model: {model.name}" + (f" ({source})" if source is not None else ""))
+    if "gltf" in model.paths:
+        skins = read_document(Path(model.paths["gltf"])).json.get("skins", [])
+        print(f"skins: {len(skins)} (showing skins[{getattr(args, 'skin', 0)}])")
+    roots = [j for j, p in enumerate(model.parents) if p < 0]
+    print(f"joints: {model.num_joints} ({len(roots)} root{'s' if len(roots) != 1 else ''}), "
+          f"vertices: {model.num_vertices}, triangles: {model.num_faces}")
     print(f"bounds: min {np.array2string(lo, precision=4)} max {np.array2string(hi, precision=4)}")
     for line in weight_report(model):
         print(line)
+    for clip in model.clips:
+        print(f"clip: {clip.name!r} from {clip.start:g} s to {clip.end:g} s")
+    for note in model.notes:
+        print(f"skipped: {note}")
     return 0
 
 
 def _pose(args: argparse.Namespace) -> int:
-    model = load_model(args.model)
+    model = _load(args)
+    apply_clip(model, args.clip, args.time)
     apply_rotations(model, args.rot)
     save_obj(args.output, model.skin(args.method), model.faces)
     print(f"wrote {args.output} ({model.num_vertices} vertices, {model.num_faces} triangles, {args.method})")
@@ -104,7 +146,8 @@ def _render(args: argparse.Namespace) -> int:
         from PIL import Image
     except ImportError:
         raise OSError("pyskin render needs Pillow to write PNG files (pip install pillow)") from None
-    model = load_model(args.model)
+    model = _load(args)
+    apply_clip(model, args.clip, args.time)
     apply_rotations(model, args.rot)
     colors = None if args.weights is None else weight_colors(model, args.weights)
     w, h = args.size
@@ -115,10 +158,27 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_pose_arguments(p: argparse.ArgumentParser) -> None:
+def _convert(args: argparse.Namespace) -> int:
+    model = _load(args)
+    out = Path(args.output)
+    if out.suffix not in GLTF_SUFFIXES:
+        raise ValueError(f"{out}: convert writes .gltf or .glb files")
+    save_gltf(out, model, clips=model.clips, max_influences=args.max_influences)
+    print(f"wrote {out} ({model.num_joints} joints, {model.num_vertices} vertices, {len(model.clips)} clips)")
+    return 0
+
+
+def _add_model_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument("model", help=model_help())
+    p.add_argument("--skin", type=int, default=0, metavar="N", help="which skin of a glTF file (default 0)")
+
+
+def _add_pose_arguments(p: argparse.ArgumentParser) -> None:
+    _add_model_argument(p)
+    p.add_argument("--clip", metavar="NAME", help="pose by this clip of the file (with --time; default: the first)")
+    p.add_argument("--time", type=float, metavar="T", help="the clip's time in seconds (default: its start)")
     p.add_argument("--rot", action="append", type=parse_rotation, default=[], metavar="J=rx,ry,rz",
-                   help="rotate joint J by Euler angles in degrees (R = Rx Ry Rz); repeatable")
+                   help="rotate joint J by Euler angles in degrees (R = Rx Ry Rz), after the clip; repeatable")
     p.add_argument("--method", choices=METHODS, default=METHODS[0],
                    help=f"skinning method (default {METHODS[0]})")
 
@@ -127,9 +187,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pyskin", description="Pose skeletons and skin meshes (MIT 6.837 SSD).")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("info", help="print counts, bounds and a weight report")
-    p.add_argument("model", help=model_help())
+    p = sub.add_parser("info", help="print counts, bounds, a weight report, clips and what was skipped")
+    _add_model_argument(p)
     p.set_defaults(func=_info)
+
+    p = sub.add_parser("convert", help="write a model (course files or glTF) as .gltf/.glb, with its clips")
+    _add_model_argument(p)
+    p.add_argument("output", help="output .gltf (+ .bin) or .glb path")
+    p.add_argument("--max-influences", type=int, metavar="K",
+                   help="keep each vertex's K largest weights, renormalised (4 for viewers that read one set)")
+    p.set_defaults(func=_convert)
 
     p = sub.add_parser("pose", help="pose a model and write the skinned mesh as OBJ")
     _add_pose_arguments(p)

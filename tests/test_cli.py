@@ -24,9 +24,9 @@ def test_info_reports_counts_and_weights():
     r = run("info", DATA / "humanoid")
     assert r.returncode == 0, r.stderr
     m = pyskin.load_model(DATA / "humanoid")
-    assert f"joints: {m.num_joints}, vertices: {m.num_vertices}, triangles: {m.num_faces}" in r.stdout
+    assert f"joints: {m.num_joints} (1 root), vertices: {m.num_vertices}, triangles: {m.num_faces}" in r.stdout
     assert f"influences per vertex: max {m.max_influences}" in r.stdout
-    assert "unused joints:" in r.stdout
+    assert "joints without weight: 0\n" in r.stdout   # the course's root never has weight
 
 
 def test_pose_writes_the_posed_mesh(tmp_path):
@@ -60,7 +60,7 @@ def test_commands_take_bundled_names_from_any_folder(tmp_path):
     r = subprocess.run([sys.executable, "-m", "pyskin.cli", "info", "humanoid"], capture_output=True, text=True,
                        cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert "joints: 18, vertices: 14262, triangles: 28464" in r.stdout
+    assert "joints: 18 (1 root), vertices: 14262, triangles: 28464" in r.stdout
     r = subprocess.run([sys.executable, "-m", "pyskin.cli", "pose", "arm", "--rot", "2=90,0,0", "-o", "arm.obj"],
                        capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -95,3 +95,53 @@ def test_every_method_choice_is_the_one_list():
         method = next(a for a in sub.choices[command]._actions if a.dest == "method")
         assert tuple(method.choices) == pyskin.METHODS == ("lbs", "dqs")
         assert method.default == "lbs"
+
+
+# -- glTF files ---------------------------------------------------------------------------------
+
+SIMPLE_SKIN = DATA.parents[1] / "shared" / "data" / "gltf" / "SimpleSkin.gltf"
+
+
+def test_convert_writes_glb_that_skins_like_the_course_files(tmp_path):
+    out = tmp_path / "arm.glb"
+    r = run("convert", DATA / "arm", out, "--max-influences", "4")
+    assert r.returncode == 0, r.stderr
+    arm, back = pyskin.load_model(DATA / "arm"), pyskin.load_model(out)
+    for model in (arm, back):
+        model.set_rotation(2, 1.2, 0.3, -0.4)
+    assert_allclose(back.skin("lbs"), arm.skin("lbs"), rtol=0, atol=1e-6 * arm.extent())
+    r = run("info", out)
+    assert r.returncode == 0, r.stderr
+    assert "skins: 1 (showing skins[0])" in r.stdout and f"vertices: {arm.num_vertices}" in r.stdout
+
+
+def test_convert_refuses_other_outputs_and_skin_applies_to_gltf_only(tmp_path):
+    r = run("convert", DATA / "arm", tmp_path / "arm.obj")
+    assert r.returncode == 1 and "convert writes .gltf or .glb files" in r.stderr
+    r = run("info", DATA / "arm", "--skin", "1")
+    assert r.returncode == 1 and "--skin applies to .gltf/.glb files only" in r.stderr
+
+
+def test_info_pose_and_render_use_a_gltf_clip(tmp_path):
+    if not SIMPLE_SKIN.is_file():
+        import pytest
+        pytest.skip(f"{SIMPLE_SKIN} not found")
+    model = pyskin.load_model(SIMPLE_SKIN)
+    clip = model.clips[0]
+    r = run("info", SIMPLE_SKIN)
+    assert r.returncode == 0, r.stderr
+    assert f"clip: {clip.name!r} from {clip.start:g} s to {clip.end:g} s" in r.stdout
+    # pose --time: the OBJ holds the vertices of the clip sampled at that time (the clip bends
+    # the skin at 1.25 s and is back at rest from 2.5 s).
+    r = run("pose", SIMPLE_SKIN, "--time", 1.25, "-o", tmp_path / "posed.obj")
+    assert r.returncode == 0, r.stderr
+    model.set_local_transforms(clip.sample(1.25))
+    written = np.array([[float(v) for v in line.split()[1:4]] for line in (tmp_path / "posed.obj").read_text()
+                        .splitlines() if line.startswith("v ")])
+    assert_allclose(written, model.skin("lbs"), rtol=0, atol=1e-5 * model.extent())
+    assert not np.allclose(written, model.bind_vertices, atol=1e-3)   # 1.25 s is not the rest pose
+    r = run("render", SIMPLE_SKIN, "--clip", "nope", "-o", tmp_path / "x.png")
+    assert r.returncode == 1 and "has no clip named 'nope'" in r.stderr
+    r = run("render", SIMPLE_SKIN, "--time", 1.0, "--size", "64x48", "-o", tmp_path / "x.png")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "x.png").stat().st_size > 0
