@@ -5,7 +5,8 @@
 #   bash tests/fuzz/run.sh --seconds 20 obj attach   # 20 s for each parser named
 #   bash tests/fuzz/run.sh --runs 200000 --differential skel   # also compare with pyskin.reference
 #
-# Parsers default to: skel obj attach (run one after the other). The first run builds, in
+# Parsers default to: skel obj attach gltf (one after the other; gltf is the .gltf/.glb
+# reader, tests/fuzz/fuzz_gltf.py, the others tests/fuzz/fuzz_parsers.py). The first run builds, in
 # $PYSKIN_FUZZ_DIR (default: .fuzz in the repository; ignored by git):
 #   venv/               a venv with atheris, numpy and pyskin built by clang with
 #                       -fsanitize=fuzzer-no-link (coverage) and PYSKIN_SANITIZE=ON (ASan+UBSan)
@@ -24,13 +25,13 @@ while [ $# -gt 0 ]; do
     --seconds) mode=(-max_total_time="$2"); shift 2 ;;
     --differential) extra+=(--differential); shift ;;
     --rebuild) rebuild=1; shift ;;
-    skel|obj|attach) parsers+=("$1"); shift ;;
+    skel|obj|attach|gltf) parsers+=("$1"); shift ;;
     -*) extra+=("$1"); shift ;;  # passed on to libFuzzer, e.g. -jobs=1 -max_len=4096
-    *) echo "run.sh: unknown argument $1 (parsers are skel, obj, attach)" >&2; exit 2 ;;
+    *) echo "run.sh: unknown argument $1 (parsers are skel, obj, attach, gltf)" >&2; exit 2 ;;
   esac
 done
-[ ${#mode[@]} -gt 0 ] || { echo "usage: run.sh (--runs N | --seconds S) [--differential] [--rebuild] [skel] [obj] [attach]" >&2; exit 2; }
-[ ${#parsers[@]} -gt 0 ] || parsers=(skel obj attach)
+[ ${#mode[@]} -gt 0 ] || { echo "usage: run.sh (--runs N | --seconds S) [--differential] [--rebuild] [skel] [obj] [attach] [gltf]" >&2; exit 2; }
+[ ${#parsers[@]} -gt 0 ] || parsers=(skel obj attach gltf)
 command -v clang++ >/dev/null || { echo "run.sh: needs clang (apt-get install clang)" >&2; exit 1; }
 
 rt="$(clang++ -print-resource-dir)/lib/linux"
@@ -47,7 +48,7 @@ if [ ! -f "$DIR/asan_with_fuzzer.so" ]; then
 fi
 if [ ! -x "$DIR/venv/bin/python" ]; then
   python3 -m venv "$DIR/venv"
-  "$DIR/venv/bin/pip" install -q numpy atheris "scikit-build-core>=1.0" "pybind11>=2.12" ninja cmake
+  "$DIR/venv/bin/pip" install -q numpy pillow atheris "scikit-build-core>=1.0" "pybind11>=2.12" ninja cmake
   rebuild=1
 fi
 if [ "$rebuild" = 1 ] || ! "$DIR/venv/bin/python" -c "import pyskin._core" 2>/dev/null; then
@@ -64,7 +65,9 @@ for p in "${parsers[@]}"; do
   mkdir -p "$DIR/corpus/$p"
   log="$DIR/artifacts/$p.log"
   echo "== fuzzing the $p parser (${mode[*]}), log in $log"
-  if (cd "$ROOT" && nice -n 10 "$DIR/venv/bin/python" tests/fuzz/fuzz_parsers.py --parser "$p" "${extra[@]}" \
+  # The text parsers share one harness; the glTF reader (pure Python over numpy) has its own.
+  if [ "$p" = gltf ]; then harness=(tests/fuzz/fuzz_gltf.py); else harness=(tests/fuzz/fuzz_parsers.py --parser "$p"); fi
+  if (cd "$ROOT" && nice -n 10 "$DIR/venv/bin/python" "${harness[@]}" "${extra[@]}" \
         -artifact_prefix="$DIR/artifacts/$p-" -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
         "${mode[@]}" "$DIR/corpus/$p" "$ROOT/tests/fuzz/corpus/$p") >"$log" 2>&1; then
     grep -E "stat::number_of_executed_units|Done [0-9]+ runs" "$log" | tail -2
