@@ -7,7 +7,7 @@
 
 ``pyskin.reference`` is an independent pure-Python implementation with the same names. It
 imports without the C++ extension (pyskin._core), and so do ``pyskin.data``, ``Camera``,
-``ParseError``, ``METHODS`` and ``model_paths``; the names that need the extension raise an
+``Clip``, ``save_gltf``, ``ParseError``, ``METHODS`` and ``model_paths``; the names that need the extension raise an
 ImportError saying why when it could not be loaded.
 """
 from importlib import metadata as _metadata
@@ -16,7 +16,9 @@ from typing import Optional
 from . import data
 from ._checks import METHODS, model_paths
 from .camera import Camera
+from .clip import Clip
 from .errors import ParseError
+from .gltf import save_gltf
 
 _core_error: Optional[ImportError] = None
 try:
@@ -30,6 +32,7 @@ else:
 __all__ = [
     "METHODS",
     "Camera",
+    "Clip",
     "MatrixStack",
     "Model",
     "ParseError",
@@ -39,6 +42,7 @@ __all__ = [
     "load_model",
     "model_paths",
     "render",
+    "save_gltf",
     "save_obj",
     "skin_batch",
 ]

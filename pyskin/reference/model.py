@@ -447,15 +447,15 @@ def load_arrays(path: PathLike) -> Dict[str, Any]:
     return _READERS.get(Path(os.fspath(path)).suffix, _read_skel_obj_attach)(path)
 
 
-def load_model(path: PathLike, normalize: bool = True) -> Model:
+def load_model(path: PathLike, normalize: bool = True, skin: int = 0) -> Model:
     """Load ``stem.skel``, ``stem.obj`` and ``stem.attach`` into a :class:`Model`.
 
     ``path`` is the common stem (``models/foo``), any one of the three files, or a bundled
     model's name (``"humanoid"``; a path that exists wins, see model_paths). A missing
     file raises FileNotFoundError naming it; a bad file raises ParseError. ``normalize``
     divides each weight row by its sum; False keeps the raw weights. A .gltf / .glb file gives
-    its first skin, with the file's clips, material and notes (pyskin.extras).
+    its skins[skin], with the file's clips, material and notes (pyskin.extras).
     """
     if Path(os.fspath(path)).suffix in GLTF_SUFFIXES:
-        return load_gltf_model(path, normalize=normalize, model_class=Model)
+        return load_gltf_model(path, skin=skin, normalize=normalize, model_class=Model)
     return Model.from_arrays(**load_arrays(path), normalize=normalize)
