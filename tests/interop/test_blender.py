@@ -98,7 +98,9 @@ def set_distances(ours: np.ndarray, theirs: np.ndarray, extent: float):
 def run_blender(src: Path, times, out: Path, export: Path) -> np.ndarray:
     cmd = [BLENDER, "-b", "--factory-startup", "--python", str(SCRIPT), "--", "--input", str(src),
            "--times", ",".join(repr(float(t)) for t in times), "--out", str(out), "--export", str(export)]
-    env = dict(os.environ, PYTHONNOUSERSITE="1")
+    # Blender is not pyskin: the sanitized suite's preloaded ASan runtime must not reach it.
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "ASAN_OPTIONS", "UBSAN_OPTIONS")}
+    env["PYTHONNOUSERSITE"] = "1"
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT, env=env, cwd=out.parent)
     if proc.returncode != 0 or not out.is_file() or not export.is_file():
         raise AssertionError(f"Blender failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
