@@ -1,4 +1,4 @@
-"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gui]"""
+"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gltf,gui]"""
 from __future__ import annotations
 
 import argparse
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer batch sizes, for a smoke run")
     ap.add_argument("--json", type=Path, help="also write every figure to this JSON file")
-    ap.add_argument("--only", default="skin,load,frame,threads,gui", help="comma-separated parts to run")
+    ap.add_argument("--only", default="skin,load,frame,threads,gltf,gui", help="comma-separated parts to run")
     ap.add_argument("--threads", type=int, default=2, help="threads for the batch figures (default 2)")
     args = ap.parse_args(argv)
     parts = set(args.only.split(","))
@@ -154,6 +154,22 @@ def main(argv=None) -> int:
                     pays = [r["work"] for r in cross if r["gain"] >= 1.2]
                     print(f"   two threads gain >= 1.2x from work {min(pays) if pays else 'never'} here; "
                           f"the built-in cut-off is 100000 (cpp/skinning.cpp)")
+            if "gltf" in parts and is_model1:
+                from .gltf import JOINTS, VERTICES, gltf_figures
+                f = gltf_figures(tmp, model, args.threads)
+                res.update(f)
+                print(f"   glTF character ({VERTICES} vertices, {JOINTS} joints, {f['gltf_bytes'] / 1e6:.1f} MB .glb "
+                      f"written by save_gltf): load {f['gltf_load_ms']:.1f} ms; clip.sample {f['gltf_sample_ms']:.2f} ms, "
+                      f"sample + skin one frame {f['gltf_frame_ms']:.2f} ms; batch of 256 local-transform poses "
+                      f"{f['gltf_batch_mvert']:.0f} Mvert/s = {f['gltf_influence_rate']:.0f} M influences/s "
+                      f"(Model1 Euler batches: {f['course_influence_rate']:.0f})")
+                target("load a 2 MB, 28k-vertex, 65-joint .glb <= 40 ms", f["gltf_load_ms"] <= 40,
+                       f"{f['gltf_load_ms']:.1f} ms")
+                target("clip.sample + skin of one frame of it <= 0.5 ms", f["gltf_frame_ms"] <= 0.5,
+                       f"{f['gltf_frame_ms']:.2f} ms")
+                ratio = f["gltf_influence_rate"] / f["course_influence_rate"]
+                target("glTF batch skinning at the course models' rate per influence (within 20%)", ratio >= 0.8,
+                       f"{ratio:.0%}")
             if "frame" in parts:
                 from .frame import frame_figures
                 f = frame_figures(model, rng)
