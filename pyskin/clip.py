@@ -95,6 +95,61 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:
     return q / np.linalg.norm(q)
 
 
+def _slerp_rows(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:
+    """_slerp for each row of (G, 4) unit quaternions q0 and q1."""
+    d = np.einsum("gc,gc->g", q0, q1)
+    flip = d < 0.0
+    q1 = np.where(flip[:, None], -q1, q1)
+    d = np.where(flip, -d, d)
+    near = d > 0.9995
+    theta = np.arccos(np.minimum(d, 1.0))
+    sin = np.sin(theta)
+    safe = np.where(near, 1.0, sin)
+    far = (np.sin((1 - u) * theta)[:, None] * q0 + np.sin(u * theta)[:, None] * q1) / safe[:, None]
+    q = np.where(near[:, None], q0 + u * (q1 - q0), far)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def _unit_rows(v: np.ndarray) -> np.ndarray:
+    """Each row of (G, 4) normalised; a zero row becomes the identity rotation."""
+    n = np.linalg.norm(v, axis=1, keepdims=True)
+    return np.where(n > 0, v / np.where(n > 0, n, 1.0), np.array([0.0, 0.0, 0.0, 1.0]))
+
+
+class _TrackGroup:
+    """Tracks of one path and interpolation on the same key times, sampled together: a clip
+    from a file usually keys every joint at the same times, and sampling them as one array is
+    what makes Clip.sample fast (one key search, vectorised interpolation)."""
+
+    def __init__(self, tracks: Sequence[KeyframeTrack], rows: np.ndarray) -> None:
+        first = tracks[0]
+        self.path, self.interpolation, self.times = first.path, first.interpolation, first.times
+        self.rows = rows  # where each track's joint is in Clip.animated_joints
+        self.values = np.stack([tr.values for tr in tracks])  # (G, K, C) or (G, K, 3, C)
+
+    def sample(self, t: float) -> np.ndarray:
+        """(G, C): KeyframeTrack.sample of every track at time t."""
+        times = self.times
+        cubic = self.interpolation == "CUBICSPLINE"
+        keys = self.values[:, :, 1] if cubic else self.values
+        rotation = self.path == "rotation"
+        t = min(max(float(t), times[0]), times[-1])
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        if k >= len(times) - 1 or self.interpolation == "STEP":
+            v = keys[:, min(k, len(times) - 1)]
+            return _unit_rows(v) if rotation else v.copy()
+        dt = times[k + 1] - times[k]
+        u = (t - times[k]) / dt if dt > 0 else 0.0
+        if not cubic:
+            if rotation:
+                return _slerp_rows(_unit_rows(keys[:, k]), _unit_rows(keys[:, k + 1]), u)
+            return keys[:, k] + u * (keys[:, k + 1] - keys[:, k])
+        u2, u3 = u * u, u * u * u
+        v = ((2 * u3 - 3 * u2 + 1) * keys[:, k] + (u3 - 2 * u2 + u) * dt * self.values[:, k, 2]
+             + (-2 * u3 + 3 * u2) * keys[:, k + 1] + (u3 - u2) * dt * self.values[:, k + 1, 0])
+        return _unit_rows(v) if rotation else v
+
+
 class KeyframeTrack:
     """One joint's translation, rotation or scale over time.
 
@@ -225,6 +280,11 @@ class Clip:
             rest_trs = (t, r, s)
         self.rest_trs = tuple(np.asarray(x, np.float64) for x in rest_trs)
         self.animated_joints = np.array(animated, np.int64)
+        row_of = {j: i for i, j in enumerate(animated)}
+        groups: dict = {}  # (path, interpolation, key times) -> tracks, in the tracks' order
+        for tr in tracks:
+            groups.setdefault((tr.path, tr.interpolation, tr.times.tobytes()), []).append(tr)
+        self._groups = [_TrackGroup(g, np.array([row_of[tr.joint] for tr in g], np.int64)) for g in groups.values()]
         self.start = float(min(tr.times[0] for tr in tracks))
         self.end = float(max(tr.times[-1] for tr in tracks))
 
@@ -243,12 +303,12 @@ class Clip:
         if not np.isfinite(t):
             raise ValueError(f"t must be finite, not {t}")
         out = self.rest_local.copy()
-        parts = {j: [self.rest_trs[0][j], self.rest_trs[1][j], self.rest_trs[2][j]] for j in self.animated_joints}
-        slot = {"translation": 0, "rotation": 1, "scale": 2}
-        for tr in self.tracks:
-            parts[tr.joint][slot[tr.path]] = tr.sample(t)
-        for j, (tt, rr, ss) in parts.items():
-            out[j] = self.prefix[j] @ trs_matrix(tt, rr, ss)
+        joints = self.animated_joints
+        parts = {"translation": self.rest_trs[0][joints], "rotation": self.rest_trs[1][joints],
+                 "scale": self.rest_trs[2][joints]}
+        for group in self._groups:  # tracks of a later group win, as a later track would
+            parts[group.path][group.rows] = group.sample(t)
+        out[joints] = self.prefix[joints] @ trs_matrix(parts["translation"], parts["rotation"], parts["scale"])
         return out
 
     def times(self) -> np.ndarray:

@@ -121,3 +121,37 @@ def test_gltf_clip_with_an_armature_prefix(tmp_path):
     assert_allclose(local[0], arm @ trs((0, 0.25, 0)), atol=1e-7)  # STEP: key 0.5 holds until 1.5
     assert_allclose(local[1], trs((0, 1, 0), quat([0, 0, 1], 0.5), (1, 1.5, 1)), atol=1e-6)
     assert_allclose(clip.sample(0.0)[0], two_bone_world(armature=True)[0], atol=1e-7)  # clamped to first key
+
+
+def test_sample_equals_the_tracks_one_by_one():
+    """Clip.sample groups tracks that share key times and interpolates them as arrays; it must
+    give what each track's own KeyframeTrack.sample gives, composed joint by joint."""
+    from pyskin.clip import KeyframeTrack, decompose_trs, trs_matrix
+    rng = np.random.default_rng(4)
+    num = 7
+    rest = np.stack([trs_matrix(rng.normal(size=3), rng.normal(size=4), rng.uniform(0.5, 2.0, 3))
+                     for _ in range(num)])
+    shared = np.sort(rng.uniform(0.0, 2.0, 6))
+    tracks = []
+    for j in range(1, num):
+        for path, width in (("translation", 3), ("rotation", 4), ("scale", 3)):
+            for interp in [("STEP", "LINEAR", "CUBICSPLINE")[int(rng.integers(3))]]:  # one track per target
+                if rng.random() < 0.3:
+                    continue
+                times = shared if rng.random() < 0.7 else np.sort(rng.uniform(0.0, 2.0, 4))
+                shape = (len(times), 3, width) if interp == "CUBICSPLINE" else (len(times), width)
+                values = rng.normal(size=shape) + (1.0 if path == "scale" else 0.0)
+                if path == "scale":
+                    values = np.abs(values) + 0.1
+                tracks.append(KeyframeTrack(j, path, times, values, interp))
+    clip = Clip.from_tracks("mixed", rest, tracks)
+    for t in (-1.0, 0.0, 0.37, 1.0, 1.5, 1.99, 3.0, *shared):
+        expected = rest.copy()
+        for j in clip.animated_joints:
+            tt, rr, ss = decompose_trs(rest[j])
+            parts = {"translation": tt, "rotation": rr, "scale": ss}
+            for tr in tracks:
+                if tr.joint == j:
+                    parts[tr.path] = tr.sample(t)
+            expected[j] = trs_matrix(parts["translation"], parts["rotation"], parts["scale"])
+        assert_allclose(clip.sample(t), expected, rtol=0, atol=1e-12, err_msg=f"t={t}")
