@@ -445,3 +445,22 @@ def test_load_model_reads_gltf_once_wired(backend):
     assert_array_equal(m.bind_vertices, ref.bind_vertices)
     assert_array_equal(m.weights_dense(), ref.weights_dense())
     assert [c.name for c in getattr(m, "clips", [])] == [c.name for c in ref.clips]
+
+
+def test_reading_a_file_allocates_about_its_size(tmp_path):
+    """The reader asks the file's size before reading it: reading up to its 2 GiB limit would
+    allocate the limit first (the fuzzer's malloc limit caught that)."""
+    import tracemalloc
+
+    from pyskin.gltf.container import read_document
+    path = tmp_path / "m.gltf"
+    path.write_text('{"asset": {"version": "2.0"}}')
+    tracemalloc.start()
+    try:
+        read_document(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 1 << 20
+    with pytest.raises(pyskin.ParseError, match="is not a regular file"):  # a device has no size
+        read_document(Path("/dev/null"))

@@ -11,6 +11,7 @@ import base64
 import binascii
 import json
 import os
+import stat
 import struct
 import urllib.parse
 from pathlib import Path
@@ -188,8 +189,14 @@ def read_document(path: Path) -> Document:
     asset.version and extensionsRequired."""
     where = str(path)
     with open(path, "rb") as f:
-        raw = f.read(MAX_FILE_BYTES + 1)
-    if len(raw) > MAX_FILE_BYTES:
+        # The size first (reading up to a limit would allocate the whole limit before a byte).
+        info = os.fstat(f.fileno())
+        if not stat.S_ISREG(info.st_mode):
+            raise gltf_error(where, None, "is not a regular file")
+        if info.st_size > MAX_FILE_BYTES:
+            raise gltf_error(where, None, "file is larger than 2 GiB")
+        raw = f.read(info.st_size + 1)
+    if len(raw) > MAX_FILE_BYTES:  # grew while being read
         raise gltf_error(where, None, "file is larger than 2 GiB")
     if raw[:4] == GLB_MAGIC or path.suffix.lower() == ".glb":
         text, bin_chunk = _parse_glb(where, raw)
