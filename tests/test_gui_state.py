@@ -6,12 +6,24 @@ import math
 
 import numpy as np
 import pytest
+from conftest import DATA, ROOT, write_model
 from numpy.testing import assert_allclose, assert_array_equal
 
 import pyskin
-from conftest import DATA, write_model
-from pyskin_gui.state import (HUMANOID_JOINT_NAMES, AppState, ColorMode, DisplayMode, Method, ModelLibrary,
-                              PoseFileError, joint_depths, joint_label, pose_from_json, pose_to_json)
+from pyskin_gui.state import (
+    HUMANOID_JOINT_NAMES,
+    AppState,
+    ColorMode,
+    DisplayMode,
+    Method,
+    ModelLibrary,
+    PoseFileError,
+    joint_depths,
+    joint_label,
+    matching_joints,
+    pose_from_json,
+    pose_to_json,
+)
 from pyskin_gui.viewport import Viewport
 
 SMALL_SKEL = "0 0 0 -1\n0 1 0 0\n0 1 0 1\n"
@@ -339,3 +351,162 @@ def test_joint_labels_show_the_angles_of_posed_joints():
     assert joint_label(5, None, [0.0, 0.01, -0.04]) == "Joint 5"          # not posed: no angles
     assert joint_label(5, None, [0.0, -25.0, -55.0]) == "Joint 5   [0, -25, -55]"
     assert joint_label(2, None, [12.5, 0.0, 0.0]) == "Joint 2   [12.5, 0, 0]"
+
+
+# -- glTF models: names, the tree filter, clips played after a fake clock -------------------------
+
+FOX = ROOT.parent / "shared" / "data" / "gltf" / "Fox.glb"
+
+
+class FakeClock:
+    """Seconds that move only when the test says so (no wall-clock sleeps)."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def _rot_z(a: float) -> np.ndarray:
+    m = np.eye(4)
+    m[:2, :2] = [[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]]
+    return m
+
+
+@pytest.fixture
+def clip_file(tmp_path):
+    """A three-joint glTF whose one clip, 'bend', turns joint 1 about z from 0 to 0.8 rad over
+    1..3 s (joints 0 and 2 keep their rest), written by save_gltf from a course model."""
+    stem = write_model(tmp_path, "tiny", SMALL_SKEL, SMALL_OBJ, SMALL_ATTACH)
+    model = pyskin.load_model(stem)
+    rest = model.rest_local_transforms()
+    keys = np.stack([rest, rest])
+    keys[1, 1] = rest[1] @ _rot_z(0.8)
+    path = tmp_path / "tiny.glb"
+    pyskin.save_gltf(path, model, clips=[pyskin.Clip("bend", [1.0, 3.0], keys)])
+    return path
+
+
+@pytest.fixture
+def clip_state(clip_file):
+    clock = FakeClock()
+    s = AppState(ModelLibrary(DATA), clock=clock)
+    s.open_model(clip_file)
+    return s, clock
+
+
+def test_a_gltf_file_opens_with_its_joint_names_and_clips(clip_state, clip_file):
+    s, _ = clip_state
+    assert s.entry.name == "tiny.glb" and s.entry.path == clip_file.resolve()
+    assert s.joint_names == list(s.model.joint_names)
+    assert s.joint_labels()[1] == f"Joint 1  {s.model.joint_names[1]}"
+    assert [c.name for c in s.clips] == ["bend"] and s.clip is None
+    assert s.library.find(clip_file) is s.entry
+    with pytest.raises(FileNotFoundError):
+        s.open_model(clip_file.with_name("missing.glb"))
+    assert s.entry.name == "tiny.glb"
+
+
+def test_course_models_keep_their_names(state):
+    assert state.joint_names == HUMANOID_JOINT_NAMES
+    state.switch_to(state.library.find_name("arm"))
+    assert state.joint_names is None and state.clips == [] and state.clip is None
+
+
+def test_the_filter_shows_matches_and_their_ancestors(state):
+    parents = [int(p) for p in state.model.parents]
+    shown = state.filtered_joints("ELBOW")            # case-insensitive
+    assert shown == [0, 1, 4, 5, 6, 8, 9, 10]         # l_/r_elbow with their chains to the root
+    for j in shown:
+        assert j == 0 or parents[j] in shown
+    assert state.filtered_joints("  ") == list(range(18))
+    assert state.filtered_joints("no such joint") == []
+    assert matching_joints(["a", "b", "ab"], [-1, 0, 1], "ab") == [0, 1, 2]
+    assert matching_joints(["x", "yb", "z"], [-1, 0, 0], "b") == [0, 1]
+
+
+def test_a_clip_poses_the_model_with_its_sampled_local_transforms(clip_state):
+    s, _ = clip_state
+    rev = s.revision
+    s.select_clip(0)
+    assert s.clip_time == 1.0 and s.revision > rev
+    s.set_clip_time(2.0)
+    assert_allclose(s.model.local_transforms(), s.clip.sample(2.0), atol=1e-6)
+    assert_allclose(s.model.local_transforms()[1], s.model.rest_local_transforms()[1] @ _rot_z(0.4), atol=1e-6)
+    s.set_clip_time(10.0)                              # clamped to the clip's range
+    assert s.clip_time == 3.0
+    s.set_clip_time(-1.0)
+    assert s.clip_time == 1.0
+    with pytest.raises(IndexError):
+        s.select_clip(1)
+
+
+def test_play_follows_the_clock_skips_ahead_when_slow_and_loops(clip_state):
+    s, clock = clip_state
+    assert s.tick() is False                           # no clip: nothing to play
+    s.select_clip(0)
+    s.play()
+    assert s.playing and s.tick() is False             # no time has passed
+    clock.now += 0.5
+    assert s.tick() and s.clip_time == pytest.approx(1.5)
+    clock.now += 1.2                                   # a slow frame: the clip is where the clock is
+    assert s.tick() and s.clip_time == pytest.approx(2.7)
+    assert_allclose(s.model.local_transforms(), s.clip.sample(2.7), atol=1e-6)
+    clock.now += 0.8                                   # past the end (3 s): loops to start + 0.5
+    assert s.tick() and s.clip_time == pytest.approx(1.5)
+    s.set_clip_time(2.0)                               # scrubbing while playing plays on from there
+    clock.now += 0.25
+    s.tick()
+    assert s.clip_time == pytest.approx(2.25)
+    s.pause()
+    clock.now += 0.5
+    assert s.tick() is False and s.clip_time == pytest.approx(2.25)
+    s.set_clip_time(3.0)
+    s.play()                                           # at the end: plays from the start
+    assert s.clip_time == 1.0
+
+
+def test_a_joint_slider_pauses_and_composes_on_the_rest(clip_state):
+    s, clock = clip_state
+    s.select_clip(0)
+    s.set_clip_time(2.0)
+    s.play()
+    clip_local = s.model.local_transforms()
+    s.set_angle(2, 2, 0.3)
+    assert not s.playing
+    local = s.model.local_transforms()
+    assert_allclose(local[2], s.model.rest_local_transforms()[2] @ _rot_z(0.3), atol=1e-6)
+    assert_allclose(local[1], clip_local[1], atol=1e-7)   # the other joints keep the clip's pose
+    clock.now += 1.0
+    assert s.tick() is False
+    rev = s.revision
+    s.set_angle(1, 2, 0.0)      # a clip-posed joint reads angle 0: setting 0 still moves it to rest
+    assert s.revision > rev
+    assert_allclose(s.model.local_transforms()[1], s.model.rest_local_transforms()[1], atol=1e-6)
+
+
+def test_switching_models_leaves_the_clip_and_export_writes_a_loadable_gltf(clip_state, tmp_path):
+    s, _ = clip_state
+    s.select_clip(0)
+    s.play()
+    tiny = s.entry
+    s.switch_to(s.library.find_name("humanoid"))
+    assert s.clip is None and not s.playing
+    s.switch_to(tiny)
+    assert s.clip is None
+    out = s.export_gltf(tmp_path / "out.glb")
+    back = pyskin.load_model(out)
+    assert back.num_joints == s.model.num_joints and list(back.joint_names) == list(s.model.joint_names)
+    assert [c.name for c in back.clips] == ["bend"]
+    assert_allclose(back.clips[0].sample(2.0), s.clips[0].sample(2.0), atol=1e-5)
+
+
+def test_fox_opens_with_its_names_and_clip(tmp_path):
+    if not FOX.is_file():
+        pytest.skip(f"{FOX} not found")
+    s = AppState(ModelLibrary(DATA), clock=FakeClock())
+    s.open_model(FOX)
+    assert s.model.num_joints == 23 and s.joint_names == list(s.model.joint_names)
+    assert len(s.clips) == 1 and s.clips[0].end - s.clips[0].start == pytest.approx(16, abs=0.5)
+    assert set(s.filtered_joints(s.model.joint_names[5])) >= {0, 5}

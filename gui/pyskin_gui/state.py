@@ -6,6 +6,11 @@
   camera, and a revision counter the view compares to decide when to re-render.
 * Pose JSON: ``pose_to_json`` / ``pose_from_json`` (validated; a pose for a different
   number of joints is refused with a clear message).
+* Clips (glTF models): AppState picks one of the model's clips, shows it at a time
+  (``set_local_transforms(clip.sample(t))``) and plays it after a clock it is given
+  (``clock``, ``time.perf_counter`` by default; the tests pass a fake one): ``tick()`` puts
+  the pose at the clock's time, so a slow frame skips ahead rather than slowing the clip.
+* ``matching_joints``: the joints a tree filter shows (the matches and their ancestors).
 
 The pose has one owner, the ``pyskin.Model``: AppState changes it there and reads it back
 from there (``rotations``, ``root_translation``), so what the state reports, what is saved
@@ -18,6 +23,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import time
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -42,6 +48,8 @@ __all__ = [
     "AppState",
     "joint_depths",
     "joint_label",
+    "matching_joints",
+    "GLTF_SUFFIXES",
     "pose_to_json",
     "pose_from_json",
     "POSE_FORMAT",
@@ -51,6 +59,7 @@ __all__ = [
 PathLike = Union[str, "os.PathLike[str]"]
 POSE_FORMAT = "pyskin-pose"
 POSE_VERSION = 1
+GLTF_SUFFIXES = (".gltf", ".glb")
 
 HUMANOID_JOINT_NAMES = (
     "root", "spine", "neck", "head",
@@ -115,6 +124,23 @@ def joint_label(j: int, names: Optional[Sequence[str]] = None, degrees: Optional
         label += "   [" + ", ".join(f"{float(a):.0f}" if abs(float(a) - round(float(a))) < 0.05 else f"{float(a):.1f}"
                                    for a in degrees) + "]"
     return label
+
+
+def matching_joints(labels: Sequence[str], parents: Sequence[int], text: str) -> List[int]:
+    """The joints a tree filtered by ``text`` shows, in joint order: every joint whose label
+    contains it (case-insensitive, surrounding spaces ignored) and every ancestor of one, so
+    each match keeps its path in the tree. An empty filter shows every joint."""
+    needle = text.strip().lower()
+    if not needle:
+        return list(range(len(parents)))
+    shown = set()
+    for j, label in enumerate(labels):
+        if needle in label.lower():
+            k = j
+            while k >= 0 and k not in shown:
+                shown.add(k)
+                k = int(parents[k])
+    return sorted(shown)
 
 
 # -- pose JSON ----------------------------------------------------------------------------------
@@ -210,7 +236,12 @@ class ModelLibrary:
     @staticmethod
     def _stem(path: PathLike) -> Path:
         """The model's stem, by pyskin's rule (a stem, any of its three files, or a bundled
-        name); FileNotFoundError naming the missing file."""
+        name), or a .gltf/.glb file itself; FileNotFoundError naming the missing file."""
+        if Path(path).suffix.lower() in GLTF_SUFFIXES:
+            file = Path(path)
+            if not file.is_file():
+                raise FileNotFoundError(2, "model file not found", str(file))
+            return file.resolve()
         return model_paths(path)["skel"].with_suffix("").resolve()
 
     def find(self, path: PathLike) -> Optional[ModelEntry]:
@@ -239,7 +270,7 @@ class ModelLibrary:
             return self.ensure_loaded(existing)
         stem = self._stem(path)
         model = self._loader(stem)
-        entry = ModelEntry(stem.name, stem, bundled=False, model=model)
+        entry = ModelEntry(stem.name, stem, bundled=False, model=model)   # a glTF's name keeps its suffix
         self.entries.append(entry)
         return entry
 
@@ -253,8 +284,15 @@ class AppState:
     does not re-render.
     """
 
-    def __init__(self, library: ModelLibrary, aspect: float = 4.0 / 3.0) -> None:
+    def __init__(self, library: ModelLibrary, aspect: float = 4.0 / 3.0,
+                 clock: Callable[[], float] = time.perf_counter) -> None:
+        """clock: seconds, only differences matter (the clip plays after it)."""
         self.library = library
+        self.clock = clock
+        self.clip_index: Optional[int] = None   # the clip shown, or None: the Euler pose
+        self.clip_time = 0.0                    # seconds, within the clip's start..end
+        self.playing = False
+        self._play_origin = (0.0, 0.0)          # (clock, clip time) when playing last (re)started
         self.entry: Optional[ModelEntry] = None
         self.selected_joint: Optional[int] = None
         self.display = DisplayMode.MESH
@@ -285,11 +323,24 @@ class AppState:
 
     @property
     def joint_names(self) -> Optional[Sequence[str]]:
-        """Joint names when known (the bundled humanoid), else None."""
-        if self.entry is not None and self.entry.bundled and self.entry.name == "humanoid" \
+        """Joint names when known (the bundled humanoid, a glTF file's nodes), else None."""
+        if self.entry is None:
+            return None
+        if self.entry.bundled and self.entry.name == "humanoid" \
                 and self.model.num_joints == len(HUMANOID_JOINT_NAMES):
             return HUMANOID_JOINT_NAMES
+        if self.entry.path.suffix.lower() in GLTF_SUFFIXES:
+            return list(self.model.joint_names)
         return None
+
+    def joint_labels(self) -> List[str]:
+        """Every joint's tree label without angles ('Joint 5  l_shoulder')."""
+        names = self.joint_names
+        return [joint_label(j, names) for j in range(self.model.num_joints)]
+
+    def filtered_joints(self, text: str) -> List[int]:
+        """The joints the tree shows under the filter ``text`` (see matching_joints)."""
+        return matching_joints(self.joint_labels(), [int(p) for p in self.model.parents], text)
 
     def open_model(self, path: PathLike) -> ModelEntry:
         """Load ``path`` (or reuse it if already loaded) and make it current.
@@ -312,6 +363,7 @@ class AppState:
         if entry.auto_fit:
             self._fit_posed()
         self.selected_joint = None
+        self.clip_index, self.clip_time, self.playing = None, 0.0, False
         if self.color_mode is ColorMode.WEIGHTS:
             self.color_mode = ColorMode.SURFACE
         self.touch()
@@ -337,15 +389,17 @@ class AppState:
             raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
         if not math.isfinite(radians):
             raise ValueError(f"angle must be finite, got {radians!r}")
-        before = self.model.pose[j]
-        angles = before.copy()
+        self.pause()
+        before = self.model.local_transforms()[j]
+        angles = self.model.pose[j].copy()
         angles[axis] = radians
-        self.model.set_rotation(j, *angles)
-        if not np.array_equal(self.model.pose[j], before):
+        self.model.set_rotation(j, *angles)   # composes on the rest: rest_local[j] @ R
+        if not np.array_equal(self.model.local_transforms()[j], before):
             self.touch()
 
     def reset_joint(self, joint: int) -> None:
         j = self._joint(joint)
+        self.pause()
         self.model.set_rotation(j, 0.0, 0.0, 0.0)
         self.touch()
 
@@ -358,9 +412,88 @@ class AppState:
         self.touch()
 
     def reset_pose(self) -> None:
-        """Zero every rotation and the root translation."""
+        """Zero every rotation and the root translation (and leave the clip pose)."""
+        self.pause()
+        self.clip_index = None
         self.model.reset_pose()
         self.touch()
+
+    # -- clips ------------------------------------------------------------------------------
+    @property
+    def clips(self) -> List[pyskin.Clip]:
+        """The current model's clips (a glTF file's animations; none for course models)."""
+        return list(getattr(self.model, "clips", None) or [])
+
+    @property
+    def clip(self) -> Optional[pyskin.Clip]:
+        return None if self.clip_index is None else self.clips[self.clip_index]
+
+    def select_clip(self, index: Optional[int]) -> None:
+        """Show clip ``index`` at its start (None: stop showing clips; the pose stays as it is)."""
+        self.pause()
+        if index is None:
+            self.clip_index = None
+            self.touch()
+            return
+        if not 0 <= int(index) < len(self.clips):
+            raise IndexError(f"clip {index} out of range for {len(self.clips)} clips")
+        self.clip_index = int(index)
+        self.set_clip_time(self.clips[self.clip_index].start)
+
+    def set_clip_time(self, seconds: float) -> None:
+        """Pose the model with the clip at ``seconds`` (clamped to start..end); while playing,
+        play on from there."""
+        clip = self.clip
+        if clip is None:
+            raise RuntimeError("no clip selected")
+        if not math.isfinite(seconds):
+            raise ValueError(f"clip time must be finite, got {seconds!r}")
+        self._show_clip_at(min(max(float(seconds), clip.start), clip.end))
+        if self.playing:
+            self._play_origin = (self.clock(), self.clip_time)
+
+    def play(self) -> None:
+        """Play the selected clip from the current time (from its start when at its end)."""
+        clip = self.clip
+        if clip is None or self.playing:
+            return
+        if self.clip_time >= clip.end:
+            self._show_clip_at(clip.start)
+        self.playing = True
+        self._play_origin = (self.clock(), self.clip_time)
+        self.touch()
+
+    def pause(self) -> None:
+        if self.playing:
+            self.playing = False
+            self.touch()
+
+    def toggle_play(self) -> None:
+        self.pause() if self.playing else self.play()
+
+    def tick(self) -> bool:
+        """While playing, pose the model at the clock's time (looping over start..end); True if
+        the pose moved. However long since the last tick, the clip is where the clock says."""
+        clip = self.clip
+        if not self.playing or clip is None:
+            return False
+        wall0, t0 = self._play_origin
+        t = t0 + (self.clock() - wall0)
+        length = clip.end - clip.start
+        t = clip.start if length <= 0 else clip.start + math.fmod(t - clip.start, length)
+        if t == self.clip_time:
+            return False
+        self._show_clip_at(t)
+        return True
+
+    def _show_clip_at(self, t: float) -> None:
+        self.clip_time = t
+        self.model.set_local_transforms(self.clip.sample(t))
+        self.touch()
+
+    def export_gltf(self, path: PathLike) -> Path:
+        """Write the current model and its clips with pyskin.save_gltf (.glb or .gltf)."""
+        return pyskin.save_gltf(path, self.model, clips=self.clips or None)
 
     def _joint(self, joint: int) -> int:
         j = int(joint)
@@ -382,6 +515,8 @@ class AppState:
             rotations, root = pose_from_json(text, self.model.num_joints)
         except PoseFileError as e:
             raise PoseFileError(f"{path}: {e}") from None
+        self.pause()
+        self.clip_index = None
         self.model.set_pose(rotations)
         self.model.set_root_translation(root)
         self.touch()
