@@ -142,3 +142,50 @@ def test_no_display_prints_one_line_and_exits_2():
     r = subprocess.run([sys.executable, "-m", "pyskin_gui.app"], env=env, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert r.stdout == "" and len(r.stderr.strip().splitlines()) == 1 and "no display" in r.stderr
+
+
+FOX = Path(__file__).resolve().parents[2] / "shared" / "data" / "gltf" / "Fox.glb"
+
+
+def test_gltf_clip_time_slider_tree_filter_and_export(display, tmp_path):
+    if not FOX.is_file():
+        pytest.skip(f"{FOX} not found")
+    r = run_app([tmp_path, FOX, "--size", "x".join(map(str, WINDOW))], display, scenario="gltf")
+    assert r.returncode == 0, r.stderr
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["model"] == "Fox.glb" and report["num_joints"] == 23
+    names = report["joint_names"]
+    assert report["tree_labels"] == [f"Joint {j}  {n}" for j, n in enumerate(names)]
+
+    # The clip combo lists "no clip" and Fox's one clip; the slider spans the clip in seconds.
+    clip = report["clip"]
+    assert len(report["clip_items"]) == 2 and clip["name"] in report["clip_items"][1]
+    assert report["slider_range"] == pytest.approx([clip["start"], clip["end"]])
+    assert clip["end"] - clip["start"] == pytest.approx(16, abs=0.5)
+    # The slider's callback posed the model with the clip's sample, and the picture changed.
+    assert report["clip_time"] == pytest.approx(clip["start"] + 0.5 * (clip["end"] - clip["start"]))
+    assert report["pose_is_clip_sample"]
+    assert f"{report['clip_time']:.2f} s" in report["status"]
+    start, mid = load_rgb(tmp_path / "clip_start.png"), load_rgb(tmp_path / "clip_mid.png")
+    x0, y0, vw, vh = report["image_rect"]
+    changed = (start != mid).any(axis=2)[y0:y0 + vh, x0:x0 + vw]
+    assert changed.sum() > 300, "the clip's pose did not change the picture"
+
+    # Play moves the clip on and says Pause; a joint slider pauses and composes on the rest.
+    assert report["playing_after_play"] and report["play_label"] == "Pause"
+    assert report["slider_follows_clip"]
+    assert report["playing_after_joint_slider"] is False and report["pause_label"] == "Play"
+    assert report["joint_slider_composes_on_rest"]
+
+    # The filter shows the tail joints and their ancestors, nothing else; cleared, all of them.
+    parents_of_tail = {0, 1}   # b_Root, b_Hip
+    tails = {j for j, n in enumerate(names) if "tail" in n.lower()}
+    assert tails and set(report["tree_shown_tail"]) == tails | parents_of_tail
+    assert report["tree_shown_all"] == list(range(23))
+
+    # The export loads back with the same joints and the clip.
+    assert report["export_returned"] is True
+    import pyskin
+    back = pyskin.load_model(tmp_path / "out.glb")
+    assert back.num_joints == 23 and list(back.joint_names) == names
+    assert [c.name for c in back.clips] == [clip["name"]]

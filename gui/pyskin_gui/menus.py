@@ -19,7 +19,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["Menus", "ERROR_DIALOG", "FILE_DIALOGS"]
 
 ERROR_DIALOG = "error_dialog"
-FILE_DIALOGS = ("dlg_open", "dlg_save_pose", "dlg_load_pose", "dlg_obj", "dlg_png", "dlg_window_png")
+FILE_DIALOGS = ("dlg_open", "dlg_save_pose", "dlg_load_pose", "dlg_obj", "dlg_gltf", "dlg_png", "dlg_window_png")
 HELP_LINES = ("Left-drag in the view: orbit", "Right- or middle-drag: pan", "Wheel: zoom",
               "F: fit the model", "Click a joint in the tree to select it; its sliders are in degrees",
               "Ctrl+click a slider (or use the box next to it) to type a value")
@@ -50,6 +50,7 @@ class Menus:
                 dpg.add_menu_item(label="Save pose (JSON)...", callback=lambda: dpg.show_item("dlg_save_pose"))
                 dpg.add_menu_item(label="Load pose (JSON)...", callback=lambda: dpg.show_item("dlg_load_pose"))
                 dpg.add_menu_item(label="Export posed mesh (OBJ)...", callback=lambda: dpg.show_item("dlg_obj"))
+                dpg.add_menu_item(label="Export glTF...", callback=lambda: dpg.show_item("dlg_gltf"))
                 dpg.add_separator()
                 dpg.add_menu_item(label="Save view image (PNG)...", callback=lambda: dpg.show_item("dlg_png"))
                 dpg.add_menu_item(label="Save window screenshot (PNG)...",
@@ -73,10 +74,12 @@ class Menus:
                                  width=720, height=460, default_filename=default_filename):
                 for ext in extensions:
                     dpg.add_file_extension(ext)
-        file_dialog("dlg_open", self._on_open_dialog, [".skel", ".obj", ".attach", ".*"], "Open model")
+        file_dialog("dlg_open", self._on_open_dialog, [".skel", ".obj", ".attach", ".gltf", ".glb", ".*"],
+                    "Open model")
         file_dialog("dlg_save_pose", self._on_save_pose, [".json"], "Save pose", "pose")
         file_dialog("dlg_load_pose", self._on_load_pose, [".json", ".*"], "Load pose")
         file_dialog("dlg_obj", self._on_export_obj, [".obj"], "Export posed mesh", "posed")
+        file_dialog("dlg_gltf", self._on_export_gltf, [".glb", ".gltf"], "Export glTF (model and clips)", "model")
         file_dialog("dlg_png", self._on_save_png, [".png"], "Save view image", "view")
         file_dialog("dlg_window_png", self._on_save_window_png, [".png"], "Save window screenshot", "window")
 
@@ -129,6 +132,15 @@ class Menus:
     def _on_export_obj(self, sender, app_data, user_data) -> None:
         path = _with_suffix(app_data.get("file_path_name", ""), ".obj")
         self.app.guarded("Cannot export the mesh", lambda: self.app.state.export_obj(path))
+
+    def _on_export_gltf(self, sender, app_data, user_data) -> None:
+        self.export_gltf(app_data.get("file_path_name", ""))
+
+    def export_gltf(self, path: str) -> bool:
+        """Write the current model and its clips: a .gltf name gives .gltf + .bin, any other .glb."""
+        if Path(path).suffix.lower() != ".gltf":
+            path = _with_suffix(path, ".glb")
+        return self.app.guarded("Cannot export glTF", lambda: self.app.state.export_gltf(path))
 
     def _on_save_png(self, sender, app_data, user_data) -> None:
         path = _with_suffix(app_data.get("file_path_name", ""), ".png")

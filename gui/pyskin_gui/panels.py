@@ -1,4 +1,5 @@
-"""The joint panel (root translation, the joint tree and its rotation sliders) and the toolbar.
+"""The joint panel (the clip controls, root translation, the joint tree with its filter box and
+rotation sliders) and the toolbar.
 
 Both are views of an AppState: their callbacks change the state, and ``sync()`` pushes the
 state back into the widgets after a model switch, a pose load or a reset. Angles are degrees
@@ -15,10 +16,11 @@ import numpy as np
 from .state import AppState, ColorMode, DisplayMode, Method, Shading, joint_label
 from .theme import NORMAL_NODE, SECTION_TITLE, SELECTED_NODE
 
-__all__ = ["JointPanel", "Toolbar", "ANGLE_LIMIT", "DISPLAY_LABELS", "METHOD_LABELS", "COLOR_LABELS",
+__all__ = ["JointPanel", "Toolbar", "ANGLE_LIMIT", "NO_CLIP", "DISPLAY_LABELS", "METHOD_LABELS", "COLOR_LABELS",
            "SHADING_LABELS"]
 
 ANGLE_LIMIT = 180.0          # slider range, degrees
+NO_CLIP = "(no clip: the slider pose)"
 AXES = "XYZ"
 
 DISPLAY_LABELS = {DisplayMode.MESH: "Mesh", DisplayMode.SKELETON: "Skeleton", DisplayMode.BOTH: "Both",
@@ -52,6 +54,7 @@ class JointPanel:
         self._rows_of: Dict[int, int] = {}                             # joint -> group of its slider rows
         self._scroll_to: Optional[int] = None   # joint whose tree node to scroll into view
         self._clicks: Optional[int] = None      # the tree nodes' click handler (made in build)
+        self.filter_text = ""                   # the tree filter (kept across rebuilds)
 
     # -- building ---------------------------------------------------------------------------
     def build(self) -> None:
@@ -67,6 +70,7 @@ class JointPanel:
         model = self.state.model
         extent = float(model.extent()) if hasattr(model, "extent") else 1.0
 
+        self._build_clip_controls()
         title = dpg.add_text("Root translation", parent=self.parent)
         dpg.bind_item_theme(title, SECTION_TITLE)
         self._root_sliders = []
@@ -85,6 +89,8 @@ class JointPanel:
         hint = dpg.add_text("Click a joint's name to open its rotation sliders.", tag="slider_hint",
                             parent=self.parent, show=self._hint_shown())
         dpg.bind_item_theme(hint, SECTION_TITLE)
+        dpg.add_input_text(tag="joint_filter", parent=self.parent, width=-1, hint="filter joints by name",
+                           default_value=self.filter_text, callback=self._on_filter)
 
         for j, p in enumerate(model.parents):
             parent = self.parent if p < 0 else self._node_of[int(p)]
@@ -107,6 +113,66 @@ class JointPanel:
                     if axis == 0:
                         dpg.add_button(label="Reset", width=48, callback=self._on_reset_button, user_data=j)
                 self._sliders[(j, axis)] = (slider, box)
+        self.apply_filter()
+
+    def _build_clip_controls(self) -> None:
+        """The clip combo, time slider and Play button (a line saying there are none without clips)."""
+        clips = self.state.clips
+        title = dpg.add_text("Clip" if clips else "Clip: no clips", parent=self.parent)
+        dpg.bind_item_theme(title, SECTION_TITLE)
+        if not clips:
+            dpg.add_separator(parent=self.parent)
+            return
+        dpg.add_combo([NO_CLIP] + [self._clip_item(i, c) for i, c in enumerate(clips)], tag="clip_combo",
+                      parent=self.parent, width=-1, default_value=NO_CLIP, callback=self._on_clip)
+        with dpg.group(horizontal=True, parent=self.parent):
+            dpg.add_button(label="Play", tag="clip_play", width=56, callback=self._on_play)
+            dpg.add_slider_float(tag="clip_time", width=-1, min_value=0.0, max_value=1.0, format="%.2f s",
+                                 callback=self._on_clip_time)
+        dpg.add_separator(parent=self.parent)
+        self.sync_clip()
+
+    @staticmethod
+    def _clip_item(index: int, clip) -> str:
+        return f"{index}: {clip.name or 'clip'}  ({clip.start:g}..{clip.end:g} s)"
+
+    def sync_clip(self) -> None:
+        """Push the clip state (which clip, its time, playing or not) into the clip widgets."""
+        if not dpg.does_item_exist("clip_combo"):
+            return
+        state, clip = self.state, self.state.clip
+        dpg.set_value("clip_combo", NO_CLIP if clip is None else self._clip_item(state.clip_index, clip))
+        dpg.configure_item("clip_play", label="Pause" if state.playing else "Play", enabled=clip is not None)
+        if clip is None:
+            dpg.configure_item("clip_time", enabled=False)
+            return
+        dpg.configure_item("clip_time", enabled=True, min_value=clip.start, max_value=clip.end)
+        dpg.set_value("clip_time", state.clip_time)
+
+    # -- the tree filter ----------------------------------------------------------------------
+    def set_filter(self, text: str) -> None:
+        """Show only the joints whose label holds ``text`` and their ancestors."""
+        self.filter_text = str(text)
+        if dpg.does_item_exist("joint_filter"):
+            dpg.set_value("joint_filter", self.filter_text)
+        self.apply_filter()
+
+    def apply_filter(self) -> None:
+        shown = set(self.state.filtered_joints(self.filter_text))
+        for j, node in self._node_of.items():
+            dpg.configure_item(node, show=j in shown)
+
+    def tree_shown(self) -> List[int]:
+        """The joints whose tree node is shown (it and all its ancestors), in joint order."""
+        parents = self.state.model.parents
+        shown: List[int] = []
+        visible: Dict[int, bool] = {}
+        for j in sorted(self._node_of):
+            p = int(parents[j])
+            visible[j] = bool(dpg.is_item_shown(self._node_of[j])) and (p < 0 or visible.get(p, False))
+            if visible[j]:
+                shown.append(j)
+        return shown
 
     def sync(self) -> None:
         """Push the state into every widget of the panel."""
@@ -122,6 +188,7 @@ class JointPanel:
             dpg.bind_item_theme(node, SELECTED_NODE if j == state.selected_joint else NORMAL_NODE)
             dpg.configure_item(node, label=self._label(j, rot[j]))
         self._show_rows()
+        self.sync_clip()
 
     # -- what the panel shows (also what the GUI tests look at) ------------------------------
     def angle_widgets(self, joint: int, axis: int) -> Tuple[int, int]:
@@ -220,13 +287,15 @@ class JointPanel:
                 dpg.set_value(item, 0.0)
         self._refresh_label(j)
         self.select(j)
+        self.sync_clip()
 
     # -- callbacks (sender, app_data, user_data) --------------------------------------------
     def _on_angle_slider(self, sender, degrees, user_data) -> None:
         j, axis = user_data
-        self.state.set_angle(j, axis, math.radians(float(degrees)))
+        self.state.set_angle(j, axis, math.radians(float(degrees)))   # pauses a playing clip
         dpg.set_value(self._sliders[(j, axis)][1], float(degrees))
         self.select(j)
+        self.sync_clip()
 
     def _on_angle_input(self, sender, degrees, user_data) -> None:
         j, axis = user_data
@@ -236,6 +305,7 @@ class JointPanel:
         self.state.set_angle(j, axis, math.radians(degrees))
         dpg.set_value(self._sliders[(j, axis)][0], max(-ANGLE_LIMIT, min(ANGLE_LIMIT, degrees)))
         self.select(j)
+        self.sync_clip()
 
     def _on_reset_button(self, sender, app_data, joint) -> None:
         self.reset_joint(joint)
@@ -247,6 +317,22 @@ class JointPanel:
         axis, slider = user_data
         dpg.set_value(slider, 0.0)
         self.state.set_root_translation(axis, 0.0)
+
+    def _on_filter(self, sender, text, user_data) -> None:
+        self.set_filter(text)
+
+    def _on_clip(self, sender, item, user_data) -> None:
+        index = None if item == NO_CLIP else int(str(item).split(":", 1)[0])
+        self.state.select_clip(index)
+        self.sync()   # the sliders and labels: a clip-posed joint reads as angles 0
+
+    def _on_clip_time(self, sender, seconds, user_data) -> None:
+        if self.state.clip is not None:
+            self.state.set_clip_time(float(seconds))
+
+    def _on_play(self, sender, app_data, user_data) -> None:
+        self.state.toggle_play()
+        self.sync_clip()
 
     def _on_all_sliders(self, sender, value, user_data) -> None:
         self.set_all_sliders(value)

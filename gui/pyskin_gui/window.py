@@ -226,7 +226,8 @@ class App:
     def _update_status(self) -> None:
         s, m, t = self.state, self.state.model, self.viewport.times
         fps = 1000.0 / self.frame_ms if self.frame_ms > 0 else 0.0
-        text = (f"{s.entry.name}   V {m.num_vertices}  F {m.num_faces}  J {m.num_joints}   |   "
+        clip = "" if s.clip is None else f"clip {s.clip_time:.2f} s{' (playing)' if s.playing else ''}   |   "
+        text = (f"{s.entry.name}   V {m.num_vertices}  F {m.num_faces}  J {m.num_joints}   |   {clip}"
                 f"skin {t.skin:.1f} ms   raster {t.raster:.1f} ms   upload+gui {self.gui_ms:.1f} ms   "
                 f"|   {fps:.0f} fps   |   {self.viewport.width}x{self.viewport.height}   "
                 f"{s.method.value.upper()}")
@@ -240,6 +241,8 @@ class App:
         """One iteration of the main loop."""
         dpg.run_callbacks(dpg.get_callback_queue())
         self._poll_mouse()
+        if self.state.tick():   # a playing clip, posed where the wall clock says
+            self.panel.sync_clip()
         self._sync_size()
         self.panel.apply_scroll()
         rendered = self.viewport.render_async() if self.async_render else self.viewport.render()

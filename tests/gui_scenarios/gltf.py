@@ -1,0 +1,99 @@
+"""The glTF scenario, run by tests/test_gui_smoke.py in a process of its own (Dear PyGui
+allows one context per process):
+
+    python tests/gui_scenarios/gltf.py OUT_DIR MODEL.glb [pyskin-gui arguments...]
+
+It opens a glTF model with a clip (Fox.glb) as ``pyskin-gui MODEL.glb`` would, picks its
+first clip in the clip combo, moves the time slider through its callback and captures the
+window at the clip's start and half way, plays the clip until the clock has moved it, touches
+a joint slider (which pauses), filters the joint tree, and exports a .glb. What it saw goes to
+OUT_DIR/report.json, with clip_start.png, clip_mid.png and out.glb. Every wait is for a state
+(``App.run_until``, ``App.capture``), never for a number of frames.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import List
+
+import dearpygui.dearpygui as dpg
+import numpy as np
+
+from pyskin_gui.app import create_app
+from pyskin_gui.window import App
+
+from smoke import press   # this script's folder is on sys.path when it runs
+
+
+def click(button) -> None:
+    """Press a button as the user would: its callback as Dear PyGui calls it."""
+    dpg.get_item_callback(button)(button, None, dpg.get_item_user_data(button))
+
+
+def scenario(app: App, out: Path) -> dict:
+    state = app.state
+    report: dict = {"model": state.entry.name, "num_joints": state.model.num_joints,
+                    "joint_names": list(state.model.joint_names)}
+    report["tree_labels"] = [dpg.get_item_label(app.panel.node(j)) for j in range(state.model.num_joints)]
+
+    # The clip combo: its items are "no clip" and the model's clips; pick the first clip.
+    items = dpg.get_item_configuration("clip_combo")["items"]
+    report["clip_items"] = list(items)
+    press("clip_combo", items[1])
+    clip = state.clip
+    report["clip"] = {"name": clip.name, "start": clip.start, "end": clip.end}
+    report["slider_range"] = [dpg.get_item_configuration("clip_time")[k] for k in ("min_value", "max_value")]
+    app.capture(out / "clip_start.png")
+    report["image_rect"] = list(app.image_rect()) + [app.viewport.width, app.viewport.height]
+
+    # The time slider, moved through its callback: the model takes the clip's sampled pose.
+    mid = clip.start + 0.5 * (clip.end - clip.start)
+    press("clip_time", mid)
+    report["clip_time"] = state.clip_time
+    report["pose_is_clip_sample"] = bool(np.allclose(state.model.local_transforms(), clip.sample(mid), atol=1e-5))
+    app.capture(out / "clip_mid.png")
+    report["status"] = dpg.get_value("status")
+
+    # Play: the clip moves on with the clock (wait for that state, not for frames); the button
+    # says Pause; touching a joint slider pauses.
+    click("clip_play")
+    report["playing_after_play"] = state.playing
+    report["play_label"] = dpg.get_item_label("clip_play")
+    t0 = state.clip_time
+    app.run_until(lambda: state.clip_time != t0, "the playing clip to move on")
+    report["slider_follows_clip"] = abs(dpg.get_value("clip_time") - state.clip_time) < 1e-4
+    slider, _ = app.panel.angle_widgets(5, 0)
+    press(slider, 30.0)
+    report["playing_after_joint_slider"] = state.playing
+    report["pause_label"] = dpg.get_item_label("clip_play")
+    expected = state.model.rest_local_transforms()[5].copy()
+    c, s = np.cos(np.radians(30.0)), np.sin(np.radians(30.0))
+    expected[:3, :3] = expected[:3, :3] @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    report["joint_slider_composes_on_rest"] = bool(np.allclose(state.model.local_transforms()[5], expected,
+                                                               atol=1e-5))
+
+    # The tree filter: the matching joints and their ancestors, the others hidden.
+    press("joint_filter", "tail")
+    report["tree_shown_tail"] = app.panel.tree_shown()
+    press("joint_filter", "")
+    report["tree_shown_all"] = app.panel.tree_shown()
+
+    # File > Export glTF... as its dialog's callback does it.
+    report["export_returned"] = app.menus.export_gltf(str(out / "out"))
+    return report
+
+
+def main(argv: List[str]) -> int:
+    out = Path(argv[0])
+    app = create_app(argv[1:])
+    try:
+        report = scenario(app, out)
+    finally:
+        app.shutdown()
+    (out / "report.json").write_text(json.dumps(report, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
