@@ -189,3 +189,8 @@ def test_gltf_clip_time_slider_tree_filter_and_export(display, tmp_path):
     back = pyskin.load_model(tmp_path / "out.glb")
     assert back.num_joints == 23 and list(back.joint_names) == names
     assert [c.name for c in back.clips] == [clip["name"]]
+
+    # Switching models through the Models menu rebuilds the panel: the humanoid has no clip
+    # widgets and its whole tree (a filter belongs to one model); back on Fox, the clip widgets.
+    assert report["humanoid_clip_combo"] is False and report["humanoid_tree_shown"] == list(range(18))
+    assert report["back_to"] == "Fox.glb" and report["fox_clip_combo"] is True

@@ -54,7 +54,8 @@ class JointPanel:
         self._rows_of: Dict[int, int] = {}                             # joint -> group of its slider rows
         self._scroll_to: Optional[int] = None   # joint whose tree node to scroll into view
         self._clicks: Optional[int] = None      # the tree nodes' click handler (made in build)
-        self.filter_text = ""                   # the tree filter (kept across rebuilds)
+        self.filter_text = ""                   # the tree filter (kept while the model stays)
+        self._built_for: Optional[object] = None   # the library entry the panel was built for
 
     # -- building ---------------------------------------------------------------------------
     def build(self) -> None:
@@ -68,6 +69,8 @@ class JointPanel:
         self._node_of.clear()
         self._rows_of.clear()
         model = self.state.model
+        if self.state.entry is not self._built_for:   # another model: its own names, no filter
+            self._built_for, self.filter_text = self.state.entry, ""
         extent = float(model.extent()) if hasattr(model, "extent") else 1.0
 
         self._build_clip_controls()

@@ -79,8 +79,21 @@ def scenario(app: App, out: Path) -> dict:
     press("joint_filter", "")
     report["tree_shown_all"] = app.panel.tree_shown()
 
+    press("joint_filter", "tail")
+
     # File > Export glTF... as its dialog's callback does it.
     report["export_returned"] = app.menus.export_gltf(str(out / "out"))
+
+    # The Models menu: to the humanoid (no clips: no clip widgets, no filter) and back.
+    fox = state.entry
+    app.switch_model(state.library.find_name("humanoid"))
+    report["humanoid_clip_combo"] = bool(dpg.does_item_exist("clip_combo"))
+    report["humanoid_tree_shown"] = app.panel.tree_shown()
+    app.switch_model(fox)
+    report["back_to"] = state.entry.name
+    report["fox_clip_combo"] = bool(dpg.does_item_exist("clip_combo"))
+    report["fox_clip_after_switch"] = None if state.clip is None else state.clip.name
+    app.capture(out / "fox_again.png")
     return report
 
 
