@@ -152,6 +152,11 @@ class JointPanel:
         dpg.configure_item("clip_time", enabled=True, min_value=clip.start, max_value=clip.end)
         dpg.set_value("clip_time", state.clip_time)
 
+    def sync_clip_time(self) -> None:
+        """Per played frame: the time slider follows the clip (unless it is being dragged)."""
+        if dpg.does_item_exist("clip_time") and not dpg.is_item_active("clip_time"):
+            dpg.set_value("clip_time", self.state.clip_time)
+
     # -- the tree filter ----------------------------------------------------------------------
     def set_filter(self, text: str) -> None:
         """Show only the joints whose label holds ``text`` and their ancestors."""

@@ -242,7 +242,7 @@ class App:
         dpg.run_callbacks(dpg.get_callback_queue())
         self._poll_mouse()
         if self.state.tick():   # a playing clip, posed where the wall clock says
-            self.panel.sync_clip()
+            self.panel.sync_clip_time()
         self._sync_size()
         self.panel.apply_scroll()
         rendered = self.viewport.render_async() if self.async_render else self.viewport.render()
