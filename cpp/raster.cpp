@@ -41,6 +41,41 @@ struct ClipVertex {
     glm::vec4 clip;
     glm::vec3 front;
     glm::vec3 back;
+    glm::vec2 uv;  // texcoords (0 when untextured); linear in clip space, so clipping lerps them
+};
+
+// Bilinear sampling with wrap REPEAT (glTF's default sampler) of an RGBA8 texture whose row 0
+// is v = 0. Returns RGB in [0, 1] (the bytes / 255; alpha is not used).
+struct Sampler {
+    const std::uint8_t* texels;
+    int width, height;
+
+    // One axis: the two texel indices (wrapped) and the weight of the second.
+    static void axis(float t, int n, int& i0, int& i1, float& f) {
+        t -= std::floor(t);                   // [0, 1] for finite t (1 by round-off near 0-)
+        if (!(t >= 0.0f && t <= 1.0f)) t = 0.0f;  // NaN or infinite texcoords: texel 0
+        const float x = t * static_cast<float>(n) - 0.5f;  // texel centres at (i + 0.5) / n
+        const float x0 = std::floor(x);
+        f = x - x0;
+        i0 = static_cast<int>(x0);            // in [-1, n - 1]
+        i1 = i0 + 1;                          // in [0, n]
+        if (i0 < 0) i0 += n;
+        if (i1 >= n) i1 -= n;
+    }
+
+    glm::vec3 sample(float u, float v) const {
+        int x0, x1, y0, y1;
+        float fx, fy;
+        axis(u, width, x0, x1, fx);
+        axis(v, height, y0, y1, fy);
+        auto texel = [&](int x, int y) {
+            const std::uint8_t* t = texels + (static_cast<std::size_t>(y) * width + x) * 4;
+            return glm::vec3(t[0], t[1], t[2]);
+        };
+        const glm::vec3 top = texel(x0, y0) + fx * (texel(x1, y0) - texel(x0, y0));
+        const glm::vec3 bottom = texel(x0, y1) + fx * (texel(x1, y1) - texel(x0, y1));
+        return (top + fy * (bottom - top)) * (1.0f / 255.0f);
+    }
 };
 
 // Light parameters resolved once per draw call.
@@ -118,12 +153,14 @@ inline std::int64_t signed_area2(const FixedVertex& a, const FixedVertex& b, con
 
 // Fills a triangle with positive winding (area2 > 0) using the top-left rule and the depth
 // test. Colours are per vertex, 0..255. edge_mask bit k: draw the wire on the edge opposite
-// vertex k.
-template <bool kWire>
+// vertex k. kTex: q[k] = (u/w, v/w, 1/w) of vertex k; these are affine in screen space, so
+// each pixel's (u, v) = (q.x, q.y) / q.z is perspective-correct, and its colour is multiplied
+// by tex->sample(u, v).
+template <bool kWire, bool kTex>
 void fill_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& v1,
                    const FixedVertex& v2, std::int64_t area2, const glm::vec3& c0,
                    const glm::vec3& c1, const glm::vec3& c2, unsigned edge_mask,
-                   const RasterParams& params) {
+                   const RasterParams& params, const Sampler* tex, const glm::vec3* q) {
     const int W = fb.width();
     const int H = fb.height();
     const int min_px = std::max(0, std::min({v0.x, v1.x, v2.x}) >> kSubpixelBits);
@@ -154,6 +191,12 @@ void fill_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& v1
     const float inv_area = 1.0f / static_cast<float>(area2);
     const float z0 = v0.z, dz1 = v1.z - v0.z, dz2 = v2.z - v0.z;
     const glm::vec3 dc1 = c1 - c0, dc2 = c2 - c0;
+    glm::vec3 q0(0.0f), dq1(0.0f), dq2(0.0f);
+    if (kTex) {
+        q0 = q[0];
+        dq1 = q[1] - q[0];
+        dq2 = q[2] - q[0];
+    }
 
     // Wireframe: distance in pixels from the sample to each drawn edge. An edge that is not
     // drawn (inside a clipped polygon) gets scale 0 and a far offset.
@@ -194,6 +237,14 @@ void fill_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& v1
                 float r = c0.r + l1 * dc1.r + l2 * dc2.r;
                 float g = c0.g + l1 * dc1.g + l2 * dc2.g;
                 float b = c0.b + l1 * dc1.b + l2 * dc2.b;
+                if (kTex) {
+                    const glm::vec3 uvq = q0 + l1 * dq1 + l2 * dq2;
+                    const float inv_q = 1.0f / uvq.z;
+                    const glm::vec3 t = tex->sample(uvq.x * inv_q, uvq.y * inv_q);
+                    r *= t.r;
+                    g *= t.g;
+                    b *= t.b;
+                }
                 if (kWire) {
                     const float d = std::min({float(e0) * ws[0] + wo[0], float(e1) * ws[1] + wo[1],
                                               float(e2) * ws[2] + wo[2]});
@@ -212,11 +263,12 @@ void fill_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& v1
 }
 
 // Orients a triangle, drops it if its side is not drawn in this pass, asks `shade(front,
-// colors[3])` for the colours of the side that shows, and fills it.
-template <bool kWire, class ShadeFn>
+// colors[3])` for the colours of the side that shows, and fills it. kTex: q holds the three
+// vertices' (u/w, v/w, 1/w).
+template <bool kWire, bool kTex, class ShadeFn>
 void submit_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& v1,
                      const FixedVertex& v2, unsigned edge_mask, const RasterParams& params,
-                     ShadeFn&& shade) {
+                     ShadeFn&& shade, const Sampler* tex, const glm::vec3* q) {
     const std::int64_t area2 = signed_area2(v0, v1, v2);
     if (area2 == 0) return;
     const bool front = area2 < 0;
@@ -225,9 +277,11 @@ void submit_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& 
     shade(front, c);
     if (front) {  // make the winding positive: v1 and v2 trade places, and so do edges 1 and 2
         const unsigned mask = (edge_mask & 1u) | ((edge_mask & 2u) << 1) | ((edge_mask & 4u) >> 1);
-        fill_triangle<kWire>(fb, v0, v2, v1, -area2, c[0], c[2], c[1], mask, params);
+        const glm::vec3 qs[3] = {kTex ? q[0] : glm::vec3(0.0f), kTex ? q[2] : glm::vec3(0.0f),
+                                 kTex ? q[1] : glm::vec3(0.0f)};
+        fill_triangle<kWire, kTex>(fb, v0, v2, v1, -area2, c[0], c[2], c[1], mask, params, tex, qs);
     } else {
-        fill_triangle<kWire>(fb, v0, v1, v2, area2, c[0], c[1], c[2], edge_mask, params);
+        fill_triangle<kWire, kTex>(fb, v0, v1, v2, area2, c[0], c[1], c[2], edge_mask, params, tex, q);
     }
 }
 
@@ -252,9 +306,9 @@ inline std::uint8_t outcode(const glm::vec4& c, float gx, float gy) {
     return code;
 }
 
-template <bool kWire>
+template <bool kWire, bool kTex>
 void clip_and_raster(Framebuffer& fb, const std::array<ClipVertex, 3>& tri, std::uint8_t code_or,
-                     float gx, float gy, const RasterParams& params) {
+                     float gx, float gy, const RasterParams& params, const Sampler* tex) {
     // Sutherland-Hodgman in homogeneous space. edge[i] says whether the polygon edge from
     // vertex i to vertex i+1 is part of an original triangle edge (for the wireframe).
     constexpr int kMax = 3 + kNumClipPlanes;
@@ -281,7 +335,7 @@ void clip_and_raster(Framebuffer& fb, const std::array<ClipVertex, 3>& tri, std:
             if (a_in != b_in) {
                 const float t = da / (da - db);
                 next[m] = ClipVertex{a.clip + t * (b.clip - a.clip), a.front + t * (b.front - a.front),
-                                     a.back + t * (b.back - a.back)};
+                                     a.back + t * (b.back - a.back), a.uv + t * (b.uv - a.uv)};
                 next_edge[m++] = a_in ? false : edge[i];  // along the plane, or entry -> b
             }
         }
@@ -292,19 +346,26 @@ void clip_and_raster(Framebuffer& fb, const std::array<ClipVertex, 3>& tri, std:
     if (n < 3) return;
     const int W = fb.width(), H = fb.height();
     FixedVertex s[kMax];
-    for (int i = 0; i < n; ++i) s[i] = to_fixed(poly[i].clip, W, H);
+    glm::vec3 q[kMax];
+    for (int i = 0; i < n; ++i) {
+        s[i] = to_fixed(poly[i].clip, W, H);
+        const float inv_w = 1.0f / poly[i].clip.w;
+        q[i] = glm::vec3(poly[i].uv * inv_w, inv_w);
+    }
     for (int i = 1; i + 1 < n; ++i) {
         unsigned mask = 0;
         if (edge[i]) mask |= 1u;                        // v_i -> v_{i+1}: opposite v0
         if (i + 1 == n - 1 && edge[n - 1]) mask |= 2u;  // v_{i+1} -> v0: opposite v_i
         if (i == 1 && edge[0]) mask |= 4u;              // v0 -> v_1: opposite v_{i+1}
         const ClipVertex *p0 = &poly[0], *p1 = &poly[i], *p2 = &poly[i + 1];
-        submit_triangle<kWire>(fb, s[0], s[i], s[i + 1], mask, params,
-                               [&](bool front, glm::vec3* c) {
-                                   c[0] = front ? p0->front : p0->back;
-                                   c[1] = front ? p1->front : p1->back;
-                                   c[2] = front ? p2->front : p2->back;
-                               });
+        const glm::vec3 qi[3] = {q[0], q[i], q[i + 1]};
+        submit_triangle<kWire, kTex>(fb, s[0], s[i], s[i + 1], mask, params,
+                                     [&](bool front, glm::vec3* c) {
+                                         c[0] = front ? p0->front : p0->back;
+                                         c[1] = front ? p1->front : p1->back;
+                                         c[2] = front ? p2->front : p2->back;
+                                     },
+                                     tex, qi);
     }
 }
 
@@ -443,17 +504,37 @@ void Rasterizer::draw_mesh(Framebuffer& fb, const MeshArrays& mesh, const glm::m
                                         std::to_string(V) + ")");
         }
     }
+    if (mesh.texture.texels != nullptr) {
+        if (mesh.texcoords == nullptr) {
+            throw std::invalid_argument("a texture needs texcoords (V, 2); the mesh has none");
+        }
+        if (mesh.texture.width < 1 || mesh.texture.height < 1) {
+            throw std::invalid_argument("texture size must be >= 1x1, got " +
+                                        std::to_string(mesh.texture.width) + "x" +
+                                        std::to_string(mesh.texture.height));
+        }
+    }
     draw_triangles(fb, mesh.positions, mesh.normals, mesh.colors, mesh.faces, mesh.num_vertices,
-                   mesh.num_faces, glm::mat4(1.0f), view, proj, settings);
+                   mesh.num_faces, glm::mat4(1.0f), view, proj, settings, mesh.texcoords,
+                   mesh.texture, glm::vec3(mesh.base_color_factor));
 }
 
 void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const float* normals,
                                 const float* colors, const std::int32_t* faces,
                                 std::size_t num_vertices, std::size_t num_faces,
                                 const glm::mat4& model, const glm::mat4& view,
-                                const glm::mat4& proj, const RenderSettings& settings) {
+                                const glm::mat4& proj, const RenderSettings& settings,
+                                const float* texcoords, const TextureRGBA8& texture,
+                                const glm::vec3& factor) {
     const int W = fb.width(), H = fb.height();
     if (W == 0 || H == 0 || num_faces == 0) return;
+    const bool textured = texture.texels != nullptr && texcoords != nullptr;
+    const Sampler sampler{texture.texels, texture.width, texture.height};
+    // The albedo before lighting; a factor of 1 multiplies exactly, so untextured draws keep
+    // their bits.
+    const glm::vec3 plain = textured ? glm::vec3(1.0f) : settings.base_color;
+    auto albedo_of = [&](std::size_t i) { return (colors ? load3(colors, i) : plain) * factor; };
+    auto load_uv = [&](std::size_t i) { return glm::vec2(texcoords[2 * i], texcoords[2 * i + 1]); };
 
     const Lighting lighting(settings);
     const bool smooth = settings.shading == Shading::Smooth && normals != nullptr;
@@ -473,12 +554,19 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
         unit_normal_.resize(num_vertices);
         lit_.resize(num_vertices);
     }
+    if (textured && uvq_.size() < num_vertices) uvq_.resize(num_vertices);
     for (std::size_t i = 0; i < num_vertices; ++i) {
         const glm::vec4 eye = model_view * glm::vec4(load3(positions, i), 1.0f);
         clip_[i] = proj * eye;
         eye_[i] = glm::vec3(eye);
         outcode_[i] = outcode(clip_[i], gx, gy);
-        if (outcode_[i] == 0) fixed_[i] = to_fixed(clip_[i], W, H);
+        if (outcode_[i] == 0) {
+            fixed_[i] = to_fixed(clip_[i], W, H);
+            if (textured) {
+                const float inv_w = 1.0f / clip_[i].w;
+                uvq_[i] = glm::vec3(load_uv(i) * inv_w, inv_w);
+            }
+        }
         if (smooth) {
             // Lit later, and only if a face that is drawn uses the vertex (on a closed mesh
             // about half the vertices are on faces turned away).
@@ -487,14 +575,14 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
             if (len > 0.0f) n /= len;
             unit_normal_[i] = n;
         } else {
-            front_[i] = colors ? load3(colors, i) : settings.base_color;  // lit per face below
+            front_[i] = albedo_of(i);  // lit per face below
         }
     }
     if (smooth) std::fill_n(lit_.begin(), num_vertices, std::uint8_t{0});
     // Both sides are lit, so an open mesh seen from behind is shaded too.
     auto light_vertex = [&](std::int32_t i) {
         if (lit_[i]) return;
-        const glm::vec3 albedo = colors ? load3(colors, static_cast<std::size_t>(i)) : settings.base_color;
+        const glm::vec3 albedo = albedo_of(static_cast<std::size_t>(i));
         front_[i] = lighting.shade(unit_normal_[i], eye_[i], albedo);
         if (!settings.cull_back_faces) back_[i] = lighting.shade(-unit_normal_[i], eye_[i], albedo);
         lit_[i] = 1;
@@ -511,8 +599,9 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
     const bool defer_back = !settings.cull_back_faces;
     back_faces_.clear();  // keeps its capacity
 
-    auto draw_face = [&](auto wire_tag, std::size_t t, const RasterParams& params) {
+    auto draw_face = [&](auto wire_tag, auto tex_tag, std::size_t t, const RasterParams& params) {
         constexpr bool kWire = decltype(wire_tag)::value;
+        constexpr bool kTex = decltype(tex_tag)::value;
         const std::int32_t i0 = faces[3 * t], i1 = faces[3 * t + 1], i2 = faces[3 * t + 2];
         const std::uint8_t c0 = outcode_[i0], c1 = outcode_[i1], c2 = outcode_[i2];
         if (c0 & c1 & c2) return;  // entirely outside one plane
@@ -550,28 +639,40 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
         };
 
         if (!clipped) {
-            submit_triangle<kWire>(fb, fixed_[i0], fixed_[i1], fixed_[i2], kAllEdges, params,
-                                   shade_side);
+            const glm::vec3 q[3] = {kTex ? uvq_[i0] : glm::vec3(0.0f), kTex ? uvq_[i1] : glm::vec3(0.0f),
+                                    kTex ? uvq_[i2] : glm::vec3(0.0f)};
+            submit_triangle<kWire, kTex>(fb, fixed_[i0], fixed_[i1], fixed_[i2], kAllEdges, params,
+                                         shade_side, &sampler, q);
         } else {
             // Rare: clip once and draw whichever sides the pieces show.
             glm::vec3 f[3], bk[3];
             shade_side(true, f);
             shade_side(false, bk);
-            const std::array<ClipVertex, 3> tri{ClipVertex{clip_[i0], f[0], bk[0]},
-                                                ClipVertex{clip_[i1], f[1], bk[1]},
-                                                ClipVertex{clip_[i2], f[2], bk[2]}};
-            clip_and_raster<kWire>(fb, tri, c0 | c1 | c2, gx, gy,
-                                   params.draw_front ? both_sides : params);
+            auto uv = [&](std::int32_t i) {
+                return kTex ? load_uv(static_cast<std::size_t>(i)) : glm::vec2(0.0f);
+            };
+            const std::array<ClipVertex, 3> tri{ClipVertex{clip_[i0], f[0], bk[0], uv(i0)},
+                                                ClipVertex{clip_[i1], f[1], bk[1], uv(i1)},
+                                                ClipVertex{clip_[i2], f[2], bk[2], uv(i2)}};
+            clip_and_raster<kWire, kTex>(fb, tri, c0 | c1 | c2, gx, gy,
+                                         params.draw_front ? both_sides : params, &sampler);
         }
     };
-    auto run = [&](auto wire_tag) {
-        for (std::size_t t = 0; t < num_faces; ++t) draw_face(wire_tag, t, front_only);
-        for (const std::uint32_t t : back_faces_) draw_face(wire_tag, t, back_only);
+    auto run = [&](auto wire_tag, auto tex_tag) {
+        for (std::size_t t = 0; t < num_faces; ++t) draw_face(wire_tag, tex_tag, t, front_only);
+        for (const std::uint32_t t : back_faces_) draw_face(wire_tag, tex_tag, t, back_only);
+    };
+    auto run_tex = [&](auto wire_tag) {
+        if (textured) {
+            run(wire_tag, std::true_type{});
+        } else {
+            run(wire_tag, std::false_type{});
+        }
     };
     if (settings.wireframe) {
-        run(std::true_type{});
+        run_tex(std::true_type{});
     } else {
-        run(std::false_type{});
+        run_tex(std::false_type{});
     }
 }
 
@@ -639,7 +740,8 @@ void Rasterizer::draw_skeleton(Framebuffer& fb, const glm::mat4* joint_to_world,
         translate[3] = glm::vec4(0.0f, 0.0f, 0.5f, 1.0f);
         const glm::mat4 model = Tp * rotate * scale * translate;
         draw_triangles(fb, cube.positions.data(), cube.normals.data(), nullptr, cube.faces.data(),
-                       cube.positions.size() / 3, cube.faces.size() / 3, model, view, proj, s);
+                       cube.positions.size() / 3, cube.faces.size() / 3, model, view, proj, s,
+                       nullptr, TextureRGBA8{}, glm::vec3(1.0f));
     }
 
     // Joints: spheres, the selected one larger and in the highlight colour.
@@ -652,7 +754,7 @@ void Rasterizer::draw_skeleton(Framebuffer& fb, const glm::mat4* joint_to_world,
         s.base_color = selected ? style.selected_color : style.joint_color;
         draw_triangles(fb, sphere.positions.data(), sphere.normals.data(), nullptr,
                        sphere.faces.data(), sphere.positions.size() / 3, sphere.faces.size() / 3,
-                       model, view, proj, s);
+                       model, view, proj, s, nullptr, TextureRGBA8{}, glm::vec3(1.0f));
     }
 }
 

@@ -105,12 +105,31 @@ struct FixedVertex {
 };
 }  // namespace detail
 
+// A borrowed RGBA8 image: width*height*4 bytes, R G B A, rows top to bottom (row 0 is the
+// top of the image, glTF's v = 0).
+struct TextureRGBA8 {
+    const std::uint8_t* texels = nullptr;
+    int width = 0;
+    int height = 0;
+};
+
 // Borrowed pointers to a triangle mesh (all arrays C-contiguous).
+//
+// Base colour (glTF metallic-roughness baseColor, see docs/conventions.md "Texturing"): the
+// albedo is colors[i] if given, else white when textured, else settings.base_color; it is
+// multiplied by base_color_factor (rgb; alpha is ignored, surfaces are opaque) and lit as
+// before. With a texture, each pixel's lit colour is then multiplied by the texture sampled
+// at the pixel's (u, v): bilinear, wrap REPEAT on both axes, texel bytes / 255 used as they
+// are (no sRGB decode), u, v interpolated perspective-correctly. u runs right, v DOWN the
+// image (glTF: (0, 0) is the top-left corner of the image).
 struct MeshArrays {
     const float* positions = nullptr;  // (V, 3) world positions
     const float* normals = nullptr;    // (V, 3) world normals, or null (then shaded flat)
     const float* colors = nullptr;     // (V, 3) RGB in [0, 1], or null (then base_color)
     const std::int32_t* faces = nullptr;  // (F, 3) vertex indices in [0, V)
+    const float* texcoords = nullptr;  // (V, 2) (u, v), or null (then untextured)
+    TextureRGBA8 texture;              // texels null: untextured (texcoords then unused)
+    glm::vec4 base_color_factor{1.0f};
     std::size_t num_vertices = 0;
     std::size_t num_faces = 0;
 };
@@ -120,7 +139,8 @@ struct MeshArrays {
 class Rasterizer {
 public:
     // Draws a triangle mesh with the z-buffer. Throws std::invalid_argument if a face
-    // index is outside [0, V) (nothing is drawn then).
+    // index is outside [0, V), or for a texture without texcoords or with a size < 1
+    // (nothing is drawn then).
     void draw_mesh(Framebuffer& fb, const MeshArrays& mesh, const glm::mat4& view,
                    const glm::mat4& proj, const RenderSettings& settings);
 
@@ -138,11 +158,13 @@ public:
 
 private:
     // Shared pipeline: transform, light, clip and rasterise.
+    // texcoords/texture/factor as in MeshArrays (null/none for the skeleton).
     void draw_triangles(Framebuffer& fb, const float* positions, const float* normals,
                         const float* colors, const std::int32_t* faces,
                         std::size_t num_vertices, std::size_t num_faces,
                         const glm::mat4& model, const glm::mat4& view, const glm::mat4& proj,
-                        const RenderSettings& settings);
+                        const RenderSettings& settings, const float* texcoords,
+                        const TextureRGBA8& texture, const glm::vec3& factor);
 
     // Per-vertex scratch (grown, never shrunk): clip and eye positions, the fixed-point
     // screen position (valid where the outcode is 0), the clip outcode, and the colours of the
@@ -156,6 +178,7 @@ private:
     std::vector<glm::vec3> unit_normal_;     // eye-space unit normals (smooth shading)
     std::vector<std::uint8_t> lit_;          // smooth: 1 once front_/back_ hold the vertex's colours
     std::vector<std::uint32_t> back_faces_;  // faces showing their back, drawn last
+    std::vector<glm::vec3> uvq_;             // textured: (u/w, v/w, 1/w) where the outcode is 0
 };
 
 }  // namespace pyskin

@@ -147,7 +147,8 @@ void bind_raster(py::module_& m) {
                const py::object& normals, const py::object& colors,
                const py::array_t<double, py::array::c_style>& view,
                const py::array_t<double, py::array::c_style>& proj,
-               const pyskin::RenderSettings& settings) {
+               const pyskin::RenderSettings& settings, const py::object& texcoords,
+               const py::object& texture, const std::array<float, 4>& factor) {
                 require_shape(positions, {-1, 3}, "positions");
                 require_shape(faces, {-1, 3}, "faces");
                 const py::ssize_t V = positions.shape(0);
@@ -157,6 +158,17 @@ void bind_raster(py::module_& m) {
                 mesh.normals = optional_array(normals, {V, 3}, "normals", keep_normals) ? keep_normals.data() : nullptr;
                 mesh.colors = optional_array(colors, {V, 3}, "colors", keep_colors) ? keep_colors.data() : nullptr;
                 mesh.faces = faces.data();
+                FloatArray keep_texcoords;
+                mesh.texcoords = optional_array(texcoords, {V, 2}, "texcoords", keep_texcoords) ? keep_texcoords.data() : nullptr;
+                UInt8Array keep_texture;
+                if (!texture.is_none()) {
+                    keep_texture = texture.cast<UInt8Array>();
+                    require_shape(keep_texture, {-1, -1, 4}, "texture");
+                    mesh.texture.texels = keep_texture.data();
+                    mesh.texture.height = static_cast<int>(keep_texture.shape(0));
+                    mesh.texture.width = static_cast<int>(keep_texture.shape(1));
+                }
+                mesh.base_color_factor = glm::vec4(factor[0], factor[1], factor[2], factor[3]);
                 mesh.num_vertices = static_cast<std::size_t>(V);
                 mesh.num_faces = static_cast<std::size_t>(faces.shape(0));
                 const glm::mat4 v = pyskin::bind::to_mat4(view), p = pyskin::bind::to_mat4(proj);
@@ -165,8 +177,13 @@ void bind_raster(py::module_& m) {
             },
             py::arg("fb"), py::arg("positions"), py::arg("faces"), py::arg("normals"),
             py::arg("colors"), py::arg("view"), py::arg("proj"), py::arg("settings"),
+            py::arg("texcoords") = py::none(), py::arg("texture") = py::none(),
+            py::arg("base_color_factor") = std::array<float, 4>{1.0f, 1.0f, 1.0f, 1.0f},
             "Draw a mesh: positions (V, 3) float32, faces (F, 3) int32, normals (V, 3) float32 or "
-            "None (flat), colors (V, 3) float32 in [0, 1] or None, view and proj (4, 4) row-major.")
+            "None (flat), colors (V, 3) float32 in [0, 1] or None, view and proj (4, 4) row-major, "
+            "texcoords (V, 2) float32 (u right, v down the image) or None, texture (H, W, 4) uint8 "
+            "RGBA (row 0 = v 0) or None, base_color_factor (r, g, b, a) multiplying the albedo "
+            "(alpha unused). A texture without texcoords raises ValueError.")
         .def(
             "draw_skeleton",
             [](pyskin::Rasterizer& r, pyskin::Framebuffer& fb, FloatArray joint_to_world,
