@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import pyskin
 from conftest import DATA
 
 PIL = pytest.importorskip("PIL.Image")
@@ -185,7 +186,6 @@ def test_gltf_clip_time_slider_tree_filter_and_export(display, tmp_path):
 
     # The export loads back with the same joints and the clip.
     assert report["export_returned"] is True
-    import pyskin
     back = pyskin.load_model(tmp_path / "out.glb")
     assert back.num_joints == 23 and list(back.joint_names) == names
     assert [c.name for c in back.clips] == [clip["name"]]

@@ -119,13 +119,13 @@ class JointPanel:
         self.apply_filter()
 
     def _build_clip_controls(self) -> None:
-        """The clip combo, time slider and Play button (a line saying there are none without clips)."""
+        """The clip combo, time slider and Play button; nothing for a model without clips (the
+        course models' panel stays as it was)."""
         clips = self.state.clips
-        title = dpg.add_text("Clip" if clips else "Clip: no clips", parent=self.parent)
-        dpg.bind_item_theme(title, SECTION_TITLE)
         if not clips:
-            dpg.add_separator(parent=self.parent)
             return
+        title = dpg.add_text("Clip", parent=self.parent)
+        dpg.bind_item_theme(title, SECTION_TITLE)
         dpg.add_combo([NO_CLIP] + [self._clip_item(i, c) for i, c in enumerate(clips)], tag="clip_combo",
                       parent=self.parent, width=-1, default_value=NO_CLIP, callback=self._on_clip)
         with dpg.group(horizontal=True, parent=self.parent):
