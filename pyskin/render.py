@@ -21,7 +21,7 @@ from typing import Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._checks import index_array, out_array, real_array
+from ._checks import check_shape, index_array, out_array, real_array
 from .camera import Camera
 
 __all__ = [
@@ -92,20 +92,36 @@ class Renderer:
         self._fb.clear(_rgb(top, "top"), _rgb(bottom, "bottom"))
 
     def draw_mesh(self, positions, faces, view, proj, *, normals=None, colors=None,
-                  settings: Optional[RenderSettings] = None) -> None:
+                  settings: Optional[RenderSettings] = None, texcoords=None, texture=None,
+                  base_color_factor=None) -> None:
         """Draw a triangle mesh with the z-buffer.
 
         positions: (V, 3) float world positions. faces: (F, 3) int vertex indices.
         normals: (V, 3) float, or None to shade flat. colors: (V, 3) RGB in [0, 1], or None
-        for settings.base_color. view, proj: (4, 4) row-major (Camera.view_matrix() and
-        Camera.projection_matrix(aspect)). A face index outside [0, V) raises ValueError.
+        for settings.base_color (white when textured). view, proj: (4, 4) row-major
+        (Camera.view_matrix() and Camera.projection_matrix(aspect)). A face index outside
+        [0, V) raises ValueError.
+
+        Base colour (docs/conventions.md, "Texturing"): texcoords (V, 2) float, u right and
+        v DOWN the image (glTF TEXCOORD_0); texture (H, W, 4) uint8 RGBA, row 0 at v = 0,
+        sampled bilinearly with wrap REPEAT and perspective-correct (u, v); its bytes are
+        used as they are (no sRGB decode). base_color_factor: (4,) RGBA multiplying the albedo
+        (alpha unused), None for 1. A texture without texcoords raises ValueError.
         """
         p = real_array(positions, (None, 3), "positions")
         f = index_array(faces, (None, 3), "faces")
         n = None if normals is None else real_array(normals, (len(p), 3), "normals")
         c = None if colors is None else real_array(colors, (len(p), 3), "colors")
+        uv = None if texcoords is None else real_array(texcoords, (len(p), 2), "texcoords")
+        tex = None if texture is None else _texture(texture)
+        if tex is not None and uv is None:
+            raise ValueError("a texture needs texcoords (V, 2); got texcoords=None")
+        k = (1.0, 1.0, 1.0, 1.0)
+        if base_color_factor is not None:
+            r, g, b, a = (float(x) for x in real_array(base_color_factor, (4,), "base_color_factor"))
+            k = (r, g, b, a)
         self._raster.draw_mesh(self._fb, p, f, n, c, _mat4(view, "view"), _mat4(proj, "proj"),
-                               settings if settings is not None else RenderSettings())
+                               settings if settings is not None else RenderSettings(), uv, tex, k)
 
     def draw_skeleton(self, joint_to_world, parents, view, proj, style: Optional[SkeletonStyle] = None,
                       settings: Optional[RenderSettings] = None) -> None:
@@ -213,7 +229,7 @@ def render_settings(shading: str = "smooth", wireframe: bool = False, vertex_col
 def render(model, width: int, height: int, camera: Optional[Camera] = None, *, method: str = "lbs",
            show_mesh: bool = True, show_skeleton: bool = False, wireframe: bool = False,
            shading: str = "smooth", colors=None, selected_joint: Optional[int] = None,
-           out: Optional[np.ndarray] = None) -> np.ndarray:
+           out: Optional[np.ndarray] = None, textured: bool = True) -> np.ndarray:
     """Render a model in its current pose: (height, width, 4) uint8 RGBA, row 0 at the top.
 
     camera: None for default_camera(model). method: "lbs" or "dqs". show_mesh/show_skeleton
@@ -221,6 +237,10 @@ def render(model, width: int, height: int, camera: Optional[Camera] = None, *, m
     triangle edges over the mesh. shading: "smooth" or "flat". colors: (V, 3) RGB in [0, 1]
     per vertex (see weight_colors, influence_colors). selected_joint: index drawn highlighted.
     out: optional (height, width, 4) uint8 C-contiguous array to fill and return.
+    textured: draw the model's base colour (``model.base_color_texture`` over
+    ``model.texcoords``, times ``model.base_color_factor``) where it has one; False, or
+    ``colors`` given, draws the plain surface as for models without a material (so does a
+    model whose only base colour is a white factor).
     """
     w, h = _check_size(width, height)
     cam = camera if camera is not None else default_camera(model, w / h)
@@ -229,8 +249,12 @@ def render(model, width: int, height: int, camera: Optional[Camera] = None, *, m
     view, proj = cam.view_matrix(), cam.projection_matrix(w / h)
     if show_mesh:
         positions, normals = model.skin_with_normals(method)
+        settings = render_settings(shading, wireframe, colors is not None, is_closed_mesh(model.faces))
+        material = _material(model) if textured and colors is None else {}
+        if material:
+            settings.base_color = (1.0, 1.0, 1.0)  # the factor alone is the albedo
         r.draw_mesh(positions, model.faces, view, proj, normals=normals, colors=colors,
-                    settings=render_settings(shading, wireframe, colors is not None, is_closed_mesh(model.faces)))
+                    settings=settings, **material)
     if show_skeleton:
         if selected_joint is not None and not 0 <= int(selected_joint) < model.num_joints:
             raise IndexError(f"selected joint {selected_joint} out of range for {model.num_joints} joints")
@@ -293,6 +317,32 @@ def _check_size(width, height) -> Tuple[int, int]:
     if w != width or h != height or w < 1 or h < 1:
         raise ValueError(f"width and height must be positive integers, got {width!r} x {height!r}")
     return w, h
+
+
+def _texture(value) -> np.ndarray:
+    """An (H, W, 4) uint8 RGBA image, C-contiguous (copied if it is not)."""
+    arr = np.asarray(value)
+    if arr.dtype != np.uint8:
+        raise ValueError(f"texture must be uint8 RGBA (H, W, 4), got dtype {arr.dtype} shape {arr.shape}")
+    check_shape(arr, (None, None, 4), "texture")
+    if arr.shape[0] < 1 or arr.shape[1] < 1:
+        raise ValueError(f"texture must be at least 1x1, got shape {arr.shape}")
+    return np.ascontiguousarray(arr)
+
+
+def _material(model) -> dict:
+    """draw_mesh's base-colour arguments from a model's glTF extras (empty: none)."""
+    uv = getattr(model, "texcoords", None)
+    tex = getattr(model, "base_color_texture", None)
+    factor = getattr(model, "base_color_factor", None)
+    out = {}
+    if tex is not None and uv is not None:
+        out["texcoords"], out["texture"] = uv, tex
+    # A white factor without a texture says nothing (the reader gives it to files without a
+    # material too): such a model keeps the default surface colour, as before glTF materials.
+    if factor is not None and (out or not np.array_equal(factor, np.ones(4))):
+        out["base_color_factor"] = factor
+    return out
 
 
 def _rgb(value, what: str) -> Tuple[float, float, float]:
