@@ -37,6 +37,7 @@ __all__ = [
     "default_camera",
     "skeleton_scale",
     "skeleton_style",
+    "material_arguments",
     "render_settings",
     "is_closed_mesh",
     "heat_colormap",
@@ -250,7 +251,7 @@ def render(model, width: int, height: int, camera: Optional[Camera] = None, *, m
     if show_mesh:
         positions, normals = model.skin_with_normals(method)
         settings = render_settings(shading, wireframe, colors is not None, is_closed_mesh(model.faces))
-        material = _material(model) if textured and colors is None else {}
+        material = material_arguments(model) if textured and colors is None else {}
         if material:
             settings.base_color = (1.0, 1.0, 1.0)  # the factor alone is the albedo
         r.draw_mesh(positions, model.faces, view, proj, normals=normals, colors=colors,
@@ -330,8 +331,9 @@ def _texture(value) -> np.ndarray:
     return np.ascontiguousarray(arr)
 
 
-def _material(model) -> dict:
-    """draw_mesh's base-colour arguments from a model's glTF extras (empty: none)."""
+def material_arguments(model) -> dict:
+    """draw_mesh's base-colour arguments from a model's glTF extras (empty: none). When they
+    are not empty, the settings' base_color should be white: the factor is the albedo."""
     uv = getattr(model, "texcoords", None)
     tex = getattr(model, "base_color_texture", None)
     factor = getattr(model, "base_color_factor", None)

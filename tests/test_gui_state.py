@@ -510,3 +510,27 @@ def test_fox_opens_with_its_names_and_clip(tmp_path):
     assert s.model.num_joints == 23 and s.joint_names == list(s.model.joint_names)
     assert len(s.clips) == 1 and s.clips[0].end - s.clips[0].start == pytest.approx(16, abs=0.5)
     assert set(s.filtered_joints(s.model.joint_names[5])) >= {0, 5}
+
+
+def test_async_rendering_draws_a_pose_set_by_local_transforms(state):
+    """A clip poses the model by local transforms, which its Euler angles do not describe: the
+    worker's copy must be posed by the local transforms too, or it would draw the rest pose."""
+    sync, pipelined = Viewport(state, 160, 120), Viewport(state, 160, 120)
+    try:
+        local = state.model.local_transforms()
+        twist = np.array([[0.0, -1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0, 0, 0, 1.0]])
+        local[5] = local[5] @ twist                        # the left shoulder a quarter turn about z
+        state.model.set_local_transforms(local)
+        assert_allclose(state.model.pose[5], 0.0)          # the angles say nothing of it
+        state.touch()
+        pipelined.render_async()
+        pipelined.finish()
+        sync.render()
+        assert_allclose(pipelined.texture, sync.texture, atol=0)
+        at_rest = Viewport(state, 160, 120)
+        state.model.reset_pose()
+        state.touch()
+        at_rest.render()
+        assert not (pipelined.texture == at_rest.texture).all()
+    finally:
+        pipelined.close()

@@ -13,7 +13,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from pyskin.render import Renderer, is_closed_mesh, render_settings, skeleton_style
+from pyskin.render import Renderer, is_closed_mesh, material_arguments, render_settings, skeleton_style
 
 from .state import AppState, DisplayMode
 
@@ -27,7 +27,7 @@ class _Frame:
     """What one picture shows, copied from the state at one moment."""
     key: tuple
     model: object
-    pose: np.ndarray
+    local: np.ndarray  # (J, 4, 4) every joint's posed local transform (Euler or clip pose alike)
     root: np.ndarray
     method: str
     width: int
@@ -38,6 +38,7 @@ class _Frame:
     show_skeleton: bool
     colors: Optional[np.ndarray]
     settings: object
+    material: dict  # the model's base colour texture and factor (pyskin.render.material_arguments)
     selected: Optional[int]
 
 
@@ -116,13 +117,17 @@ class Viewport:
         cam = state.camera
         mode = state.display
         colors = state.vertex_colors() if mode.shows_mesh else None
+        material = material_arguments(model) if mode.shows_mesh and colors is None else {}
+        settings = render_settings(state.shading.value, mode is DisplayMode.WIREFRAME, colors is not None,
+                                   cull_back_faces=self._closed)
+        if material:
+            settings.base_color = (1.0, 1.0, 1.0)  # the glTF factor (and texture) is the albedo
         return _Frame(
-            key=self._key(), model=model, pose=model.pose, root=model.root_translation,
+            key=self._key(), model=model, local=model.local_transforms(), root=model.root_translation,
             method=state.method.value, width=self.width, height=self.height,
             view=cam.view_matrix(), proj=cam.projection_matrix(self.width / self.height),
             show_mesh=mode.shows_mesh, show_skeleton=mode.shows_skeleton, colors=colors,
-            settings=render_settings(state.shading.value, mode is DisplayMode.WIREFRAME, colors is not None,
-                                     cull_back_faces=self._closed),
+            settings=settings, material=material,
             selected=state.selected_joint)
 
     @staticmethod
@@ -139,7 +144,7 @@ class Viewport:
         renderer.clear()
         if f.show_mesh:
             renderer.draw_mesh(buffers["p"], model.faces, f.view, f.proj, normals=buffers["n"], colors=f.colors,
-                               settings=f.settings)
+                               settings=f.settings, **f.material)
         if f.show_skeleton:
             renderer.draw_skeleton(model.joint_to_world(), model.parents, f.view, f.proj,
                                    skeleton_style(model, f.selected, on_top=f.show_mesh))
@@ -188,7 +193,7 @@ class Viewport:
         return updated
 
     def _work(self, f: _Frame, model, out: np.ndarray) -> Tuple[_Frame, Tuple[float, float], np.ndarray]:
-        model.set_pose(f.pose)
+        model.set_local_transforms(f.local)  # the whole pose, whether angles or a clip set it
         model.set_root_translation(f.root)
         skin_ms, raster_ms = self._draw(f, model, self._worker_renderer, self._worker_buffers)
         t0 = time.perf_counter()
