@@ -12,18 +12,15 @@ OUT_DIR/report.json, with clip_start.png, clip_mid.png and out.glb. Every wait i
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
-from typing import List
 
 import dearpygui.dearpygui as dpg
 import numpy as np
+from runner import run
+from smoke import press  # this script's folder is on sys.path when it runs
 
-from pyskin_gui.app import create_app
 from pyskin_gui.window import App
-
-from smoke import press   # this script's folder is on sys.path when it runs
 
 
 def click(button) -> None:
@@ -97,16 +94,5 @@ def scenario(app: App, out: Path) -> dict:
     return report
 
 
-def main(argv: List[str]) -> int:
-    out = Path(argv[0])
-    app = create_app(argv[1:])
-    try:
-        report = scenario(app, out)
-    finally:
-        app.shutdown()
-    (out / "report.json").write_text(json.dumps(report, indent=1))
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(run(scenario, sys.argv[1:]))

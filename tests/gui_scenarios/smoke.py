@@ -11,14 +11,13 @@ model ``bad`` (the test writes it). Every wait is for a state (``App.run_until``
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import List
 
 import dearpygui.dearpygui as dpg
+from runner import run
 
-from pyskin_gui.app import create_app
 from pyskin_gui.window import App
 
 
@@ -109,16 +108,5 @@ def scenario(app: App, out: Path) -> dict:
     return report
 
 
-def main(argv: List[str]) -> int:
-    out = Path(argv[0])
-    app = create_app(argv[1:])
-    try:
-        report = scenario(app, out)
-    finally:
-        app.shutdown()
-    (out / "report.json").write_text(json.dumps(report, indent=1))
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(run(scenario, sys.argv[1:]))
