@@ -15,3 +15,12 @@ namespace pyskin {
 bool use_avx2_fma();
 
 }  // namespace pyskin
+
+// Runs the chosen build of a kernel: NAME_avx2(args...) where that build exists and
+// use_avx2_fma(), else NAME_generic(args...). The one place kernels pick their build.
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+#define PYSKIN_RUN_BUILD(name, ...) \
+    (::pyskin::use_avx2_fma() ? name##_avx2(__VA_ARGS__) : name##_generic(__VA_ARGS__))
+#else
+#define PYSKIN_RUN_BUILD(name, ...) name##_generic(__VA_ARGS__)
+#endif

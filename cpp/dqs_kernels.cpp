@@ -240,26 +240,17 @@ void dqs_chunks(const BlendLayout& layout, const JointBlend& blend, std::size_t 
                 float* out_positions, float* out_normals) {
     const float* dual = blend.dual_quaternions.data();
     const float* sign = blend.flip_signs.data();
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (use_avx2_fma()) return dqs_chunks_avx2(layout, dual, sign, begin, end, out_positions, out_normals);
-#endif
-    dqs_chunks_generic(layout, dual, sign, begin, end, out_positions, out_normals);
+    PYSKIN_RUN_BUILD(dqs_chunks, layout, dual, sign, begin, end, out_positions, out_normals);
 }
 
 void dqs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
                     float* const* out, float* const* out_normals, std::size_t lanes) {
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (use_avx2_fma()) return dqs_pose_block_avx2(layout, poses, begin, end, out, out_normals, lanes);
-#endif
-    dqs_pose_block_generic(layout, poses, begin, end, out, out_normals, lanes);
+    PYSKIN_RUN_BUILD(dqs_pose_block, layout, poses, begin, end, out, out_normals, lanes);
 }
 
 void dqs_stretched_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
                               float* const* out, float* const* out_normals, std::size_t lanes) {
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (use_avx2_fma()) return dqs_stretched_pose_block_avx2(layout, poses, begin, end, out, out_normals, lanes);
-#endif
-    dqs_stretched_pose_block_generic(layout, poses, begin, end, out, out_normals, lanes);
+    PYSKIN_RUN_BUILD(dqs_stretched_pose_block, layout, poses, begin, end, out, out_normals, lanes);
 }
 
 }  // namespace pyskin

@@ -151,18 +151,12 @@ void lbs_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_
 void lbs_tiles(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
                float* out_positions, float* out_normals) {
     const float* columns = blend.matrix_columns.data();
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (use_avx2_fma()) return lbs_tiles_avx2(layout, columns, begin, end, out_positions, out_normals);
-#endif
-    lbs_tiles_generic(layout, columns, begin, end, out_positions, out_normals);
+    PYSKIN_RUN_BUILD(lbs_tiles, layout, columns, begin, end, out_positions, out_normals);
 }
 
 void lbs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
                     float* const* out, float* const* out_normals, std::size_t lanes) {
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (use_avx2_fma()) return lbs_pose_block_avx2(layout, poses, begin, end, out, out_normals, lanes);
-#endif
-    lbs_pose_block_generic(layout, poses, begin, end, out, out_normals, lanes);
+    PYSKIN_RUN_BUILD(lbs_pose_block, layout, poses, begin, end, out, out_normals, lanes);
 }
 
 }  // namespace pyskin
