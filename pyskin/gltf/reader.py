@@ -345,6 +345,19 @@ def _material(doc: Document, index: Any, where: str, notes: List[str]) -> Tuple[
     return factor, image
 
 
+def _vertex_attribute(doc: Document, attrs: Dict[str, Any], name: str, kind: str, count: int,
+                      where: str) -> Optional[np.ndarray]:
+    """The optional per-vertex attribute ``name`` (e.g. NORMAL, VEC3) of a primitive as the
+    accessor holds it, None when absent; count finite rows or a ParseError at ``where.name``."""
+    if name not in attrs:
+        return None
+    place = f"{where}.{name}"
+    values = read_accessor(doc, attrs[name], place, expect_types=(kind,))
+    if len(values) != count or not np.all(np.isfinite(values)):
+        raise doc.error(place, f"must be {count} finite {kind}")
+    return values
+
+
 def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, file_to_model: np.ndarray,
                 notes: List[str]):
     positions, normals, texcoords, faces, joints, weights = [], [], [], [], [], []
@@ -405,23 +418,14 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
             tris = _triangles(mode, idx)
             j, w = _influences(doc, attrs, count, num_joints, file_to_model, f"{where}.attributes")
             width = max(width, j.shape[1])
-            if "NORMAL" in attrs:
-                nrm = read_accessor(doc, attrs["NORMAL"], f"{where}.NORMAL", expect_types=("VEC3",))
-                if len(nrm) != count or not np.all(np.isfinite(nrm)):
-                    raise doc.error(f"{where}.NORMAL", f"must be {count} finite VEC3")
-                normals.append(nrm)
-            else:
-                has_normals = False
-                normals.append(np.zeros((count, 3)))
-            if "TEXCOORD_0" in attrs:
-                uv = read_accessor(doc, attrs["TEXCOORD_0"], f"{where}.TEXCOORD_0", expect_types=("VEC2",))
+            nrm = _vertex_attribute(doc, attrs, "NORMAL", "VEC3", count, where)
+            uv = _vertex_attribute(doc, attrs, "TEXCOORD_0", "VEC2", count, where)
+            if uv is not None:
                 uv = uv.astype(np.float64)  # integer texcoords: KHR_mesh_quantization
-                if len(uv) != count or not np.all(np.isfinite(uv)):
-                    raise doc.error(f"{where}.TEXCOORD_0", f"must be {count} finite VEC2")
-                texcoords.append(uv)
-            else:
-                has_uv = False
-                texcoords.append(np.zeros((count, 2)))
+            has_normals = has_normals and nrm is not None
+            has_uv = has_uv and uv is not None
+            normals.append(np.zeros((count, 3)) if nrm is None else nrm)
+            texcoords.append(np.zeros((count, 2)) if uv is None else uv)
             positions.append(pos)
             faces.append(tris + base)
             joints.append(j)
