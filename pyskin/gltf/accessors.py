@@ -2,6 +2,7 @@
 sparse substitution, every read checked against its bufferView and buffer first."""
 from __future__ import annotations
 
+import math
 from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
@@ -25,7 +26,7 @@ MAX_COMPONENTS = 1 << 27
 def _element_layout(dtype: np.dtype, shape: Tuple[int, ...]) -> Tuple[int, int]:
     """(packed element size, padded size): matrix columns start on 4-byte boundaries."""
     size = dtype.itemsize
-    n = int(np.prod(shape)) if shape else 1
+    n = math.prod(shape)
     if len(shape) == 2 and size < 4:
         rows = shape[0]
         column = rows * size
@@ -94,7 +95,7 @@ def read_accessor(doc: Document, index: Any, where: str, *, normalize: bool = Tr
     dtype = COMPONENTS[ctype]
     shape = TYPES[kind]
     count = get_int(doc, acc, "count", place, minimum=1)
-    ncomp = int(np.prod(shape)) if shape else 1
+    ncomp = math.prod(shape)
     if count * ncomp > MAX_COMPONENTS:
         raise doc.error(f"{place}.count", f"count {count} is too large ({count * ncomp} components; "
                                           f"at most {MAX_COMPONENTS})")

@@ -209,11 +209,22 @@ def _skeleton(doc: Document, nodes: _Nodes, skin_index: int):
             raise doc.error(f"{place}.inverseBindMatrices", f"matrix {int(np.argmax(bad))} is not finite")
         ibm[file_to_model] = mats
     # Model.from_arrays refuses singular and mirroring transforms; say so here, at the file's place.
-    for j, nd in enumerate(order):
-        _check_affine(doc, rest[j], f"nodes[{nd}]", "its rest transform (ancestors folded in)")
-    for k in range(len(joints)):
-        _check_affine(doc, ibm[file_to_model[k]], f"{place}.inverseBindMatrices", f"matrix {k}")
+    # One batched check of each set; the matrices one by one only to name the first bad one.
+    if not _all_affine(rest):
+        for j, nd in enumerate(order):
+            _check_affine(doc, rest[j], f"nodes[{nd}]", "its rest transform (ancestors folded in)")
+    if not _all_affine(ibm):
+        for k in range(len(joints)):
+            _check_affine(doc, ibm[file_to_model[k]], f"{place}.inverseBindMatrices", f"matrix {k}")
     return (file_to_model, np.array(order, np.int64), parents, rest, pre, rest_trs, names, ibm)
+
+
+def _all_affine(mats: np.ndarray) -> bool:
+    try:
+        affine_array(mats, (None, 4, 4), "m")
+    except ValueError:
+        return False
+    return True
 
 
 def _check_affine(doc: Document, m: np.ndarray, where: str, what: str) -> None:
@@ -441,9 +452,27 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
             materials)
 
 
+def _key_times(doc: Document, index: Any, where: str, cache: Dict[Any, np.ndarray]) -> np.ndarray:
+    """A sampler's input accessor as (K,) float64 key times, checked finite and increasing; read
+    once per accessor (the cache is keyed by the index as the file writes it)."""
+    key = index if isinstance(index, int) and not isinstance(index, bool) else None
+    if key is not None and key in cache:
+        return cache[key]
+    times = read_accessor(doc, index, where, expect_types=("SCALAR",))
+    if times.dtype.kind != "f":
+        raise doc.error(where, "key times must be floats")
+    times = times.reshape(-1)
+    if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
+        raise doc.error(where, "key times must be finite and increasing")
+    if key is not None:
+        cache[key] = times
+    return times
+
+
 def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, prefix: np.ndarray, rest_trs,
            notes: List[str]) -> List[Clip]:
     joint_of = {int(nd): j for j, nd in enumerate(order)}
+    key_times: Dict[Any, np.ndarray] = {}  # exporters share one input accessor among a clip's samplers
     clips = []
     for a, anim in enumerate(doc.array("animations")):
         place = f"animations[{a}]"
@@ -482,12 +511,7 @@ def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, pr
             interp = sampler.get("interpolation", "LINEAR")
             if interp not in ("STEP", "LINEAR", "CUBICSPLINE"):
                 raise doc.error(f"{splace}.interpolation", f"unknown interpolation {str(interp)[:20]!r}")
-            times = read_accessor(doc, sampler.get("input"), f"{splace}.input", expect_types=("SCALAR",))
-            if times.dtype.kind != "f":
-                raise doc.error(f"{splace}.input", "key times must be floats")
-            times = times.reshape(-1)
-            if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
-                raise doc.error(f"{splace}.input", "key times must be finite and increasing")
+            times = _key_times(doc, sampler.get("input"), f"{splace}.input", key_times)
             width = 4 if path == "rotation" else 3
             values = read_accessor(doc, sampler.get("output"), f"{splace}.output",
                                    expect_types=("VEC4",) if width == 4 else ("VEC3",))
