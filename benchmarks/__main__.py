@@ -161,15 +161,21 @@ def main(argv=None) -> int:
                 print(f"   glTF character ({VERTICES} vertices, {JOINTS} joints, {f['gltf_bytes'] / 1e6:.1f} MB .glb "
                       f"written by save_gltf): load {f['gltf_load_ms']:.1f} ms; clip.sample {f['gltf_sample_ms']:.2f} ms, "
                       f"sample + skin one frame {f['gltf_frame_ms']:.2f} ms; batch of 256 local-transform poses "
-                      f"{f['gltf_batch_mvert']:.0f} Mvert/s = {f['gltf_influence_rate']:.0f} M influences/s "
-                      f"(Model1 Euler batches: {f['course_influence_rate']:.0f})")
+                      f"{f['gltf_batch_mvert']:.0f} Mvert/s = {f['gltf_influence_rate']:.0f} M influences/s")
+                print(f"   M influences/s, interleaved rounds: Model1 Euler {f['course_influence_rate']:.0f}, the same "
+                      f"Model1 through save_gltf/load_model posed by local transforms {f['course_gltf_influence_rate']:.0f}, "
+                      f"Model1 cut to 4 influences ({f['course_four_influences']:.2f} on average) (the character's count) "
+                      f"{f['course_four_influence_rate']:.0f}")
                 target("load a 2 MB, 28k-vertex, 65-joint .glb <= 40 ms", f["gltf_load_ms"] <= 40,
                        f"{f['gltf_load_ms']:.1f} ms")
                 target("clip.sample + skin of one frame of it <= 0.5 ms", f["gltf_frame_ms"] <= 0.5,
                        f"{f['gltf_frame_ms']:.2f} ms")
-                ratio = f["gltf_influence_rate"] / f["course_influence_rate"]
-                target("glTF batch skinning at the course models' rate per influence (within 20%)", ratio >= 0.8,
-                       f"{ratio:.0%}")
+                ratio = f["course_gltf_influence_rate"] / f["course_influence_rate"]
+                target("glTF batch skinning at the course path's rate per influence, same rig (within 20%)",
+                       ratio >= 0.8, f"{ratio:.0%}")
+                ratio = f["gltf_influence_rate"] / f["course_four_influence_rate"]
+                target("the 65-joint character at the rate of a course model with its influence count (within 20%)",
+                       ratio >= 0.8, f"{ratio:.0%}")
             if "frame" in parts:
                 from .frame import frame_figures
                 f = frame_figures(model, rng)

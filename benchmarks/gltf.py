@@ -11,7 +11,7 @@ import numpy as np
 
 import pyskin
 
-from .timing import best_time
+from .timing import best_time, best_times
 
 JOINTS, VERTICES, FACES, KEYS = 65, 28_000, 56_000, 31
 
@@ -71,20 +71,47 @@ def gltf_figures(directory: Path, course_model, threads: int) -> Dict[str, float
     n = 256
     local = np.stack([clip.sample(t) for t in np.linspace(clip.start, clip.end, n)])
     batch = np.empty((n, model.num_vertices, 3), np.float32)
-    batch_s = best_time(lambda: pyskin.skin_batch(model, local, "lbs", threads=threads, out=batch), repeat=5)
-    euler = np.random.default_rng(1).uniform(-0.5, 0.5, (n, course_model.num_joints, 3))
-    course_out = np.empty((n, course_model.num_vertices, 3), np.float32)
-    course_s = best_time(lambda: pyskin.skin_batch(course_model, euler, "lbs", threads=threads, out=course_out),
-                         repeat=5)
+    # The same work three ways, to tell a glTF cost from a rig's shape: Model1 posed by Euler
+    # angles (the course path), Model1 written by save_gltf and read back, posed by the same
+    # poses as local transforms (the glTF path on identical work), and Model1 cut to four
+    # influences per vertex (the character's count) in the course path.
+    course = course_model
+    euler = np.random.default_rng(1).uniform(-0.5, 0.5, (n, course.num_joints, 3))
+    course_local = np.empty((n, course.num_joints, 4, 4))
+    probe = course.copy()
+    for k in range(n):
+        probe.set_pose(euler[k])
+        course_local[k] = probe.local_transforms()
+    pyskin.save_gltf(directory / "model1.glb", course)
+    course_gltf = pyskin.load_model(directory / "model1.glb")
+    four = _with_four_influences(course)
+    course_out = np.empty((n, course.num_vertices, 3), np.float32)
+    calls = [lambda: pyskin.skin_batch(model, local, "lbs", threads=threads, out=batch),
+             lambda: pyskin.skin_batch(course, euler, "lbs", threads=threads, out=course_out),
+             lambda: pyskin.skin_batch(course_gltf, course_local, "lbs", threads=threads, out=course_out),
+             lambda: pyskin.skin_batch(four, euler, "lbs", threads=threads, out=course_out)]
+    batch_s, course_s, course_gltf_s, four_s = best_times(calls, repeat=7)
 
     def influences(m) -> float:
         return float(len(m.weights_sparse()[1])) / m.num_vertices
 
-    # Vertex-influences per second: the rate per influence, comparable across rigs.
-    gltf_rate = n * model.num_vertices * influences(model) / batch_s / 1e6
-    course_rate = n * course_model.num_vertices * influences(course_model) / course_s / 1e6
+    def rate(m, seconds: float) -> float:  # vertex-influences per second: comparable across rigs
+        return n * m.num_vertices * influences(m) / seconds / 1e6
+
     return {"gltf_bytes": float(path.stat().st_size), "gltf_vertices": float(model.num_vertices),
             "gltf_joints": float(model.num_joints), "gltf_load_ms": load_s * 1e3,
             "gltf_sample_ms": sample_s * 1e3, "gltf_frame_ms": frame_s * 1e3,
-            "gltf_batch_mvert": n * model.num_vertices / batch_s / 1e6, "gltf_influence_rate": gltf_rate,
-            "course_influence_rate": course_rate, "gltf_influences": influences(model)}
+            "gltf_batch_mvert": n * model.num_vertices / batch_s / 1e6, "gltf_influence_rate": rate(model, batch_s),
+            "course_influence_rate": rate(course, course_s), "gltf_influences": influences(model),
+            "course_gltf_influence_rate": rate(course_gltf, course_gltf_s),
+            "course_four_influence_rate": rate(four, four_s), "course_four_influences": influences(four)}
+
+
+def _with_four_influences(model):
+    """The model with each vertex's four largest weights kept and renormalised (a course-path
+    model: from_arrays, posed by Euler angles)."""
+    w = model.weights_dense()
+    small = np.argsort(w, axis=1)[:, :-4]
+    np.put_along_axis(w, small, 0.0, axis=1)
+    return pyskin.Model.from_arrays(model.parents, model.rest_local_transforms(), model.bind_vertices, model.faces, w,
+                                    normalize=True, name="model1-four")
