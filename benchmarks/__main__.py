@@ -181,9 +181,13 @@ def main(argv=None) -> int:
                 f = frame_figures(model, rng)
                 res.update(f)
                 print(f"   offscreen frame 800x600: {f['frame_ms']:.2f} ms (skin + normals {f['frame_skin_ms']:.2f}, "
-                      f"raster {f['frame_raster_ms']:.2f}) for {f['frame_triangles']} triangles")
+                      f"raster {f['frame_raster_ms']:.2f}; textured raster {f['frame_raster_textured_ms']:.2f}, "
+                      f"1024x1024 RGBA, {f['frame_raster_textured_ms'] / f['frame_raster_ms']:.2f}x) "
+                      f"for {f['frame_triangles']} triangles")
                 if is_model1:
                     target("offscreen frame <= 6 ms", f["frame_ms"] <= 6, f"{f['frame_ms']:.2f} ms")
+                    target("textured raster of an 800x600 frame <= 8 ms", f["frame_raster_textured_ms"] <= 8,
+                           f"{f['frame_raster_textured_ms']:.2f} ms")
 
         if "skin" in parts:
             stems = {1: model1_stem, 2: cases_mod.write_model1_like(tmp, scale=2),
