@@ -122,3 +122,34 @@ def test_fox_with_its_clip_round_trips(backend, tmp_path):
         m.set_local_transforms(c1.sample(t))
         m2.set_local_transforms(c2.sample(t))
         assert np.abs(m2.skin("lbs") - m.skin("lbs")).max() <= 1e-6 * m.extent()
+
+
+@pytest.mark.parametrize("suffix", [".glb", ".gltf"])
+def test_texcoords_material_texture_and_file_normals_round_trip(backend, tmp_path, suffix):
+    m = backend.load_model(DATA / "humanoid")
+    rng = np.random.default_rng(3)
+    m.texcoords = rng.uniform(-0.5, 1.5, (m.num_vertices, 2)).astype(np.float32)  # outside [0, 1]: REPEAT
+    m.base_color_texture = rng.integers(0, 256, (5, 7, 4), dtype=np.uint8)  # not square, alpha varies
+    m.base_color_factor = np.array([0.9, 0.5, 0.25, 1.0])
+    # Normals unlike the computed ones (as a file with hard edges has them): they must be kept.
+    file_normals = rng.normal(size=(m.num_vertices, 3))
+    m.file_normals = (file_normals / np.linalg.norm(file_normals, axis=1, keepdims=True)).astype(np.float32)
+    path = save_gltf(tmp_path / f"t{suffix}", m)
+    doc = json_of(path)
+    pbr = doc["materials"][0]["pbrMetallicRoughness"]
+    assert pbr["metallicFactor"] == 0.0 and doc["meshes"][0]["primitives"][0]["material"] == 0
+    back = backend.load_model(path)
+    assert_array_equal(back.texcoords, m.texcoords)
+    assert_array_equal(back.base_color_texture, m.base_color_texture)  # PNG is lossless
+    assert_allclose(back.base_color_factor, m.base_color_factor, atol=1e-7)
+    assert_allclose(back.file_normals, m.file_normals, atol=1e-7)
+    assert not np.allclose(back.file_normals, m.bind_normals, atol=0.1)
+
+
+def test_a_model_without_a_material_writes_none(tmp_path):
+    m = pyskin.load_model(DATA / "humanoid")
+    doc = json_of(save_gltf(tmp_path / "h.glb", m))
+    assert "materials" not in doc and "images" not in doc
+    assert "TEXCOORD_0" not in doc["meshes"][0]["primitives"][0]["attributes"]
+    m.base_color_texture = np.zeros((2, 2, 4), np.uint8)  # a texture without texcoords is not drawn: not written
+    assert "images" not in json_of(save_gltf(tmp_path / "h2.glb", m))

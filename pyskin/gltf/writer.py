@@ -2,12 +2,14 @@
 
 One node per joint (names, TRS decomposed from the rest local transforms, or a matrix where a
 transform is not translation @ rotation @ positive scale), one skin with inverse bind
-matrices, one mesh node (TRIANGLES, POSITION, NORMAL, as many JOINTS_n / WEIGHTS_n sets as the
-weights need), and each clip as an animation with LINEAR translation / rotation / scale channels
+matrices, one mesh node (TRIANGLES, POSITION, NORMAL (the file's normals where the model was
+read with them), TEXCOORD_0 when the model has texcoords, as many JOINTS_n / WEIGHTS_n sets as
+the weights need, and a material with the base colour factor and texture, embedded as PNG), and each clip as an animation with LINEAR translation / rotation / scale channels
 sampled at the clip's key times.
 """
 from __future__ import annotations
 
+import io
 import json
 import os
 import struct
@@ -139,6 +141,38 @@ def _clip_channels(packer: _Packer, clip: Clip, rest: np.ndarray, node_of: List[
     return {"name": clip.name, "samplers": samplers, "channels": channels}
 
 
+def _material(packer: _Packer, model, has_texcoords: bool) -> Optional[Dict[str, Any]]:
+    """The materials/textures/samplers/images of a model's base colour (factor, and its texture
+    as a PNG in the buffer), or None for a model without either. Metallic 0: pyskin shades
+    diffuse, and glTF's default metallicFactor of 1 would make other viewers draw metal."""
+    factor = getattr(model, "base_color_factor", None)
+    texture = getattr(model, "base_color_texture", None) if has_texcoords else None
+    if texture is None and (factor is None or np.array_equal(factor, np.ones(4))):
+        return None
+    pbr: Dict[str, Any] = {"metallicFactor": 0.0}
+    if factor is not None:
+        pbr["baseColorFactor"] = [float(x) for x in factor]
+    out: Dict[str, Any] = {"materials": [{"name": "base_color", "pbrMetallicRoughness": pbr}]}
+    if texture is not None:
+        rgba = np.asarray(texture)
+        if rgba.dtype != np.uint8 or rgba.ndim != 3 or rgba.shape[2] != 4 or 0 in rgba.shape:
+            raise ValueError(f"base_color_texture must be (H, W, 4) uint8, not {rgba.shape} {rgba.dtype}")
+        try:
+            from PIL import Image
+        except ImportError:
+            raise ImportError("writing a base colour texture needs Pillow: pip install pillow") from None
+        png = io.BytesIO()
+        Image.fromarray(np.ascontiguousarray(rgba), "RGBA").save(png, "PNG")
+        packer.data += b"\0" * (-len(packer.data) % 4)
+        packer.views.append({"buffer": 0, "byteOffset": len(packer.data), "byteLength": len(png.getvalue())})
+        packer.data += png.getvalue()
+        pbr["baseColorTexture"] = {"index": 0}
+        out["textures"] = [{"source": 0, "sampler": 0}]
+        out["samplers"] = [{"magFilter": 9729, "minFilter": 9729, "wrapS": 10497, "wrapT": 10497}]
+        out["images"] = [{"bufferView": len(packer.views) - 1, "mimeType": "image/png"}]
+    return out
+
+
 def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influences: Optional[int] = None) -> Path:
     """Write model (pyskin or pyskin.reference Model) and clips to path (.glb or .gltf + .bin).
 
@@ -159,7 +193,10 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
     names = _unique_names(list(getattr(model, "joint_names", None) or [f"joint{j}" for j in range(num)]))
     packer = _Packer()
     verts = np.asarray(model.bind_vertices, np.float32)
-    normals = np.array(model.bind_normals, np.float32)
+    # The file's own normals where the model came with them (hard edges, authored shading),
+    # else the bind mesh's area-weighted ones.
+    file_normals = getattr(model, "file_normals", None)
+    normals = np.array(model.bind_normals if file_normals is None else file_normals, np.float32)
     length = np.linalg.norm(normals, axis=1)
     normals[~(length > 0)] = [0, 0, 1]  # glTF normals are unit vectors; unused vertices get +z
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
@@ -168,6 +205,9 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
         "POSITION": packer.add(verts, FLOAT, "VEC3", ARRAY_BUFFER, minmax=True),
         "NORMAL": packer.add(normals, FLOAT, "VEC3", ARRAY_BUFFER),
     }
+    texcoords = getattr(model, "texcoords", None)
+    if texcoords is not None:
+        attrs["TEXCOORD_0"] = packer.add(np.asarray(texcoords, np.float32), FLOAT, "VEC2", ARRAY_BUFFER)
     j, w = _influence_sets(model, max_influences)
     jtype, jdtype = (UBYTE, np.uint8) if num <= 256 else (USHORT, np.uint16)
     for n in range(j.shape[1] // 4):
@@ -179,6 +219,9 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
         prim["indices"] = packer.add(faces.reshape(-1).astype(idtype), itype, "SCALAR", ELEMENT_ARRAY_BUFFER)
     else:
         prim["mode"] = 0  # no triangles: points, which readers skip
+    material = _material(packer, model, texcoords is not None)
+    if material is not None:
+        prim["material"] = 0
     node_of = [1 + k for k in range(num)]
     nodes: List[Dict[str, Any]] = [{"name": getattr(model, "name", "model"), "mesh": 0, "skin": 0}]
     for k in range(num):
@@ -196,6 +239,8 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
         "meshes": [{"name": getattr(model, "name", "model"), "primitives": [prim]}],
         "skins": [{"joints": node_of, "inverseBindMatrices": ibm_acc}],
     }
+    if material is not None:
+        doc.update(material)
     animations = [_clip_channels(packer, c, rest, node_of, i) for i, c in enumerate(clips or [])]
     if animations:
         doc["animations"] = animations
