@@ -534,3 +534,18 @@ def test_async_rendering_draws_a_pose_set_by_local_transforms(state):
         assert not (pipelined.texture == at_rest.texture).all()
     finally:
         pipelined.close()
+
+
+def test_export_writes_the_current_pose_as_a_one_key_clip(clip_state, tmp_path):
+    s, _ = clip_state
+    s.select_clip(None)
+    s.set_angle(1, 2, 0.7)
+    s.set_angle(0, 0, -0.2)
+    posed = s.model.skin("lbs")
+    back = pyskin.load_model(s.export_gltf(tmp_path / "posed.glb"))
+    assert [c.name for c in back.clips] == ["bend", "pose"]
+    assert_allclose(back.bind_vertices, s.model.bind_vertices, atol=1e-6)  # still bound at rest
+    back.set_local_transforms(back.clips[1].sample(0.0))
+    assert_allclose(back.skin("lbs"), posed, atol=1e-5 * s.model.extent())
+    s.reset_pose()
+    assert [c.name for c in pyskin.load_model(s.export_gltf(tmp_path / "rest.glb")).clips] == ["bend"]

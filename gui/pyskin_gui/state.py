@@ -492,8 +492,22 @@ class AppState:
         self.touch()
 
     def export_gltf(self, path: PathLike) -> Path:
-        """Write the current model and its clips with pyskin.save_gltf (.glb or .gltf)."""
-        return pyskin.save_gltf(path, self.model, clips=self.clips or None)
+        """Write the current model and its clips with pyskin.save_gltf (.glb or .gltf). A model
+        posed away from its rest also gets the current pose as a one-key clip ("pose", or
+        "pose.1" ... when a clip has that name): the skin stays bound at rest, as glTF wants,
+        and a viewer or Blender shows the pose by playing that clip."""
+        clips = list(self.clips)
+        local = self.model.local_transforms()
+        if not np.allclose(local, self.model.rest_local_transforms(), rtol=0.0, atol=1e-9):
+            names = {c.name for c in clips}
+            name, n = "pose", 1
+            while name in names:
+                name, n = f"pose.{n}", n + 1
+            try:
+                clips.append(pyskin.Clip(name, [0.0], local[None]))
+            except ValueError as e:  # a sheared rest transform has no TRS for a glTF channel
+                raise ValueError(f"the current pose cannot be written as a glTF clip: {e}") from None
+        return pyskin.save_gltf(path, self.model, clips=clips or None)
 
     def _joint(self, joint: int) -> int:
         j = int(joint)
