@@ -17,7 +17,7 @@ namespace {
 // checks the same before anything reaches C++, with messages that name the array).
 void check_parts(const Skeleton& skeleton, const Mesh& mesh, const Weights& w) {
     const std::size_t V = mesh.vertices.size(), J = skeleton.num_joints();
-    if (V == 0) invalid("the mesh has no vertices");
+    // V == 0 is a skeleton-only model (a BVH file): posing works, skinning gives (N, 0, 3).
     if (V > static_cast<std::size_t>(INT32_MAX)) invalid("too many vertices for int32 face indices");
     for (const Triangle& t : mesh.faces)
         for (std::int32_t v : t.v)

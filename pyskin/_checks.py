@@ -24,7 +24,7 @@ from .errors import ParseError
 
 __all__ = ["check_shape", "real_array", "index_array", "faces_array", "out_array", "joint_index", "finite_scalar",
            "check_threads", "affine_array", "ModelArrays", "model_arrays", "check_skinnable", "METHODS", "check_method",
-           "MODEL_SUFFIXES", "model_paths", "GLTF_SUFFIXES"]
+           "MODEL_SUFFIXES", "model_paths", "GLTF_SUFFIXES", "BVH_SUFFIXES", "joint_bounds"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 METHODS = ("lbs", "dqs")
@@ -32,6 +32,8 @@ METHODS = ("lbs", "dqs")
 MODEL_SUFFIXES = (".skel", ".obj", ".attach")
 # glTF 2.0 files (pyskin.gltf), the other format load_model reads.
 GLTF_SUFFIXES = (".gltf", ".glb")
+# BVH motion capture (pyskin.bvh): a skeleton without a mesh, and one clip.
+BVH_SUFFIXES = (".bvh",)
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
@@ -94,6 +96,8 @@ def faces_array(value, num_vertices: int, what: str = "faces") -> np.ndarray:
     if arr.size == 0 and arr.shape in ((0,), (0, 3)):
         return np.zeros((0, 3), np.int32)
     f = index_array(arr, (None, 3), what)
+    if f.size and not num_vertices:
+        raise ValueError(f"{what} must be empty for a model without vertices, got shape {f.shape}")
     if f.size and (f.min() < 0 or f.max() >= num_vertices):
         raise ValueError(f"{what} index vertices 0..{num_vertices - 1}, got values in [{f.min()}, {f.max()}]")
     return f
@@ -310,14 +314,19 @@ def model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind=Non
     ibm = None if inverse_bind is None else affine_array(inverse_bind, (len(p), 4, 4), "inverse_bind")
     names = _joint_names(joint_names, len(p))
     nodes = _source_nodes(source_nodes, len(p))
-    v = real_array(vertices, (None, 3), "vertices")
-    if len(v) == 0:
-        raise ValueError("vertices must hold at least one vertex, got shape (0, 3)")
+    v = real_array(vertices, (None, 3), "vertices") if np.size(vertices) else np.zeros((0, 3), np.float32)
     if len(v) > np.iinfo(np.int32).max:
         raise ValueError(f"too many vertices for int32 face indices: {len(v)}")
     return ModelArrays(p, _rest_local(rest_local, len(p)), v, faces_array(faces, len(v)),
                        *_weights_csr(weights, len(v), len(p)), inverse_bind=ibm, joint_names=names,
                        source_nodes=nodes)
+
+
+def joint_bounds(world: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """(min (3,), max (3,)) float32 of the joint positions in (J, 4, 4) joint-to-world
+    transforms: a model's bounds when it has no mesh (a skeleton from a BVH file)."""
+    p = np.asarray(world, np.float64)[:, :3, 3]
+    return p.min(axis=0).astype(np.float32), p.max(axis=0).astype(np.float32)
 
 
 def check_skinnable(skel_path: PathLike, num_joints: int) -> None:

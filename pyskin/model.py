@@ -24,6 +24,7 @@ from ._checks import (
     check_threads,
     faces_array,
     finite_scalar,
+    joint_bounds,
     joint_index,
     model_arrays,
     model_paths,
@@ -88,7 +89,8 @@ class Model:
         joint_names: J unique strings (Model.joint_names); None: "joint 0", "joint 1", ...
         source_nodes: (J,) unique ints >= 0, each joint's node in the file it came from
             (Model.source_nodes); None: 0 .. J-1.
-        vertices: (V, 3) float bind-pose positions, V >= 1 (stored as float32).
+        vertices: (V, 3) float bind-pose positions (stored as float32); V = 0 (with no faces
+            and (0, J) weights) is a skeleton without a mesh, which poses and skins to (0, 3).
         faces: (F, 3) int triangles, indices into vertices; F may be 0.
         weights: (V, J) dense, or the CSR tuple (offsets (V+1,), joints (nnz,), weights (nnz,))
             that weights_sparse() returns. Finite, >= 0, each vertex with a positive sum; any
@@ -203,17 +205,21 @@ class Model:
         return self._core.max_row_error()
 
     def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
-        """(min (3,), max (3,)) of the bind vertices."""
+        """(min (3,), max (3,)) float32 of the bind vertices; of the bind pose's joint positions
+        when the model has no mesh (V = 0, a skeleton from a BVH file)."""
         if "bounds_min" not in self._cache:  # the bind mesh never changes: computed once (the app asks every frame)
-            v = self.bind_vertices
-            lo, hi = v.min(axis=0), v.max(axis=0)
+            if self.num_vertices:
+                v = self.bind_vertices
+                lo, hi = v.min(axis=0), v.max(axis=0)
+            else:
+                lo, hi = joint_bounds(self.bind_joint_to_world())
             lo.setflags(write=False)
             hi.setflags(write=False)
             self._cache.update(bounds_min=lo, bounds_max=hi)
         return self._cache["bounds_min"], self._cache["bounds_max"]
 
     def extent(self) -> float:
-        """The diagonal of the bind mesh's bounding box."""
+        """The diagonal of the bind mesh's bounding box (of the bind joints' when V = 0)."""
         lo, hi = self.bounds()
         return float(np.linalg.norm(hi.astype(np.float64) - lo))  # float32 would overflow beyond ~1.8e19
 

@@ -168,15 +168,21 @@ class Renderer:
 # -- model rendering ---------------------------------------------------------------------------
 
 def default_camera(model, aspect: float = 4.0 / 3.0) -> Camera:
-    """A 3/4 front view (30 degrees to the model's left, 12 degrees above) framing the bind mesh."""
+    """A 3/4 front view (30 degrees to the model's left, 12 degrees above) framing the bind mesh,
+    or, for a model without a mesh (V = 0, a BVH skeleton), its joints where the current pose
+    puts them (a motion capture clip walks away from the rest pose's place)."""
     cam = Camera(yaw=math.radians(30.0), pitch=math.radians(12.0))
-    v = np.asarray(model.bind_vertices)
+    if model.num_vertices:
+        v = np.asarray(model.bind_vertices)
+    else:
+        v = np.asarray(model.joint_to_world(), np.float64)[:, :3, 3]
     cam.fit(v.min(axis=0), v.max(axis=0), aspect)
     return cam
 
 
 def skeleton_scale(model) -> float:
-    """bbox diagonal of the bind vertices / COURSE_EXTENT (1 for the course models)."""
+    """bbox diagonal of the bind vertices / COURSE_EXTENT (1 for the course models); of the bind
+    joints when the model has no mesh (model.extent() is that for V = 0)."""
     return model.extent() / COURSE_EXTENT
 
 
@@ -234,7 +240,8 @@ def render(model, width: int, height: int, camera: Optional[Camera] = None, *, m
     """Render a model in its current pose: (height, width, 4) uint8 RGBA, row 0 at the top.
 
     camera: None for default_camera(model). method: "lbs" or "dqs". show_mesh/show_skeleton
-    choose what is drawn (the skeleton is drawn in front of the mesh). wireframe draws the
+    choose what is drawn (the skeleton is drawn in front of the mesh; a model without a mesh,
+    V = 0, draws its skeleton when either is set). wireframe draws the
     triangle edges over the mesh. shading: "smooth" or "flat". colors: (V, 3) RGB in [0, 1]
     per vertex (see weight_colors, influence_colors). selected_joint: index drawn highlighted.
     out: optional (height, width, 4) uint8 C-contiguous array to fill and return.
@@ -248,7 +255,7 @@ def render(model, width: int, height: int, camera: Optional[Camera] = None, *, m
     r = Renderer(w, h)
     r.clear()
     view, proj = cam.view_matrix(), cam.projection_matrix(w / h)
-    if show_mesh:
+    if show_mesh and model.num_vertices:  # a model without a mesh draws only its skeleton
         positions, normals = model.skin_with_normals(method)
         settings = render_settings(shading, wireframe, colors is not None, is_closed_mesh(model.faces))
         material = material_arguments(model) if textured and colors is None else {}
@@ -256,11 +263,11 @@ def render(model, width: int, height: int, camera: Optional[Camera] = None, *, m
             settings.base_color = (1.0, 1.0, 1.0)  # the factor alone is the albedo
         r.draw_mesh(positions, model.faces, view, proj, normals=normals, colors=colors,
                     settings=settings, **material)
-    if show_skeleton:
+    if show_skeleton or (show_mesh and not model.num_vertices):  # no mesh: its bones stand in for it
         if selected_joint is not None and not 0 <= int(selected_joint) < model.num_joints:
             raise IndexError(f"selected joint {selected_joint} out of range for {model.num_joints} joints")
         r.draw_skeleton(model.joint_to_world(), model.parents, view, proj,
-                        skeleton_style(model, selected_joint, on_top=show_mesh))
+                        skeleton_style(model, selected_joint, on_top=show_mesh and model.num_vertices > 0))
     return r.read_rgba8(out)
 
 

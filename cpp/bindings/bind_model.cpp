@@ -42,7 +42,9 @@ IntArray parents(const pyskin::Skeleton& skeleton) {
     return out;
 }
 
-FloatArray vertices(const pyskin::Mesh& mesh) { return rows(&mesh.vertices.data()->x, mesh.vertices.size(), 3); }
+FloatArray vertices(const pyskin::Mesh& mesh) {
+    return rows(reinterpret_cast<const float*>(mesh.vertices.data()), mesh.vertices.size(), 3);  // V may be 0
+}
 
 IntArray faces(const pyskin::Mesh& mesh) {
     const auto& f = mesh.faces;
@@ -221,7 +223,7 @@ void bind_model(py::module_& m) {
         .def("offsets", [](const Model& s) { return offsets(s.skeleton()); })
         .def("rest_local", [](const Model& s) { return from_mat4s(s.skeleton().rest_local()); })
         .def("bind_vertices", [](const Model& s) { return vertices(s.mesh()); })
-        .def("bind_normals", [](const Model& s) { return rows(&s.bind_normals()[0].x, s.num_vertices(), 3); })
+        .def("bind_normals", [](const Model& s) { return rows(reinterpret_cast<const float*>(s.bind_normals().data()), s.num_vertices(), 3); })
         .def("faces", [](const Model& s) { return faces(s.mesh()); })
         .def("weights_dense", &weights_dense)
         .def("weights_sparse", [](const Model& s) { return weights_sparse(s.weights()); },

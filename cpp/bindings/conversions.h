@@ -81,7 +81,7 @@ inline FloatArray from_mat4s(const std::vector<glm::mat4>& ms) {
 template <class T>
 FloatArray rows(const T* data, std::size_t n, std::size_t k) {
     FloatArray out({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(k)});
-    std::memcpy(out.mutable_data(), data, n * k * sizeof(float));
+    if (n * k) std::memcpy(out.mutable_data(), data, n * k * sizeof(float));  // data may be null when n is 0
     return out;
 }
 

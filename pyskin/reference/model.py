@@ -16,6 +16,7 @@ from pyskin._checks import (
     check_skinnable,
     check_threads,
     finite_scalar,
+    joint_bounds,
     joint_index,
     model_arrays,
     model_paths,
@@ -65,7 +66,7 @@ class Model:
         dense[rows, a.weight_joints] = a.weights
         sums = dense.sum(axis=1)
         errors = np.abs(sums - 1.0)
-        self._max_row_error = float(errors.max())
+        self._max_row_error = float(errors.max(initial=0.0))
         self._rows_renormalised = int(np.count_nonzero(errors > 1e-6)) if normalize else 0
         weights = (dense / sums[:, None] if normalize else dense).astype(np.float32)
 
@@ -122,7 +123,8 @@ class Model:
             inverse of the rest pose's joint-to-world.
         joint_names: J unique strings, or None ("joint 0", ...); source_nodes: (J,) unique
             ints >= 0, or None (0 .. J-1).
-        vertices: (V, 3) float bind-pose positions, V >= 1 (stored as float32).
+        vertices: (V, 3) float bind-pose positions (stored as float32); V = 0 is a skeleton
+            without a mesh.
         faces: (F, 3) int triangles, indices into vertices; F may be 0.
         weights: (V, J) dense, or the CSR tuple (offsets (V+1,), joints (nnz,), weights (nnz,))
             that weights_sparse() returns. Finite, >= 0, each vertex with a positive sum.
@@ -219,11 +221,14 @@ class Model:
         return self._max_row_error
 
     def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
-        """(min (3,), max (3,)) float32 of the bind vertices."""
+        """(min (3,), max (3,)) float32 of the bind vertices; of the bind pose's joint positions
+        when the model has no mesh (V = 0)."""
+        if not self.num_vertices:
+            return joint_bounds(self._bind)
         return self._vertices.min(axis=0), self._vertices.max(axis=0)
 
     def extent(self) -> float:
-        """The diagonal of the bind mesh's bounding box."""
+        """The diagonal of the bind mesh's bounding box (of the bind joints' when V = 0)."""
         lo, hi = self.bounds()
         return float(np.linalg.norm(hi.astype(np.float64) - lo))
 
