@@ -6,7 +6,11 @@ backends (empty for formats that have none, such as the course's .skel/.obj/.att
 * ``texcoords``: (V, 2) float32 TEXCOORD_0 or None; ``base_color_factor``: (4,) float32 or
   None; ``base_color_texture``: (H, W, 4) uint8 or None (the glTF material's base colour);
 * ``file_normals``: (V, 3) float32 normals as the file gave them, or None (skinning uses
-  normals computed from the bind mesh either way).
+  normals computed from the bind mesh either way);
+* ``materials`` and ``face_materials``: for a mesh of several materials, a list of dicts
+  (name, base_color_factor, base_color_texture) and (F,) int32, each face's index into it;
+  both None for one material, which base_color_factor / base_color_texture then describe
+  (pyskin.render.material_groups draws either).
 
 Plain data, no C++: readers fill it (pyskin.gltf.load_gltf_model); pickling and copies keep it.
 """
@@ -17,12 +21,13 @@ from typing import Any, Dict
 
 __all__ = ["EXTRA_ATTRIBUTES", "extras_of", "set_extras"]
 
-EXTRA_ATTRIBUTES = ("clips", "notes", "texcoords", "base_color_factor", "base_color_texture", "file_normals")
+EXTRA_ATTRIBUTES = ("clips", "notes", "texcoords", "base_color_factor", "base_color_texture", "file_normals",
+                    "materials", "face_materials")
 
 
 def _defaults() -> Dict[str, Any]:
     return {"clips": [], "notes": [], "texcoords": None, "base_color_factor": None, "base_color_texture": None,
-            "file_normals": None}
+            "file_normals": None, "materials": None, "face_materials": None}
 
 
 def set_extras(model: Any, extras: Any = None) -> None:

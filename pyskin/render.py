@@ -16,7 +16,7 @@ course's Model1). pyskin keeps that look at any scale: both sizes are multiplied
 from __future__ import annotations
 
 import math
-from typing import Optional, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
 
@@ -38,6 +38,7 @@ __all__ = [
     "skeleton_scale",
     "skeleton_style",
     "material_arguments",
+    "material_groups",
     "render_settings",
     "is_closed_mesh",
     "heat_colormap",
@@ -258,11 +259,11 @@ def render(model, width: int, height: int, camera: Optional[Camera] = None, *, m
     if show_mesh and model.num_vertices:  # a model without a mesh draws only its skeleton
         positions, normals = model.skin_with_normals(method)
         settings = render_settings(shading, wireframe, colors is not None, is_closed_mesh(model.faces))
-        material = material_arguments(model) if textured and colors is None else {}
-        if material:
+        groups = material_groups(model) if textured and colors is None else [(model.faces, {})]
+        if any(material for _, material in groups):
             settings.base_color = (1.0, 1.0, 1.0)  # the factor alone is the albedo
-        r.draw_mesh(positions, model.faces, view, proj, normals=normals, colors=colors,
-                    settings=settings, **material)
+        for faces, material in groups:
+            r.draw_mesh(positions, faces, view, proj, normals=normals, colors=colors, settings=settings, **material)
     if show_skeleton or (show_mesh and not model.num_vertices):  # no mesh: its bones stand in for it
         if selected_joint is not None and not 0 <= int(selected_joint) < model.num_joints:
             raise IndexError(f"selected joint {selected_joint} out of range for {model.num_joints} joints")
@@ -340,10 +341,40 @@ def _texture(value) -> np.ndarray:
 
 def material_arguments(model) -> dict:
     """draw_mesh's base-colour arguments from a model's glTF extras (empty: none). When they
-    are not empty, the settings' base_color should be white: the factor is the albedo."""
+    are not empty, the settings' base_color should be white: the factor is the albedo. For a
+    model of several materials (model.face_materials) see material_groups."""
+    return _base_color_arguments(getattr(model, "texcoords", None), getattr(model, "base_color_texture", None),
+                                 getattr(model, "base_color_factor", None))
+
+
+def material_groups(model) -> List[Tuple[np.ndarray, dict]]:
+    """(faces (F_k, 3), draw_mesh base-colour arguments) for each material of a model: one group
+    of every face with material_arguments(model) when ``model.face_materials`` is None, else
+    one per entry of ``model.materials`` (dicts with base_color_factor and
+    base_color_texture), holding the faces that name it. Draw every group into one frame (the
+    z-buffer sorts them out); when any group's arguments are not empty, use a white base_color
+    for all, and each group gets its factor (white for a material that has none)."""
+    faces = np.asarray(model.faces)
+    ids = getattr(model, "face_materials", None)
+    materials = getattr(model, "materials", None)
+    if ids is None or not materials:
+        return [(faces, material_arguments(model))]
+    ids = np.asarray(ids)
+    if ids.shape != (len(faces),) or ids.min(initial=0) < 0 or ids.max(initial=0) >= len(materials):
+        raise ValueError(f"face_materials must be ({len(faces)},) indices into the {len(materials)} materials")
     uv = getattr(model, "texcoords", None)
-    tex = getattr(model, "base_color_texture", None)
-    factor = getattr(model, "base_color_factor", None)
+    groups = []
+    for k, m in enumerate(materials):
+        chosen = faces[ids == k]
+        if len(chosen):
+            groups.append((chosen, _base_color_arguments(uv, m.get("base_color_texture"), m.get("base_color_factor"))))
+    if any(args for _, args in groups):
+        for _, args in groups:
+            args.setdefault("base_color_factor", np.ones(4))
+    return groups
+
+
+def _base_color_arguments(uv, tex, factor) -> dict:
     out = {}
     if tex is not None and uv is not None:
         out["texcoords"], out["texture"] = uv, tex

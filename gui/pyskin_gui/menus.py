@@ -79,7 +79,8 @@ class Menus:
         file_dialog("dlg_save_pose", self._on_save_pose, [".json"], "Save pose", "pose")
         file_dialog("dlg_load_pose", self._on_load_pose, [".json", ".*"], "Load pose")
         file_dialog("dlg_obj", self._on_export_obj, [".obj"], "Export posed mesh", "posed")
-        file_dialog("dlg_gltf", self._on_export_gltf, [".glb", ".gltf"], "Export glTF (model, clips and the current pose)", "model")
+        file_dialog("dlg_gltf", self._on_export_gltf, [".glb", ".gltf"],
+                    "Export glTF (model, clips and the current pose)", "model")
         file_dialog("dlg_png", self._on_save_png, [".png"], "Save view image", "view")
         file_dialog("dlg_window_png", self._on_save_window_png, [".png"], "Save window screenshot", "window")
 

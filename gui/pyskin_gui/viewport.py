@@ -13,7 +13,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from pyskin.render import Renderer, is_closed_mesh, material_arguments, render_settings, skeleton_style
+from pyskin.render import Renderer, is_closed_mesh, material_groups, render_settings, skeleton_style
 
 from .state import AppState, DisplayMode
 
@@ -38,7 +38,7 @@ class _Frame:
     show_skeleton: bool
     colors: Optional[np.ndarray]
     settings: object
-    material: dict  # the model's base colour texture and factor (pyskin.render.material_arguments)
+    materials: list  # (faces, base colour arguments) per material (pyskin.render.material_groups)
     selected: Optional[int]
 
 
@@ -70,6 +70,7 @@ class Viewport:
         self._drawn: Optional[tuple] = None
         self._model_id: Optional[int] = None
         self._closed = False
+        self._groups: list = []  # material_groups of the model above
         self._buffers: dict = {}
         # The worker's own renderer, model copy and buffers (render_async).
         self._pool: Optional[ThreadPoolExecutor] = None
@@ -114,20 +115,21 @@ class Viewport:
         if self._model_id != id(model):
             self._model_id = id(model)
             self._closed = is_closed_mesh(model.faces)
+            self._groups = material_groups(model)
         cam = state.camera
         mode = state.display
         colors = state.vertex_colors() if mode.shows_mesh else None
-        material = material_arguments(model) if mode.shows_mesh and colors is None else {}
+        groups = self._groups if mode.shows_mesh and colors is None else [(model.faces, {})]
         settings = render_settings(state.shading.value, mode is DisplayMode.WIREFRAME, colors is not None,
                                    cull_back_faces=self._closed)
-        if material:
+        if any(material for _, material in groups):
             settings.base_color = (1.0, 1.0, 1.0)  # the glTF factor (and texture) is the albedo
         return _Frame(
             key=self._key(), model=model, local=model.local_transforms(), root=model.root_translation,
             method=state.method.value, width=self.width, height=self.height,
             view=cam.view_matrix(), proj=cam.projection_matrix(self.width / self.height),
             show_mesh=mode.shows_mesh, show_skeleton=mode.shows_skeleton, colors=colors,
-            settings=settings, material=material,
+            settings=settings, materials=groups,
             selected=state.selected_joint)
 
     @staticmethod
@@ -143,8 +145,9 @@ class Viewport:
         renderer.resize(f.width, f.height)
         renderer.clear()
         if f.show_mesh:
-            renderer.draw_mesh(buffers["p"], model.faces, f.view, f.proj, normals=buffers["n"], colors=f.colors,
-                               settings=f.settings, **f.material)
+            for faces, material in f.materials:
+                renderer.draw_mesh(buffers["p"], faces, f.view, f.proj, normals=buffers["n"], colors=f.colors,
+                                   settings=f.settings, **material)
         if f.show_skeleton:
             renderer.draw_skeleton(model.joint_to_world(), model.parents, f.view, f.proj,
                                    skeleton_style(model, f.selected, on_top=f.show_mesh))

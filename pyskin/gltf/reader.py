@@ -15,6 +15,7 @@ What is read (the glTF 2.0 specification, not one exporter's habits):
 from __future__ import annotations
 
 import io
+import json
 import os
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
@@ -372,7 +373,9 @@ def _vertex_attribute(doc: Document, attrs: Dict[str, Any], name: str, kind: str
 def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, file_to_model: np.ndarray,
                 notes: List[str]):
     positions, normals, texcoords, faces, joints, weights = [], [], [], [], [], []
-    materials: List[Any] = []
+    materials: List[Any] = []  # (material index or None, its JSON place) per primitive read
+    face_counts: List[int] = []  # triangles per primitive read
+    vertex_base: Dict[str, int] = {}  # a primitive's attributes (as JSON) -> its first vertex, per mesh node
     has_normals, has_uv = True, True
     base = 0
     users = []
@@ -397,6 +400,7 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
         prims = mesh.get("primitives")
         if not isinstance(prims, list) or not prims:
             raise doc.error(f"meshes[{mesh_index}].primitives", "must be a non-empty array")
+        vertex_base.clear()  # another mesh node is another copy of its vertices, even of the same mesh
         for p, prim in enumerate(prims):
             where = f"meshes[{mesh_index}].primitives[{p}]"
             if not isinstance(prim, dict):
@@ -427,6 +431,16 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
             else:
                 idx = np.arange(count, dtype=np.int64)
             tris = _triangles(mode, idx)
+            # A mesh's primitives that name the same vertex accessors share their vertices (an
+            # exporter splitting a mesh by material does this): read them once, so vertex i
+            # stays the file's vertex i.
+            shared = json.dumps(attrs, sort_keys=True, default=str)
+            if shared in vertex_base:
+                faces.append(tris + vertex_base[shared])
+                materials.append((prim.get("material"), f"{where}.material"))
+                face_counts.append(len(tris))
+                continue
+            vertex_base[shared] = base
             j, w = _influences(doc, attrs, count, num_joints, file_to_model, f"{where}.attributes")
             width = max(width, j.shape[1])
             nrm = _vertex_attribute(doc, attrs, "NORMAL", "VEC3", count, where)
@@ -442,6 +456,7 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
             joints.append(j)
             weights.append(w)
             materials.append((prim.get("material"), f"{where}.material"))
+            face_counts.append(len(tris))
             base += count
     if not positions:
         raise doc.error(f"skins[{skin_index}]", "its meshes have no triangle primitives")
@@ -449,7 +464,7 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
     wpad = [np.pad(a, ((0, 0), (0, width - a.shape[1]))) for a in weights]
     return (np.concatenate(positions), np.concatenate(faces), np.concatenate(pad), np.concatenate(wpad),
             np.concatenate(normals) if has_normals else None, np.concatenate(texcoords) if has_uv else None,
-            materials)
+            materials, face_counts)
 
 
 def _key_times(doc: Document, index: Any, where: str, cache: Dict[Any, np.ndarray]) -> np.ndarray:
@@ -550,8 +565,10 @@ def load_gltf_arrays(path, skin: int = 0) -> Dict[str, Any]:
         (J, 4, 4) float64, joint_names [str] (unique), source_nodes (J,) int64 (glTF node of
         each joint), name (the file's stem), paths {"gltf": Path}
     and extras: clips [pyskin.Clip], normals (V, 3) float32 or None, texcoords (V, 2) float32
-    or None, base_color_factor (4,) float64, base_color_texture (H, W, 4) uint8 or None,
-    notes [str] (what was skipped or ignored, and why).
+    or None, base_color_factor (4,) float64, base_color_texture (H, W, 4) uint8 or None (the
+    first material's), notes [str] (what was skipped or ignored, and why), and for primitives
+    of several materials: materials [{name, base_color_factor, base_color_texture}] (in order
+    of first use) and face_materials (F,) int32 (both None for one material).
     Raises pyskin.ParseError naming the file and the JSON place (``.line``, e.g. "accessors[3]").
     """
     p = Path(os.fspath(path))
@@ -572,20 +589,34 @@ def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
     nodes = _Nodes(doc)
     file_to_model, order, parents, rest, prefix, rest_trs, names, ibm = _skeleton(doc, nodes, skin)
     num = len(order)
-    pos, faces, joints, weights, normals, uv, materials = _mesh_parts(doc, nodes, skin, num, file_to_model, notes)
+    pos, faces, joints, weights, normals, uv, materials, face_counts = _mesh_parts(
+        doc, nodes, skin, num, file_to_model, notes)
     csr = _csr(joints, weights, num)
-    factor, image = np.ones(4), None
-    if materials:
-        first = materials[0][0]
-        factor, image = _material(doc, first, materials[0][1], notes)
-        if any(m != first for m, _ in materials[1:]):
-            notes.append("primitives use several materials; the first one's base colour is returned")
+    # Each distinct material of the primitives read, in order of first use; faces say which.
+    used: Dict[Any, int] = {}
+    looks: List[Dict[str, Any]] = []
+    for index, where in materials:
+        key = index if isinstance(index, int) and not isinstance(index, bool) else None
+        if key not in used:
+            used[key] = len(looks)
+            factor, image = _material(doc, index, where, notes)
+            name = doc.json["materials"][index].get("name") if key is not None else None
+            looks.append({"name": name if isinstance(name, str) else f"material{len(looks)}",
+                          "base_color_factor": factor, "base_color_texture": image})
+    face_materials = None
+    if len(looks) > 1:
+        ids = [used[index if isinstance(index, int) and not isinstance(index, bool) else None]
+               for index, _ in materials]
+        face_materials = np.repeat(np.array(ids, np.int32), face_counts)
+    first: Dict[str, Any] = looks[0]
     clips = _clips(doc, nodes, order, rest, prefix, rest_trs, notes)
     return {
         "parents": parents, "rest_local": rest, "vertices": pos.astype(np.float32),
         "faces": faces.astype(np.int32), "weights": csr, "inverse_bind": ibm, "joint_names": names,
         "source_nodes": order, "name": p.stem, "paths": {"gltf": p},
         "clips": clips, "normals": None if normals is None else normals.astype(np.float32),
-        "texcoords": None if uv is None else uv.astype(np.float32), "base_color_factor": factor,
-        "base_color_texture": image, "notes": notes,
+        "texcoords": None if uv is None else uv.astype(np.float32),
+        "base_color_factor": first["base_color_factor"], "base_color_texture": first["base_color_texture"],
+        "notes": notes,
+        "materials": looks if face_materials is not None else None, "face_materials": face_materials,
     }

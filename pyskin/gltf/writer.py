@@ -2,10 +2,11 @@
 
 One node per joint (names, TRS decomposed from the rest local transforms, or a matrix where a
 transform is not translation @ rotation @ positive scale), one skin with inverse bind
-matrices, one mesh node (TRIANGLES, POSITION, NORMAL (the file's normals where the model was
-read with them), TEXCOORD_0 when the model has texcoords, as many JOINTS_n / WEIGHTS_n sets as
-the weights need, and a material with the base colour factor and texture, embedded as PNG), and each clip as an animation with LINEAR translation / rotation / scale channels
-sampled at the clip's key times.
+matrices, one mesh node (POSITION, NORMAL (the file's normals where the model was read with
+them), TEXCOORD_0 when the model has texcoords, as many JOINTS_n / WEIGHTS_n sets as the
+weights need; one TRIANGLES primitive per material, all on those accessors; each material's
+base colour factor and texture, embedded as PNG), and each clip as an animation with LINEAR
+translation / rotation / scale channels sampled at the clip's key times.
 """
 from __future__ import annotations
 
@@ -141,36 +142,49 @@ def _clip_channels(packer: _Packer, clip: Clip, rest: np.ndarray, node_of: List[
     return {"name": clip.name, "samplers": samplers, "channels": channels}
 
 
-def _material(packer: _Packer, model, has_texcoords: bool) -> Optional[Dict[str, Any]]:
-    """The materials/textures/samplers/images of a model's base colour (factor, and its texture
-    as a PNG in the buffer), or None for a model without either. Metallic 0: pyskin shades
-    diffuse, and glTF's default metallicFactor of 1 would make other viewers draw metal."""
-    factor = getattr(model, "base_color_factor", None)
-    texture = getattr(model, "base_color_texture", None) if has_texcoords else None
-    if texture is None and (factor is None or np.array_equal(factor, np.ones(4))):
+def _materials(packer: _Packer, looks: Sequence[Dict[str, Any]], has_texcoords: bool,
+               skip_plain: bool = False) -> Optional[Dict[str, Any]]:
+    """The materials/textures/samplers/images of base colours (dicts with base_color_factor and
+    base_color_texture, each texture a PNG in the buffer); None when skip_plain and the only
+    look has neither. Metallic 0: pyskin shades diffuse, and glTF's default metallicFactor of
+    1 would make other viewers draw metal."""
+    first = looks[0]
+    if skip_plain and len(looks) == 1 and (first.get("base_color_texture") is None or not has_texcoords) and (
+            first.get("base_color_factor") is None or np.array_equal(first["base_color_factor"], np.ones(4))):
         return None
-    pbr: Dict[str, Any] = {"metallicFactor": 0.0}
-    if factor is not None:
-        pbr["baseColorFactor"] = [float(x) for x in factor]
-    out: Dict[str, Any] = {"materials": [{"name": "base_color", "pbrMetallicRoughness": pbr}]}
-    if texture is not None:
-        rgba = np.asarray(texture)
-        if rgba.dtype != np.uint8 or rgba.ndim != 3 or rgba.shape[2] != 4 or 0 in rgba.shape:
-            raise ValueError(f"base_color_texture must be (H, W, 4) uint8, not {rgba.shape} {rgba.dtype}")
-        try:
-            from PIL import Image
-        except ImportError:
-            raise ImportError("writing a base colour texture needs Pillow: pip install pillow") from None
-        png = io.BytesIO()
-        Image.fromarray(np.ascontiguousarray(rgba), "RGBA").save(png, "PNG")
-        packer.data += b"\0" * (-len(packer.data) % 4)
-        packer.views.append({"buffer": 0, "byteOffset": len(packer.data), "byteLength": len(png.getvalue())})
-        packer.data += png.getvalue()
-        pbr["baseColorTexture"] = {"index": 0}
-        out["textures"] = [{"source": 0, "sampler": 0}]
+    out: Dict[str, Any] = {"materials": [], "textures": [], "images": []}
+    for k, look in enumerate(looks):
+        pbr: Dict[str, Any] = {"metallicFactor": 0.0}
+        factor, texture = look.get("base_color_factor"), look.get("base_color_texture")
+        if factor is not None:
+            pbr["baseColorFactor"] = [float(x) for x in factor]
+        if texture is not None and has_texcoords:
+            pbr["baseColorTexture"] = {"index": len(out["textures"])}
+            out["textures"].append({"source": len(out["images"]), "sampler": 0})
+            out["images"].append({"bufferView": _png_view(packer, texture), "mimeType": "image/png"})
+        out["materials"].append({"name": str(look.get("name") or f"material{k}"), "pbrMetallicRoughness": pbr})
+    if out["textures"]:
         out["samplers"] = [{"magFilter": 9729, "minFilter": 9729, "wrapS": 10497, "wrapT": 10497}]
-        out["images"] = [{"bufferView": len(packer.views) - 1, "mimeType": "image/png"}]
+    else:
+        del out["textures"], out["images"]
     return out
+
+
+def _png_view(packer: _Packer, texture) -> int:
+    """A bufferView holding texture ((H, W, 4) uint8) encoded as PNG."""
+    rgba = np.asarray(texture)
+    if rgba.dtype != np.uint8 or rgba.ndim != 3 or rgba.shape[2] != 4 or 0 in rgba.shape:
+        raise ValueError(f"base_color_texture must be (H, W, 4) uint8, not {rgba.shape} {rgba.dtype}")
+    try:
+        from PIL import Image
+    except ImportError:
+        raise ImportError("writing a base colour texture needs Pillow: pip install pillow") from None
+    png = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgba), "RGBA").save(png, "PNG")
+    packer.data += b"\0" * (-len(packer.data) % 4)
+    packer.views.append({"buffer": 0, "byteOffset": len(packer.data), "byteLength": len(png.getvalue())})
+    packer.data += png.getvalue()
+    return len(packer.views) - 1
 
 
 def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influences: Optional[int] = None) -> Path:
@@ -213,15 +227,34 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
     for n in range(j.shape[1] // 4):
         attrs[f"JOINTS_{n}"] = packer.add(j[:, 4 * n: 4 * n + 4].astype(jdtype), jtype, "VEC4", ARRAY_BUFFER)
         attrs[f"WEIGHTS_{n}"] = packer.add(w[:, 4 * n: 4 * n + 4], FLOAT, "VEC4", ARRAY_BUFFER)
-    prim: Dict[str, Any] = {"attributes": attrs, "mode": 4}
-    if len(faces):
-        itype, idtype = (USHORT, np.uint16) if len(verts) < 65535 else (UINT, np.uint32)
-        prim["indices"] = packer.add(faces.reshape(-1).astype(idtype), itype, "SCALAR", ELEMENT_ARRAY_BUFFER)
+    prims: List[Dict[str, Any]] = []
+    face_materials = getattr(model, "face_materials", None)
+    looks = getattr(model, "materials", None)
+    if face_materials is not None and looks:
+        # One primitive per material, all naming the same vertex accessors (readers share them).
+        ids = np.asarray(face_materials)
+        parts = [(faces[ids == k], k) for k in range(len(looks))]
+        parts = [(f, k) for f, k in parts if len(f)]
     else:
-        prim["mode"] = 0  # no triangles: points, which readers skip
-    material = _material(packer, model, texcoords is not None)
-    if material is not None:
-        prim["material"] = 0
+        looks, parts = None, [(faces, 0)]
+    itype, idtype = (USHORT, np.uint16) if len(verts) < 65535 else (UINT, np.uint32)
+    for part, _ in parts:
+        prim: Dict[str, Any] = {"attributes": attrs, "mode": 4}
+        if len(part):
+            prim["indices"] = packer.add(part.reshape(-1).astype(idtype), itype, "SCALAR", ELEMENT_ARRAY_BUFFER)
+        else:
+            prim["mode"] = 0  # no triangles: points, which readers skip
+        prims.append(prim)
+    if looks is not None:
+        material = _materials(packer, looks, texcoords is not None)
+        for prim, (_, k) in zip(prims, parts):
+            prim["material"] = k
+    else:
+        material = _materials(packer, [{"base_color_factor": getattr(model, "base_color_factor", None),
+                                        "base_color_texture": getattr(model, "base_color_texture", None)}],
+                              texcoords is not None, skip_plain=True)
+        if material is not None:
+            prims[0]["material"] = 0
     node_of = [1 + k for k in range(num)]
     nodes: List[Dict[str, Any]] = [{"name": getattr(model, "name", "model"), "mesh": 0, "skin": 0}]
     for k in range(num):
@@ -236,7 +269,7 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
         "scene": 0,
         "scenes": [{"nodes": [0] + [node_of[k] for k in range(num) if parents[k] < 0]}],
         "nodes": nodes,
-        "meshes": [{"name": getattr(model, "name", "model"), "primitives": [prim]}],
+        "meshes": [{"name": getattr(model, "name", "model"), "primitives": prims}],
         "skins": [{"joints": node_of, "inverseBindMatrices": ibm_acc}],
     }
     if material is not None:
