@@ -7,14 +7,25 @@ Rotations are unit quaternions (x, y, z, w), glTF's order; LINEAR rotations use 
 shortest-path slerp, CUBICSPLINE rotations are normalised after the Hermite step. Times are
 clamped to each track's range. A joint's sampled local transform is prefix_j @ T @ R @ S, where
 prefix_j holds what a reader folded into the joint's rest transform (identity by default).
+
+Clips are also keyed by hand (docs/motion.md): Clip.from_poses builds one from Euler poses
+(R = Rx @ Ry @ Rz, posed local = rest_local @ R, interpolated as quaternions), set_key and
+remove_key edit keys, sample_many samples many times at once, and euler_from_local turns
+sampled local transforms back into slider angles without jumps.
 """
 from __future__ import annotations
 
-from typing import Optional, Sequence, Tuple
+import copy as _copy
+import math
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-__all__ = ["INTERPOLATIONS", "PATHS", "Clip", "KeyframeTrack", "decompose_trs", "quat_to_matrix", "trs_matrix"]
+__all__ = ["INTERPOLATIONS", "KEY_TOLERANCE", "PATHS", "Clip", "KeyframeTrack", "decompose_trs", "euler_from_local",
+           "euler_quaternions", "euler_matrices", "quat_to_matrix", "root_translation_from_local", "trs_matrix"]
+
+KEY_TOLERANCE = 1e-6
+"""Seconds: key times closer than this are the same key (set_key replaces, remove_key finds it)."""
 
 INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
 PATHS = {"translation": 3, "rotation": 4, "scale": 3}
@@ -121,8 +132,9 @@ class _TrackGroup:
     from a file usually keys every joint at the same times, and sampling them as one array is
     what makes Clip.sample fast (one key search, vectorised interpolation)."""
 
-    def __init__(self, tracks: Sequence[KeyframeTrack], rows: np.ndarray) -> None:
+    def __init__(self, tracks: Sequence[KeyframeTrack], rows: np.ndarray, members: Sequence[int] = ()) -> None:
         first = tracks[0]
+        self.members = list(members)  # each track's index in Clip.tracks
         self.path, self.interpolation, self.times = first.path, first.interpolation, first.times
         self.rows = rows  # where each track's joint is in Clip.animated_joints
         self.values = np.stack([tr.values for tr in tracks])  # (G, K, C) or (G, K, 3, C)
@@ -148,6 +160,60 @@ class _TrackGroup:
         v = ((2 * u3 - 3 * u2 + 1) * keys[:, k] + (u3 - 2 * u2 + u) * dt * self.values[:, k, 2]
              + (-2 * u3 + 3 * u2) * keys[:, k + 1] + (u3 - u2) * dt * self.values[:, k + 1, 0])
         return _unit_rows(v) if rotation else v
+
+
+    def sample_many(self, ts: np.ndarray) -> np.ndarray:
+        """(N, G, C): sample() at each of the (N,) finite times ts, as arrays (the same formulas,
+        so each row equals sample(ts[n]) to rounding)."""
+        times = self.times
+        last = len(times) - 1
+        cubic = self.interpolation == "CUBICSPLINE"
+        keys = self.values[:, :, 1] if cubic else self.values  # (G, K, C)
+        rotation = self.path == "rotation"
+        t = np.clip(ts, times[0], times[-1])
+        k = np.searchsorted(times, t, side="right") - 1  # (N,), in [0, last]
+        held = keys[:, np.minimum(k, last)].swapaxes(0, 1)  # (N, G, C)
+        if last == 0 or self.interpolation == "STEP":
+            return _unit_nd(held) if rotation else held
+        k0 = np.minimum(k, last - 1)
+        dt = times[k0 + 1] - times[k0]
+        u = np.where(dt > 0, (t - times[k0]) / np.where(dt > 0, dt, 1.0), 0.0)[:, None]  # (N, 1)
+        a, b = keys[:, k0].swapaxes(0, 1), keys[:, k0 + 1].swapaxes(0, 1)
+        if not cubic:
+            v = _slerp_nd(_unit_nd(a), _unit_nd(b), u) if rotation else a + u[..., None] * (b - a)
+        else:
+            out_tangent = self.values[:, k0, 2].swapaxes(0, 1)
+            in_tangent = self.values[:, k0 + 1, 0].swapaxes(0, 1)
+            u = u[..., None]
+            u2, u3 = u * u, u * u * u
+            d = dt[:, None, None]
+            v = ((2 * u3 - 3 * u2 + 1) * a + (u3 - 2 * u2 + u) * d * out_tangent
+                 + (-2 * u3 + 3 * u2) * b + (u3 - u2) * d * in_tangent)
+            if rotation:
+                v = _unit_nd(v)
+        end = (k >= last)[:, None, None]  # at or past the last key: that key, as sample() returns it
+        return np.where(end, _unit_nd(held) if rotation else held, v)
+
+
+def _unit_nd(v: np.ndarray) -> np.ndarray:
+    """_unit_rows over any leading axes of (..., 4)."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.where(n > 0, v / np.where(n > 0, n, 1.0), np.array([0.0, 0.0, 0.0, 1.0]))
+
+
+def _slerp_nd(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """_slerp_rows over any leading axes: q0, q1 (..., 4) unit quaternions, u (...) broadcast."""
+    d = np.einsum("...c,...c->...", q0, q1)
+    flip = d < 0.0
+    q1 = np.where(flip[..., None], -q1, q1)
+    d = np.where(flip, -d, d)
+    u = np.broadcast_to(u, d.shape)
+    near = d > 0.9995
+    theta = np.arccos(np.minimum(d, 1.0))
+    safe = np.where(near, 1.0, np.sin(theta))
+    far = (np.sin((1 - u) * theta)[..., None] * q0 + np.sin(u * theta)[..., None] * q1) / safe[..., None]
+    q = np.where(near[..., None], q0 + u[..., None] * (q1 - q0), far)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
 class KeyframeTrack:
@@ -220,10 +286,15 @@ class Clip:
 
     ``Clip(name, times, local_transforms)`` builds one from arrays: times (K,) seconds and
     local_transforms (K, J, 4, 4), each a translation @ rotation @ positive scale; every joint
-    gets LINEAR tracks. Readers use Clip.from_tracks.
+    gets LINEAR tracks, and the first key is the clip's rest_local. ``Clip.from_poses`` builds
+    one from Euler poses over a model's rest. Readers use Clip.from_tracks.
+
+    frame_time: seconds per frame for clips read from frame-based files (BVH), else None;
+    settable (None or a positive number), kept by copy() and pickling, and set to 1 / fps by
+    resample(fps).
     """
 
-    def __init__(self, name: str, times, local_transforms) -> None:
+    def __init__(self, name: str, times, local_transforms, *, frame_time: Optional[float] = None) -> None:
         times = np.asarray(times, np.float64).reshape(-1)
         mats = np.asarray(local_transforms, np.float64)
         if mats.ndim != 4 or mats.shape[0] != len(times) or mats.shape[2:] != (4, 4) or len(times) == 0:
@@ -241,10 +312,11 @@ class Clip:
         tracks = [KeyframeTrack(b, path, times, trs[i, :, b, :width])
                   for b in range(j) for i, (path, width) in enumerate(PATHS.items())]
         self._setup(name, mats[0], tracks, None)
+        self.frame_time = frame_time
 
     @classmethod
     def from_tracks(cls, name: str, rest_local, tracks: Sequence[KeyframeTrack], rest_trs=None,
-                    prefix=None) -> Clip:
+                    prefix=None, *, frame_time: Optional[float] = None) -> Clip:
         """A clip of tracks over a skeleton whose rest local transforms are rest_local (J, 4, 4).
 
         rest_trs: (translations (J, 3), rotations (J, 4) xyzw, scales (J, 3)), the TRS of each
@@ -253,7 +325,45 @@ class Clip:
         """
         self = cls.__new__(cls)
         self._setup(name, rest_local, list(tracks), rest_trs, prefix)
+        self.frame_time = frame_time
         return self
+
+    @classmethod
+    def from_poses(cls, model, times, poses, name: str = "clip", *, root_translations=None,
+                   interpolation: str = "LINEAR", frame_time: Optional[float] = None) -> Clip:
+        """A clip keyed by Euler poses: times (K,) seconds, strictly increasing; poses (K, J, 3)
+        radians with R = Rx @ Ry @ Rz, so joint j's local transform at key k is
+        ``rest_local[j] @ [[R, 0], [0, 1]]`` (docs/conventions.md). Between keys the rotation
+        R is interpolated as a quaternion (shortest-path slerp for LINEAR; STEP holds the key).
+
+        model: a Model (its rest_local_transforms() and, for root_translations, its parents)
+        or a (J, 4, 4) rest. root_translations: optional (K, 3) added to every root joint's
+        translation at each key, as Model.set_root_translation adds it (play such a clip with
+        the model's root translation at zero). The clip's rest_local is the model's rest.
+        """
+        if interpolation not in ("STEP", "LINEAR"):
+            raise ValueError(f"interpolation must be STEP or LINEAR for Euler keys, not {interpolation!r}")
+        rest = _rest_of(model)
+        num = rest.shape[0]
+        times = _key_times(times)
+        poses = np.asarray(poses, np.float64)
+        if poses.shape != (len(times), num, 3):
+            raise ValueError(f"poses must have shape ({len(times)}, {num}, 3), not {poses.shape}")
+        if not np.all(np.isfinite(poses)):
+            raise ValueError("poses must be finite")
+        q = euler_quaternions(poses)  # (K, J, 4)
+        for k in range(1, len(times)):  # neighbours on one hemisphere, as Clip() keeps them
+            q[k] *= np.where(np.einsum("jc,jc->j", q[k - 1], q[k]) < 0, -1.0, 1.0)[:, None]
+        tracks = [KeyframeTrack(j, "rotation", times, q[:, j], interpolation) for j in range(num)]
+        if root_translations is not None:
+            rt = np.asarray(root_translations, np.float64)
+            if rt.shape != (len(times), 3) or not np.all(np.isfinite(rt)):
+                raise ValueError(f"root_translations must be finite with shape ({len(times)}, 3), not {rt.shape}")
+            for r in _roots(model, num):
+                x = np.linalg.solve(rest[r, :3, :3], rt.T).T  # rest @ T(x): translation t_r + A_r x = t_r + rt
+                tracks.append(KeyframeTrack(int(r), "translation", times, x, interpolation))
+        rest_trs = (np.zeros((num, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (num, 1)), np.ones((num, 3)))
+        return cls.from_tracks(name, rest, tracks, rest_trs, prefix=rest, frame_time=frame_time)
 
     def _setup(self, name, rest_local, tracks, rest_trs, prefix=None) -> None:
         rest = np.asarray(rest_local, np.float64)
@@ -281,10 +391,11 @@ class Clip:
         self.rest_trs = tuple(np.asarray(x, np.float64) for x in rest_trs)
         self.animated_joints = np.array(animated, np.int64)
         row_of = {j: i for i, j in enumerate(animated)}
-        groups: dict = {}  # (path, interpolation, key times) -> tracks, in the tracks' order
-        for tr in tracks:
-            groups.setdefault((tr.path, tr.interpolation, tr.times.tobytes()), []).append(tr)
-        self._groups = [_TrackGroup(g, np.array([row_of[tr.joint] for tr in g], np.int64)) for g in groups.values()]
+        groups: dict = {}  # (path, interpolation, key times) -> indices of tracks, in the tracks' order
+        for i, tr in enumerate(tracks):
+            groups.setdefault((tr.path, tr.interpolation, tr.times.tobytes()), []).append(i)
+        self._groups = [_TrackGroup([tracks[i] for i in g], np.array([row_of[tracks[i].joint] for i in g], np.int64), g)
+                        for g in groups.values()]
         self.start = float(min(tr.times[0] for tr in tracks))
         self.end = float(max(tr.times[-1] for tr in tracks))
 
@@ -292,9 +403,36 @@ class Clip:
     def num_joints(self) -> int:
         return self.rest_local.shape[0]
 
+    @property
+    def frame_time(self) -> Optional[float]:
+        """Seconds per frame of the file the clip came from (BVH's Frame Time), or None."""
+        return getattr(self, "_frame_time", None)
+
+    @frame_time.setter
+    def frame_time(self, value: Optional[float]) -> None:
+        if value is not None:
+            value = float(value)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"frame_time must be None or a positive number of seconds, not {value}")
+        self._frame_time = value
+
+    @property
+    def keys(self) -> np.ndarray:
+        """(K,) float64 sorted key times in seconds: the union of every track's key times."""
+        return self.times()
+
+    @property
+    def duration(self) -> float:
+        """end - start, in seconds (0 for a one-key clip)."""
+        return self.end - self.start
+
     def __repr__(self) -> str:
         return (f"<pyskin.Clip {self.name!r}: {len(self.tracks)} tracks on {len(self.animated_joints)} of "
                 f"{self.num_joints} joints, {self.start:g}..{self.end:g} s>")
+
+    def copy(self) -> Clip:
+        """An independent copy (tracks, rest, frame_time): editing one leaves the other as it was."""
+        return _copy.deepcopy(self)
 
     def sample(self, t: float) -> np.ndarray:
         """(J, 4, 4) float64 local transforms at time t in seconds (each track clamps t to its
@@ -311,6 +449,327 @@ class Clip:
         out[joints] = self.prefix[joints] @ trs_matrix(parts["translation"], parts["rotation"], parts["scale"])
         return out
 
+    def sample_many(self, times) -> np.ndarray:
+        """(N, J, 4, 4) float64: sample(t) for each of the (N,) times, computed as arrays (one key
+        search per track group, vectorised interpolation); equal to the stacked samples to 1e-12."""
+        ts = np.asarray(times, np.float64)
+        if ts.ndim != 1:
+            raise ValueError(f"times must have shape (N,), not {ts.shape}")
+        if not np.all(np.isfinite(ts)):
+            raise ValueError("times must be finite")
+        n = len(ts)
+        out = np.empty((n, *self.rest_local.shape))
+        out[:] = self.rest_local
+        joints = self.animated_joints
+        parts = {path: np.repeat(self.rest_trs[i][joints][None], n, axis=0) for i, path in enumerate(PATHS)}
+        for group in self._groups:
+            parts[group.path][:, group.rows] = group.sample_many(ts)
+        out[:, joints] = self.prefix[joints] @ trs_matrix(parts["translation"], parts["rotation"], parts["scale"])
+        return out
+
     def times(self) -> np.ndarray:
         """(K,) the sorted union of every track's key times."""
         return np.unique(np.concatenate([tr.times for tr in self.tracks]))
+
+    def frame_times(self, fps: float) -> np.ndarray:
+        """(N,) float64 frame times start + i / fps for i = 0 .. N-1, where N is the fewest frames
+        that cover [start, end] inclusive: N = ceil(duration * fps - 1e-6) + 1. So the last frame
+        is at end when the duration is a whole number of frames (a BVH clip at 1 / frame_time
+        fps gives its own frames), else up to one frame after it (sampled, it is the end pose)."""
+        fps = _positive(fps, "fps")
+        n = math.ceil(self.duration * fps - 1e-6) + 1
+        return self.start + np.arange(max(n, 1)) / fps
+
+    def resample(self, fps: float) -> Clip:
+        """A new clip keyed at every frame: frame_times(fps), the last clamped to end so the
+        clip keeps its start and end. Every track is sampled there (CUBICSPLINE becomes LINEAR;
+        STEP stays STEP), over the same rest, prefix and rest TRS; frame_time = 1 / fps."""
+        ts = self.frame_times(fps)
+        ts[-1] = min(ts[-1], self.end)
+        if len(ts) > 1 and ts[-1] <= ts[-2]:
+            ts = ts[:-1]
+        values: List[Optional[np.ndarray]] = [None] * len(self.tracks)
+        for group in self._groups:
+            sampled = group.sample_many(ts)  # (N, G, C)
+            for g, i in enumerate(group.members):
+                values[i] = sampled[:, g]
+        tracks = [KeyframeTrack(tr.joint, tr.path, ts, v, "STEP" if tr.interpolation == "STEP" else "LINEAR")
+                  for tr, v in zip(self.tracks, values)]
+        return Clip.from_tracks(self.name, self.rest_local, tracks, self.rest_trs, self.prefix,
+                                frame_time=1.0 / _positive(fps, "fps"))
+
+    # -- key editing -----------------------------------------------------------------------------
+
+    def set_key(self, t: float, value, model=None, *, root_translation=None) -> None:
+        """Key the pose ``value`` at time t (seconds); a key within KEY_TOLERANCE of t is replaced.
+
+        value: (J, 4, 4) local transforms (as Model.local_transforms() gives them), or a (J, 3)
+        Euler pose in radians (R = Rx @ Ry @ Rz), posed over ``model``'s rest when given (a Model
+        or a (J, 4, 4) rest), else over the clip's rest_local (the model's rest for from_poses and
+        glTF clips; the first key for Clip(name, times, local_transforms)). root_translation:
+        (3,) with an Euler pose, added to every root joint's translation (needs the Model, for
+        its parents).
+
+        Every track of the clip gets a key at t with the value's part for its joint and path
+        (translation, rotation, scale of prefix_j^-1 @ local_j), so a glTF clip with per-path
+        tracks on different key times gains t in each of them; a new CUBICSPLINE key has zero
+        tangents, a replaced one keeps its tangents. A joint or path that has no track and whose
+        value differs from the clip's (constant) rest there gets a new LINEAR track keyed at
+        every key time of the clip, with the rest value at the other keys, so the clip is
+        unchanged there. ValueError (the clip unchanged) for a bad shape, a non-finite value, or
+        a local transform that is not translation @ rotation @ positive scale after the prefix.
+        """
+        t = float(t)
+        if not math.isfinite(t):
+            raise ValueError(f"t must be finite, not {t}")
+        local = self._local_of(value, model, root_translation)
+        num = self.num_joints
+        old_keys = self.keys
+        near = old_keys[np.abs(old_keys - t) <= KEY_TOLERANCE]
+        if near.size:  # the same key: replaced at its own time in every track
+            t = float(near[0])
+        rest_trs = [x.copy() for x in self.rest_trs]
+        by_target: Dict[Tuple[int, str], int] = {(tr.joint, tr.path): i for i, tr in enumerate(self.tracks)}
+        animated = set(self.animated_joints.tolist())
+        parts_of: Dict[int, Tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        size = max(1.0, float(np.abs(self.rest_local[:, :3, 3]).max()))
+        for j in range(num):
+            if j not in animated and np.abs(local[j] - self.rest_local[j]).max() <= 1e-12 * size:
+                continue  # not animated and left at rest: no track needed
+            parts = decompose_trs(np.linalg.solve(self.prefix[j], local[j]))
+            if parts is None:
+                raise ValueError(f"local_transforms[{j}] is not translation @ rotation @ positive scale "
+                                 f"(after the clip's prefix)")
+            parts_of[j] = parts
+            if j not in animated:  # its rest TRS was never needed: decompose it now
+                rest_parts = decompose_trs(np.linalg.solve(self.prefix[j], self.rest_local[j]))
+                if rest_parts is None:
+                    raise ValueError(f"joint {j}'s rest transform is not translation @ rotation @ scale")
+                for i in range(3):
+                    rest_trs[i][j] = rest_parts[i]
+        tracks = list(self.tracks)
+        for i, tr in enumerate(tracks):
+            if tr.joint in parts_of:
+                tracks[i] = _with_key(tr, t, parts_of[tr.joint][list(PATHS).index(tr.path)])
+        for j, parts in parts_of.items():
+            for i, path in enumerate(PATHS):
+                if (j, path) in by_target:
+                    continue
+                v, r = parts[i], rest_trs[i][j]
+                same = (abs(float(np.dot(v, r))) >= 1 - 1e-12 if path == "rotation"
+                        else np.abs(v - r).max() <= 1e-12 * max(1.0, float(np.abs(r).max())))
+                if same:
+                    continue
+                others = [k for k in old_keys if abs(k - t) > KEY_TOLERANCE]
+                times = np.array(sorted([*others, t]))
+                vals = np.repeat(r[None], len(times), axis=0)
+                vals[int(np.searchsorted(times, t))] = v if path != "rotation" or np.dot(v, r) >= 0 else -v
+                tracks.append(KeyframeTrack(j, path, times, vals, "LINEAR"))
+        self._setup(self.name, self.rest_local, tracks, tuple(rest_trs), self.prefix)
+
+    def remove_key(self, t: float) -> None:
+        """Remove the key at time t (within KEY_TOLERANCE) from every track that has one there;
+        a track whose only key that was is dropped (its joint's path returns to the rest).
+        ValueError when no track has a key at t, or when it is the clip's last key."""
+        t = float(t)
+        tracks = []
+        found = False
+        for tr in self.tracks:
+            hit = np.abs(tr.times - t) <= KEY_TOLERANCE
+            if not hit.any():
+                tracks.append(tr)
+                continue
+            found = True
+            if hit.all():
+                continue
+            tracks.append(KeyframeTrack(tr.joint, tr.path, tr.times[~hit], tr.values[~hit], tr.interpolation))
+        if not found:
+            raise ValueError(f"the clip has no key at {t:g} s (keys: {', '.join(f'{k:g}' for k in self.keys)})")
+        if not tracks:
+            raise ValueError(f"{t:g} s is the clip's only key; a clip needs at least one")
+        self._setup(self.name, self.rest_local, tracks, self.rest_trs, self.prefix)
+
+    def _local_of(self, value, model, root_translation) -> np.ndarray:
+        """set_key's value as (J, 4, 4) float64 local transforms."""
+        num = self.num_joints
+        v = np.asarray(value, np.float64)
+        if v.shape == (num, 4, 4):
+            if root_translation is not None:
+                raise ValueError("root_translation goes with an Euler pose; local transforms hold it already")
+            local = v.copy()
+        elif v.shape == (num, 3):
+            rest = self.rest_local if model is None else _rest_of(model)
+            if rest.shape != (num, 4, 4):
+                raise ValueError(f"the model has {rest.shape[0]} joints but the clip has {num}")
+            local = rest.copy()
+            local[:, :3, :3] = rest[:, :3, :3] @ euler_matrices(v)
+            if root_translation is not None:
+                if model is None or not hasattr(model, "parents"):
+                    raise ValueError("root_translation needs the model (its parents say which joints are roots)")
+                rt = np.asarray(root_translation, np.float64).reshape(3)
+                local[_roots(model, num), :3, 3] += rt
+        else:
+            raise ValueError(f"expected ({num}, 4, 4) local transforms or a ({num}, 3) Euler pose, not {v.shape}")
+        if not np.all(np.isfinite(local)):
+            raise ValueError("the pose must be finite")
+        return local
+
+
+def _with_key(tr: KeyframeTrack, t: float, v: np.ndarray) -> KeyframeTrack:
+    """tr with value v keyed at t (replacing a key within KEY_TOLERANCE of t, at its own time)."""
+    cubic = tr.interpolation == "CUBICSPLINE"
+    times, values = tr.times.copy(), tr.values.copy()
+    hit = np.flatnonzero(np.abs(times - t) <= KEY_TOLERANCE)
+    if hit.size:
+        i = int(hit[0])
+    else:
+        i = int(np.searchsorted(times, t))
+        times = np.insert(times, i, t)
+        values = np.insert(values, i, np.zeros((3, len(v))) if cubic else 0.0, axis=0)
+    keys = values[:, 1] if cubic else values
+    if tr.path == "rotation" and len(keys) > 1:  # on the hemisphere of a neighbour
+        near = keys[i - 1] if i > 0 else keys[i + 1]
+        if np.dot(near, v) < 0:
+            v = -v
+    keys[i] = v
+    return KeyframeTrack(tr.joint, tr.path, times, values, tr.interpolation)
+
+
+# -- Euler angles ------------------------------------------------------------------------------
+
+def euler_matrices(angles) -> np.ndarray:
+    """(..., 3) Euler angles in radians -> (..., 3, 3) R = Rx(rx) @ Ry(ry) @ Rz(rz) (docs/conventions.md)."""
+    a = np.asarray(angles, np.float64)
+    c, s = np.cos(a), np.sin(a)
+    ca, cb, cc = c[..., 0], c[..., 1], c[..., 2]
+    sa, sb, sc = s[..., 0], s[..., 1], s[..., 2]
+    return np.stack([
+        np.stack([cb * cc, -cb * sc, sb], -1),
+        np.stack([ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb], -1),
+        np.stack([sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb], -1),
+    ], -2)
+
+
+def euler_quaternions(angles) -> np.ndarray:
+    """(..., 3) Euler angles in radians -> (..., 4) unit quaternions (x, y, z, w) of
+    R = Rx @ Ry @ Rz: the Hamilton product qx * qy * qz."""
+    h = np.asarray(angles, np.float64) / 2
+    c, s = np.cos(h), np.sin(h)
+    cx, cy, cz = c[..., 0], c[..., 1], c[..., 2]
+    sx, sy, sz = s[..., 0], s[..., 1], s[..., 2]
+    # qx * qy = (sx cy, cx sy, sx sy, cx cy), then times qz = (0, 0, sz, cz)
+    x, y, z, w = sx * cy, cx * sy, sx * sy, cx * cy
+    return np.stack([x * cz + y * sz, y * cz - x * sz, z * cz + w * sz, w * cz - z * sz], -1)
+
+
+def _nearest_rotation(m: np.ndarray) -> np.ndarray:
+    """(J, 3, 3) -> the nearest rotations (polar decomposition); a rotation comes back as it is
+    (to rounding)."""
+    u, _, vt = np.linalg.svd(m)
+    d = np.sign(np.linalg.det(u @ vt))
+    u[..., :, 2] *= d[..., None]
+    return u @ vt
+
+
+def euler_from_local(model, local, previous=None) -> np.ndarray:
+    """(J, 3) Euler angles in radians (R = Rx @ Ry @ Rz) of local transforms (J, 4, 4), for sliders.
+
+    R is the rotation of rest_local[j]^-1 @ local[j] (its 3x3; the nearest rotation when the
+    clip also scales), so ``euler_from_local(model, model.local_transforms())`` gives back the
+    angles of a model posed by Euler angles, up to equivalent angles. model: a Model or a
+    (J, 4, 4) rest. Without ``previous`` each joint gets the principal solution, ry in
+    [-pi/2, pi/2] and rx, rz in (-pi, pi]. With ``previous`` (J, 3), say the sliders' angles
+    at the last frame, each joint gets whichever of the two Euler solutions, (rx, ry, rz) or
+    (rx + pi, pi - ry, rz + pi), each angle shifted by a multiple of 2 pi, lies nearest to it,
+    so a continuous motion gives continuous angles. At gimbal lock (|cos ry| < 1e-7) only
+    rx + rz (ry = pi/2) or rz - rx (ry = -pi/2) is defined: the change is split evenly between
+    rx and rz from ``previous`` (rx = 0 without it).
+    """
+    rest = _rest_of(model)
+    num = rest.shape[0]
+    m = np.asarray(local, np.float64)
+    if m.shape != (num, 4, 4):
+        raise ValueError(f"local must have shape ({num}, 4, 4), not {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise ValueError("local must be finite")
+    r = _nearest_rotation(np.linalg.solve(rest[:, :3, :3], m[:, :3, :3]))
+    cb = np.hypot(r[:, 0, 0], r[:, 0, 1])
+    b = np.arctan2(r[:, 0, 2], cb)
+    a = np.arctan2(-r[:, 1, 2], r[:, 2, 2])
+    c = np.arctan2(-r[:, 0, 1], r[:, 0, 0])
+    lock = cb < 1e-7
+    prev = None
+    if previous is not None:
+        prev = np.asarray(previous, np.float64)
+        if prev.shape != (num, 3) or not np.all(np.isfinite(prev)):
+            raise ValueError(f"previous must be finite with shape ({num}, 3), not {prev.shape}")
+    if lock.any():  # R = Rx(a) Ry(+-pi/2) Rz(c): row 1 is (sin(c +- a), cos(c +- a), 0)
+        sign = np.where(r[:, 0, 2] > 0, 1.0, -1.0)
+        s = np.arctan2(r[:, 1, 0], r[:, 1, 1])  # c + a (ry = pi/2) or c - a (ry = -pi/2)
+        if prev is None:
+            a0, c0 = np.zeros(num), s
+        else:
+            d = _wrap(s - (prev[:, 2] + sign * prev[:, 0]))
+            a0, c0 = prev[:, 0] + sign * d / 2, prev[:, 2] + d / 2
+        a, c = np.where(lock, a0, a), np.where(lock, c0, c)
+        b = np.where(lock, sign * np.pi / 2, b)
+    first = np.stack([a, b, c], -1)
+    if prev is None:
+        return first
+    second = np.stack([a + np.pi, np.pi - b, c + np.pi], -1)
+    best = None
+    for cand in (first, second):
+        cand = cand + 2 * np.pi * np.round((prev - cand) / (2 * np.pi))
+        if best is None:
+            best = cand
+        else:
+            closer = np.sum((cand - prev) ** 2, -1) < np.sum((best - prev) ** 2, -1)
+            best = np.where(closer[:, None], cand, best)
+    return best
+
+
+def root_translation_from_local(model, local) -> np.ndarray:
+    """(3,) the root translation held in local transforms (J, 4, 4): the first root joint's
+    translation minus its rest translation (what Clip.from_poses and set_key add to it)."""
+    rest = _rest_of(model)
+    m = np.asarray(local, np.float64)
+    if m.shape != rest.shape:
+        raise ValueError(f"local must have shape {rest.shape}, not {m.shape}")
+    r = int(_roots(model, rest.shape[0])[0])
+    return m[r, :3, 3] - rest[r, :3, 3]
+
+
+def _wrap(x: np.ndarray) -> np.ndarray:
+    """Angles to [-pi, pi)."""
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+def _rest_of(model) -> np.ndarray:
+    """(J, 4, 4) float64 rest local transforms of a Model (rest_local_transforms()) or an array."""
+    rest = model.rest_local_transforms() if hasattr(model, "rest_local_transforms") else model
+    rest = np.asarray(rest, np.float64)
+    if rest.ndim != 3 or rest.shape[1:] != (4, 4):
+        raise ValueError(f"rest_local must have shape (J, 4, 4), not {rest.shape}")
+    return rest
+
+
+def _roots(model, num: int) -> np.ndarray:
+    """Indices of the root joints (parent -1): of model.parents, or joint 0 for a bare array."""
+    parents = getattr(model, "parents", None)
+    if parents is None:
+        return np.array([0])
+    return np.flatnonzero(np.asarray(parents) < 0)
+
+
+def _key_times(times) -> np.ndarray:
+    t = np.asarray(times, np.float64).reshape(-1)
+    if len(t) == 0 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ValueError("times must be finite, strictly increasing and not empty")
+    return t
+
+
+def _positive(value, what: str) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{what} must be a positive number, not {value!r}")
+    return v

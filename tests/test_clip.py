@@ -82,9 +82,9 @@ def test_bad_arrays_raise_value_error():
         KeyframeTrack(0, "scale", [1, 0], np.ones((2, 3)))
     with pytest.raises(ValueError, match="path"):
         KeyframeTrack(0, "weights", [0], np.ones((1, 3)))
+    shear = np.eye(4)
+    shear[0, 1] = 0.5
     with pytest.raises(ValueError, match="not translation"):
-        shear = np.eye(4)
-        shear[0, 1] = 0.5
         Clip("c", [0], shear[None, None])
     with pytest.raises(ValueError, match="finite"):
         Clip("c", [0], np.eye(4)[None, None]).sample(float("nan"))
@@ -115,7 +115,8 @@ def test_gltf_clip_with_an_armature_prefix(tmp_path):
     d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
     (clip,) = d["clips"]
     assert (clip.name, clip.start, clip.end) == ("bend", 0.0, 2.0)
-    assert any("weights" in n for n in d["notes"]) and any("not a joint" in n for n in d["notes"])
+    assert any("weights" in n for n in d["notes"])
+    assert any("not a joint" in n for n in d["notes"])
     arm = trs((0, 0, 1), quat([1, 0, 0], np.pi / 2), (0.5, 0.5, 0.5))
     local = clip.sample(1.0)
     assert_allclose(local[0], arm @ trs((0, 0.25, 0)), atol=1e-7)  # STEP: key 0.5 holds until 1.5
@@ -155,3 +156,298 @@ def test_sample_equals_the_tracks_one_by_one():
                     parts[tr.path] = tr.sample(t)
             expected[j] = trs_matrix(parts["translation"], parts["rotation"], parts["scale"])
         assert_allclose(clip.sample(t), expected, rtol=0, atol=1e-12, err_msg=f"t={t}")
+
+
+# -- keyed clips: Euler poses, key editing, batched sampling, resampling ------------------------
+
+import pickle  # noqa: E402
+
+import pyskin  # noqa: E402
+from pyskin.clip import (  # noqa: E402
+    KEY_TOLERANCE,
+    euler_from_local,
+    euler_matrices,
+    euler_quaternions,
+    root_translation_from_local,
+    trs_matrix,
+)
+
+
+def Rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def Ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def Rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def posed(rest, pose):
+    """rest_local @ [[R, 0], [0, 1]] with R = Rx Ry Rz, joint by joint (docs/conventions.md)."""
+    out = np.array(rest, np.float64)
+    for j, (a, b, c) in enumerate(pose):
+        out[j, :3, :3] = out[j, :3, :3] @ (Rx(a) @ Ry(b) @ Rz(c))
+    return out
+
+
+@pytest.fixture(scope="module")
+def humanoid():
+    return pyskin.load_model("humanoid")
+
+
+def test_euler_matrices_and_quaternions_are_rx_ry_rz():
+    rng = np.random.default_rng(1)
+    for a, b, c in rng.uniform(-4, 4, (20, 3)):
+        assert_allclose(euler_matrices([a, b, c]), Rx(a) @ Ry(b) @ Rz(c), atol=1e-14)
+        assert_allclose(quat_to_matrix(euler_quaternions([a, b, c])), Rx(a) @ Ry(b) @ Rz(c), atol=1e-14)
+
+
+def test_from_poses_keys_are_rest_times_r_and_match_the_model(humanoid):
+    rng = np.random.default_rng(2)
+    poses = rng.uniform(-1, 1, (3, humanoid.num_joints, 3))
+    clip = Clip.from_poses(humanoid, [0.0, 0.5, 2.0], poses, "wave")
+    rest = humanoid.rest_local_transforms()
+    assert (clip.name, clip.start, clip.end, clip.duration, clip.frame_time) == ("wave", 0.0, 2.0, 2.0, None)
+    assert_allclose(clip.keys, [0.0, 0.5, 2.0])
+    for k, t in enumerate(clip.keys):
+        assert_allclose(clip.sample(t), posed(rest, poses[k]), atol=1e-12)
+        humanoid.set_pose(poses[k])
+        assert_allclose(clip.sample(t), humanoid.local_transforms(), atol=1e-6)  # the core stores float32
+    humanoid.reset_pose()
+
+
+def test_from_poses_interpolates_through_quaternions_on_the_short_path():
+    rest = np.stack([trs((0, 0, 0)), trs((0, 1, 0), quat([1, 2, 0], 0.7), (1, 2, 1))])
+    poses = np.array([[[0.3, 0, 0], [0, 0, 3.0]], [[0.3, 0, 1.2], [0, 0, -3.0]]])
+    clip = Clip.from_poses(rest, [0.0, 1.0], poses)
+    half = clip.sample(0.5)
+    # slerp(Rx(.3), Rx(.3) Rz(1.2), 1/2) = Rx(.3) Rz(.6): slerp is invariant under a common left factor
+    assert_allclose(half[0, :3, :3], Rx(0.3) @ Rz(0.6), atol=1e-12)
+    # from z = 3 to z = -3 the short way passes z = pi (0.28 rad), not z = 0 (6 rad)
+    assert_allclose(half[1], rest[1] @ np.block([[Rz(np.pi), np.zeros((3, 1))], [np.zeros((1, 3)), 1]]), atol=1e-12)
+    step = Clip.from_poses(rest, [0.0, 1.0], poses, interpolation="STEP")
+    assert_allclose(step.sample(0.99), posed(rest, poses[0]), atol=1e-12)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        Clip.from_poses(rest, [0.0, 0.0], poses)
+    with pytest.raises(ValueError, match="shape"):
+        Clip.from_poses(rest, [0.0, 1.0], poses[:, :1])
+
+
+def test_from_poses_root_translations_skin_like_the_root_translation(humanoid):
+    rng = np.random.default_rng(3)
+    poses = rng.uniform(-0.5, 0.5, (2, humanoid.num_joints, 3))
+    rt = np.array([[0.1, -0.2, 0.3], [0.4, 0.0, -0.1]])
+    clip = Clip.from_poses(humanoid, [0.0, 1.0], poses, root_translations=rt)
+    for k in range(2):
+        humanoid.set_pose(poses[k])
+        humanoid.set_root_translation(rt[k])
+        expected = humanoid.skin("lbs")
+        humanoid.reset_pose()
+        humanoid.set_local_transforms(clip.sample(float(k)))
+        assert_allclose(humanoid.skin("lbs"), expected, atol=1e-6 * humanoid.extent())
+        assert_allclose(root_translation_from_local(humanoid, clip.sample(float(k))), rt[k], atol=1e-12)
+    humanoid.set_local_transforms(clip.sample(0.5))
+    assert_allclose(humanoid.local_transforms()[0, :3, 3],
+                    humanoid.rest_local_transforms()[0, :3, 3] + rt.mean(0), atol=1e-6)  # translations lerp
+    humanoid.reset_pose()
+
+
+def mixed_clip(seed=4):
+    """A glTF-like clip: per-path tracks with their own key times and interpolations, a prefix."""
+    rng = np.random.default_rng(seed)
+    rest = np.stack([trs_matrix(rng.normal(size=3), rng.normal(size=4), rng.uniform(0.5, 2.0, 3)) for _ in range(4)])
+    prefix = np.broadcast_to(np.eye(4), rest.shape).copy()
+    prefix[0] = trs((0, 0, 1), quat([1, 0, 0], np.pi / 2), (0.5, 0.5, 0.5))
+    rest[0] = prefix[0] @ trs((0, 0.2, 0))
+    cubic = np.zeros((2, 3, 3))
+    cubic[:, 1] = [[1, 1, 1], [1.5, 0.7, 1.2]]
+    cubic[0, 2] = [0.3, 0, 0]
+    tracks = [KeyframeTrack(1, "rotation", [0, 1, 2], [quat([0, 0, 1], a) for a in (0.0, 0.5, 1.0)]),
+              KeyframeTrack(0, "translation", [0.5, 1.5], [[0, 0.25, 0], [0, 0.5, 0]], "STEP"),
+              KeyframeTrack(1, "scale", [0, 2], cubic, "CUBICSPLINE"),
+              KeyframeTrack(2, "rotation", [0.25, 1.75], [quat([1, 1, 0], 0.4), quat([0, 1, 1], -1.0)])]
+    return Clip.from_tracks("mixed", rest, tracks, prefix=prefix)
+
+
+def test_sample_many_equals_stacked_samples(humanoid):
+    rng = np.random.default_rng(5)
+    times = np.concatenate([[-1.0, 0.0, 0.25, 0.5, 1.0, 1.5, 1.75, 2.0, 9.0], rng.uniform(-0.5, 2.5, 40)])
+    poses = Clip.from_poses(humanoid, [0.0, 0.7, 2.0], rng.uniform(-3, 3, (3, humanoid.num_joints, 3)))
+    for clip in (mixed_clip(), poses):
+        many = clip.sample_many(times)
+        assert many.shape == (len(times), clip.num_joints, 4, 4)
+        assert_allclose(many, np.stack([clip.sample(t) for t in times]), rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="finite"):
+        poses.sample_many([0.0, np.nan])
+
+
+def test_set_key_keys_every_animated_path_and_leaves_other_keys_alone():
+    clip = mixed_clip()
+    before_keys = clip.keys
+    old_tracks = {(tr.joint, tr.path): tr for tr in clip.tracks}
+    rng = np.random.default_rng(6)
+    target = clip.sample(0.8)
+    target[1] = clip.prefix[1] @ trs_matrix(rng.normal(size=3), rng.normal(size=4), rng.uniform(0.5, 2, 3))
+    target[0] = clip.prefix[0] @ trs((0.1, 0.9, -0.3))
+    scale3 = decompose_trs(clip.rest_local[3])[2]
+    target[3] = trs((1, 2, 3), quat([0, 1, 0], 0.3), scale3)  # joint 3 had no track: it gets tracks
+    clip.set_key(0.8, target)
+    assert_allclose(clip.keys, np.sort([*before_keys, 0.8]))
+    assert_allclose(clip.sample(0.8), target, atol=1e-12)
+    for tr in clip.tracks:  # each track keeps its own keys; new tracks hold the rest at the old keys
+        old = old_tracks.get((tr.joint, tr.path))
+        for key in tr.times:
+            if abs(key - 0.8) > KEY_TOLERANCE:
+                expected = old.sample(key) if old is not None else tr.sample(before_keys[0])
+                assert_allclose(tr.sample(key), expected, atol=1e-12)
+                if old is not None:
+                    assert key in old.times
+    assert {(tr.joint, tr.path) for tr in clip.tracks} >= {(3, "translation"), (3, "rotation")}
+    assert (3, "scale") not in {(tr.joint, tr.path) for tr in clip.tracks}  # its scale stays the rest's
+    # every track of an animated joint got the key, whatever its own key times were
+    for tr in clip.tracks:
+        assert np.any(np.abs(tr.times - 0.8) <= KEY_TOLERANCE), tr
+    # a key within KEY_TOLERANCE is replaced, not added
+    target[2] = clip.prefix[2] @ trs((0, 0, 0), quat([1, 0, 0], 1.1))
+    target[2, :3, 3] = clip.sample(0.8)[2, :3, 3]
+    clip.set_key(0.8 + KEY_TOLERANCE / 2, target)
+    assert len(clip.keys) == len(before_keys) + 1
+    assert_allclose(clip.sample(0.8), target, atol=1e-12)
+
+
+def test_set_key_with_an_euler_pose_and_remove_key(humanoid):
+    num = humanoid.num_joints
+    rest = humanoid.rest_local_transforms()
+    p0, p1, p2 = np.zeros((num, 3)), np.full((num, 3), 0.2), np.full((num, 3), -0.3)
+    clip = Clip.from_poses(humanoid, [0.0, 1.0], np.stack([p0, p1]))
+    original_half = clip.sample(0.5)
+    clip.set_key(0.5, p2, humanoid, root_translation=[0, 0.5, 0])
+    assert_allclose(clip.keys, [0.0, 0.5, 1.0])
+    expected = posed(rest, p2)
+    expected[0, :3, 3] += [0, 0.5, 0]
+    assert_allclose(clip.sample(0.5), expected, atol=1e-12)
+    assert_allclose(euler_from_local(humanoid, clip.sample(0.5)), p2, atol=1e-12)
+    clip.set_key(1.0, p2)  # replaces the key at 1: over the clip's rest, the humanoid's
+    assert_allclose(clip.sample(1.0), posed(rest, p2), atol=1e-12)
+    clip.remove_key(0.5)
+    assert_allclose(clip.keys, [0.0, 1.0])
+    assert not np.allclose(clip.sample(0.5), original_half, atol=1e-3)  # the key at 1 changed
+    clip.set_key(1.0, p1)
+    assert_allclose(clip.sample(0.5), original_half, atol=1e-12)  # back to the clip it was
+    with pytest.raises(ValueError, match=r"no key at 0\.3"):
+        clip.remove_key(0.3)
+    clip.remove_key(1.0)
+    assert clip.duration == 0.0
+    with pytest.raises(ValueError, match="only key"):
+        clip.remove_key(0.0)
+    with pytest.raises(ValueError, match="Euler pose"):
+        clip.set_key(0.0, np.zeros((num, 2)))
+    with pytest.raises(ValueError, match="needs the model"):
+        clip.set_key(0.0, p0, root_translation=[1, 0, 0])
+    bad = rest.copy()
+    bad[3, 0, 1] = 0.5  # shear
+    keys = clip.keys
+    with pytest.raises(ValueError, match=r"local_transforms\[3\]"):
+        clip.set_key(2.0, bad)
+    assert_allclose(clip.keys, keys)  # unchanged by the failed edit
+
+
+def test_frame_times_cover_the_clip_inclusive():
+    rest = np.stack([trs()])
+    clip = Clip.from_poses(rest, [0.5, 2.5], np.zeros((2, 1, 3)))
+    t = clip.frame_times(30)
+    assert len(t) == 61
+    assert t[0] == 0.5
+    assert t[-1] == pytest.approx(2.5, abs=1e-12)
+    clip = Clip.from_poses(rest, [0.0, 1.01], np.zeros((2, 1, 3)))
+    t = clip.frame_times(30)
+    assert len(t) == 32
+    assert t[-2] < 1.01 < t[-1]
+    assert len(Clip.from_poses(rest, [1.0], np.zeros((1, 1, 3))).frame_times(24)) == 1
+    with pytest.raises(ValueError, match="fps"):
+        clip.frame_times(0)
+
+
+def test_resample_keys_every_frame_and_keeps_the_values():
+    clip = mixed_clip()
+    clip.frame_time = 1 / 120
+    fine = clip.resample(10)
+    assert (fine.start, fine.end, fine.frame_time) == (clip.start, clip.end, 0.1)
+    assert_allclose(fine.keys, np.linspace(0, 2, 21), atol=1e-12)
+    assert_allclose(fine.sample_many(fine.keys), clip.sample_many(fine.keys), atol=1e-12)
+    assert {tr.interpolation for tr in fine.tracks} == {"STEP", "LINEAR"}
+    odd = clip.resample(7.3)  # 2 s at 7.3 fps: 14.6 frame steps, so 16 frames, the last clamped to the end
+    assert len(odd.keys) == 16
+    assert odd.keys[-1] == clip.end
+    assert_allclose(odd.sample_many(odd.keys), clip.sample_many(odd.keys), atol=1e-12)
+
+
+def test_frame_time_copy_and_pickle():
+    clip = mixed_clip()
+    assert clip.frame_time is None
+    clip.frame_time = 1 / 30
+    for bad in (0, -1, float("nan")):
+        with pytest.raises(ValueError, match="frame_time"):
+            clip.frame_time = bad
+    assert clip.frame_time == 1 / 30
+    twin, back = clip.copy(), pickle.loads(pickle.dumps(clip))
+    for other in (twin, back):
+        assert other.frame_time == 1 / 30
+        assert_allclose(other.sample_many(clip.keys), clip.sample_many(clip.keys), atol=0)
+    twin.set_key(1.1, np.stack([trs((0, 1, 0))] * 4))
+    assert len(twin.keys) == len(clip.keys) + 1  # the original is not touched
+    assert Clip("c", [0], np.eye(4)[None, None], frame_time=0.5).frame_time == 0.5
+
+
+# -- Euler angles back from local transforms -------------------------------------------------------
+
+def test_euler_from_local_round_trips(humanoid):
+    rng = np.random.default_rng(7)
+    rest = humanoid.rest_local_transforms()
+    num = humanoid.num_joints
+    for _ in range(20):
+        principal = np.column_stack([rng.uniform(-np.pi, np.pi, num), rng.uniform(-np.pi / 2, np.pi / 2, num),
+                                     rng.uniform(-np.pi, np.pi, num)])
+        assert_allclose(euler_from_local(humanoid, posed(rest, principal)), principal, atol=1e-9)
+        wide = rng.uniform(-9, 9, (num, 3))  # any angles: found again next to a nearby previous
+        got = euler_from_local(humanoid, posed(rest, wide), previous=wide + rng.uniform(-0.3, 0.3, (num, 3)))
+        assert_allclose(got, wide, atol=1e-9)
+        # the second solution (rx + pi, pi - ry, rz + pi) when the previous angles are next to it
+        second = wide + np.array([np.pi, 0, np.pi])
+        second[:, 1] = np.pi - wide[:, 1]
+        got = euler_from_local(humanoid, posed(rest, wide), previous=second + 0.01)
+        assert_allclose(got, second, atol=1e-9)
+    humanoid.set_pose(principal)
+    assert_allclose(euler_from_local(humanoid, humanoid.local_transforms()), principal, atol=1e-5)
+    humanoid.reset_pose()
+
+
+def sweep_angles(path, rest):
+    out, prev = [], None
+    for pose in path:
+        prev = euler_from_local(rest, posed(rest, pose[None]), previous=prev)
+        out.append(prev[0])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("kind", ["near", "through", "across"])
+def test_euler_from_local_has_no_jumps_near_gimbal_lock(kind):
+    rest = trs((0, 1, 0), quat([1, 2, 3], 0.6))[None]
+    s = np.linspace(0, 1, 2001)
+    if kind == "near":  # ry swings within 1e-4 of pi/2 while rx and rz turn
+        path = np.column_stack([2 * s, np.pi / 2 + 1e-4 * np.sin(20 * s), -3 * s])
+    elif kind == "through":  # ry crosses pi/2 exactly, at s = 0.5
+        path = np.column_stack([s, np.pi / 2 + (s - 0.5), -2 * s])
+    else:  # ry goes from 0 past pi/2 to 2.5 (beyond the principal range) and rx, rz past pi
+        path = np.column_stack([4 * s, 2.5 * s, -4 * s + 0.2])
+    got = sweep_angles(path, rest)
+    for pose, angles in zip(path, got):
+        assert_allclose(euler_matrices(angles), euler_matrices(pose), atol=1e-6)
+    step_in = np.abs(np.diff(path, axis=0)).max()
+    assert np.abs(np.diff(got, axis=0)).max() <= 3 * step_in  # no jumps: about the size of a step
