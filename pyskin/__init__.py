@@ -7,7 +7,8 @@
 
 ``pyskin.reference`` is an independent pure-Python implementation with the same names. It
 imports without the C++ extension (pyskin._core), and so do ``pyskin.data``, ``Camera``,
-``Clip``, ``save_gltf``, ``ParseError``, ``METHODS`` and ``model_paths``; the names that need the extension raise an
+``Clip``, ``save_gltf``, ``save_bvh``, ``ParseError``, ``METHODS`` and ``model_paths``; the names
+that need the extension raise an
 ImportError saying why when it could not be loaded.
 """
 from importlib import metadata as _metadata
@@ -15,6 +16,7 @@ from typing import Optional
 
 from . import data
 from ._checks import METHODS, model_paths
+from .bvh import save_bvh
 from .camera import Camera
 from .clip import Clip
 from .errors import ParseError
@@ -42,6 +44,7 @@ __all__ = [
     "load_model",
     "model_paths",
     "render",
+    "save_bvh",
     "save_gltf",
     "save_obj",
     "skin_batch",

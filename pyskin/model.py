@@ -14,6 +14,7 @@ import numpy as np
 
 from . import _core
 from ._checks import (
+    BVH_SUFFIXES,
     GLTF_SUFFIXES,
     METHODS,
     PathLike,
@@ -31,6 +32,7 @@ from ._checks import (
     out_array,
     real_array,
 )
+from .bvh import load_bvh_model, read_bvh_kwargs
 from .clip import Clip
 from .extras import extras_of, set_extras
 from .gltf import load_gltf_model, read_gltf_kwargs
@@ -400,6 +402,7 @@ _READERS: Dict[str, Callable[[PathLike], Dict[str, Any]]] = {
     ".attach": _read_skel_obj_attach,
     ".gltf": read_gltf_kwargs,
     ".glb": read_gltf_kwargs,
+    ".bvh": read_bvh_kwargs,
 }
 
 
@@ -415,7 +418,8 @@ def load_arrays(path: PathLike) -> Dict[str, Any]:
 
 def load_model(path: PathLike, normalize: bool = True, skin: int = 0) -> Model:
     """Load a model: a .gltf / .glb file (its skins[skin], with the file's clips, material and
-    notes on the model, pyskin.extras), or .skel, .obj and .attach files.
+    notes on the model, pyskin.extras), a .bvh file (joints and no mesh, V = 0, with the file's
+    motion as model.clips[0]; pyskin.bvh), or .skel, .obj and .attach files.
 
     path: a .gltf/.glb file, or the common stem (``models/foo``), any one of the three course
         files, or a bundled model's name (``"humanoid"``; a path that exists wins, see
@@ -427,6 +431,8 @@ def load_model(path: PathLike, normalize: bool = True, skin: int = 0) -> Model:
     """
     if Path(os.fspath(path)).suffix in GLTF_SUFFIXES:
         return load_gltf_model(path, skin=skin, normalize=normalize, model_class=Model)
+    if Path(os.fspath(path)).suffix in BVH_SUFFIXES:
+        return load_bvh_model(path, model_class=Model, normalize=normalize)
     return Model.from_arrays(**load_arrays(path), normalize=normalize)
 
 

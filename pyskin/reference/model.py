@@ -9,6 +9,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from pyskin._checks import (
+    BVH_SUFFIXES,
     GLTF_SUFFIXES,
     METHODS,
     affine_array,
@@ -23,6 +24,7 @@ from pyskin._checks import (
     out_array,
     real_array,
 )
+from pyskin.bvh import load_bvh_model, read_bvh_kwargs
 from pyskin.extras import set_extras
 from pyskin.gltf import load_gltf_model, read_gltf_kwargs
 
@@ -440,6 +442,7 @@ _READERS: Dict[str, Callable[[PathLike], Dict[str, Any]]] = {
     ".attach": _read_skel_obj_attach,
     ".gltf": read_gltf_kwargs,  # the file reader is plumbing both backends share
     ".glb": read_gltf_kwargs,
+    ".bvh": read_bvh_kwargs,
 }
 
 
@@ -459,8 +462,11 @@ def load_model(path: PathLike, normalize: bool = True, skin: int = 0) -> Model:
     model's name (``"humanoid"``; a path that exists wins, see model_paths). A missing
     file raises FileNotFoundError naming it; a bad file raises ParseError. ``normalize``
     divides each weight row by its sum; False keeps the raw weights. A .gltf / .glb file gives
-    its skins[skin], with the file's clips, material and notes (pyskin.extras).
+    its skins[skin], with the file's clips, material and notes (pyskin.extras); a .bvh file a
+    skeleton without a mesh and the file's motion as model.clips[0].
     """
     if Path(os.fspath(path)).suffix in GLTF_SUFFIXES:
         return load_gltf_model(path, skin=skin, normalize=normalize, model_class=Model)
+    if Path(os.fspath(path)).suffix in BVH_SUFFIXES:
+        return load_bvh_model(path, model_class=Model, normalize=normalize)
     return Model.from_arrays(**load_arrays(path), normalize=normalize)
