@@ -1,0 +1,313 @@
+"""Clip files: pose JSON version 2 holds a clip; version 1 (one pose, the app's format) still loads.
+
+>>> import numpy as np, pyskin
+>>> model = pyskin.load_model("humanoid")
+>>> clip = pyskin.Clip.from_poses(model, [0.0, 1.0], np.zeros((2, model.num_joints, 3)), "still")
+>>> pyskin.save_clip("still.json", model, clip)
+>>> again = pyskin.load_clip("still.json", model)      # joints matched by name
+
+Version 2 (docs/motion.md has the whole format)::
+
+    {"format": "pyskin-pose", "version": 2, "model": "humanoid", "name": "wave",
+     "joint_names": ["joint 0", ...], "interpolation": "LINEAR", "frame_time": null,
+     "angle_unit": "radians",
+     "keys": [{"time": 0.0, "rotations": [[rx, ry, rz], ...], "root_translation": [x, y, z]},
+              {"time": 0.5, "local": [[m00, m01, ..., m33], ...]}]}
+
+A key holds either an Euler pose (``rotations``, R = Rx Ry Rz in radians, over the model's rest,
+with an optional root translation) or each joint's local transform (``local``, 16 numbers,
+row-major), listed in ``joint_names`` order. Version 1 is ``{"format": "pyskin-pose",
+"version": 1, "rotations": [...], "root_translation": [...]}`` in the model's joint order; it
+loads as a one-key clip at time 0. Every problem is a pyskin.ParseError naming the file, the
+JSON place (``keys[3].local[5]``) and the reason, and nothing is built from a bad file.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, List, Optional, Tuple, Union
+
+import numpy as np
+
+from .clip import Clip, KeyframeTrack, _rest_of, decompose_trs, euler_from_local, euler_matrices
+from .errors import ParseError
+
+__all__ = ["FORMAT", "VERSION", "save_clip", "load_clip", "clip_to_json", "clip_from_json", "pose_from_json"]
+
+FORMAT = "pyskin-pose"
+VERSION = 2
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+# -- writing ------------------------------------------------------------------------------------
+
+def clip_to_json(model, clip: Clip, form: str = "auto") -> str:
+    """Pose JSON version 2 text of ``clip`` for ``model``: its keys (clip.keys), each the clip
+    sampled there.
+
+    form: "euler" writes each key as Euler angles and a root translation (ValueError when a key
+    is not an Euler pose over the model's rest, i.e. it translates a non-root joint or scales);
+    "local" writes local transforms; "auto" writes Euler keys when every key is one (to 1e-9),
+    else local transforms. interpolation is STEP when every track is STEP, else LINEAR: a clip
+    with CUBICSPLINE tracks, or tracks on different key times, is written as its values at the
+    union of the key times (between keys it is then interpolated linearly, not as before).
+    """
+    if form not in ("auto", "euler", "local"):
+        raise ValueError(f"form must be 'auto', 'euler' or 'local', not {form!r}")
+    if clip.num_joints != model.num_joints:
+        raise ValueError(f"the clip has {clip.num_joints} joints but {model.name} has {model.num_joints}")
+    rest = _rest_of(model)
+    times = clip.keys
+    local = clip.sample_many(times)
+    keys: List[dict] = []
+    euler = _as_euler(model, rest, local) if form != "local" else None
+    if form == "euler" and euler is None:
+        raise ValueError("the clip's keys are not Euler poses over the model's rest (they translate a joint "
+                         "that is not a root, or scale); write them with form='local'")
+    for k, t in enumerate(times):
+        if euler is not None:
+            angles, root = euler
+            keys.append({"time": float(t), "rotations": angles[k].tolist(), "root_translation": root[k].tolist()})
+        else:
+            keys.append({"time": float(t), "local": local[k].reshape(len(rest), 16).tolist()})
+    doc = {
+        "format": FORMAT,
+        "version": VERSION,
+        "model": str(getattr(model, "name", "")),
+        "name": clip.name,
+        "joint_names": list(_joint_names(model)),
+        "interpolation": "STEP" if all(tr.interpolation == "STEP" for tr in clip.tracks) else "LINEAR",
+        "frame_time": clip.frame_time,
+        "angle_unit": "radians",
+        "keys": keys,
+    }
+    return json.dumps(doc, indent=1)
+
+
+def save_clip(path: PathLike, model, clip: Clip, form: str = "auto") -> None:
+    """Write ``clip_to_json(model, clip, form)`` to path (see clip_to_json)."""
+    text = clip_to_json(model, clip, form)
+    Path(path).write_text(text + "\n", encoding="utf-8")
+
+
+def _as_euler(model, rest: np.ndarray, local: np.ndarray) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+    """(angles (K, J, 3), root translations (K, 3)) when every key is rest @ R with the root
+    translation on the roots only, else None."""
+    roots = np.flatnonzero(np.asarray(model.parents) < 0)
+    size = max(1.0, float(np.abs(rest[:, :3, 3]).max()), float(np.abs(local[..., :3, 3]).max()))
+    angles = np.zeros((len(local), len(rest), 3))
+    root = np.zeros((len(local), 3))
+    prev = None
+    for k, m in enumerate(local):
+        prev = angles[k] = euler_from_local(rest, m, previous=prev)
+        root[k] = m[roots[0], :3, 3] - rest[roots[0], :3, 3]
+        again = rest.copy()
+        again[:, :3, :3] = rest[:, :3, :3] @ euler_matrices(angles[k])
+        again[roots, :3, 3] += root[k]
+        if np.abs(again - m).max() > 1e-9 * size:
+            return None
+    return angles, root
+
+
+# -- reading ------------------------------------------------------------------------------------
+
+def load_clip(path: PathLike, model) -> Clip:
+    """The clip in a pose JSON file (version 2, or version 1 as a one-key clip at time 0) for
+    ``model``; version 2 joints are matched by name. ParseError for a bad file."""
+    p = os.fspath(path)
+    try:
+        text = Path(p).read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise ParseError(p, None, f"not UTF-8 text ({e.reason} at byte {e.start})") from None
+    return clip_from_json(text, model, p)
+
+
+def clip_from_json(text: str, model, path: str = "<pose JSON>") -> Clip:
+    """Parse pose JSON text (version 1 or 2) into a Clip over ``model`` (a Model: its rest,
+    parents and joint_names). path names the source in errors. ParseError(path, line, reason)
+    with the JSON place in the reason, e.g. ``keys[3].local[5]: ...``."""
+    doc = _document(text, path)
+    if doc["version"] == 1:
+        rotations, root = _v1(doc, model, path)
+        return Clip.from_poses(model, [0.0], rotations[None], str(doc.get("model") or "pose"),
+                               root_translations=root[None])
+    return _v2(doc, model, path)
+
+
+def pose_from_json(text: str, model, path: str = "<pose JSON>") -> Tuple[np.ndarray, np.ndarray]:
+    """(rotations (J, 3) radians, root_translation (3,)) of a pose file: version 1, or version 2
+    with exactly one key (its Euler angles as euler_from_local gives them, for local keys)."""
+    doc = _document(text, path)
+    if doc["version"] == 1:
+        return _v1(doc, model, path)
+    clip = _v2(doc, model, path)
+    if len(clip.keys) != 1:
+        raise ParseError(path, None, f"keys: holds {len(clip.keys)} keys; a pose has one (load it as a clip)")
+    from .clip import root_translation_from_local
+    local = clip.sample(clip.start)
+    return euler_from_local(model, local), root_translation_from_local(model, local)
+
+
+def _document(text: str, path: str) -> dict:
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ParseError(path, e.lineno, f"not JSON: {e.msg} (column {e.colno})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ParseError(path, None, f'format: not a pyskin pose file (expected "format": "{FORMAT}")')
+    version = doc.get("version")
+    if type(version) is not int or version not in (1, 2):
+        raise ParseError(path, None, f"version: {version!r} is not a version this reads (1 or 2)")
+    if doc.get("angle_unit", "radians") != "radians":
+        raise ParseError(path, None, f'angle_unit: must be "radians", not {doc.get("angle_unit")!r}')
+    return doc
+
+
+def _v1(doc: dict, model, path: str) -> Tuple[np.ndarray, np.ndarray]:
+    num = model.num_joints
+    rotations = _rows(doc.get("rotations"), 3, "rotations", path)
+    if len(rotations) != num or doc.get("num_joints", len(rotations)) != len(rotations):
+        raise ParseError(path, None, f"rotations: the pose has {len(rotations)} joints but {model.name} has {num} "
+                                     f"(it was saved for {doc.get('model', 'another model')!r})")
+    root = _rows([doc.get("root_translation", [0.0, 0.0, 0.0])], 3, "root_translation", path)[0]
+    return rotations, root
+
+
+def _v2(doc: dict, model, path: str) -> Clip:
+    model_names = list(_joint_names(model))
+    names = doc.get("joint_names")
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise ParseError(path, None, "joint_names: must be a list of strings")
+    if len(set(names)) != len(names):
+        twice = sorted({n for n in names if names.count(n) > 1})
+        raise ParseError(path, None, f"joint_names: names a joint twice ({_listing(twice)})")
+    missing = [n for n in model_names if n not in set(names)]
+    extra = [n for n in names if n not in set(model_names)]
+    if missing or extra:
+        parts = ([f"missing {_listing(missing)}"] if missing else []) + ([f"extra {_listing(extra)}"] if extra else [])
+        raise ParseError(path, None, f"joint_names: the file's joints do not match {model.name}'s: "
+                                     + "; ".join(parts))
+    file_index = {n: i for i, n in enumerate(names)}
+    order = np.array([file_index[n] for n in model_names], np.int64)  # model joint -> file joint
+    name = doc.get("name", "clip")
+    if not isinstance(name, str):
+        raise ParseError(path, None, "name: must be a string")
+    interpolation = doc.get("interpolation", "LINEAR")
+    if interpolation not in ("STEP", "LINEAR"):
+        raise ParseError(path, None, f"interpolation: must be STEP or LINEAR, not {str(interpolation)[:20]!r}")
+    frame_time = doc.get("frame_time")
+    if frame_time is not None and not (_is_number(frame_time) and math.isfinite(frame_time) and frame_time > 0):
+        raise ParseError(path, None, f"frame_time: must be null or a positive number of seconds, not {frame_time!r}")
+    keys = doc.get("keys")
+    if not isinstance(keys, list) or not keys:
+        raise ParseError(path, None, "keys: must be a non-empty list")
+    num = len(names)
+    rest = _rest_of(model)
+    file_rest = rest[np.argsort(order)]  # the rest of each joint in the file's order
+    times = np.zeros(len(keys))
+    local = np.zeros((len(keys), num, 4, 4))
+    euler = []
+    for k, key in enumerate(keys):
+        place = f"keys[{k}]"
+        if not isinstance(key, dict):
+            raise ParseError(path, None, f"{place}: must be an object")
+        t = key.get("time")
+        if not (_is_number(t) and math.isfinite(t)):
+            raise ParseError(path, None, f"{place}.time: must be a finite number, not {t!r}")
+        if k and t <= times[k - 1]:
+            raise ParseError(path, None, f"{place}.time: {t:g} is not after keys[{k - 1}].time ({times[k - 1]:g})")
+        times[k] = t
+        if ("rotations" in key) == ("local" in key):
+            raise ParseError(path, None, f'{place}: must hold either "rotations" or "local"')
+        if "rotations" in key:
+            angles = _rows(key["rotations"], 3, f"{place}.rotations", path, count=num)
+            root = _rows([key.get("root_translation", [0.0, 0.0, 0.0])], 3, f"{place}.root_translation", path)[0]
+            euler.append((angles, root))
+            m = file_rest.copy()
+            m[:, :3, :3] = file_rest[:, :3, :3] @ euler_matrices(angles)
+            m[np.asarray(model.parents)[np.argsort(order)] < 0, :3, 3] += root
+            local[k] = m
+        else:
+            if "root_translation" in key:
+                raise ParseError(path, None, f"{place}.root_translation: goes with rotations; local holds it")
+            flat = _rows(key["local"], 16, f"{place}.local", path, count=num)
+            local[k] = flat.reshape(num, 4, 4)
+            euler.append(None)
+    local = local[:, order]  # the model's joint order from here on
+    try:
+        if all(e is not None for e in euler):
+            poses = np.stack([e[0] for e in euler])[:, order]
+            roots = np.stack([e[1] for e in euler])
+            clip = Clip.from_poses(model, times, poses, name, root_translations=roots, interpolation=interpolation)
+        else:
+            clip = _clip_from_local(rest, times, local, name, interpolation, path, order, names)
+        clip.frame_time = frame_time
+    except ValueError as e:
+        if isinstance(e, ParseError):
+            raise
+        raise ParseError(path, None, f"keys: {e}") from None
+    return clip
+
+
+def _clip_from_local(rest, times, local, name, interpolation, path, order, names) -> Clip:
+    """A clip over rest whose keys are local transforms (K, J, 4, 4): tracks in the joints' rest
+    frames (prefix = rest), so a key equals rest_j @ T @ R @ S exactly and rotations slerp as
+    Euler keys do."""
+    num_keys, num = local.shape[:2]
+    trs = np.zeros((3, num_keys, num, 4))
+    size = max(1.0, float(np.abs(local[..., :3, 3]).max()))
+    for j in range(num):
+        for k in range(num_keys):
+            m = local[k, j]
+            parts = None
+            if np.abs(m[3] - [0, 0, 0, 1]).max() <= 1e-5:
+                parts = decompose_trs(np.linalg.solve(rest[j], m))
+            if parts is None:
+                raise ParseError(path, None, f"keys[{k}].local[{order[j]}]: joint {names[order[j]]!r} is not its rest "
+                                             f"times translation @ rotation @ positive scale")
+            trs[0, k, j, :3], trs[1, k, j], trs[2, k, j, :3] = parts
+            if k and np.dot(trs[1, k - 1, j], trs[1, k, j]) < 0:
+                trs[1, k, j] *= -1
+    tracks = []
+    for j in range(num):
+        tracks.append(KeyframeTrack(j, "rotation", times, trs[1, :, j], interpolation))
+        if np.abs(trs[0, :, j, :3]).max() > 1e-12 * size:
+            tracks.append(KeyframeTrack(j, "translation", times, trs[0, :, j, :3], interpolation))
+        if np.abs(trs[2, :, j, :3] - 1).max() > 1e-12:
+            tracks.append(KeyframeTrack(j, "scale", times, trs[2, :, j, :3], interpolation))
+    rest_trs = (np.zeros((num, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (num, 1)), np.ones((num, 3)))
+    return Clip.from_tracks(name, rest, tracks, rest_trs, prefix=rest)
+
+
+def _rows(value: Any, width: int, place: str, path: str, count: Optional[int] = None) -> np.ndarray:
+    """A list of `count` (any when None) lists of `width` finite numbers -> (N, width) float64."""
+    if not isinstance(value, list):
+        raise ParseError(path, None, f"{place}: must be a list")
+    if count is not None and len(value) != count:
+        raise ParseError(path, None, f"{place}: has {len(value)} entries for {count} joints")
+    for i, row in enumerate(value):
+        where = f"{place}[{i}]" if place != "root_translation" and not place.endswith(".root_translation") else place
+        if not isinstance(row, list) or len(row) != width:
+            raise ParseError(path, None, f"{where}: must be a list of {width} numbers")
+        for x in row:
+            if not _is_number(x):
+                raise ParseError(path, None, f"{where}: {str(x)[:20]!r} is not a number")
+            if not math.isfinite(x) or abs(x) > 3.4e38:
+                raise ParseError(path, None, f"{where}: {x!r} is not finite")
+    return np.array(value, np.float64).reshape(len(value), width)
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _joint_names(model) -> List[str]:
+    names = getattr(model, "joint_names", None)
+    return list(names) if names is not None else [f"joint {j}" for j in range(model.num_joints)]
+
+
+def _listing(names: List[str], most: int = 8) -> str:
+    shown = ", ".join(repr(n) for n in names[:most])
+    return shown + (f" and {len(names) - most} more" if len(names) > most else "")
