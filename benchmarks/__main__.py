@@ -1,4 +1,4 @@
-"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gltf,gui]"""
+"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gltf,bvh,gui]"""
 from __future__ import annotations
 
 import argparse
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer batch sizes, for a smoke run")
     ap.add_argument("--json", type=Path, help="also write every figure to this JSON file")
-    ap.add_argument("--only", default="skin,load,frame,threads,gltf,gui", help="comma-separated parts to run")
+    ap.add_argument("--only", default="skin,load,frame,threads,gltf,bvh,gui", help="comma-separated parts to run")
     ap.add_argument("--threads", type=int, default=2, help="threads for the batch figures (default 2)")
     args = ap.parse_args(argv)
     parts = set(args.only.split(","))
@@ -188,6 +188,20 @@ def main(argv=None) -> int:
                     target("offscreen frame <= 6 ms", f["frame_ms"] <= 6, f"{f['frame_ms']:.2f} ms")
                     target("textured raster of an 800x600 frame <= 8 ms", f["frame_raster_textured_ms"] <= 8,
                            f"{f['frame_raster_textured_ms']:.2f} ms")
+
+        if "bvh" in parts:
+            from .bvh import FRAMES, JOINTS, bvh_figures
+            f = bvh_figures(tmp)
+            results["bvh"] = f
+            print(f"\n== BVH motion capture: a CMU-sized file ({JOINTS} joints with channels, {FRAMES} frames, "
+                  f"{f['bvh_bytes'] / 1e6:.1f} MB)")
+            rate = f["bvh_bytes"] / 1e6 / f["bvh_load_ms"] * 1e3
+            print(f"   load_model {f['bvh_load_ms']:.1f} ms ({rate:.0f} MB/s); "
+                  f"Python's float() over the same numbers alone {f['bvh_python_floats_ms']:.1f} ms "
+                  f"({f['bvh_python_floats_ms'] / f['bvh_load_ms']:.2f}x the whole load); "
+                  f"clip.sample {f['bvh_sample_ms']:.2f} ms"
+                  + (f"; the shared Mixamo walk {f['mixamo_load_ms']:.1f} ms" if "mixamo_load_ms" in f else ""))
+            target("load a 3 MB CMU-sized BVH <= 150 ms", f["bvh_load_ms"] <= 150, f"{f['bvh_load_ms']:.1f} ms")
 
         if "skin" in parts:
             stems = {1: model1_stem, 2: cases_mod.write_model1_like(tmp, scale=2),

@@ -419,3 +419,19 @@ def test_mixamo_walk_in_the_core_agrees_with_the_reference(mixamo):
     clip = core.clips[0]
     for t in (0.0, 0.5, 1.2345, clip.end):
         assert_allclose(_posed_world(core, clip, t), _posed_world(ref, clip, t), atol=1e-5 * core.extent())
+
+
+def test_a_cmu_sized_file_reads_every_value(tmp_path):
+    """The benchmark's 3 MB file (numpy's whole-block conversion): frames equal Python's float()
+    of each line's words, and the clip poses the root by them."""
+    from benchmarks.bvh import FRAMES, write_cmu_sized
+
+    path = write_cmu_sized(tmp_path / "cmu.bvh")
+    a = load_bvh_arrays(path)
+    lines = path.read_text().splitlines()
+    first = lines.index(f"Frames: {FRAMES}") + 2
+    for f in (0, 1234, FRAMES - 1):
+        assert a["frames"][f].tolist() == [float(w) for w in lines[first + f].split()]
+    assert a["frames"].shape == (FRAMES, 96)
+    clip = a["clips"][0]
+    assert_allclose(clip.sample(1234 * clip.frame_time)[0, :3, 3], a["frames"][1234, :3], atol=0)

@@ -14,9 +14,11 @@ reads it); an End Site is a leaf joint named ``<parent>_end``.
 """
 from __future__ import annotations
 
+import io
 import os
 import re
 import stat
+import warnings
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
@@ -32,8 +34,8 @@ CHANNELS = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zr
 _CHANNEL_OF = {c.lower(): i for i, c in enumerate(CHANNELS)}  # Blender compares them case-insensitively
 _FLOAT32_MAX = float(np.finfo(np.float32).max)
 _REASON_LIMIT = 160
-# The characters a frame's numbers are made of (decimal numbers) and whitespace.
-_MOTION_CHARS = re.compile(rb"[0-9eE.+\-\s]*")
+# The bytes a frame's numbers are made of (decimal numbers) and ASCII whitespace.
+_NUMBER_BYTES = b"0123456789eE.+- \t\r\n\x0b\x0c"
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 
@@ -257,48 +259,65 @@ def _motion_header(tok: _Tokens) -> Tuple[int, int, float]:
 
 
 def _frames(tok: _Tokens, first_row: int, columns: int, frames: int, frames_line: int) -> np.ndarray:
-    """(frames, columns) float64 from lines[first_row:], one frame per non-blank line."""
+    """(frames, columns) float64 from lines[first_row:], one frame per non-blank line.
+
+    Fast path: the block holds only the characters of decimal numbers and whitespace, and
+    numpy's loadtxt (C) converts it whole, checking that every line has as many values. Any
+    problem goes to _frames_by_line, which finds the first bad line and says why.
+    """
+    lines = tok.lines[first_row:]
+    block = b"\n".join(lines)
+    if frames == 0 or block.translate(None, _NUMBER_BYTES):
+        return _frames_by_line(tok, first_row, columns, frames, frames_line)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # an empty block warns; it is a frame count problem
+            values = np.loadtxt(io.BytesIO(block), dtype=np.float64, comments=None, ndmin=2)
+    except (ValueError, UserWarning):
+        return _frames_by_line(tok, first_row, columns, frames, frames_line)
+    if values.shape != (frames, columns) or not (np.abs(values) <= _FLOAT32_MAX).all():
+        return _frames_by_line(tok, first_row, columns, frames, frames_line)
+    return values
+
+
+def _frames_by_line(tok: _Tokens, first_row: int, columns: int, frames: int, frames_line: int) -> np.ndarray:
+    """_frames line by line: the frame count, each line's count of values, then each value."""
     lines = tok.lines[first_row:]
     rows = [ln.split() for ln in lines]
-    counts = np.fromiter((len(r) for r in rows), np.int64, len(rows))
-    present = np.flatnonzero(counts)
+    present = [k for k, r in enumerate(rows) if r]
     if len(present) != frames:
         shown = str(frames) if frames < 10 ** 18 else "more than 10^18"
         raise ParseError(tok.path, frames_line, f"Frames is {shown} but {len(present)} frame lines follow"
                          + (" (a truncated file?)" if len(present) < frames else ""))
-    wrong = np.flatnonzero(counts[present] != columns)
-    if len(wrong):
-        bad = int(present[wrong[0]])
-        raise ParseError(tok.path, first_row + 1 + bad,
-                         f"a frame needs {columns} values (the joints' channels), got {int(counts[bad])}")
+    for k in present:
+        if len(rows[k]) != columns:
+            raise ParseError(tok.path, first_row + 1 + k,
+                             f"a frame needs {columns} values (the joints' channels), got {len(rows[k])}")
     if frames == 0:
         return np.zeros((0, columns))
-    values: Optional[np.ndarray] = None
-    if all(_MOTION_CHARS.fullmatch(ln) for ln in lines):  # then numpy's float grammar is the BVH one
-        try:
-            values = np.array([w for r in rows for w in r], dtype=np.bytes_).astype(np.float64)
-        except ValueError:
-            values = None
-    if values is not None and (np.abs(values) <= _FLOAT32_MAX).all():
-        return values.reshape(frames, columns)
     for k in present:  # name the first bad value and its line
         for w in rows[k]:
             text = w.decode("utf-8", "replace")
             if not _NUMBER.fullmatch(text):
-                raise ParseError(tok.path, first_row + 1 + int(k),
-                                 f"a frame value must be a number, got {_shown(text)!r}")
+                raise ParseError(tok.path, first_row + 1 + k, f"a frame value must be a number, got {_shown(text)!r}")
             if not abs(float(text)) <= _FLOAT32_MAX:
-                raise ParseError(tok.path, first_row + 1 + int(k),
+                raise ParseError(tok.path, first_row + 1 + k,
                                  f"a frame value is beyond the float32 range: {_shown(text)!r}")
-    raise AssertionError("a frame value numpy refused passed the BVH number grammar")
+    # Every value passed the grammar: convert them here (numpy refused the block for a reason
+    # the lines do not show, such as a form its parser reads differently).
+    return np.array([[float(w) for w in rows[k]] for k in present], np.float64)
 
 
 def axis_quaternions(axis: int, degrees: np.ndarray) -> np.ndarray:
     """(N, 4) unit quaternions (x, y, z, w) of rotations by ``degrees`` about axis 0, 1 or 2."""
-    half = np.radians(degrees) * 0.5
-    q = np.zeros((len(half), 4))
-    q[:, axis] = np.sin(half)
-    q[:, 3] = np.cos(half)
+    half = np.radians(np.asarray(degrees, np.float64)) * 0.5
+    return _axis_quaternions(axis, np.sin(half), np.cos(half))
+
+
+def _axis_quaternions(axis: int, sin_half: np.ndarray, cos_half: np.ndarray) -> np.ndarray:
+    q = np.zeros((len(sin_half), 4))
+    q[:, axis] = sin_half
+    q[:, 3] = cos_half
     return q
 
 
@@ -314,6 +333,8 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _clip(name: str, joints: Sequence[BvhJoint], rest: np.ndarray, values: np.ndarray, ft: float) -> Clip:
     times = np.arange(len(values)) * ft
+    half = np.radians(values) * 0.5  # every column at once (position columns are not used)
+    sin_half, cos_half = np.sin(half), np.cos(half)
     tracks = []
     for j, joint in enumerate(joints):
         if not joint.channels:
@@ -327,9 +348,9 @@ def _clip(name: str, joints: Sequence[BvhJoint], rest: np.ndarray, values: np.nd
             tracks.append(KeyframeTrack(j, "translation", times, t, "LINEAR"))
         rotations = [c for c in joint.channels if c >= 3]
         if rotations:
-            q = axis_quaternions(rotations[0] - 3, values[:, cols[rotations[0]]])
+            q = _axis_quaternions(rotations[0] - 3, sin_half[:, cols[rotations[0]]], cos_half[:, cols[rotations[0]]])
             for c in rotations[1:]:
-                q = _quat_mul(q, axis_quaternions(c - 3, values[:, cols[c]]))
+                q = _quat_mul(q, _axis_quaternions(c - 3, sin_half[:, cols[c]], cos_half[:, cols[c]]))
             tracks.append(KeyframeTrack(j, "rotation", times, q, "LINEAR"))
     if not tracks:  # a file whose joints have no channels still has its frames: key the root's rest
         tracks.append(KeyframeTrack(0, "translation", times, np.repeat(rest[:1, :3, 3], len(times), 0), "STEP"))
@@ -364,7 +385,7 @@ def parse_bvh(path: str, raw: bytes) -> Dict[str, Any]:
     """The arrays of a BVH file's bytes (see load_bvh_arrays); path names it in errors."""
     if raw.startswith(b"\xef\xbb\xbf"):
         raw = raw[3:]
-    if not raw.strip():
+    if not raw or raw.isspace():  # isspace stops at the first other byte
         raise ParseError(path, None, "empty file")
     lines = raw.split(b"\n") if b"\n" in raw else raw.split(b"\r")  # LF, CRLF, or old Mac CR
     tok = _Tokens(path, lines)
