@@ -176,7 +176,13 @@ def test_gltf_clip_time_slider_tree_filter_and_export(display, tmp_path):
     assert report["playing_after_play"] and report["play_label"] == "Pause"
     assert report["slider_follows_clip"]
     assert report["playing_after_joint_slider"] is False and report["pause_label"] == "Play"
-    assert report["joint_slider_composes_on_rest"]
+    assert report["joint_sliders_follow_clip"]
+    assert report["joint_slider_turns_the_clip_pose"]
+    # K keyed the pose (one key more, a marker per key); undo took it back, redo again.
+    before, after = report["keys"]
+    assert after == before + 1 and report["markers"] == after
+    assert report["keyed_pose_sampled"]
+    assert [report["keys_after_undo"], report["keys_after_redo"]] == [before, after]
 
     # The filter shows the tail joints and their ancestors, nothing else; cleared, all of them.
     parents_of_tail = {0, 1}   # b_Root, b_Hip
@@ -188,9 +194,9 @@ def test_gltf_clip_time_slider_tree_filter_and_export(display, tmp_path):
     assert report["export_returned"] is True
     back = pyskin.load_model(tmp_path / "out.glb")
     assert back.num_joints == 23 and list(back.joint_names) == names
-    assert [c.name for c in back.clips] == [clip["name"]]
+    assert [c.name for c in back.clips] == [clip["name"], "pose"]   # and the current pose as a one-key clip
 
-    # Switching models through the Models menu rebuilds the panel: the humanoid has no clip
-    # widgets and its whole tree (a filter belongs to one model); back on Fox, the clip widgets.
-    assert report["humanoid_clip_combo"] is False and report["humanoid_tree_shown"] == list(range(18))
-    assert report["back_to"] == "Fox.glb" and report["fox_clip_combo"] is True
+    # Switching models through the Models menu rebuilds the panel: the humanoid has no clips
+    # and its whole tree (a filter belongs to one model); back on Fox, its clip (the keyed one).
+    assert len(report["humanoid_clip_items"]) == 1 and report["humanoid_tree_shown"] == list(range(18))
+    assert report["back_to"] == "Fox.glb" and report["fox_clip_items"] == report["clip_items"]

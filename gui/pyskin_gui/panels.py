@@ -1,5 +1,5 @@
-"""The joint panel (the clip controls, root translation, the joint tree with its filter box and
-rotation sliders) and the toolbar.
+"""The joint panel (root translation, the joint tree with its filter box and rotation sliders)
+and the toolbar. The clip controls are the timeline's (timeline_panel).
 
 Both are views of an AppState: their callbacks change the state, and ``sync()`` pushes the
 state back into the widgets after a model switch, a pose load or a reset. Angles are degrees
@@ -16,11 +16,10 @@ import numpy as np
 from .state import AppState, ColorMode, DisplayMode, Method, Shading, joint_label
 from .theme import NORMAL_NODE, SECTION_TITLE, SELECTED_NODE
 
-__all__ = ["JointPanel", "Toolbar", "ANGLE_LIMIT", "NO_CLIP", "DISPLAY_LABELS", "METHOD_LABELS", "COLOR_LABELS",
+__all__ = ["JointPanel", "Toolbar", "ANGLE_LIMIT", "DISPLAY_LABELS", "METHOD_LABELS", "COLOR_LABELS",
            "SHADING_LABELS"]
 
 ANGLE_LIMIT = 180.0          # slider range, degrees
-NO_CLIP = "(no clip: the slider pose)"
 AXES = "XYZ"
 
 DISPLAY_LABELS = {DisplayMode.MESH: "Mesh", DisplayMode.SKELETON: "Skeleton", DisplayMode.BOTH: "Both",
@@ -43,9 +42,11 @@ class JointPanel:
     short enough to see at once.
     """
 
-    def __init__(self, state: AppState, parent: str = "panel") -> None:
+    def __init__(self, state: AppState, parent: str = "panel", after_edit: Callable[[], None] = lambda: None) -> None:
+        """after_edit: called after a pose edit made here (the timeline shows it paused)."""
         self.state = state
         self.parent = parent
+        self.after_edit = after_edit
         self.all_sliders = False   # slider rows for every joint, not just the selected one
         self._sliders: Dict[Tuple[int, int], Tuple[int, int]] = {}   # (joint, axis) -> (slider, input)
         self._root_sliders: List[int] = []
@@ -73,7 +74,6 @@ class JointPanel:
             self._built_for, self.filter_text = self.state.entry, ""
         extent = float(model.extent()) if hasattr(model, "extent") else 1.0
 
-        self._build_clip_controls()
         title = dpg.add_text("Root translation", parent=self.parent)
         dpg.bind_item_theme(title, SECTION_TITLE)
         self._root_sliders = []
@@ -118,46 +118,24 @@ class JointPanel:
                 self._sliders[(j, axis)] = (slider, box)
         self.apply_filter()
 
-    def _build_clip_controls(self) -> None:
-        """The clip combo, time slider and Play button; nothing for a model without clips (the
-        course models' panel stays as it was)."""
-        clips = self.state.clips
-        if not clips:
+    def typing(self) -> bool:
+        """One of the open angle boxes is being typed in."""
+        return any(dpg.is_item_active(box) for j in self._rows_of if self._rows_shown(j)
+                   for _, box in (self._sliders[(j, axis)] for axis in range(3)))
+
+    def follow_pose(self) -> None:
+        """Per played frame: the open slider rows show the pose the clip put the model in."""
+        shown = [j for j in self._rows_of if self._rows_shown(j)]
+        if not shown:
             return
-        title = dpg.add_text("Clip", parent=self.parent)
-        dpg.bind_item_theme(title, SECTION_TITLE)
-        dpg.add_combo([NO_CLIP] + [self._clip_item(i, c) for i, c in enumerate(clips)], tag="clip_combo",
-                      parent=self.parent, width=-1, default_value=NO_CLIP, callback=self._on_clip)
-        with dpg.group(horizontal=True, parent=self.parent):
-            dpg.add_button(label="Play", tag="clip_play", width=56, callback=self._on_play)
-            dpg.add_slider_float(tag="clip_time", width=-1, min_value=0.0, max_value=1.0, format="%.2f s",
-                                 callback=self._on_clip_time)
-        dpg.add_separator(parent=self.parent)
-        self.sync_clip()
+        rot = np.degrees(self.state.displayed_angles())
+        for j in shown:
+            for axis in range(3):
+                slider, box = self._sliders[(j, axis)]
+                if not dpg.is_item_active(slider):
+                    dpg.set_value(slider, float(rot[j, axis]))
+                    dpg.set_value(box, float(rot[j, axis]))
 
-    @staticmethod
-    def _clip_item(index: int, clip) -> str:
-        return f"{index}: {clip.name or 'clip'}  ({clip.start:g}..{clip.end:g} s)"
-
-    def sync_clip(self) -> None:
-        """Push the clip state (which clip, its time, playing or not) into the clip widgets."""
-        if not dpg.does_item_exist("clip_combo"):
-            return
-        state, clip = self.state, self.state.clip
-        dpg.set_value("clip_combo", NO_CLIP if clip is None else self._clip_item(state.clip_index, clip))
-        dpg.configure_item("clip_play", label="Pause" if state.playing else "Play", enabled=clip is not None)
-        if clip is None:
-            dpg.configure_item("clip_time", enabled=False)
-            return
-        dpg.configure_item("clip_time", enabled=True, min_value=clip.start, max_value=clip.end)
-        dpg.set_value("clip_time", state.clip_time)
-
-    def sync_clip_time(self) -> None:
-        """Per played frame: the time slider follows the clip (unless it is being dragged)."""
-        if dpg.does_item_exist("clip_time") and not dpg.is_item_active("clip_time"):
-            dpg.set_value("clip_time", self.state.clip_time)
-
-    # -- the tree filter ----------------------------------------------------------------------
     def set_filter(self, text: str) -> None:
         """Show only the joints whose label holds ``text`` and their ancestors."""
         self.filter_text = str(text)
@@ -185,7 +163,7 @@ class JointPanel:
     def sync(self) -> None:
         """Push the state into every widget of the panel."""
         state = self.state
-        rot = np.degrees(state.rotations)
+        rot = np.degrees(state.displayed_angles())
         for (j, axis), (slider, box) in self._sliders.items():
             dpg.set_value(slider, float(rot[j, axis]))
             dpg.set_value(box, float(rot[j, axis]))
@@ -196,7 +174,6 @@ class JointPanel:
             dpg.bind_item_theme(node, SELECTED_NODE if j == state.selected_joint else NORMAL_NODE)
             dpg.configure_item(node, label=self._label(j, rot[j]))
         self._show_rows()
-        self.sync_clip()
 
     # -- what the panel shows (also what the GUI tests look at) ------------------------------
     def angle_widgets(self, joint: int, axis: int) -> Tuple[int, int]:
@@ -223,7 +200,7 @@ class JointPanel:
         if joint == self.state.selected_joint:
             return joint_label(joint, self.state.joint_names)
         if degrees is None:
-            degrees = np.degrees(self.state.rotations[joint])
+            degrees = np.degrees(self.state.displayed_angles()[joint])
         return joint_label(joint, self.state.joint_names, degrees)
 
     def _refresh_label(self, joint: int) -> None:
@@ -295,7 +272,7 @@ class JointPanel:
                 dpg.set_value(item, 0.0)
         self._refresh_label(j)
         self.select(j)
-        self.sync_clip()
+        self.after_edit()
 
     # -- callbacks (sender, app_data, user_data) --------------------------------------------
     def _on_angle_slider(self, sender, degrees, user_data) -> None:
@@ -303,7 +280,7 @@ class JointPanel:
         self.state.set_angle(j, axis, math.radians(float(degrees)))   # pauses a playing clip
         dpg.set_value(self._sliders[(j, axis)][1], float(degrees))
         self.select(j)
-        self.sync_clip()
+        self.after_edit()
 
     def _on_angle_input(self, sender, degrees, user_data) -> None:
         j, axis = user_data
@@ -313,13 +290,14 @@ class JointPanel:
         self.state.set_angle(j, axis, math.radians(degrees))
         dpg.set_value(self._sliders[(j, axis)][0], max(-ANGLE_LIMIT, min(ANGLE_LIMIT, degrees)))
         self.select(j)
-        self.sync_clip()
+        self.after_edit()
 
     def _on_reset_button(self, sender, app_data, joint) -> None:
         self.reset_joint(joint)
 
     def _on_root(self, sender, value, axis) -> None:
         self.state.set_root_translation(axis, float(value))
+        self.after_edit()
 
     def _on_root_reset(self, sender, app_data, user_data) -> None:
         axis, slider = user_data
@@ -328,19 +306,6 @@ class JointPanel:
 
     def _on_filter(self, sender, text, user_data) -> None:
         self.set_filter(text)
-
-    def _on_clip(self, sender, item, user_data) -> None:
-        index = None if item == NO_CLIP else int(str(item).split(":", 1)[0])
-        self.state.select_clip(index)
-        self.sync()   # the sliders and labels: a clip-posed joint reads as angles 0
-
-    def _on_clip_time(self, sender, seconds, user_data) -> None:
-        if self.state.clip is not None:
-            self.state.set_clip_time(float(seconds))
-
-    def _on_play(self, sender, app_data, user_data) -> None:
-        self.state.toggle_play()
-        self.sync_clip()
 
     def _on_all_sliders(self, sender, value, user_data) -> None:
         self.set_all_sliders(value)

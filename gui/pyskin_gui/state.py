@@ -24,7 +24,7 @@ import json
 import math
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
 from typing import Callable, List, Optional, Sequence, Tuple, Union
@@ -35,7 +35,11 @@ import pyskin
 import pyskin.data
 from pyskin._checks import model_paths
 from pyskin.camera import Camera
+from pyskin.clip import euler_from_local, euler_matrices
 from pyskin.render import default_camera, influence_colors, weight_colors
+
+from .history import History
+from .timeline import Timeline, key_times
 
 __all__ = [
     "DisplayMode",
@@ -208,6 +212,7 @@ class ModelEntry:
     model: Optional[pyskin.Model] = None
     camera: Optional[Camera] = None
     auto_fit: bool = True   # refit when the view's shape changes, until the user moves the camera
+    history: History = field(default_factory=History)   # this model's undo/redo
 
     @property
     def label(self) -> str:
@@ -277,6 +282,17 @@ class ModelLibrary:
 
 # -- the app ------------------------------------------------------------------------------------
 
+@dataclass(frozen=True)
+class _Snapshot:
+    """What an undo step brings back (see AppState._snapshot)."""
+    pose: np.ndarray        # (J, 3) Euler angles (0 for joints set directly)
+    local: np.ndarray       # (J, 4, 4) local transforms
+    root: np.ndarray        # (3,) root translation
+    clips: tuple            # the model's clips (objects are replaced, never edited, once shown)
+    clip_index: Optional[int]
+    clip_time: float
+
+
 class AppState:
     """Everything the view shows. Every change bumps ``revision``.
 
@@ -289,10 +305,7 @@ class AppState:
         """clock: seconds, only differences matter (the clip plays after it)."""
         self.library = library
         self.clock = clock
-        self.clip_index: Optional[int] = None   # the clip shown, or None: the Euler pose
-        self.clip_time = 0.0                    # seconds, within the clip's start..end
-        self.playing = False
-        self._play_origin = (0.0, 0.0)          # (clock, clip time) when playing last (re)started
+        self.timeline = Timeline(lambda: self.clips, self._show_clip_at, self.touch, clock)
         self.entry: Optional[ModelEntry] = None
         self.selected_joint: Optional[int] = None
         self.display = DisplayMode.MESH
@@ -303,6 +316,7 @@ class AppState:
         self.revision = 0
         self._colors_key: Optional[tuple] = None
         self._colors: Optional[np.ndarray] = None
+        self._shown_angles: Optional[np.ndarray] = None   # displayed_angles, last time
 
     def touch(self) -> None:
         """Note that something visible changed."""
@@ -363,7 +377,8 @@ class AppState:
         if entry.auto_fit:
             self._fit_posed()
         self.selected_joint = None
-        self.clip_index, self.clip_time, self.playing = None, 0.0, False
+        self.timeline.reset()
+        self._shown_angles = None
         if self.color_mode is ColorMode.WEIGHTS:
             self.color_mode = ColorMode.SURFACE
         self.touch()
@@ -381,25 +396,62 @@ class AppState:
         """(3,) float64, as the current model holds it (a copy)."""
         return self.model.root_translation
 
+    def displayed_angles(self) -> np.ndarray:
+        """(J, 3) radians the sliders show: a joint posed by Euler angles shows them; a joint
+        whose local transform was set directly (a clip's pose) shows the Euler angles (R = Rx
+        Ry Rz) of its rotation relative to the rest, unwrapped against what was shown last, so
+        a playing clip moves the sliders without jumps of 360 degrees or to the other solution."""
+        m = self.model
+        pose = m.pose
+        direct = self._direct_joints()
+        if direct.any():
+            previous = self._shown_angles if self._shown_angles is not None and \
+                self._shown_angles.shape == pose.shape else None
+            pose[direct] = euler_from_local(m, m.local_transforms(), previous=previous)[direct]
+        self._shown_angles = pose
+        return pose.copy()
+
+    def _direct_joints(self) -> np.ndarray:
+        """(J,) bool: joints whose local transform is not rest @ R(their Euler angles), i.e. was
+        set directly (the model reports zero angles for those)."""
+        m = self.model
+        return np.all(m.pose == 0.0, axis=1) & np.any(m.local_transforms() != m.rest_local_transforms(), axis=(1, 2))
+
     def set_angle(self, joint: int, axis: int, radians: float) -> None:
-        """Set one Euler angle (axis 0, 1, 2 = x, y, z) of one joint. The revision moves only
-        if the model's pose did (a value it already holds changes nothing)."""
+        """Set one Euler angle (axis 0, 1, 2 = x, y, z) of one joint, the others staying as the
+        sliders show them (displayed_angles). A joint set directly (by a clip) keeps its local
+        translation and scale: its rotation turns from the angles shown to the new ones. The
+        revision moves only if the model's pose did; a run of changes to one angle (a drag) is
+        one undo step."""
         j = self._joint(joint)
         if axis not in (0, 1, 2):
             raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
         if not math.isfinite(radians):
             raise ValueError(f"angle must be finite, got {radians!r}")
         self.pause()
-        before = self.model.local_transforms()[j]
-        angles = self.model.pose[j].copy()
+        m = self.model
+        before = m.local_transforms()
+        shown = self.displayed_angles()[j]
+        angles = shown.copy()
         angles[axis] = radians
-        self.model.set_rotation(j, *angles)   # composes on the rest: rest_local[j] @ R
-        if not np.array_equal(self.model.local_transforms()[j], before):
+        if np.array_equal(angles, shown):
+            return
+        self._record(f"Rotate joint {j}", merge=("angle", j, axis))
+        if self._direct_joints()[j]:
+            local = before.astype(np.float64)
+            turn = np.eye(4)
+            turn[:3, :3] = euler_matrices(shown).T @ euler_matrices(angles)
+            local[j] = local[j] @ turn
+            m.set_local_transforms(local)
+        else:
+            m.set_rotation(j, *angles)   # composes on the rest: rest_local[j] @ R
+        if not np.array_equal(m.local_transforms()[j], before[j]):
             self.touch()
 
     def reset_joint(self, joint: int) -> None:
         j = self._joint(joint)
         self.pause()
+        self._record(f"Reset joint {j}")
         self.model.set_rotation(j, 0.0, 0.0, 0.0)
         self.touch()
 
@@ -407,6 +459,9 @@ class AppState:
         if axis not in (0, 1, 2) or not math.isfinite(value):
             raise ValueError(f"bad root translation component {axis!r} = {value!r}")
         t = self.model.root_translation
+        if t[axis] == value:
+            return
+        self._record("Move the root", merge=("root", axis))
         t[axis] = value
         self.model.set_root_translation(t)
         self.touch()
@@ -414,82 +469,159 @@ class AppState:
     def reset_pose(self) -> None:
         """Zero every rotation and the root translation (and leave the clip pose)."""
         self.pause()
-        self.clip_index = None
+        self._record("Reset pose")
+        self.timeline.clip_index = None
         self.model.reset_pose()
         self.touch()
 
-    # -- clips ------------------------------------------------------------------------------
+    # -- clips and the timeline (timeline.Timeline) ---------------------------------------
     @property
     def clips(self) -> List[pyskin.Clip]:
-        """The current model's clips (a glTF file's animations; none for course models)."""
+        """The current model's clips (a glTF file's animations, a BVH file's motion, clips keyed
+        here); a copy of the list."""
         return list(getattr(self.model, "clips", None) or [])
 
     @property
     def clip(self) -> Optional[pyskin.Clip]:
-        return None if self.clip_index is None else self.clips[self.clip_index]
+        return self.timeline.clip
+
+    @property
+    def clip_index(self) -> Optional[int]:
+        return self.timeline.clip_index
+
+    @property
+    def clip_time(self) -> float:
+        return self.timeline.time
+
+    @property
+    def playing(self) -> bool:
+        return self.timeline.playing
 
     def select_clip(self, index: Optional[int]) -> None:
         """Show clip ``index`` at its start (None: stop showing clips; the pose stays as it is)."""
-        self.pause()
-        if index is None:
-            self.clip_index = None
-            self.touch()
-            return
-        if not 0 <= int(index) < len(self.clips):
-            raise IndexError(f"clip {index} out of range for {len(self.clips)} clips")
-        self.clip_index = int(index)
-        self.set_clip_time(self.clips[self.clip_index].start)
+        self.timeline.select(index)
 
     def set_clip_time(self, seconds: float) -> None:
         """Pose the model with the clip at ``seconds`` (clamped to start..end); while playing,
         play on from there."""
-        clip = self.clip
-        if clip is None:
-            raise RuntimeError("no clip selected")
-        if not math.isfinite(seconds):
-            raise ValueError(f"clip time must be finite, got {seconds!r}")
-        self._show_clip_at(min(max(float(seconds), clip.start), clip.end))
-        if self.playing:
-            self._play_origin = (self.clock(), self.clip_time)
+        self.timeline.set_time(seconds)
 
     def play(self) -> None:
         """Play the selected clip from the current time (from its start when at its end)."""
-        clip = self.clip
-        if clip is None or self.playing:
-            return
-        if self.clip_time >= clip.end:
-            self._show_clip_at(clip.start)
-        self.playing = True
-        self._play_origin = (self.clock(), self.clip_time)
-        self.touch()
+        self.timeline.play()
 
     def pause(self) -> None:
-        if self.playing:
-            self.playing = False
-            self.touch()
+        self.timeline.pause()
 
     def toggle_play(self) -> None:
-        self.pause() if self.playing else self.play()
+        self.timeline.toggle()
 
     def tick(self) -> bool:
-        """While playing, pose the model at the clock's time (looping over start..end); True if
-        the pose moved. However long since the last tick, the clip is where the clock says."""
-        clip = self.clip
-        if not self.playing or clip is None:
+        """While playing, pose the model at the clock's time (see Timeline.tick); True if the
+        pose moved."""
+        return self.timeline.tick()
+
+    def _show_clip_at(self, clip, t: float) -> None:
+        self.model.set_local_transforms(clip.sample(t))
+        self.touch()
+
+    # -- keys (the clip shown is edited; each edit can be undone) ---------------------------
+    def key_pose(self) -> pyskin.Clip:
+        """Key the current pose at the current time into the clip shown; without one, into a new
+        clip ("clip 1", "clip 2", ...) keyed at 0 s, which becomes the clip shown. Returns it."""
+        local = self.model.local_transforms()
+        clips = self.clips
+        self._record("Key pose")
+        if self.clip is None:
+            names = {c.name for c in clips}
+            n = 1
+            while f"clip {n}" in names:
+                n += 1
+            clip = pyskin.Clip(f"clip {n}", [0.0], local[None])
+            self.model.clips = [*clips, clip]
+            self.timeline.clip_index = len(clips)
+            self.timeline.time = 0.0
+            self.touch()
+            return clip
+        clip = self.clip.copy()  # the old object stays in the undo history
+        clip.set_key(self.clip_time, local)
+        clips[self.timeline.clip_index] = clip
+        self.model.clips = clips
+        self.touch()
+        return clip
+
+    def delete_key(self) -> bool:
+        """Delete the key at the current time (within half a frame); the clip's only key deletes
+        the clip. False when there is no key there."""
+        t = self.timeline.key_near()
+        if t is None:
             return False
-        wall0, t0 = self._play_origin
-        t = t0 + (self.clock() - wall0)
-        length = clip.end - clip.start
-        t = clip.start if length <= 0 else clip.start + math.fmod(t - clip.start, length)
-        if t == self.clip_time:
-            return False
-        self._show_clip_at(t)
+        self._record("Delete key")
+        clips = self.clips
+        index = self.timeline.clip_index
+        if len(key_times(self.clip)) == 1:
+            del clips[index]
+            self.model.clips = clips
+            self.timeline.reset()
+        else:
+            clip = self.clip.copy()
+            clip.remove_key(t)
+            clips[index] = clip
+            self.model.clips = clips
+            self.timeline.set_time(self.clip_time)
+        self.touch()
         return True
 
-    def _show_clip_at(self, t: float) -> None:
-        self.clip_time = t
-        self.model.set_local_transforms(self.clip.sample(t))
+    def key_times(self) -> np.ndarray:
+        """(K,) the shown clip's key times (empty without a clip)."""
+        return np.zeros(0) if self.clip is None else key_times(self.clip)
+
+    # -- undo / redo --------------------------------------------------------------------------
+    # A snapshot is the pose (Euler angles, local transforms, root translation) and the clips
+    # with the one shown: a key edit replaces a clip by an edited copy, so the old object can
+    # be kept as it is.
+    def _snapshot(self) -> _Snapshot:
+        m = self.model
+        return _Snapshot(m.pose, m.local_transforms(), m.root_translation, tuple(self.clips), self.clip_index,
+                         self.clip_time)
+
+    def _record(self, label: str, merge: Optional[tuple] = None) -> None:
+        self.entry.history.record(label, self._snapshot(), merge)
+
+    def _restore(self, snap: _Snapshot) -> None:
+        m = self.model
+        self.pause()
+        m.clips = list(snap.clips)
+        m.set_local_transforms(snap.local)  # joints set directly keep their matrix ...
+        for j in np.flatnonzero(np.any(snap.pose != 0.0, axis=1)):
+            m.set_rotation(int(j), *snap.pose[j])  # ... the Euler-posed ones their angles
+        m.set_root_translation(snap.root)
+        self.timeline.clip_index = snap.clip_index if snap.clip_index is not None and \
+            snap.clip_index < len(snap.clips) else None
+        self.timeline.time = snap.clip_time
+        self._shown_angles = None
         self.touch()
+
+    def undo(self) -> Optional[str]:
+        """Undo the last pose or key edit of the current model; its label, or None if none."""
+        step = self.entry.history.undo(self._snapshot())
+        if step is None:
+            return None
+        self._restore(step[1])
+        return step[0]
+
+    def redo(self) -> Optional[str]:
+        """Redo the last undone edit; its label, or None if none."""
+        step = self.entry.history.redo(self._snapshot())
+        if step is None:
+            return None
+        self._restore(step[1])
+        return step[0]
+
+    def end_edit(self) -> None:
+        """A slider drag ended: the next change is a new undo step."""
+        if self.entry is not None:
+            self.entry.history.end_merge()
 
     def export_gltf(self, path: PathLike) -> Path:
         """Write the current model and its clips with pyskin.save_gltf (.glb or .gltf). A model
@@ -530,7 +662,8 @@ class AppState:
         except PoseFileError as e:
             raise PoseFileError(f"{path}: {e}") from None
         self.pause()
-        self.clip_index = None
+        self._record("Load pose")
+        self.timeline.clip_index = None
         self.model.set_pose(rotations)
         self.model.set_root_translation(root)
         self.touch()

@@ -23,6 +23,7 @@ from .menus import ERROR_DIALOG, Menus
 from .panels import JointPanel, Toolbar
 from .state import AppState, ModelEntry, PoseFileError, joint_label
 from .theme import NO_PADDING, build_fonts_and_themes
+from .timeline_panel import TIMELINE_HEIGHT, TimelinePanel
 from .viewport import MIN_SIZE, Viewport
 
 __all__ = ["App", "NotSettledError", "SETTLE_FRAME_LIMIT", "LEFT_WIDTH"]
@@ -55,8 +56,9 @@ class App:
     def __init__(self, state: AppState, window_size: Tuple[int, int]) -> None:
         self.state = state
         self.window_size = window_size
-        self.viewport = Viewport(state, window_size[0] - LEFT_WIDTH - 24, window_size[1] - 120)
-        self.panel = JointPanel(state)
+        self.viewport = Viewport(state, window_size[0] - LEFT_WIDTH - 24, window_size[1] - 120 - TIMELINE_HEIGHT)
+        self.panel = JointPanel(state, after_edit=self.after_pose_edit)
+        self.timeline = TimelinePanel(state, after_edit=self.after_timeline_edit)
         self.toolbar = Toolbar(state, fit=self.fit, reset_pose=self.reset_pose)
         self.menus = Menus(self)
         self.async_render = True   # draw the next picture on a worker while Dear PyGui draws
@@ -85,20 +87,31 @@ class App:
         self._bound = self.viewport.texture
         with dpg.handler_registry():
             dpg.add_mouse_wheel_handler(callback=self._on_wheel)
-            dpg.add_key_press_handler(dpg.mvKey_F, callback=lambda: self.fit())
+            dpg.add_key_press_handler(dpg.mvKey_F, callback=lambda: self._shortcut(self.fit))
+            dpg.add_key_press_handler(dpg.mvKey_Spacebar, callback=lambda: self._shortcut(self.timeline.toggle_play))
+            dpg.add_key_press_handler(dpg.mvKey_K, callback=lambda: self._shortcut(self.timeline.key_pose))
+            dpg.add_key_press_handler(dpg.mvKey_Delete, callback=lambda: self._shortcut(self.timeline.delete_key))
+            dpg.add_key_press_handler(dpg.mvKey_Left, callback=lambda: self._shortcut(self._left))
+            dpg.add_key_press_handler(dpg.mvKey_Right, callback=lambda: self._shortcut(self._right))
+            dpg.add_key_press_handler(dpg.mvKey_Z, callback=lambda: self._shortcut(self._undo_key))
 
         with dpg.window(tag="main", no_scrollbar=True):
             self.menus.build_menu_bar()
             self.toolbar.build()
             with dpg.group(horizontal=True):
                 dpg.add_child_window(tag=self.panel.parent, width=LEFT_WIDTH, height=-STATUS_HEIGHT, border=True)
-                with dpg.child_window(tag="view", width=-1, height=-STATUS_HEIGHT, border=False, no_scrollbar=True,
-                                      no_scroll_with_mouse=True):
-                    dpg.add_image(self._texture, tag="image", width=self.viewport.width, height=self.viewport.height)
+                with dpg.group():
+                    with dpg.child_window(tag="view", width=-1, height=-STATUS_HEIGHT - TIMELINE_HEIGHT, border=False,
+                                          no_scrollbar=True, no_scroll_with_mouse=True):
+                        dpg.add_image(self._texture, tag="image", width=self.viewport.width,
+                                      height=self.viewport.height)
+                    dpg.add_child_window(tag=self.timeline.parent, width=-1, height=TIMELINE_HEIGHT - 4, border=True,
+                                         no_scrollbar=True)
             dpg.add_text("", tag="status")
         dpg.bind_item_theme("view", NO_PADDING)
         self.menus.build_dialogs()
         self.panel.build()
+        self.timeline.build()
         self.sync_widgets()
 
         dpg.create_viewport(title="pyskin - posing", width=self.window_size[0], height=self.window_size[1],
@@ -110,8 +123,53 @@ class App:
     def sync_widgets(self) -> None:
         """Push the state into every widget (after a model switch or a pose load)."""
         self.panel.sync()
+        self.timeline.sync()
         self.toolbar.sync()
         self.menus.rebuild_models_menu()
+
+    def after_pose_edit(self) -> None:
+        """A slider moved (which pauses a playing clip): the timeline shows it."""
+        self.timeline.sync()
+
+    def after_timeline_edit(self) -> None:
+        """The timeline moved the pose or changed the clips: every slider and the timeline."""
+        self.panel.sync()
+        self.timeline.sync()
+
+    # -- shortcuts --------------------------------------------------------------------------
+    def _typing(self) -> bool:
+        """A text or number box has the keyboard (its keys are not shortcuts then)."""
+        return any(dpg.does_item_exist(t) and dpg.is_item_active(t) for t in ("joint_filter", "tl_fps")) \
+            or self.panel.typing()
+
+    def _shortcut(self, action: Callable[[], object]) -> None:
+        if not self._typing() and not dpg.is_item_shown(ERROR_DIALOG):
+            action()
+
+    @staticmethod
+    def _ctrl() -> bool:
+        return dpg.is_key_down(dpg.mvKey_LControl) or dpg.is_key_down(dpg.mvKey_RControl)
+
+    def _left(self) -> None:
+        self.timeline.next_key(-1) if self._ctrl() else self.timeline.step(-1)
+
+    def _right(self) -> None:
+        self.timeline.next_key(1) if self._ctrl() else self.timeline.step(1)
+
+    def _undo_key(self) -> None:
+        if self._ctrl():
+            shift = dpg.is_key_down(dpg.mvKey_LShift) or dpg.is_key_down(dpg.mvKey_RShift)
+            self.redo() if shift else self.undo()
+
+    def undo(self) -> None:
+        label = self.state.undo()
+        if label is not None:
+            self.after_timeline_edit()
+
+    def redo(self) -> None:
+        label = self.state.redo()
+        if label is not None:
+            self.after_timeline_edit()
 
     # -- actions (menus, toolbar, keys) -----------------------------------------------------
     def select(self, joint: Optional[int]) -> None:
@@ -226,7 +284,7 @@ class App:
     def _update_status(self) -> None:
         s, m, t = self.state, self.state.model, self.viewport.times
         fps = 1000.0 / self.frame_ms if self.frame_ms > 0 else 0.0
-        clip = "" if s.clip is None else f"clip {s.clip_time:.2f} s{' (playing)' if s.playing else ''}   |   "
+        clip = "" if s.clip is None else f"{s.clip.name} {s.clip_time:.2f} s{' (playing)' if s.playing else ''}   |   "
         text = (f"{s.entry.name}   V {m.num_vertices}  F {m.num_faces}  J {m.num_joints}   |   {clip}"
                 f"skin {t.skin:.1f} ms   raster {t.raster:.1f} ms   upload+gui {self.gui_ms:.1f} ms   "
                 f"|   {fps:.0f} fps   |   {self.viewport.width}x{self.viewport.height}   "
@@ -241,8 +299,14 @@ class App:
         """One iteration of the main loop."""
         dpg.run_callbacks(dpg.get_callback_queue())
         self._poll_mouse()
+        playing = self.state.playing
         if self.state.tick():   # a playing clip, posed where the wall clock says
-            self.panel.sync_clip_time()
+            self.timeline.sync_time()
+            self.panel.follow_pose()
+        if playing != self.state.playing:   # a clip without loop reached its end
+            self.timeline.sync()
+        if not dpg.is_mouse_button_down(dpg.mvMouseButton_Left):
+            self.state.end_edit()   # a slider drag is over: the next change is a new undo step
         self._sync_size()
         self.panel.apply_scroll()
         rendered = self.viewport.render_async() if self.async_render else self.viewport.render()
