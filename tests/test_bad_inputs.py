@@ -210,3 +210,81 @@ def test_malformed_gltf(tmp_path, entry):
     with pytest.raises(pyskin.ParseError) as info:
         load_gltf_arrays(path)
     check_parse_error(info.value, path, entry["place"], entry["word"])
+
+
+# --- BVH: malformed files in bvh/ (catalogue key "bvh"), each naming its line ------------------
+
+BVH_DIR = CATALOGUE_DIR / "bvh"
+BVH_MALFORMED = CATALOGUE.get("bvh", {}).get("malformed", [])
+
+
+def test_bvh_catalogue_is_complete():
+    listed = {e["file"] for e in BVH_MALFORMED}
+    assert listed == {p.name for p in BVH_DIR.iterdir()} - {"generate.py"}
+    assert len(BVH_MALFORMED) >= 40
+
+
+def test_bvh_base_file_loads(backend, tmp_path):
+    """The file every malformed case breaks is valid: what each case changes is the fault."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("bvh_generate", BVH_DIR / "generate.py")
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    (tmp_path / "m.bvh").write_bytes(gen.text(gen.BASE_LINES))
+    m = backend.load_model(tmp_path / "m.bvh")
+    assert m.joint_names == ["Hips", "Spine", "Spine_end"]
+    m.set_local_transforms(m.clips[0].sample(m.clips[0].frame_time))
+    assert_allclose(m.joint_to_world()[0, :3, 3], [1, 2, 3], atol=1e-6)
+
+
+@pytest.mark.parametrize("entry", BVH_MALFORMED, ids=[e["file"] for e in BVH_MALFORMED])
+def test_malformed_bvh(backend, tmp_path, entry):
+    path = tmp_path / "m.bvh"
+    shutil.copyfile(BVH_DIR / entry["file"], path)
+    with pytest.raises(pyskin.ParseError) as info:
+        backend.load_model(path)
+    check_parse_error(info.value, path, entry["line"], entry["word"])
+
+
+def bvh_mega_cases():
+    """(text, line, word): BVH files with a megabyte line, each refused quickly with its line."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("bvh_generate", BVH_DIR / "generate.py")
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    digits = "1" * MEGA
+    many = " ".join(["0.5"] * (MEGA // 4))
+    return [
+        (gen.replace(20, many), 20, "9 values"),                                  # a frame of 262144 values
+        (gen.replace(20, "1 2 3 10 20 " + digits + " 5 5 5"), 20, "range"),       # one million-digit value
+        (gen.replace(8, "\t\tOFFSET 0 " + digits + " 0"), 8, "range"),
+        (gen.replace(17, "Frames: " + digits), 17, "10^18"),
+        (gen.replace(6, "\t" + "x" * MEGA), 6, "unknown statement"),
+        (gen.replace(9, "\t\tCHANNELS 3 " + "Zrotation " * (MEGA // 10)), 9, "names"),
+        (gen.replace(18, "Frame Time: 0." + "0" * MEGA), 18, "positive"),
+    ]
+
+
+@pytest.mark.parametrize("case", range(7))
+def test_bvh_megabyte_line(backend, tmp_path, case):
+    raw, line, word = bvh_mega_cases()[case]
+    path = tmp_path / "m.bvh"
+    path.write_bytes(raw)
+    assert path.stat().st_size > MEGA
+    start = time.perf_counter()
+    with pytest.raises(pyskin.ParseError) as info:
+        backend.load_model(path)
+    assert time.perf_counter() - start < 5.0  # linear work, no quadratic scan (generous for a busy machine)
+    check_parse_error(info.value, path, line, word)
+
+
+def test_bvh_failed_load_leaves_nothing_behind(backend, tmp_path):
+    """A refused file changes no model and leaves no half-built one: the same path loads once fixed."""
+    path = tmp_path / "m.bvh"
+    path.write_bytes((BVH_DIR / "frames_huge.bvh").read_bytes())
+    with pytest.raises(pyskin.ParseError):
+        backend.load_model(path)
+    path.write_bytes((BVH_DIR / "frames_huge.bvh").read_bytes().replace(b"Frames: 1000000000000", b"Frames: 2"))
+    assert len(backend.load_model(path).clips[0].times()) == 2

@@ -85,8 +85,9 @@ class Skeleton:
                     visit(c, d + 1)
             for p, off_end in self.ends:
                 if p == j:
+                    end_offset = " ".join(repr(float(x)) for x in off_end)
                     lines.extend([ind * (d + 1) + "End Site", ind * (d + 1) + "{",
-                              ind * (d + 2) + "OFFSET " + " ".join(repr(float(x)) for x in off_end), ind * (d + 1) + "}"])
+                                  ind * (d + 2) + "OFFSET " + end_offset, ind * (d + 1) + "}"])
             lines.append(ind * d + "}")
 
         for j, (_, p, _, _) in enumerate(self.joints):
@@ -319,7 +320,8 @@ def test_round_trip_gives_the_same_world_positions(tmp_path, order):
     assert again.clips[0].frame_time == pytest.approx(1 / 120, rel=1e-15)
     text = out.read_text()
     assert f"{order[0]}rotation {order[1]}rotation {order[2]}rotation" in text
-    assert text.count("End Site") == 2 and "Frames: 30" in text
+    assert text.count("End Site") == 2
+    assert "Frames: 30" in text
     for f in range(30):
         a = _world_by_name(model, model.clips[0], f / 120)
         b = _world_by_name(again, again.clips[0], f * again.clips[0].frame_time)

@@ -124,7 +124,9 @@ def _channels(tok: _Tokens, words: List[str]) -> Tuple[int, ...]:
         raise tok.error(f"CHANNELS needs a count from 0 to 6, got {got}")
     count = int(words[1])
     names = words[2:]
-    if count > 6 or count != len(names):
+    if count > 6:
+        raise tok.error(f"CHANNELS says {count}, but a joint has at most 6 channels")
+    if count != len(names):
         raise tok.error(f"CHANNELS says {count} channels but names {len(names)}")
     out = []
     for n in names:
@@ -175,6 +177,8 @@ def _hierarchy(tok: _Tokens) -> List[BvhJoint]:
             if len(words) < 2:
                 raise tok.error(f"{words[0]} needs a name")
             name = " ".join(words[1:])
+            if "{" in name or "}" in name:
+                raise tok.error("a brace must stand alone on its line, not in a joint's name")
             if name in names:
                 raise tok.error(f"joint name {_shown(name)!r} is already used on line {joints[names[name]].line}")
             names[name] = len(joints)
@@ -287,7 +291,8 @@ def _frames_by_line(tok: _Tokens, first_row: int, columns: int, frames: int, fra
     present = [k for k, r in enumerate(rows) if r]
     if len(present) != frames:
         shown = str(frames) if frames < 10 ** 18 else "more than 10^18"
-        raise ParseError(tok.path, frames_line, f"Frames is {shown} but {len(present)} frame lines follow"
+        follow = f"{len(present)} frame line follows" if len(present) == 1 else f"{len(present)} frame lines follow"
+        raise ParseError(tok.path, frames_line, f"Frames is {shown} but {follow}"
                          + (" (a truncated file?)" if len(present) < frames else ""))
     for k in present:
         if len(rows[k]) != columns:
