@@ -7,8 +7,8 @@
 
 ``pyskin.reference`` is an independent pure-Python implementation with the same names. It
 imports without the C++ extension (pyskin._core), and so do ``pyskin.data``, ``Camera``,
-``Clip``, ``save_gltf``, ``save_bvh``, ``ParseError``, ``METHODS`` and ``model_paths``; the names
-that need the extension raise an
+``Clip``, ``euler_from_local``, ``load_clip``, ``save_clip``, ``save_gltf``, ``save_bvh``,
+``ParseError``, ``METHODS`` and ``model_paths``; the names that need the extension raise an
 ImportError saying why when it could not be loaded.
 """
 from importlib import metadata as _metadata
@@ -18,7 +18,8 @@ from . import data
 from ._checks import METHODS, model_paths
 from .bvh import save_bvh
 from .camera import Camera
-from .clip import Clip
+from .clip import Clip, euler_from_local
+from .clip_file import load_clip, save_clip
 from .errors import ParseError
 from .gltf import save_gltf
 
@@ -28,8 +29,10 @@ try:
 except ImportError as error:  # not built, or built for another Python
     _core_error = error
 else:
+    from .bake import bake
     from .model import Model, load_arrays, load_model, save_obj, skin_batch
     from .render import Renderer, render
+    from .video import export_video
 
 __all__ = [
     "METHODS",
@@ -39,12 +42,17 @@ __all__ = [
     "Model",
     "ParseError",
     "Renderer",
+    "bake",
     "data",
+    "euler_from_local",
+    "export_video",
     "load_arrays",
+    "load_clip",
     "load_model",
     "model_paths",
     "render",
     "save_bvh",
+    "save_clip",
     "save_gltf",
     "save_obj",
     "skin_batch",
