@@ -464,3 +464,15 @@ def test_reading_a_file_allocates_about_its_size(tmp_path):
     assert peak < 1 << 20
     with pytest.raises(pyskin.ParseError, match="is not a regular file"):  # a device has no size
         read_document(Path("/dev/null"))
+
+
+@pytest.mark.parametrize("name", ["JOINTS_00", "JOINTS_+0", "JOINTS_0 ", "joints_0"])
+def test_a_set_name_with_a_leading_zero_or_other_spelling_is_no_joints_set(tmp_path, name):
+    """Found by fuzzing: "JOINTS_00" was read as set 0 and then looked up as "JOINTS_0" (a
+    KeyError). Set indices have no leading zeros (glTF 3.7.2.1), so it is no set at all."""
+    b = two_bone()
+    attrs = b.json["meshes"][0]["primitives"][0]["attributes"]
+    attrs[name] = attrs.pop("JOINTS_0")
+    with pytest.raises(pyskin.ParseError, match="matching JOINTS_n and WEIGHTS_n") as e:
+        load_gltf_arrays(b.write(tmp_path / "m.gltf"))
+    assert e.value.line == "meshes[0].primitives[0].attributes"

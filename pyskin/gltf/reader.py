@@ -17,6 +17,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
@@ -248,11 +249,15 @@ def _triangles(mode: int, indices: np.ndarray) -> np.ndarray:
     return np.stack([indices[i + 1], indices[i + 2], np.full(n - 2, indices[0])], 1)  # FAN
 
 
+_SET_NAME = re.compile(r"(?:JOINTS|WEIGHTS)_(0|[1-9][0-9]{0,5})")
+
+
 def _influences(doc: Document, attrs: Dict[str, Any], count: int, num_joints: int, file_to_model: np.ndarray,
                 where: str) -> Tuple[np.ndarray, np.ndarray]:
     """(count, 4n) model joint indices and weights from JOINTS_n / WEIGHTS_n."""
-    sets = sorted(int(k[8:]) for k in attrs if k.startswith("WEIGHTS_") and k[8:].isdigit())
-    jsets = sorted(int(k[7:]) for k in attrs if k.startswith("JOINTS_") and k[7:].isdigit())
+    # Set indices are decimal without leading zeros (spec 3.7.2.1): "JOINTS_00" is no set.
+    sets = sorted(int(m.group(1)) for k in attrs if (m := _SET_NAME.fullmatch(k)) and m.group(0)[0] == "W")
+    jsets = sorted(int(m.group(1)) for k in attrs if (m := _SET_NAME.fullmatch(k)) and m.group(0)[0] == "J")
     if not sets or sets != jsets:
         raise doc.error(where, "a skinned primitive needs matching JOINTS_n and WEIGHTS_n attributes")
     js, ws = [], []
