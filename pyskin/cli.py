@@ -1,7 +1,8 @@
-"""The ``pyskin`` command line: ``info``, ``pose``, ``render`` and ``convert``.
+"""The ``pyskin`` command line: ``info``, ``pose``, ``render``, ``bake`` and ``convert``.
 
-The only module that knows argparse and Pillow: the commands parse their arguments here and
-call the library (pyskin.model, pyskin.render), which neither parses nor writes images.
+The only module that knows argparse and tqdm: the commands parse their arguments here and call
+the library (pyskin.model, pyskin.render, pyskin.bake, pyskin.video; only pyskin.video writes
+images, importing Pillow and imageio-ffmpeg when it does).
 """
 from __future__ import annotations
 
@@ -15,13 +16,17 @@ import numpy as np
 
 from . import data
 from ._checks import GLTF_SUFFIXES, METHODS
+from .bake import bake
+from .clip import Clip
+from .clip_file import load_clip
 from .gltf import save_gltf
 from .gltf.container import read_document
 from .model import Model, load_model, save_obj
 from .render import render, weight_colors
+from .video import export_video, require, video_format
 
 __all__ = ["main", "build_parser", "model_help", "parse_rotation", "parse_size", "apply_rotations",
-           "weight_report"]
+           "weight_report", "find_clip", "is_animation"]
 
 
 def model_help() -> str:
@@ -94,21 +99,35 @@ def _load(args: argparse.Namespace) -> Model:
     return load_model(args.model)
 
 
-def apply_clip(model: Model, name: Optional[str], time: Optional[float]) -> None:
-    """Pose the model by its clip ``name`` (the first clip when None) at ``time`` seconds
-    (the clip's start when None); ValueError names the clips there are."""
-    if name is None and time is None:
-        return
+def find_clip(model: Model, name: Optional[str], clip_file: Optional[str] = None) -> Clip:
+    """The clip in ``clip_file`` (pose JSON, joints matched by name), else the model's clip
+    ``name`` (the first clip when None); ValueError names the clips there are."""
+    if clip_file is not None:
+        if name is not None:
+            raise ValueError("give --clip NAME or --clip-file FILE, not both")
+        return load_clip(clip_file, model)
     if not model.clips:
-        raise ValueError(f"{model.name} has no clips")
+        raise ValueError(f"{model.name} has no clips (give one with --clip-file FILE, a pose JSON clip)")
     names = [c.name for c in model.clips]
     if name is None:
-        clip = model.clips[0]
-    elif name in names:
-        clip = model.clips[names.index(name)]
-    else:
-        raise ValueError(f"{model.name} has no clip named {name!r} (clips: {', '.join(map(repr, names))})")
+        return model.clips[0]
+    if name in names:
+        return model.clips[names.index(name)]
+    raise ValueError(f"{model.name} has no clip named {name!r} (clips: {', '.join(map(repr, names))})")
+
+
+def apply_clip(model: Model, name: Optional[str], time: Optional[float], clip_file: Optional[str] = None) -> None:
+    """Pose the model by its clip ``name`` (the first clip when None), or the clip in
+    ``clip_file``, at ``time`` seconds (the clip's start when None); nothing without any."""
+    if name is None and time is None and clip_file is None:
+        return
+    clip = find_clip(model, name, clip_file)
     model.set_local_transforms(clip.sample(clip.start if time is None else time))
+
+
+def is_animation(output: str) -> bool:
+    """True for outputs that hold a clip's frames: .mp4, .gif, or a PNG sequence (``%04d``)."""
+    return Path(output).suffix.lower() in (".mp4", ".gif") or "%" in Path(output).name
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -134,28 +153,90 @@ def _info(args: argparse.Namespace) -> int:
 
 def _pose(args: argparse.Namespace) -> int:
     model = _load(args)
-    apply_clip(model, args.clip, args.time)
+    apply_clip(model, args.clip, args.time, args.clip_file)
     apply_rotations(model, args.rot)
     save_obj(args.output, model.skin(args.method), model.faces)
     print(f"wrote {args.output} ({model.num_vertices} vertices, {model.num_faces} triangles, {args.method})")
     return 0
 
 
+def _size(args: argparse.Namespace, default: Tuple[int, int]) -> Tuple[int, int]:
+    w, h = args.size if args.size is not None else default
+    for value, what in ((args.width, "--width"), (args.height, "--height")):
+        if value is not None and not 1 <= value <= 16384:
+            raise ValueError(f"{what} must be in 1..16384, got {value}")
+    return (args.width or w), (args.height or h)
+
+
 def _render(args: argparse.Namespace) -> int:
+    if is_animation(args.output):
+        return _render_clip(args)
     try:
         from PIL import Image
     except ImportError:
         raise OSError("pyskin render needs Pillow to write PNG files (pip install pillow)") from None
     model = _load(args)
-    apply_clip(model, args.clip, args.time)
+    apply_clip(model, args.clip, args.time, args.clip_file)
     apply_rotations(model, args.rot)
     colors = None if args.weights is None else weight_colors(model, args.weights)
-    w, h = args.size
+    w, h = _size(args, (800, 600))
     img = render(model, w, h, method=args.method, show_skeleton=args.skeleton, wireframe=args.wire,
                  shading="flat" if args.flat else "smooth", colors=colors)
     Image.fromarray(img, "RGBA").save(args.output)
     print(f"wrote {args.output} ({w}x{h}, {model.name}, {args.method})")
     return 0
+
+
+def _render_clip(args: argparse.Namespace) -> int:
+    """pyskin render ... -o x.mp4 | x.gif | frames/%04d.png: every frame of a clip, with a bar."""
+    video_format(args.output)  # a bad pattern fails before the model loads
+    for given, flag in ((args.time is not None, "--time"), (bool(args.rot), "--rot"),
+                        (args.weights is not None, "--weights")):
+        if given:
+            raise ValueError(f"{flag} applies to single images; {args.output} gets every frame of the clip")
+    require("tqdm", "pyskin render's progress bar", "tqdm")
+    from tqdm import tqdm
+
+    model = _load(args)
+    clip = find_clip(model, args.clip, args.clip_file)
+    w, h = _size(args, (640, 480))
+    total = len(clip.frame_times(args.fps))
+    with tqdm(total=total, unit="frame", desc=Path(args.output).name, file=sys.stderr) as bar:
+        def progress(done: int, _total: int) -> None:
+            bar.update(done - bar.n)
+
+        try:
+            n = export_video(model, clip, args.output, w, h, args.fps, method=args.method,
+                             show_skeleton=args.skeleton, wireframe=args.wire,
+                             shading="flat" if args.flat else "smooth", progress=progress)
+        except KeyboardInterrupt:
+            print(f"pyskin render: cancelled; {args.output} removed", file=sys.stderr)
+            return 130
+    print(f"wrote {args.output} ({n} frames, {w}x{h} at {args.fps:g} fps, clip {clip.name!r}, {args.method})")
+    return 0
+
+
+def _bake(args: argparse.Namespace) -> int:
+    out = Path(args.output)
+    if out.suffix != ".npz":
+        raise ValueError(f"{out}: bake writes an .npz file (positions, times, faces)")
+    model = _load(args)
+    clip = find_clip(model, args.clip, args.clip_file)
+    positions = bake(model, clip, fps=args.fps, method=args.method, threads=args.threads)
+    np.savez(out, positions=positions, times=clip.frame_times(args.fps), faces=model.faces)
+    print(f"wrote {out} ({len(positions)} frames at {args.fps:g} fps, {model.num_vertices} vertices, clip "
+          f"{clip.name!r}, {args.method})")
+    return 0
+
+
+def _fps(text: str) -> float:
+    try:
+        fps = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected frames per second, got {text!r}") from None
+    if not (math.isfinite(fps) and 0 < fps <= 1000):
+        raise argparse.ArgumentTypeError(f"fps must be in (0, 1000], got {text!r}")
+    return fps
 
 
 def _convert(args: argparse.Namespace) -> int:
@@ -176,6 +257,7 @@ def _add_model_argument(p: argparse.ArgumentParser) -> None:
 def _add_pose_arguments(p: argparse.ArgumentParser) -> None:
     _add_model_argument(p)
     p.add_argument("--clip", metavar="NAME", help="pose by this clip of the file (with --time; default: the first)")
+    p.add_argument("--clip-file", metavar="FILE", help="pose by the clip in this pose JSON file (pyskin.save_clip)")
     p.add_argument("--time", type=float, metavar="T", help="the clip's time in seconds (default: its start)")
     p.add_argument("--rot", action="append", type=parse_rotation, default=[], metavar="J=rx,ry,rz",
                    help="rotate joint J by Euler angles in degrees (R = Rx Ry Rz), after the clip; repeatable")
@@ -203,16 +285,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="output .obj path")
     p.set_defaults(func=_pose)
 
-    p = sub.add_parser("render", help="pose a model and render it to a PNG (software rasterizer)")
+    p = sub.add_parser("render", help="render a posed model to a PNG, or a clip to MP4, GIF or PNG frames")
     _add_pose_arguments(p)
-    p.add_argument("-o", "--output", required=True, help="output .png path")
-    p.add_argument("--size", type=parse_size, default=(800, 600), metavar="WxH",
-                   help="image size in pixels (default 800x600)")
+    p.add_argument("-o", "--output", required=True,
+                   help="output .png path; .mp4, .gif or frames/%%04d.png render every frame of the clip")
+    p.add_argument("--size", type=parse_size, default=None, metavar="WxH",
+                   help="image size in pixels (default 800x600; 640x480 for a clip)")
+    p.add_argument("--width", type=int, metavar="W", help="image width in pixels (overrides --size)")
+    p.add_argument("--height", type=int, metavar="H", help="image height in pixels (overrides --size)")
+    p.add_argument("--fps", type=_fps, default=30.0, help="frames per second of a clip's video (default 30)")
     p.add_argument("--skeleton", action="store_true", help="draw the skeleton over the mesh")
     p.add_argument("--wire", action="store_true", help="draw the triangle edges")
     p.add_argument("--flat", action="store_true", help="flat shading (one colour per face)")
     p.add_argument("--weights", type=int, metavar="J", help="colour by the weights of joint J")
     p.set_defaults(func=_render)
+
+    p = sub.add_parser("bake", help="skin every frame of a clip and write them to an .npz file")
+    _add_model_argument(p)
+    p.add_argument("--clip", metavar="NAME", help="which clip of the file (default: the first)")
+    p.add_argument("--clip-file", metavar="FILE", help="the clip in this pose JSON file (pyskin.save_clip)")
+    p.add_argument("--fps", type=_fps, default=30.0, help="frames per second (default 30)")
+    p.add_argument("--method", choices=METHODS, default=METHODS[0], help=f"skinning method (default {METHODS[0]})")
+    p.add_argument("--threads", type=int, metavar="N", help="skinning threads (default: one per core)")
+    p.add_argument("-o", "--output", required=True, help="output .npz: positions (N, V, 3), times (N,), faces")
+    p.set_defaults(func=_bake)
     return parser
 
 

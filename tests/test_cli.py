@@ -145,3 +145,60 @@ def test_info_pose_and_render_use_a_gltf_clip(tmp_path):
     r = run("render", SIMPLE_SKIN, "--time", 1.0, "--size", "64x48", "-o", tmp_path / "x.png")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "x.png").stat().st_size > 0
+
+
+# -- clips: bake and video ------------------------------------------------------------------------
+
+def saved_clip(tmp_path):
+    model = pyskin.load_model("humanoid")
+    rng = np.random.default_rng(0)
+    clip = pyskin.Clip.from_poses(model, [0.0, 0.25, 0.5], rng.uniform(-0.7, 0.7, (3, model.num_joints, 3)), "wave")
+    path = tmp_path / "wave.json"
+    pyskin.save_clip(path, model, clip)
+    return model, clip, path
+
+
+def test_bake_writes_positions_times_and_faces(tmp_path):
+    model, clip, path = saved_clip(tmp_path)
+    out = tmp_path / "wave.npz"
+    r = run("bake", "humanoid", "--clip-file", path, "--fps", 24, "--method", "dqs", "-o", out)
+    assert r.returncode == 0, r.stderr
+    assert "13 frames at 24 fps" in r.stdout
+    with np.load(out) as npz:
+        assert_allclose(npz["times"], clip.frame_times(24), atol=0)
+        np.testing.assert_array_equal(npz["faces"], model.faces)
+        assert_allclose(npz["positions"], pyskin.bake(model, pyskin.load_clip(path, model), 24, "dqs"), atol=0)
+    r = run("bake", "humanoid", "-o", out)
+    assert r.returncode == 1
+    assert "has no clips" in r.stderr
+    r = run("bake", "humanoid", "--clip-file", path, "-o", tmp_path / "x.npy")
+    assert r.returncode == 1
+    assert "writes an .npz file" in r.stderr
+
+
+def test_render_writes_a_clip_as_frames_with_a_progress_bar(tmp_path):
+    from PIL import Image
+
+    model, clip, path = saved_clip(tmp_path)
+    pattern = tmp_path / "frames" / "%04d.png"
+    r = run("render", "humanoid", "--clip-file", path, "--fps", 10, "--width", 64, "--height", 48, "-o", pattern)
+    assert r.returncode == 0, r.stderr
+    assert "6 frames, 64x48 at 10 fps" in r.stdout
+    assert "100%" in r.stderr
+    assert "6/6" in r.stderr  # tqdm's bar
+    for i, t in enumerate(clip.frame_times(10)):
+        model.set_local_transforms(clip.sample(t))
+        np.testing.assert_array_equal(np.asarray(Image.open(str(pattern) % i)), pyskin.render(model, 64, 48))
+    for name in ("wave.gif", "wave.mp4"):
+        r = run("render", "humanoid", "--clip-file", path, "--fps", 10, "--size", "64x48", "-o", tmp_path / name)
+        assert r.returncode == 0, r.stderr
+        assert (tmp_path / name).stat().st_size > 0
+    with Image.open(tmp_path / "wave.gif") as im:
+        assert (im.n_frames, im.size) == (6, (64, 48))
+    r = run("render", "humanoid", "--clip-file", path, "--time", 0.1, "-o", tmp_path / "x.mp4")
+    assert r.returncode == 1
+    assert "--time applies to single images" in r.stderr
+    r = run("render", "humanoid", "--clip-file", path, "--time", 0.25, "--size", "64x48", "-o", tmp_path / "one.png")
+    assert r.returncode == 0, r.stderr  # a single PNG of the clip at a time, as before
+    model.set_local_transforms(clip.sample(0.25))
+    np.testing.assert_array_equal(np.asarray(Image.open(tmp_path / "one.png")), pyskin.render(model, 64, 48))
