@@ -10,7 +10,7 @@ in degrees, R = R_a1 @ R_a2 @ R_a3 for order "a1a2a3".
 from __future__ import annotations
 
 import os
-from typing import Any, List, Optional, Sequence
+from typing import Any, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -45,15 +45,17 @@ def euler_angles(rotations, order: str) -> np.ndarray:
     return np.stack([a, b, c], axis=1)
 
 
-def _frame_times(clip: Any, frame_time: Optional[float]) -> np.ndarray:
+def _frame_times(clip: Any, frame_time: Optional[float]) -> Tuple[float, np.ndarray]:
+    """(seconds per frame, the frame times start + k * frame_time up to the clip's end)."""
     ft = frame_time if frame_time is not None else getattr(clip, "frame_time", None)
     ft = 1.0 / 30.0 if ft is None else float(ft)
     if not (np.isfinite(ft) and ft > 0):
         raise ValueError(f"frame_time must be a positive number of seconds, got {ft}")
-    count = int(np.floor((clip.end - clip.start) / ft + 1e-9)) + 1
-    if count > 10_000_000:
-        raise ValueError(f"{count} frames of {ft:g} s: pass a larger frame_time")
-    return clip.start + np.arange(count) * ft
+    frames = (clip.end - clip.start) / ft
+    if not frames <= 10_000_000:
+        raise ValueError(f"{frames:.3g} frames of {ft:g} s: pass a larger frame_time")
+    count = int(np.floor(frames * (1 + 1e-12) + 1e-9)) + 1  # a last frame at end despite round-off
+    return ft, clip.start + np.arange(count) * ft
 
 
 def _end_sites(model: Any, moving: np.ndarray) -> np.ndarray:
@@ -89,8 +91,7 @@ def save_bvh(path, model: Any, clip: Any, order: str = "ZXY", frame_time: Option
     if clip.num_joints != J:
         raise ValueError(f"the clip is for {clip.num_joints} joints, the model has {J}")
     names = [_name(n) for n in model.joint_names]
-    times = _frame_times(clip, frame_time)
-    ft = float(times[1] - times[0]) if len(times) > 1 else (frame_time or getattr(clip, "frame_time", None) or 1 / 30)
+    ft, times = _frame_times(clip, frame_time)
     local = np.stack([clip.sample(float(t)) for t in times])  # (F, J, 4, 4)
     A = local[..., :3, :3]
     off = np.abs(np.einsum("fjki,fjkl->fjil", A, A) - np.eye(3)).max(axis=(2, 3))
