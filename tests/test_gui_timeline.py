@@ -258,3 +258,49 @@ def test_a_slider_on_a_clip_posed_joint_turns_it_and_keeps_its_translation(clip_
     assert_allclose(s.displayed_angles()[1], [angles[0] + 0.5, angles[1], angles[2]], atol=1e-5)
     assert_allclose(after[2], local[2], atol=1e-6)   # the other joints as they were
     assert not s.playing
+
+
+BVH = """HIERARCHY
+ROOT hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT spine
+  {
+    OFFSET 0 10 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 5 0
+    }
+  }
+}
+MOTION
+Frames: 3
+Frame Time: 0.04
+0 90 0 0 0 0 0 0 0
+1 90 0 0 0 0 30 0 0
+2 90 0 0 0 0 60 0 0
+"""
+
+
+def test_a_bvh_file_opens_with_its_motion_ready_to_play(tmp_path):
+    path = tmp_path / "walk.bvh"
+    path.write_text(BVH)
+    clock = FakeClock()
+    s = AppState(ModelLibrary(DATA), clock=clock)
+    s.open_model(path)
+    assert s.model.num_vertices == 0
+    assert s.joint_names == ["hips", "spine", "spine_end"]
+    assert s.clip is s.clips[0]
+    assert s.timeline.fps == pytest.approx(25.0)   # its Frame Time
+    assert s.timeline.num_frames == 3
+    s.timeline.step(2)
+    assert s.clip_time == pytest.approx(0.08)
+    assert_allclose(np.degrees(s.displayed_angles()[1]), [0.0, 0.0, 60.0], atol=1e-4)   # Zrotation 60
+    head = s.model.joint_to_world()[2, :3, 3]
+    assert_allclose(head, [2 - 5 * np.sin(np.radians(60)), 90 + 10 + 5 * np.cos(np.radians(60)), 0], atol=1e-4)
+    s.fit()   # framed by the joints (no mesh to frame)
+    assert_allclose(s.camera.target, [s.model.joint_to_world()[:, :3, 3].min(0)[k] / 2
+                                      + s.model.joint_to_world()[:, :3, 3].max(0)[k] / 2 for k in range(3)],
+                    atol=1e-3)

@@ -74,7 +74,7 @@ class Menus:
                                  width=720, height=460, default_filename=default_filename):
                 for ext in extensions:
                     dpg.add_file_extension(ext)
-        file_dialog("dlg_open", self._on_open_dialog, [".skel", ".obj", ".attach", ".gltf", ".glb", ".*"],
+        file_dialog("dlg_open", self._on_open_dialog, [".skel", ".obj", ".attach", ".gltf", ".glb", ".bvh", ".*"],
                     "Open model")
         file_dialog("dlg_save_pose", self._on_save_pose, [".json"], "Save pose", "pose")
         file_dialog("dlg_load_pose", self._on_load_pose, [".json", ".*"], "Load pose")

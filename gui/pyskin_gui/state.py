@@ -64,6 +64,7 @@ PathLike = Union[str, "os.PathLike[str]"]
 POSE_FORMAT = "pyskin-pose"
 POSE_VERSION = 1
 GLTF_SUFFIXES = (".gltf", ".glb")
+SINGLE_FILE_SUFFIXES = (*GLTF_SUFFIXES, ".bvh")   # a model in one file (glTF, or BVH motion capture)
 
 HUMANOID_JOINT_NAMES = (
     "root", "spine", "neck", "head",
@@ -241,8 +242,8 @@ class ModelLibrary:
     @staticmethod
     def _stem(path: PathLike) -> Path:
         """The model's stem, by pyskin's rule (a stem, any of its three files, or a bundled
-        name), or a .gltf/.glb file itself; FileNotFoundError naming the missing file."""
-        if Path(path).suffix.lower() in GLTF_SUFFIXES:
+        name), or a .gltf/.glb/.bvh file itself; FileNotFoundError naming the missing file."""
+        if Path(path).suffix.lower() in SINGLE_FILE_SUFFIXES:
             file = Path(path)
             if not file.is_file():
                 raise FileNotFoundError(2, "model file not found", str(file))
@@ -343,7 +344,7 @@ class AppState:
         if self.entry.bundled and self.entry.name == "humanoid" \
                 and self.model.num_joints == len(HUMANOID_JOINT_NAMES):
             return HUMANOID_JOINT_NAMES
-        if self.entry.path.suffix.lower() in GLTF_SUFFIXES:
+        if self.entry.path.suffix.lower() in SINGLE_FILE_SUFFIXES:
             return list(self.model.joint_names)
         return None
 
@@ -379,6 +380,8 @@ class AppState:
         self.selected_joint = None
         self.timeline.reset()
         self._shown_angles = None
+        if entry.path.suffix.lower() == ".bvh" and self.clips:
+            self.timeline.select(0)   # a motion capture file is its motion: show it, ready to play
         if self.color_mode is ColorMode.WEIGHTS:
             self.color_mode = ColorMode.SURFACE
         self.touch()
@@ -736,7 +739,9 @@ class AppState:
         self.touch()
 
     def _fit_posed(self) -> None:
-        v = self.model.skin(self.method.value)
+        m = self.model
+        # A skeleton-only model (BVH) is framed by its posed joints.
+        v = m.skin(self.method.value) if m.num_vertices else m.joint_to_world()[:, :3, 3]
         self.camera.fit(v.min(axis=0), v.max(axis=0), self.aspect)
 
     def set_aspect(self, aspect: float) -> None:

@@ -124,11 +124,12 @@ class Viewport:
                                    cull_back_faces=self._closed)
         if any(material for _, material in groups):
             settings.base_color = (1.0, 1.0, 1.0)  # the glTF factor (and texture) is the albedo
+        has_mesh = model.num_vertices > 0   # a skeleton-only model (BVH) always shows its bones
         return _Frame(
             key=self._key(), model=model, local=model.local_transforms(), root=model.root_translation,
             method=state.method.value, width=self.width, height=self.height,
             view=cam.view_matrix(), proj=cam.projection_matrix(self.width / self.height),
-            show_mesh=mode.shows_mesh, show_skeleton=mode.shows_skeleton, colors=colors,
+            show_mesh=mode.shows_mesh and has_mesh, show_skeleton=mode.shows_skeleton or not has_mesh, colors=colors,
             settings=settings, materials=groups,
             selected=state.selected_joint)
 
