@@ -15,9 +15,8 @@ import argparse
 import builtins
 import sys
 
-import numpy as np
-
 import bpy  # only inside Blender
+import numpy as np
 
 _open = builtins.open
 

@@ -58,7 +58,8 @@ def _written(directory: Path) -> Path:
     keys = np.repeat(rest[None], 40, 0)
     for k in range(40):
         for j in (0, 1, 2, 4, 5, 6):
-            keys[k, j] = keys[k, j] @ _rot("XYZ"[j % 3], rng.uniform(-70, 70)) @ _rot("ZXY"[j % 3], rng.uniform(-40, 40))
+            swing = _rot("XYZ"[j % 3], rng.uniform(-70, 70)) @ _rot("ZXY"[j % 3], rng.uniform(-40, 40))
+            keys[k, j] = keys[k, j] @ swing
         keys[k, 0, :3, 3] += rng.normal(0, 5, 3)
         keys[k, 2, :3, 3] += [0, 3 * np.sin(k / 5), 0]  # the arm slides: position channels on a child
     path = directory / "written.bvh"
