@@ -64,11 +64,26 @@ def matrix_to_quat(r: np.ndarray) -> np.ndarray:
 
 
 def trs_matrix(t, r, s) -> np.ndarray:
-    """(..., 4, 4) = T @ R @ S from translations (..., 3), quaternions (..., 4) xyzw, scales (..., 3)."""
+    """(..., 4, 4) = T @ R @ S from translations (..., 3), quaternions (..., 4) xyzw, scales (..., 3).
+
+    The rotation is quat_to_matrix's (same formulas), written into the result entry by entry:
+    Clip.sample_many builds thousands of these at once."""
     t = np.asarray(t, np.float64)
-    rot = quat_to_matrix(r) * np.asarray(s, np.float64)[..., None, :]
-    out = np.zeros((*t.shape[:-1], 4, 4))
-    out[..., :3, :3] = rot
+    q = np.asarray(r, np.float64)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    sc = np.asarray(s, np.float64)
+    x, y, z, w = np.moveaxis(q, -1, 0)
+    s0, s1, s2 = np.moveaxis(sc, -1, 0)
+    out = np.zeros((*np.broadcast_shapes(t.shape[:-1], q.shape[:-1], sc.shape[:-1]), 4, 4))
+    out[..., 0, 0] = (1 - 2 * (y * y + z * z)) * s0
+    out[..., 0, 1] = 2 * (x * y - z * w) * s1
+    out[..., 0, 2] = 2 * (x * z + y * w) * s2
+    out[..., 1, 0] = 2 * (x * y + z * w) * s0
+    out[..., 1, 1] = (1 - 2 * (x * x + z * z)) * s1
+    out[..., 1, 2] = 2 * (y * z - x * w) * s2
+    out[..., 2, 0] = 2 * (x * z - y * w) * s0
+    out[..., 2, 1] = 2 * (y * z + x * w) * s1
+    out[..., 2, 2] = (1 - 2 * (x * x + y * y)) * s2
     out[..., :3, 3] = t
     out[..., 3, 3] = 1.0
     return out
@@ -164,26 +179,33 @@ class _TrackGroup:
 
     def sample_many(self, ts: np.ndarray) -> np.ndarray:
         """(N, G, C): sample() at each of the (N,) finite times ts, as arrays (the same formulas,
-        so each row equals sample(ts[n]) to rounding)."""
+        so each row equals sample(ts[n]) to rounding). Keys are laid out (K, G, C), rotations
+        normalised once, so each interpolation reads contiguous (N, G, C) blocks."""
+        if not hasattr(self, "_by_key"):
+            cubic = self.interpolation == "CUBICSPLINE"
+            keys = self.values[:, :, 1] if cubic else self.values
+            if self.path == "rotation":
+                keys = _unit_nd(keys)
+            self._by_key = np.ascontiguousarray(keys.swapaxes(0, 1))  # (K, G, C)
         times = self.times
         last = len(times) - 1
-        cubic = self.interpolation == "CUBICSPLINE"
-        keys = self.values[:, :, 1] if cubic else self.values  # (G, K, C)
+        by_key = self._by_key
         rotation = self.path == "rotation"
         t = np.clip(ts, times[0], times[-1])
         k = np.searchsorted(times, t, side="right") - 1  # (N,), in [0, last]
-        held = keys[:, np.minimum(k, last)].swapaxes(0, 1)  # (N, G, C)
         if last == 0 or self.interpolation == "STEP":
-            return _unit_nd(held) if rotation else held
+            return by_key[np.minimum(k, last)]
         k0 = np.minimum(k, last - 1)
         dt = times[k0 + 1] - times[k0]
         u = np.where(dt > 0, (t - times[k0]) / np.where(dt > 0, dt, 1.0), 0.0)[:, None]  # (N, 1)
-        a, b = keys[:, k0].swapaxes(0, 1), keys[:, k0 + 1].swapaxes(0, 1)
-        if not cubic:
-            v = _slerp_nd(_unit_nd(a), _unit_nd(b), u) if rotation else a + u[..., None] * (b - a)
+        a, b = by_key[k0], by_key[k0 + 1]
+        if self.interpolation == "LINEAR":
+            v = _slerp_nd(a, b, u) if rotation else a + u[..., None] * (b - a)
         else:
             out_tangent = self.values[:, k0, 2].swapaxes(0, 1)
             in_tangent = self.values[:, k0 + 1, 0].swapaxes(0, 1)
+            if rotation:  # the Hermite step runs on the keys as stored, as sample() does
+                a, b = self.values[:, k0, 1].swapaxes(0, 1), self.values[:, k0 + 1, 1].swapaxes(0, 1)
             u = u[..., None]
             u2, u3 = u * u, u * u * u
             d = dt[:, None, None]
@@ -191,8 +213,10 @@ class _TrackGroup:
                  + (-2 * u3 + 3 * u2) * b + (u3 - u2) * d * in_tangent)
             if rotation:
                 v = _unit_nd(v)
-        end = (k >= last)[:, None, None]  # at or past the last key: that key, as sample() returns it
-        return np.where(end, _unit_nd(held) if rotation else held, v)
+        end = np.flatnonzero(k >= last)  # at or past the last key: that key, as sample() returns it
+        if end.size:
+            v[end] = by_key[last]
+        return v
 
 
 def _unit_nd(v: np.ndarray) -> np.ndarray:
@@ -202,17 +226,18 @@ def _unit_nd(v: np.ndarray) -> np.ndarray:
 
 
 def _slerp_nd(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """_slerp_rows over any leading axes: q0, q1 (..., 4) unit quaternions, u (...) broadcast."""
+    """_slerp_rows over any leading axes: q0, q1 (..., 4) unit quaternions, u (...) broadcast;
+    the blend weights are computed on (...) scalars, then one weighted sum of the quaternions."""
     d = np.einsum("...c,...c->...", q0, q1)
-    flip = d < 0.0
-    q1 = np.where(flip[..., None], -q1, q1)
-    d = np.where(flip, -d, d)
+    sign = np.where(d < 0.0, -1.0, 1.0)  # shortest path: blend with -q1 on the far hemisphere
+    d = np.abs(d)
     u = np.broadcast_to(u, d.shape)
     near = d > 0.9995
     theta = np.arccos(np.minimum(d, 1.0))
-    safe = np.where(near, 1.0, np.sin(theta))
-    far = (np.sin((1 - u) * theta)[..., None] * q0 + np.sin(u * theta)[..., None] * q1) / safe[..., None]
-    q = np.where(near[..., None], q0 + u[..., None] * (q1 - q0), far)
+    inv = 1.0 / np.where(near, 1.0, np.sin(theta))
+    w0 = np.where(near, 1 - u, np.sin((1 - u) * theta) * inv)
+    w1 = np.where(near, u, np.sin(u * theta) * inv) * sign
+    q = w0[..., None] * q0 + w1[..., None] * q1
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 

@@ -1,4 +1,6 @@
 """pyskin.bake: every frame of a clip skinned through skin_batch, equal to posing frame by frame."""
+import importlib
+
 import numpy as np
 import pytest
 from gltf_builder import quat, trs
@@ -43,8 +45,8 @@ def test_bake_of_a_gltf_style_clip_with_chunks_and_out(humanoid, monkeypatch):
     tracks = [KeyframeTrack(6, "rotation", [0, 1, 2], [quat([0, 0, 1], a) for a in (0.0, -1.0, 0.5)]),
               KeyframeTrack(3, "rotation", [0.5, 1.5], [quat([1, 0, 0], 0.3), quat([0, 1, 0], -0.6)], "STEP")]
     clip = Clip.from_tracks("bend", rest, tracks)
-    monkeypatch.setattr("pyskin.bake.CHUNK_FRAMES", 7)  # several chunks, one of them short
-    import pyskin.bake as bake_module
+    bake_module = importlib.import_module("pyskin.bake")  # pyskin.bake is also the function
+    monkeypatch.setattr(bake_module, "CHUNK_FRAMES", 7)  # several chunks, one of them short
     times = clip.frame_times(10)
     out = np.zeros((len(times), humanoid.num_vertices, 3), np.float32)
     got = list(bake_module.bake_chunks(clip, times))
