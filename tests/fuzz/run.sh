@@ -4,9 +4,11 @@
 #   bash tests/fuzz/run.sh --runs 1000000            # 1M executions per parser
 #   bash tests/fuzz/run.sh --seconds 20 obj attach   # 20 s for each parser named
 #   bash tests/fuzz/run.sh --runs 200000 --differential skel   # also compare with pyskin.reference
+#   bash tests/fuzz/run.sh --runs 200000 bvh                   # the BVH reader and writer
 #
-# Parsers default to: skel obj attach gltf (one after the other; gltf is the .gltf/.glb
-# reader, tests/fuzz/fuzz_gltf.py, the others tests/fuzz/fuzz_parsers.py). The first run builds, in
+# Parsers default to: skel obj attach gltf bvh (one after the other; gltf is the .gltf/.glb
+# reader, tests/fuzz/fuzz_gltf.py, bvh the BVH reader and writer, tests/fuzz/fuzz_bvh.py, the
+# others tests/fuzz/fuzz_parsers.py). The first run builds, in
 # $PYSKIN_FUZZ_DIR (default: .fuzz in the repository; ignored by git):
 #   venv/               a venv with atheris, numpy and pyskin built by clang with
 #                       -fsanitize=fuzzer-no-link (coverage) and PYSKIN_SANITIZE=ON (ASan+UBSan)
@@ -25,13 +27,13 @@ while [ $# -gt 0 ]; do
     --seconds) mode=(-max_total_time="$2"); shift 2 ;;
     --differential) extra+=(--differential); shift ;;
     --rebuild) rebuild=1; shift ;;
-    skel|obj|attach|gltf) parsers+=("$1"); shift ;;
+    skel|obj|attach|gltf|bvh) parsers+=("$1"); shift ;;
     -*) extra+=("$1"); shift ;;  # passed on to libFuzzer, e.g. -jobs=1 -max_len=4096
-    *) echo "run.sh: unknown argument $1 (parsers are skel, obj, attach, gltf)" >&2; exit 2 ;;
+    *) echo "run.sh: unknown argument $1 (parsers are skel, obj, attach, gltf, bvh)" >&2; exit 2 ;;
   esac
 done
-[ ${#mode[@]} -gt 0 ] || { echo "usage: run.sh (--runs N | --seconds S) [--differential] [--rebuild] [skel] [obj] [attach] [gltf]" >&2; exit 2; }
-[ ${#parsers[@]} -gt 0 ] || parsers=(skel obj attach gltf)
+[ ${#mode[@]} -gt 0 ] || { echo "usage: run.sh (--runs N | --seconds S) [--differential] [--rebuild] [skel] [obj] [attach] [gltf] [bvh]" >&2; exit 2; }
+[ ${#parsers[@]} -gt 0 ] || parsers=(skel obj attach gltf bvh)
 command -v clang++ >/dev/null || { echo "run.sh: needs clang (apt-get install clang)" >&2; exit 1; }
 
 rt="$(clang++ -print-resource-dir)/lib/linux"
@@ -65,8 +67,12 @@ for p in "${parsers[@]}"; do
   mkdir -p "$DIR/corpus/$p"
   log="$DIR/artifacts/$p.log"
   echo "== fuzzing the $p parser (${mode[*]}), log in $log"
-  # The text parsers share one harness; the glTF reader (pure Python over numpy) has its own.
-  if [ "$p" = gltf ]; then harness=(tests/fuzz/fuzz_gltf.py); else harness=(tests/fuzz/fuzz_parsers.py --parser "$p"); fi
+  # The text parsers share one harness; the glTF and BVH readers (pure Python over numpy) have their own.
+  case "$p" in
+    gltf) harness=(tests/fuzz/fuzz_gltf.py) ;;
+    bvh) harness=(tests/fuzz/fuzz_bvh.py) ;;
+    *) harness=(tests/fuzz/fuzz_parsers.py --parser "$p") ;;
+  esac
   if (cd "$ROOT" && nice -n 10 "$DIR/venv/bin/python" "${harness[@]}" "${extra[@]}" \
         -artifact_prefix="$DIR/artifacts/$p-" -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
         "${mode[@]}" "$DIR/corpus/$p" "$ROOT/tests/fuzz/corpus/$p") >"$log" 2>&1; then
