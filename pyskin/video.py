@@ -8,15 +8,18 @@
 Frames are ``clip.frame_times(fps)`` (the fewest frames covering [start, end] inclusive, as
 pyskin.bake takes them), each the picture ``pyskin.render`` gives of the model posed by
 ``set_local_transforms(clip.sample(t))`` (the same camera, default_camera(model) unless one is
-given, the same settings). The model's own pose is not changed. Frames are skinned in batches
-(skin_batch) and encoded in a background thread while the next one is drawn: the rasterizer and
-the encoders release the GIL, and ffmpeg runs in its own process.
+given, the same settings). A model without a mesh (a BVH skeleton) draws its bones, as render()
+does, seen by default_camera's view fitted once to its joints over the whole clip. The model's
+own pose is not changed. Frames are skinned in batches (skin_batch) and encoded in a background
+thread while the next one is drawn: the rasterizer and the encoders release the GIL, and ffmpeg
+runs in its own process.
 
 MP4 needs imageio-ffmpeg, GIF and PNG need Pillow: ``pip install "pyskin[video]"`` installs
 them (and tqdm, for the command line's progress bar). A missing one raises ImportError saying so.
 """
 from __future__ import annotations
 
+import math
 import os
 import queue
 import re
@@ -32,7 +35,7 @@ from .bake import _check_clip, bake_chunks
 from .camera import Camera
 from .clip import Clip
 from .model import Model, skin_batch
-from .render import Renderer, default_camera, is_closed_mesh, material_arguments, render_settings, skeleton_style
+from .render import Renderer, default_camera, is_closed_mesh, material_groups, render_settings, skeleton_style
 
 __all__ = ["ExportCancelled", "VIDEO_FORMATS", "export_video", "video_format", "require"]
 
@@ -115,13 +118,21 @@ def export_video(model: Model, clip: Clip, path: PathLike, width: int = 640, hei
     sink = {"mp4": _MP4, "gif": _GIF, "png": _PNGSequence}[kind](os.fspath(path), w, h, float(fps), quality)
 
     work = model.copy()  # the skeleton needs a posed model; the caller's keeps its pose
-    cam = camera if camera is not None else default_camera(model, w / h)
+    has_mesh = model.num_vertices > 0
+    draw_mesh = show_mesh and has_mesh
+    draw_bones = show_skeleton or (show_mesh and not has_mesh)  # as render(): bones stand in for no mesh
+    if camera is not None:
+        cam = camera
+    elif has_mesh:
+        cam = default_camera(model, w / h)
+    else:
+        cam = _motion_camera(work, clip, times, w / h)
     view, proj = cam.view_matrix(), cam.projection_matrix(w / h)
     settings = render_settings(shading, wireframe, False, is_closed_mesh(model.faces))
-    material = material_arguments(model) if textured else {}
-    if material:
-        settings.base_color = (1.0, 1.0, 1.0)
-    style = skeleton_style(model, None, on_top=show_mesh)
+    groups = material_groups(model) if textured else [(model.faces, {})]
+    if any(material for _, material in groups):
+        settings.base_color = (1.0, 1.0, 1.0)  # the factor alone is the albedo
+    style = skeleton_style(model, None, on_top=draw_mesh)
     renderer = Renderer(w, h)
 
     frames: queue.Queue = queue.Queue(maxsize=_QUEUE)
@@ -143,7 +154,7 @@ def export_video(model: Model, clip: Clip, path: PathLike, width: int = 640, hei
     try:
         for _, local in bake_chunks(clip, times, _CHUNK):
             positions, normals = (skin_batch(work, local, method, threads=threads, normals=True)
-                                  if show_mesh else (None, None))
+                                  if draw_mesh else (None, None))
             for n in range(len(local)):
                 if should_stop():
                     cancelled = True
@@ -151,10 +162,11 @@ def export_video(model: Model, clip: Clip, path: PathLike, width: int = 640, hei
                 if failure:
                     break
                 renderer.clear()
-                if show_mesh:
-                    renderer.draw_mesh(positions[n], model.faces, view, proj, normals=normals[n],
-                                       settings=settings, **material)
-                if show_skeleton:
+                if draw_mesh:
+                    for faces, material in groups:
+                        renderer.draw_mesh(positions[n], faces, view, proj, normals=normals[n],
+                                           settings=settings, **material)
+                if draw_bones:
                     work.set_local_transforms(local[n])
                     renderer.draw_skeleton(work.joint_to_world(), model.parents, view, proj, style)
                 frames.put(renderer.read_rgba8())
@@ -177,6 +189,21 @@ def export_video(model: Model, clip: Clip, path: PathLike, width: int = 640, hei
         sink.remove()
         raise ExportCancelled(f"export of {os.fspath(path)} cancelled after {done} of {total} frames")
     return done
+
+
+def _motion_camera(work: Model, clip: Clip, times: np.ndarray, aspect: float) -> Camera:
+    """default_camera's view (30 degrees to the left, 12 above) fitted to the joints over every
+    frame: a mesh-less model (a BVH skeleton) walks away from its rest place, and a camera that
+    refits each frame, as render() does for one pose, would zoom and pan with it."""
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for _, local in bake_chunks(clip, times):
+        for m in local:
+            work.set_local_transforms(m)
+            p = np.asarray(work.joint_to_world(), np.float64)[:, :3, 3]
+            lo, hi = np.minimum(lo, p.min(axis=0)), np.maximum(hi, p.max(axis=0))
+    cam = Camera(yaw=math.radians(30.0), pitch=math.radians(12.0))
+    cam.fit(lo, hi, aspect)
+    return cam
 
 
 def _drain(frames: queue.Queue) -> Iterator[np.ndarray]:

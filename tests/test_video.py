@@ -139,3 +139,28 @@ def test_errors(humanoid, clip, tmp_path, monkeypatch):
     monkeypatch.setattr(video, "find_spec", lambda name: None)
     with pytest.raises(ImportError, match=r'pip install "pyskin\[video\]"'):
         export_video(humanoid, clip, tmp_path / "x.mp4", W, H, FPS)
+
+
+def test_a_model_without_a_mesh_draws_its_bones_framed_over_the_whole_clip(tmp_path):
+    from PIL import Image
+
+    from pyskin.camera import Camera
+
+    offsets = np.array([[0, 1, 0], [0, 0.5, 0], [0.3, 0.4, 0], [-0.3, 0.4, 0]], float)
+    model = pyskin.Model.from_arrays([-1, 0, 1, 1], offsets, np.zeros((0, 3)), np.zeros((0, 3), int), np.zeros((0, 4)))
+    poses = np.zeros((2, 4, 3))
+    poses[1, 2] = (0, 0, 1.0)
+    walk = Clip.from_poses(model, [0.0, 1.0], poses, "walk", root_translations=[[0, 0, 0], [2.0, 0, 0]])
+    export_video(model, walk, tmp_path / "%d.png", W, H, 5)
+    m = model.copy()
+    joints = []
+    for t in walk.frame_times(5):
+        m.set_local_transforms(walk.sample(t))
+        joints.append(m.joint_to_world()[:, :3, 3])
+    joints = np.concatenate(joints)
+    cam = Camera(yaw=np.radians(30.0), pitch=np.radians(12.0))
+    cam.fit(joints.min(axis=0), joints.max(axis=0), W / H)  # one camera for the whole walk
+    for i, t in enumerate(walk.frame_times(5)):
+        m.set_local_transforms(walk.sample(t))
+        np.testing.assert_array_equal(np.asarray(Image.open(tmp_path / f"{i}.png")), pyskin.render(m, W, H, cam))
+    assert not np.array_equal(np.asarray(Image.open(tmp_path / "0.png")), np.asarray(Image.open(tmp_path / "5.png")))
