@@ -68,8 +68,8 @@ def _size(text: str) -> Tuple[int, int]:
 
 def build_arg_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pyskin-gui", description="Pose a skinned model (MIT 6.837 SSD) interactively.")
-    p.add_argument("model", nargs="?", help="model stem, any of its .skel/.obj/.attach files, a .gltf/.glb file or a .bvh file "
-                                            "(default: the bundled humanoid)")
+    p.add_argument("model", nargs="?", help="model stem, any of its .skel/.obj/.attach files, a .gltf/.glb file "
+                                            "or a .bvh file (default: the bundled humanoid)")
     p.add_argument("--size", type=_size, default=(1280, 800), metavar="WxH", help="window size (default 1280x800)")
     p.add_argument("--frames", type=int, metavar="N", help="render N frames, then exit (scripting)")
     p.add_argument("--screenshot", metavar="PATH",

@@ -22,7 +22,10 @@ ERROR_DIALOG = "error_dialog"
 FILE_DIALOGS = ("dlg_open", "dlg_save_pose", "dlg_load_pose", "dlg_obj", "dlg_gltf", "dlg_png", "dlg_window_png")
 HELP_LINES = ("Left-drag in the view: orbit", "Right- or middle-drag: pan", "Wheel: zoom",
               "F: fit the model", "Click a joint in the tree to select it; its sliders are in degrees",
-              "Ctrl+click a slider (or use the box next to it) to type a value")
+              "Ctrl+click a slider (or use the box next to it) to type a value",
+              "Space: play / pause the clip; Left / Right: one frame; Ctrl+Left / Right: previous / next key",
+              "K: key the pose at the current time (a new clip when none is shown); Delete: delete that key",
+              "Ctrl+Z: undo a pose or key edit; Ctrl+Shift+Z: redo")
 
 
 def _with_suffix(path: str, suffix: str) -> str:
@@ -51,6 +54,8 @@ class Menus:
                 dpg.add_menu_item(label="Load pose (JSON)...", callback=lambda: dpg.show_item("dlg_load_pose"))
                 dpg.add_menu_item(label="Export posed mesh (OBJ)...", callback=lambda: dpg.show_item("dlg_obj"))
                 dpg.add_menu_item(label="Export glTF...", callback=lambda: dpg.show_item("dlg_gltf"))
+                dpg.add_menu_item(label="Export animation (MP4, GIF, PNG)...",
+                                  callback=lambda: app.export_dialog.open())
                 dpg.add_separator()
                 dpg.add_menu_item(label="Save view image (PNG)...", callback=lambda: dpg.show_item("dlg_png"))
                 dpg.add_menu_item(label="Save window screenshot (PNG)...",
@@ -58,6 +63,9 @@ class Menus:
                 dpg.add_separator()
                 dpg.add_menu_item(label="Quit", callback=lambda: app.quit())
             dpg.add_menu(label="Models", tag="models_menu")
+            with dpg.menu(label="Edit"):
+                dpg.add_menu_item(label="Undo  (Ctrl+Z)", callback=lambda: app.undo())
+                dpg.add_menu_item(label="Redo  (Ctrl+Shift+Z)", callback=lambda: app.redo())
             with dpg.menu(label="Pose"):
                 dpg.add_menu_item(label="Reset pose", callback=lambda: app.reset_pose())
                 dpg.add_menu_item(label="Reset selected joint", callback=lambda: app.panel.reset_joint(None))

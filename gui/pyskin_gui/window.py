@@ -19,6 +19,7 @@ import numpy as np
 
 import pyskin
 
+from .export_dialog import ExportDialog
 from .menus import ERROR_DIALOG, Menus
 from .panels import JointPanel, Toolbar
 from .state import AppState, ModelEntry, PoseFileError, joint_label
@@ -61,6 +62,7 @@ class App:
         self.timeline = TimelinePanel(state, after_edit=self.after_timeline_edit)
         self.toolbar = Toolbar(state, fit=self.fit, reset_pose=self.reset_pose)
         self.menus = Menus(self)
+        self.export_dialog = ExportDialog(self)
         self.async_render = True   # draw the next picture on a worker while Dear PyGui draws
         self.frame_ms = 0.0        # smoothed wall time per frame
         self.gui_ms = 0.0          # smoothed Dear PyGui frame (includes the texture upload)
@@ -110,6 +112,7 @@ class App:
             dpg.add_text("", tag="status")
         dpg.bind_item_theme("view", NO_PADDING)
         self.menus.build_dialogs()
+        self.export_dialog.build()
         self.panel.build()
         self.timeline.build()
         self.sync_widgets()
@@ -313,7 +316,8 @@ class App:
         if self.viewport.texture is not self._bound:  # the worker's buffer took over: repoint, no copy
             dpg.set_value(self._texture, self.viewport.texture)
             self._bound = self.viewport.texture
-        self._idle_wait(rendered)
+        self.export_dialog.poll()
+        self._idle_wait(rendered)   # an export runs on while the idle window sleeps: more CPU for it
         t0 = time.perf_counter()
         dpg.render_dearpygui_frame()
         t1 = time.perf_counter()
@@ -430,5 +434,6 @@ class App:
                 and all(g.modal and np.array_equal(self._view_region(g.pixels)[0], region) for g in recent))
 
     def shutdown(self) -> None:
+        self.export_dialog.shutdown()
         self.viewport.close()
         dpg.destroy_context()
