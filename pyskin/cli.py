@@ -76,6 +76,8 @@ def apply_rotations(model: Model, rotations: Sequence[Tuple[int, float, float, f
 def weight_report(model: Model) -> List[str]:
     """Lines describing the model's weights: renormalised rows, influences, joints without
     weight."""
+    if model.num_vertices == 0:
+        return ["no mesh: a skeleton only (render draws its bones)"]
     offsets, joints, _ = model.weights_sparse()
     counts = np.diff(offsets.astype(np.int64))
     used = np.zeros(model.num_joints, bool)

@@ -202,3 +202,16 @@ def test_render_writes_a_clip_as_frames_with_a_progress_bar(tmp_path):
     assert r.returncode == 0, r.stderr  # a single PNG of the clip at a time, as before
     model.set_local_transforms(clip.sample(0.25))
     np.testing.assert_array_equal(np.asarray(Image.open(tmp_path / "one.png")), pyskin.render(model, 64, 48))
+
+
+def test_info_of_a_model_without_a_mesh():
+    model = pyskin.Model.from_arrays([-1, 0], [[0, 0, 0], [0, 1, 0]], np.zeros((0, 3)), np.zeros((0, 3), int),
+                                     np.zeros((0, 2)))
+    from pyskin.cli import weight_report
+    assert weight_report(model) == ["no mesh: a skeleton only (render draws its bones)"]
+    bvh = DATA.parents[1] / "shared" / "data" / "bvh" / "mixamo_walk.bvh"
+    if bvh.is_file():
+        r = run("info", bvh)
+        assert r.returncode == 0, r.stderr
+        assert "vertices: 0" in r.stdout
+        assert "no mesh: a skeleton only" in r.stdout
