@@ -304,3 +304,34 @@ def test_a_bvh_file_opens_with_its_motion_ready_to_play(tmp_path):
     assert_allclose(s.camera.target, [s.model.joint_to_world()[:, :3, 3].min(0)[k] / 2
                                       + s.model.joint_to_world()[:, :3, 3].max(0)[k] / 2 for k in range(3)],
                     atol=1e-3)
+
+
+def test_a_keyed_clip_saves_and_loads_back_and_undo_takes_it_away(humanoid, tmp_path):
+    s, _ = humanoid
+    with pytest.raises(ValueError, match="no clip"):
+        s.save_clip(tmp_path / "none.json")
+    s.set_angle(5, 2, 0.6)
+    s.key_pose()
+    s.timeline.time = 1.5
+    s.set_angle(5, 2, -0.3)
+    s.set_angle(13, 0, 0.8)
+    s.key_pose()
+    keyed = s.clip
+    s.save_clip(tmp_path / "walk.json")
+    s.select_clip(None)
+    loaded = s.load_clip(tmp_path / "walk.json")
+    assert s.clip is loaded
+    assert len(s.clips) == 2
+    for t in (0.0, 0.4, 1.5):
+        assert_allclose(loaded.sample(t), keyed.sample(t), atol=1e-6)
+    assert s.undo() == "Load clip"
+    assert s.clips == [keyed]
+    s.save_pose(tmp_path / "pose1.json")   # a version 1 pose file loads as a one-key clip
+    one = s.load_clip(tmp_path / "pose1.json")
+    assert_allclose(s.key_times(), [0.0])
+    assert_allclose(one.sample(0.0), s.model.local_transforms(), atol=1e-6)
+    (tmp_path / "bad.json").write_text('{"format": "pyskin-pose", "version": 2, "keys": 3}')
+    before = list(s.clips)
+    with pytest.raises(pyskin.ParseError):
+        s.load_clip(tmp_path / "bad.json")
+    assert s.clips == before

@@ -19,7 +19,8 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["Menus", "ERROR_DIALOG", "FILE_DIALOGS"]
 
 ERROR_DIALOG = "error_dialog"
-FILE_DIALOGS = ("dlg_open", "dlg_save_pose", "dlg_load_pose", "dlg_obj", "dlg_gltf", "dlg_png", "dlg_window_png")
+FILE_DIALOGS = ("dlg_open", "dlg_save_pose", "dlg_load_pose", "dlg_save_clip", "dlg_load_clip", "dlg_obj", "dlg_gltf",
+                "dlg_png", "dlg_window_png")
 HELP_LINES = ("Left-drag in the view: orbit", "Right- or middle-drag: pan", "Wheel: zoom",
               "F: fit the model", "Click a joint in the tree to select it; its sliders are in degrees",
               "Ctrl+click a slider (or use the box next to it) to type a value",
@@ -52,6 +53,8 @@ class Menus:
                 dpg.add_separator()
                 dpg.add_menu_item(label="Save pose (JSON)...", callback=lambda: dpg.show_item("dlg_save_pose"))
                 dpg.add_menu_item(label="Load pose (JSON)...", callback=lambda: dpg.show_item("dlg_load_pose"))
+                dpg.add_menu_item(label="Save clip (JSON)...", callback=lambda: dpg.show_item("dlg_save_clip"))
+                dpg.add_menu_item(label="Load clip (JSON)...", callback=lambda: dpg.show_item("dlg_load_clip"))
                 dpg.add_menu_item(label="Export posed mesh (OBJ)...", callback=lambda: dpg.show_item("dlg_obj"))
                 dpg.add_menu_item(label="Export glTF...", callback=lambda: dpg.show_item("dlg_gltf"))
                 dpg.add_menu_item(label="Export animation (MP4, GIF, PNG)...",
@@ -86,6 +89,8 @@ class Menus:
                     "Open model")
         file_dialog("dlg_save_pose", self._on_save_pose, [".json"], "Save pose", "pose")
         file_dialog("dlg_load_pose", self._on_load_pose, [".json", ".*"], "Load pose")
+        file_dialog("dlg_save_clip", self._on_save_clip, [".json"], "Save the timeline's clip", "clip")
+        file_dialog("dlg_load_clip", self._on_load_clip, [".json", ".*"], "Load a clip (pose JSON 1 or 2)")
         file_dialog("dlg_obj", self._on_export_obj, [".obj"], "Export posed mesh", "posed")
         file_dialog("dlg_gltf", self._on_export_gltf, [".glb", ".gltf"],
                     "Export glTF (model, clips and the current pose)", "model")
@@ -136,6 +141,15 @@ class Menus:
     def _on_load_pose(self, sender, app_data, user_data) -> None:
         path = app_data.get("file_path_name", "")
         if self.app.guarded("Cannot load the pose", lambda: self.app.state.load_pose(path)):
+            self.app.sync_widgets()
+
+    def _on_save_clip(self, sender, app_data, user_data) -> None:
+        path = _with_suffix(app_data.get("file_path_name", ""), ".json")
+        self.app.guarded("Cannot save the clip", lambda: self.app.state.save_clip(path))
+
+    def _on_load_clip(self, sender, app_data, user_data) -> None:
+        path = app_data.get("file_path_name", "")
+        if self.app.guarded("Cannot load the clip", lambda: self.app.state.load_clip(path)):
             self.app.sync_widgets()
 
     def _on_export_obj(self, sender, app_data, user_data) -> None:

@@ -575,6 +575,22 @@ class AppState:
         self.touch()
         return True
 
+    def save_clip(self, path: PathLike) -> None:
+        """Write the clip shown as pose JSON version 2 (pyskin.save_clip); ValueError without one."""
+        if self.clip is None:
+            raise ValueError("no clip is shown on the timeline to save")
+        pyskin.save_clip(path, self.model, self.clip)
+
+    def load_clip(self, path: PathLike) -> pyskin.Clip:
+        """Add the clip of a pose JSON file (version 2, or a version 1 pose as a one-key clip),
+        its joints matched by name, and show it. ParseError (or OSError) leaves everything as it
+        was; an undo takes the clip away again."""
+        clip = pyskin.load_clip(path, self.model)
+        self._record("Load clip")
+        self.model.clips = [*self.clips, clip]
+        self.timeline.select(len(self.model.clips) - 1)
+        return clip
+
     def key_times(self) -> np.ndarray:
         """(K,) the shown clip's key times (empty without a clip)."""
         return np.zeros(0) if self.clip is None else key_times(self.clip)
