@@ -4,10 +4,10 @@ import subprocess
 import sys
 
 import numpy as np
+from conftest import DATA
 from numpy.testing import assert_allclose
 
 import pyskin
-from conftest import DATA
 
 
 def run(*args):
@@ -17,7 +17,8 @@ def run(*args):
 def test_help_lists_commands():
     r = run("--help")
     assert r.returncode == 0
-    assert "info" in r.stdout and "pose" in r.stdout
+    assert "info" in r.stdout
+    assert "pose" in r.stdout
 
 
 def test_info_reports_counts_and_weights():
@@ -49,11 +50,14 @@ def test_bad_input_gives_one_line_and_nonzero_exit(tmp_path):
     assert r.stderr.strip().count("\n") == 0
     assert f"{tmp_path / 'bad.skel'}:2:" in r.stderr
     r = run("pose", DATA / "arm", "--rot", "9=0,0,1", "-o", tmp_path / "x.obj")
-    assert r.returncode == 1 and "joint index 9" in r.stderr
+    assert r.returncode == 1
+    assert "joint index 9" in r.stderr
     r = run("pose", DATA / "arm", "--rot", "2=oops", "-o", tmp_path / "x.obj")
-    assert r.returncode == 2 and "J=rx,ry,rz" in r.stderr
+    assert r.returncode == 2
+    assert "J=rx,ry,rz" in r.stderr
     r = run("info", tmp_path / "missing")
-    assert r.returncode == 1 and "not found" in r.stderr
+    assert r.returncode == 1
+    assert "not found" in r.stderr
 
 
 def test_commands_take_bundled_names_from_any_folder(tmp_path):
@@ -67,7 +71,8 @@ def test_commands_take_bundled_names_from_any_folder(tmp_path):
     assert (tmp_path / "arm.obj").read_text().count("\nv ") == pyskin.load_model("arm").num_vertices - 1
     r = subprocess.run([sys.executable, "-m", "pyskin.cli", "info", "humanoidd"], capture_output=True, text=True,
                        cwd=tmp_path)
-    assert r.returncode == 1 and "bundled: arm, humanoid" in r.stderr
+    assert r.returncode == 1
+    assert "bundled: arm, humanoid" in r.stderr
 
 
 def test_render_takes_a_bundled_name(tmp_path):
@@ -82,7 +87,9 @@ def test_render_takes_a_bundled_name(tmp_path):
 
 
 def test_only_the_cli_knows_argparse_and_pillow():
-    code = "import sys, pyskin, pyskin.render; print(sorted(m for m in ('argparse', 'PIL', 'pyskin.cli') if m in sys.modules))"
+    # nor do the video encoders and tqdm load with pyskin: pyskin.video imports them when it writes
+    lazy = "('argparse', 'PIL', 'pyskin.cli', 'tqdm', 'imageio', 'imageio_ffmpeg')"
+    code = f"import sys, pyskin, pyskin.render; print(sorted(m for m in {lazy} if m in sys.modules))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "[]"
 
@@ -112,14 +119,17 @@ def test_convert_writes_glb_that_skins_like_the_course_files(tmp_path):
     assert_allclose(back.skin("lbs"), arm.skin("lbs"), rtol=0, atol=1e-6 * arm.extent())
     r = run("info", out)
     assert r.returncode == 0, r.stderr
-    assert "skins: 1 (showing skins[0])" in r.stdout and f"vertices: {arm.num_vertices}" in r.stdout
+    assert "skins: 1 (showing skins[0])" in r.stdout
+    assert f"vertices: {arm.num_vertices}" in r.stdout
 
 
 def test_convert_refuses_other_outputs_and_skin_applies_to_gltf_only(tmp_path):
     r = run("convert", DATA / "arm", tmp_path / "arm.obj")
-    assert r.returncode == 1 and "convert writes .gltf or .glb files" in r.stderr
+    assert r.returncode == 1
+    assert "convert writes .gltf or .glb files" in r.stderr
     r = run("info", DATA / "arm", "--skin", "1")
-    assert r.returncode == 1 and "--skin applies to .gltf/.glb files only" in r.stderr
+    assert r.returncode == 1
+    assert "--skin applies to .gltf/.glb files only" in r.stderr
 
 
 def test_info_pose_and_render_use_a_gltf_clip(tmp_path):
@@ -141,7 +151,8 @@ def test_info_pose_and_render_use_a_gltf_clip(tmp_path):
     assert_allclose(written, model.skin("lbs"), rtol=0, atol=1e-5 * model.extent())
     assert not np.allclose(written, model.bind_vertices, atol=1e-3)   # 1.25 s is not the rest pose
     r = run("render", SIMPLE_SKIN, "--clip", "nope", "-o", tmp_path / "x.png")
-    assert r.returncode == 1 and "has no clip named 'nope'" in r.stderr
+    assert r.returncode == 1
+    assert "has no clip named 'nope'" in r.stderr
     r = run("render", SIMPLE_SKIN, "--time", 1.0, "--size", "64x48", "-o", tmp_path / "x.png")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "x.png").stat().st_size > 0
