@@ -22,6 +22,7 @@ from .clip import Clip, euler_from_local
 from .clip_file import load_clip, save_clip
 from .errors import ParseError
 from .gltf import save_gltf
+from .retarget import retarget
 
 _core_error: Optional[ImportError] = None
 try:
@@ -51,6 +52,7 @@ __all__ = [
     "load_model",
     "model_paths",
     "render",
+    "retarget",
     "save_bvh",
     "save_clip",
     "save_gltf",
