@@ -1,4 +1,4 @@
-"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gltf,bvh,gui]"""
+"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gltf,bvh,motion,gui]"""
 from __future__ import annotations
 
 import argparse
@@ -49,7 +49,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer batch sizes, for a smoke run")
     ap.add_argument("--json", type=Path, help="also write every figure to this JSON file")
-    ap.add_argument("--only", default="skin,load,frame,threads,gltf,bvh,gui", help="comma-separated parts to run")
+    ap.add_argument("--only", default="skin,load,frame,threads,gltf,bvh,motion,gui",
+                    help="comma-separated parts to run")
     ap.add_argument("--threads", type=int, default=2, help="threads for the batch figures (default 2)")
     args = ap.parse_args(argv)
     parts = set(args.only.split(","))
@@ -203,6 +204,23 @@ def main(argv=None) -> int:
                   + (f"; the shared Mixamo walk {f['mixamo_load_ms']:.1f} ms" if "mixamo_load_ms" in f else ""))
             target("load a 3 MB CMU-sized BVH <= 150 ms", f["bvh_load_ms"] <= 150, f"{f['bvh_load_ms']:.1f} ms")
 
+        if "motion" in parts:
+            from .motion import bake_figures, export_figures
+            f = {**bake_figures(model1_stem, args.threads), **export_figures(tmp)}
+            results["motion"] = f
+            print(f"\n== motion: bake {f['bake_frames']} frames of {model1_desc}, video of {f['export_frames']} "
+                  f"humanoid frames at 640x480")
+            print(f"   bake {f['bake_ms']:.0f} ms ({f['bake_mvert']:.0f} Mvert/s) against skin_batch of the same "
+                  f"local transforms {f['bake_skin_batch_ms']:.0f} ms -> {f['bake_ratio']:.0%} of its throughput; "
+                  f"clip.sample_many {f['bake_sample_many_ms']:.1f} ms (clip.sample in a loop "
+                  f"{f['bake_sample_loop_ms']:.0f} ms)")
+            print(f"   export, frames/s with encoding: MP4 {f['export_mp4_fps']:.0f}, GIF {f['export_gif_fps']:.0f}, "
+                  f"PNG sequence {f['export_png_fps']:.0f}; drawing alone {f['export_render_only_fps']:.0f}")
+            target("bake 1,000 frames of Model1 at skin_batch's throughput (within 10%)", f["bake_ratio"] >= 0.9,
+                   f"{f['bake_ratio']:.0%}")
+            target("export 300 frames at 640x480 to MP4 >= 60 frames/s", f["export_mp4_fps"] >= 60,
+                   f"{f['export_mp4_fps']:.0f} frames/s")
+
         if "skin" in parts:
             stems = {1: model1_stem, 2: cases_mod.write_model1_like(tmp, scale=2),
                      4: cases_mod.write_model1_like(tmp, scale=4)}
@@ -225,6 +243,11 @@ def main(argv=None) -> int:
             if f:
                 target("GUI >= 40 fps with pyskin's part <= 25%", f["fps"] >= 40 and f["pyskin_share"] <= 0.25,
                        f"{f['fps']:.0f} fps, pyskin {f['pyskin_share']:.0%}")
+                play = f.get("play")
+                if play:
+                    target("playback of the humanoid at 800x600 >= 30 fps, no frame > 50 ms",
+                           play["fps"] >= 30 and play["max_ms"] <= 50,
+                           f"{play['fps']:.0f} fps, longest frame {play['max_ms']:.0f} ms")
 
     if not have_igl():
         print("\nlibigl: not installed, not compared (pip install libigl, or the [bench] extra)")
