@@ -140,3 +140,9 @@ def test_default_camera_follows_the_posed_joints():
     before = default_camera(m).target.copy()
     m.set_root_translation([10.0, 0.0, 0.0])  # a clip walks the skeleton away from its rest place
     assert_allclose(default_camera(m).target - before, [10.0, 0.0, 0.0], atol=1e-5)
+
+
+def test_save_gltf_refuses_a_model_without_a_mesh(tmp_path):
+    with pytest.raises(ValueError, match=r"no mesh .* pyskin\.save_bvh"):
+        pyskin.save_gltf(tmp_path / "x.glb", _skeleton(pyskin))
+    assert not (tmp_path / "x.glb").exists()

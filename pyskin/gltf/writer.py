@@ -198,6 +198,9 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
     suffix = p.suffix.lower()
     if suffix not in (".glb", ".gltf"):
         raise ValueError(f"save_gltf writes .glb or .gltf, not {p.suffix!r}")
+    if not model.num_vertices:  # a BVH skeleton: pyskin's glTF files are skins, and a skin needs a mesh
+        raise ValueError("save_gltf writes skinned meshes, and this model has no mesh (V = 0, a skeleton such as "
+                         "a BVH file gives); write its motion with pyskin.save_bvh")
     rest_fn = getattr(model, "rest_local_transforms", None)
     rest = np.asarray(rest_fn() if callable(rest_fn) else model.rest_local, np.float64)
     parents = np.asarray(model.parents, np.int64)
