@@ -64,26 +64,31 @@ def matrix_to_quat(r: np.ndarray) -> np.ndarray:
 
 
 def trs_matrix(t, r, s) -> np.ndarray:
-    """(..., 4, 4) = T @ R @ S from translations (..., 3), quaternions (..., 4) xyzw, scales (..., 3).
+    """(..., 4, 4) = T @ R @ S from translations (..., 3), quaternions (..., 4) xyzw (any length:
+    R is that of q / |q|), scales (..., 3).
 
-    The rotation is quat_to_matrix's (same formulas), written into the result entry by entry:
-    Clip.sample_many builds thousands of these at once."""
+    Written entry by entry with k = 2 / |q|^2 (the rotation of quat_to_matrix without taking a
+    square root): Clip.sample_many builds thousands of these at once."""
     t = np.asarray(t, np.float64)
     q = np.asarray(r, np.float64)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     sc = np.asarray(s, np.float64)
     x, y, z, w = np.moveaxis(q, -1, 0)
+    k = 2.0 / (x * x + y * y + z * z + w * w)
+    kx, ky, kz = k * x, k * y, k * z
+    xx, yy, zz = kx * x, ky * y, kz * z
+    xy, xz, yz = kx * y, kx * z, ky * z
+    wx, wy, wz = kx * w, ky * w, kz * w
     s0, s1, s2 = np.moveaxis(sc, -1, 0)
     out = np.zeros((*np.broadcast_shapes(t.shape[:-1], q.shape[:-1], sc.shape[:-1]), 4, 4))
-    out[..., 0, 0] = (1 - 2 * (y * y + z * z)) * s0
-    out[..., 0, 1] = 2 * (x * y - z * w) * s1
-    out[..., 0, 2] = 2 * (x * z + y * w) * s2
-    out[..., 1, 0] = 2 * (x * y + z * w) * s0
-    out[..., 1, 1] = (1 - 2 * (x * x + z * z)) * s1
-    out[..., 1, 2] = 2 * (y * z - x * w) * s2
-    out[..., 2, 0] = 2 * (x * z - y * w) * s0
-    out[..., 2, 1] = 2 * (y * z + x * w) * s1
-    out[..., 2, 2] = (1 - 2 * (x * x + y * y)) * s2
+    out[..., 0, 0] = (1 - (yy + zz)) * s0
+    out[..., 0, 1] = (xy - wz) * s1
+    out[..., 0, 2] = (xz + wy) * s2
+    out[..., 1, 0] = (xy + wz) * s0
+    out[..., 1, 1] = (1 - (xx + zz)) * s1
+    out[..., 1, 2] = (yz - wx) * s2
+    out[..., 2, 0] = (xz - wy) * s0
+    out[..., 2, 1] = (yz + wx) * s1
+    out[..., 2, 2] = (1 - (xx + yy)) * s2
     out[..., :3, 3] = t
     out[..., 3, 3] = 1.0
     return out
@@ -483,13 +488,16 @@ class Clip:
         if not np.all(np.isfinite(ts)):
             raise ValueError("times must be finite")
         n = len(ts)
-        out = np.empty((n, *self.rest_local.shape))
-        out[:] = self.rest_local
         joints = self.animated_joints
         parts = {path: np.repeat(self.rest_trs[i][joints][None], n, axis=0) for i, path in enumerate(PATHS)}
         for group in self._groups:
             parts[group.path][:, group.rows] = group.sample_many(ts)
-        out[:, joints] = self.prefix[joints] @ trs_matrix(parts["translation"], parts["rotation"], parts["scale"])
+        posed = self.prefix[joints] @ trs_matrix(parts["translation"], parts["rotation"], parts["scale"])
+        if len(joints) == self.num_joints:  # every joint animated (joints is 0 .. J-1 then)
+            return posed
+        out = np.empty((n, *self.rest_local.shape))
+        out[:] = self.rest_local
+        out[:, joints] = posed
         return out
 
     def times(self) -> np.ndarray:
