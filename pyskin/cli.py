@@ -7,6 +7,7 @@ images, importing Pillow and imageio-ffmpeg when it does).
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
 import sys
 from pathlib import Path
@@ -197,7 +198,7 @@ def _render_clip(args: argparse.Namespace) -> int:
         if given:
             raise ValueError(f"{flag} applies to single images; {args.output} gets every frame of the clip")
     require("tqdm", "pyskin render's progress bar", "tqdm")
-    from tqdm import tqdm
+    tqdm = importlib.import_module("tqdm").tqdm  # optional (the video extra)
 
     model = _load(args)
     clip = find_clip(model, args.clip, args.clip_file)

@@ -750,15 +750,9 @@ def euler_from_local(model, local, previous=None) -> np.ndarray:
     if prev is None:
         return first
     second = np.stack([a + np.pi, np.pi - b, c + np.pi], -1)
-    best = None
-    for cand in (first, second):
-        cand = cand + 2 * np.pi * np.round((prev - cand) / (2 * np.pi))
-        if best is None:
-            best = cand
-        else:
-            closer = np.sum((cand - prev) ** 2, -1) < np.sum((best - prev) ** 2, -1)
-            best = np.where(closer[:, None], cand, best)
-    return best
+    one, two = (cand + 2 * np.pi * np.round((prev - cand) / (2 * np.pi)) for cand in (first, second))
+    closer = np.sum((two - prev) ** 2, -1) < np.sum((one - prev) ** 2, -1)
+    return np.where(closer[:, None], two, one)
 
 
 def root_translation_from_local(model, local) -> np.ndarray:

@@ -208,12 +208,12 @@ def _v2(doc: dict, model, path: str) -> Clip:
     file_rest = rest[np.argsort(order)]  # the rest of each joint in the file's order
     times = np.zeros(len(keys))
     local = np.zeros((len(keys), num, 4, 4))
-    euler = []
+    euler: List[Optional[Tuple[np.ndarray, np.ndarray]]] = []
     for k, key in enumerate(keys):
         place = f"keys[{k}]"
         if not isinstance(key, dict):
             raise ParseError(path, None, f"{place}: must be an object")
-        t = key.get("time")
+        t: Any = key.get("time")
         if not (_is_number(t) and math.isfinite(t)):
             raise ParseError(path, None, f"{place}.time: must be a finite number, not {t!r}")
         if k and t <= times[k - 1]:
@@ -237,9 +237,10 @@ def _v2(doc: dict, model, path: str) -> Clip:
             euler.append(None)
     local = local[:, order]  # the model's joint order from here on
     try:
-        if all(e is not None for e in euler):
-            poses = np.stack([e[0] for e in euler])[:, order]
-            roots = np.stack([e[1] for e in euler])
+        pairs = [e for e in euler if e is not None]
+        if len(pairs) == len(euler):
+            poses = np.stack([e[0] for e in pairs])[:, order]
+            roots = np.stack([e[1] for e in pairs])
             clip = Clip.from_poses(model, times, poses, name, root_translations=roots, interpolation=interpolation)
         else:
             clip = _clip_from_local(rest, times, local, name, interpolation, path, order, names)

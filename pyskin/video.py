@@ -19,6 +19,7 @@ them (and tqdm, for the command line's progress bar). A missing one raises Impor
 """
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import queue
@@ -26,7 +27,7 @@ import re
 import threading
 from importlib.util import find_spec
 from pathlib import Path
-from typing import Callable, Iterator, List, Optional, Union
+from typing import Any, Callable, Dict, Iterator, List, Optional, Type, Union
 
 import numpy as np
 
@@ -115,7 +116,8 @@ def export_video(model: Model, clip: Clip, path: PathLike, width: int = 640, hei
     times = clip.frame_times(fps)
     total = len(times)
     should_stop = _cancel_check(cancel)
-    sink = {"mp4": _MP4, "gif": _GIF, "png": _PNGSequence}[kind](os.fspath(path), w, h, float(fps), quality)
+    sinks: Dict[str, Type[_Sink]] = {"mp4": _MP4, "gif": _GIF, "png": _PNGSequence}
+    sink = sinks[kind](os.fspath(path), w, h, float(fps), quality)
 
     work = model.copy()  # the skeleton needs a posed model; the caller's keeps its pose
     has_mesh = model.num_vertices > 0
@@ -153,8 +155,10 @@ def export_video(model: Model, clip: Clip, path: PathLike, width: int = 640, hei
     cancelled = False
     try:
         for _, local in bake_chunks(clip, times, _CHUNK):
-            positions, normals = (skin_batch(work, local, method, threads=threads, normals=True)
-                                  if draw_mesh else (None, None))
+            positions: Any = None
+            normals: Any = None
+            if draw_mesh:
+                positions, normals = skin_batch(work, local, method, threads=threads, normals=True)
             for n in range(len(local)):
                 if should_stop():
                     cancelled = True
@@ -224,16 +228,28 @@ def _cancel_check(cancel) -> Callable[[], bool]:
     return lambda: bool(cancel())
 
 
-# -- encoders: write(frames) consumes (H, W, 4) uint8 frames; remove() deletes what was written --
+# -- encoders ------------------------------------------------------------------------------------
 
-class _MP4:
+class _Sink:
+    """An encoder: write(frames) consumes (H, W, 4) uint8 frames; remove() deletes what it wrote."""
+
+    def __init__(self, path: str, w: int, h: int, fps: float, quality: float) -> None:
+        raise NotImplementedError
+
+    def write(self, frames: Iterator[np.ndarray]) -> None:
+        raise NotImplementedError
+
+    def remove(self) -> None:
+        raise NotImplementedError
+
+
+class _MP4(_Sink):
     def __init__(self, path: str, w: int, h: int, fps: float, quality: float) -> None:
         self.path, self.size, self.fps, self.quality = path, (w, h), fps, quality
         self.started = False
 
     def write(self, frames: Iterator[np.ndarray]) -> None:
-        import imageio_ffmpeg
-
+        imageio_ffmpeg = importlib.import_module("imageio_ffmpeg")  # optional (the video extra)
         Path(self.path).parent.mkdir(parents=True, exist_ok=True)
         gen = imageio_ffmpeg.write_frames(self.path, self.size, pix_fmt_in="rgba", fps=self.fps,
                                           quality=self.quality, codec="libx264", macro_block_size=2,
@@ -251,7 +267,7 @@ class _MP4:
             Path(self.path).unlink(missing_ok=True)
 
 
-class _GIF:
+class _GIF(_Sink):
     def __init__(self, path: str, w: int, h: int, fps: float, quality: float) -> None:
         self.path, self.fps = path, fps
         self.started = False
@@ -277,7 +293,7 @@ class _GIF:
             Path(self.path).unlink(missing_ok=True)
 
 
-class _PNGSequence:
+class _PNGSequence(_Sink):
     def __init__(self, path: str, w: int, h: int, fps: float, quality: float) -> None:
         self.pattern = path
         self.written: List[Path] = []
