@@ -21,8 +21,9 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-__all__ = ["INTERPOLATIONS", "KEY_TOLERANCE", "PATHS", "Clip", "KeyframeTrack", "decompose_trs", "euler_from_local",
-           "euler_quaternions", "euler_matrices", "quat_to_matrix", "root_translation_from_local", "trs_matrix"]
+__all__ = ["INTERPOLATIONS", "KEY_TOLERANCE", "PATHS", "Clip", "KeyframeTrack", "decompose_trs", "decompose_trs_many",
+           "euler_from_local", "euler_quaternions", "euler_matrices", "matrix_to_quat_many", "quat_to_matrix",
+           "root_translation_from_local", "trs_matrix"]
 
 KEY_TOLERANCE = 1e-6
 """Seconds: key times closer than this are the same key (set_key replaces, remove_key finds it)."""
@@ -112,6 +113,50 @@ def decompose_trs(m, tol: float = 1e-5) -> Optional[Tuple[np.ndarray, np.ndarray
     if np.abs(quat_to_matrix(q) * scale - a).max() > tol * size:
         return None
     return m[:3, 3].copy(), q, scale
+
+
+def matrix_to_quat_many(r) -> np.ndarray:
+    """(..., 3, 3) rotations -> (..., 4) unit quaternions (x, y, z, w), w >= 0: matrix_to_quat
+    on every matrix at once (the same branch for each, chosen by the same tests)."""
+    m = np.asarray(r, np.float64)
+    m00, m01, m02 = m[..., 0, 0], m[..., 0, 1], m[..., 0, 2]
+    m10, m11, m12 = m[..., 1, 0], m[..., 1, 1], m[..., 1, 2]
+    m20, m21, m22 = m[..., 2, 0], m[..., 2, 1], m[..., 2, 2]
+    tr = m00 + m11 + m22
+    with np.errstate(invalid="ignore", divide="ignore"):  # the branches not chosen may divide by 0
+        sw = 2.0 * np.sqrt(np.maximum(tr + 1.0, 0.0))
+        sx = 2.0 * np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 0.0))
+        sy = 2.0 * np.sqrt(np.maximum(1.0 + m11 - m00 - m22, 0.0))
+        sz = 2.0 * np.sqrt(np.maximum(1.0 + m22 - m00 - m11, 0.0))
+        qw = np.stack([(m21 - m12) / sw, (m02 - m20) / sw, (m10 - m01) / sw, 0.25 * sw], -1)
+        qx = np.stack([0.25 * sx, (m01 + m10) / sx, (m02 + m20) / sx, (m21 - m12) / sx], -1)
+        qy = np.stack([(m01 + m10) / sy, 0.25 * sy, (m12 + m21) / sy, (m02 - m20) / sy], -1)
+        qz = np.stack([(m02 + m20) / sz, (m12 + m21) / sz, 0.25 * sz, (m10 - m01) / sz], -1)
+    use_w = (tr > 0)[..., None]
+    use_x = ((m00 > m11) & (m00 > m22))[..., None]
+    use_y = (m11 > m22)[..., None]
+    q = np.where(use_w, qw, np.where(use_x, qx, np.where(use_y, qy, qz)))
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., 3:] < 0, -q, q)
+
+
+def decompose_trs_many(m, tol: float = 1e-5) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """decompose_trs of every (..., 4, 4) matrix at once: (translations (..., 3), quaternions
+    (..., 4), scales (..., 3), ok (...) bool); where ok is False the matrix is not
+    T @ R @ positive scale (and its other entries are meaningless)."""
+    m = np.asarray(m, np.float64)
+    finite = np.all(np.isfinite(m), axis=(-2, -1))
+    m = np.where(finite[..., None, None], m, 0.0)
+    a = m[..., :3, :3]
+    scale = np.linalg.norm(a, axis=-2)  # column lengths
+    positive = np.all(scale > 0, axis=-1)
+    rot = a / np.where(positive[..., None], scale, 1.0)[..., None, :]
+    q = matrix_to_quat_many(np.where(positive[..., None, None], rot, np.eye(3)))
+    size = np.maximum(1.0, np.abs(a).max(axis=(-2, -1)))
+    fits = np.abs(quat_to_matrix(q) * scale[..., None, :] - a).max(axis=(-2, -1)) <= tol * size
+    last_row = np.abs(m[..., 3, :] - [0, 0, 0, 1]).max(axis=-1) <= tol
+    ok = finite & positive & last_row & (np.linalg.det(rot) > 0) & fits
+    return m[..., :3, 3].copy(), q, scale, ok
 
 
 def _slerp(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:

@@ -31,7 +31,7 @@ from typing import Any, List, Optional, Tuple, Union
 
 import numpy as np
 
-from .clip import Clip, KeyframeTrack, _rest_of, decompose_trs, euler_from_local, euler_matrices
+from .clip import Clip, KeyframeTrack, _rest_of, decompose_trs_many, euler_from_local, euler_matrices
 from .errors import ParseError
 
 __all__ = ["FORMAT", "VERSION", "save_clip", "load_clip", "clip_to_json", "clip_from_json", "pose_from_json"]
@@ -257,27 +257,23 @@ def _clip_from_local(rest, times, local, name, interpolation, path, order, names
     frames (prefix = rest), so a key equals rest_j @ T @ R @ S exactly and rotations slerp as
     Euler keys do."""
     num_keys, num = local.shape[:2]
-    trs = np.zeros((3, num_keys, num, 4))
+    t, q, sc, ok = decompose_trs_many(np.linalg.solve(rest[None], local))
+    ok &= np.abs(local[..., 3, :] - [0, 0, 0, 1]).max(axis=-1) <= 1e-5
+    if not ok.all():
+        k, j = (int(i) for i in np.argwhere(~ok)[0])  # the first bad key, then its first bad joint
+        raise ParseError(path, None, f"keys[{k}].local[{order[j]}]: joint {names[order[j]]!r} is not its rest "
+                                     f"times translation @ rotation @ positive scale")
+    for k in range(1, num_keys):  # neighbours on one hemisphere
+        q[k] *= np.where(np.einsum("jc,jc->j", q[k - 1], q[k]) < 0, -1.0, 1.0)[:, None]
+    trs = (t.transpose(1, 0, 2), q.transpose(1, 0, 2), sc.transpose(1, 0, 2))  # (J, K, C)
     size = max(1.0, float(np.abs(local[..., :3, 3]).max()))
-    for j in range(num):
-        for k in range(num_keys):
-            m = local[k, j]
-            parts = None
-            if np.abs(m[3] - [0, 0, 0, 1]).max() <= 1e-5:
-                parts = decompose_trs(np.linalg.solve(rest[j], m))
-            if parts is None:
-                raise ParseError(path, None, f"keys[{k}].local[{order[j]}]: joint {names[order[j]]!r} is not its rest "
-                                             f"times translation @ rotation @ positive scale")
-            trs[0, k, j, :3], trs[1, k, j], trs[2, k, j, :3] = parts
-            if k and np.dot(trs[1, k - 1, j], trs[1, k, j]) < 0:
-                trs[1, k, j] *= -1
     tracks = []
     for j in range(num):
-        tracks.append(KeyframeTrack(j, "rotation", times, trs[1, :, j], interpolation))
-        if np.abs(trs[0, :, j, :3]).max() > 1e-12 * size:
-            tracks.append(KeyframeTrack(j, "translation", times, trs[0, :, j, :3], interpolation))
-        if np.abs(trs[2, :, j, :3] - 1).max() > 1e-12:
-            tracks.append(KeyframeTrack(j, "scale", times, trs[2, :, j, :3], interpolation))
+        tracks.append(KeyframeTrack(j, "rotation", times, trs[1][j], interpolation))
+        if np.abs(trs[0][j]).max() > 1e-12 * size:
+            tracks.append(KeyframeTrack(j, "translation", times, trs[0][j], interpolation))
+        if np.abs(trs[2][j] - 1).max() > 1e-12:
+            tracks.append(KeyframeTrack(j, "scale", times, trs[2][j], interpolation))
     rest_trs = (np.zeros((num, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (num, 1)), np.ones((num, 3)))
     return Clip.from_tracks(name, rest, tracks, rest_trs, prefix=rest)
 

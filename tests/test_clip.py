@@ -451,3 +451,29 @@ def test_euler_from_local_has_no_jumps_near_gimbal_lock(kind):
         assert_allclose(euler_matrices(angles), euler_matrices(pose), atol=1e-6)
     step_in = np.abs(np.diff(path, axis=0)).max()
     assert np.abs(np.diff(got, axis=0)).max() <= 3 * step_in  # no jumps: about the size of a step
+
+
+def test_decompose_trs_many_is_decompose_trs_of_each():
+    from pyskin.clip import decompose_trs_many, matrix_to_quat, matrix_to_quat_many
+
+    rng = np.random.default_rng(8)
+    mats = [trs_matrix(rng.normal(size=3), rng.normal(size=4), rng.uniform(0.3, 3, 3)) for _ in range(40)]
+    mats += [trs((1, 2, 3), quat(axis, np.pi - 1e-3)) for axis in ([1, 0, 0], [0, 1, 0], [0, 0, 1])]  # every branch
+    bad = [np.diag([1.0, 1, -1, 1]), trs() + np.array([[0, 0.5, 0, 0]] + [[0] * 4] * 3), np.full((4, 4), np.nan),
+           np.diag([1.0, 0, 1, 1])]
+    bad[1][3, 3] = 1.0
+    stack = np.stack(mats + bad).reshape(47, 1, 4, 4)
+    t, q, s, ok = decompose_trs_many(stack)
+    assert ok.shape == (47, 1)
+    for i, m in enumerate(stack[:, 0]):
+        parts = decompose_trs(m)
+        assert bool(ok[i, 0]) == (parts is not None), i
+        if parts is not None:
+            assert_allclose(t[i, 0], parts[0], atol=1e-12)
+            assert_allclose(q[i, 0], parts[1], atol=1e-12)
+            assert_allclose(s[i, 0], parts[2], atol=1e-12)
+            assert_allclose(quat_to_matrix(matrix_to_quat_many(m[:3, :3] / parts[2])), m[:3, :3] / parts[2],
+                            atol=1e-12)
+            assert_allclose(matrix_to_quat_many(m[:3, :3] / parts[2]), matrix_to_quat(m[:3, :3] / parts[2]),
+                            atol=1e-12)
+    assert ok[:43].all()
