@@ -44,30 +44,63 @@ struct ClipVertex {
     glm::vec2 uv;  // texcoords (0 when untextured); linear in clip space, so clipping lerps them
 };
 
-// Bilinear sampling with wrap REPEAT (glTF's default sampler) of an RGBA8 texture whose row 0
-// is v = 0. Returns RGB in [0, 1] (the bytes / 255; alpha is not used).
+// Sampling of an RGBA8 texture whose row 0 is v = 0, as glTF's sampler says: bilinear (or
+// the nearest texel), each axis wrapped REPEAT, CLAMP_TO_EDGE or MIRRORED_REPEAT. Texel i covers
+// [i / n, (i + 1) / n] with its centre at (i + 0.5) / n. Returns RGB in [0, 1] (the bytes /
+// 255; alpha is not used). Non-finite coordinates sample texel 0.
 struct Sampler {
     const std::uint8_t* texels;
     int width, height;
+    TextureWrap wrap_s, wrap_t;
+    bool nearest;
 
-    // One axis: the two texel indices (wrapped) and the weight of the second.
-    static void axis(float t, int n, int& i0, int& i1, float& f) {
-        t -= std::floor(t);                   // [0, 1] for finite t (1 by round-off near 0-)
-        if (!(t >= 0.0f && t <= 1.0f)) t = 0.0f;  // NaN or infinite texcoords: texel 0
+    // A texel index of any integer, wrapped into [0, n).
+    static int wrap(long long i, int n, TextureWrap mode) {
+        switch (mode) {
+            case TextureWrap::ClampToEdge:
+                return static_cast<int>(i < 0 ? 0 : (i >= n ? n - 1 : i));
+            case TextureWrap::MirroredRepeat: {
+                const long long period = 2LL * n;
+                long long k = i % period;
+                if (k < 0) k += period;
+                return static_cast<int>(k < n ? k : period - 1 - k);
+            }
+            case TextureWrap::Repeat:
+            default: {
+                long long k = i % n;
+                return static_cast<int>(k < 0 ? k + n : k);
+            }
+        }
+    }
+
+    // One axis: the two texel indices (wrapped) and the weight of the second; with nearest,
+    // the same texel twice.
+    static void axis(float t, int n, TextureWrap mode, bool nearest, int& i0, int& i1, float& f) {
+        if (!std::isfinite(t)) t = 0.0f;
+        if (mode == TextureWrap::Repeat) {
+            t -= std::floor(t);                       // [0, 1] for finite t (1 by round-off near 0-)
+            if (!(t >= 0.0f && t <= 1.0f)) t = 0.0f;
+        } else if (!(std::abs(t) < 1e6f)) {           // far outside: the edge texel (mirror parity
+            t = t < 0.0f ? 0.0f : 1.0f;               // means nothing at float precision there)
+        }
         const float x = t * static_cast<float>(n) - 0.5f;  // texel centres at (i + 0.5) / n
         const float x0 = std::floor(x);
         f = x - x0;
-        i0 = static_cast<int>(x0);            // in [-1, n - 1]
-        i1 = i0 + 1;                          // in [0, n]
-        if (i0 < 0) i0 += n;
-        if (i1 >= n) i1 -= n;
+        const long long k = static_cast<long long>(x0);
+        if (nearest) {
+            i0 = i1 = wrap(f < 0.5f ? k : k + 1, n, mode);
+            f = 0.0f;
+            return;
+        }
+        i0 = wrap(k, n, mode);
+        i1 = wrap(k + 1, n, mode);
     }
 
     glm::vec3 sample(float u, float v) const {
         int x0, x1, y0, y1;
         float fx, fy;
-        axis(u, width, x0, x1, fx);
-        axis(v, height, y0, y1, fy);
+        axis(u, width, wrap_s, nearest, x0, x1, fx);
+        axis(v, height, wrap_t, nearest, y0, y1, fy);
         auto texel = [&](int x, int y) {
             const std::uint8_t* t = texels + (static_cast<std::size_t>(y) * width + x) * 4;
             return glm::vec3(t[0], t[1], t[2]);
@@ -529,7 +562,8 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
     const int W = fb.width(), H = fb.height();
     if (W == 0 || H == 0 || num_faces == 0) return;
     const bool textured = texture.texels != nullptr && texcoords != nullptr;
-    const Sampler sampler{texture.texels, texture.width, texture.height};
+    const Sampler sampler{texture.texels, texture.width, texture.height, texture.wrap_s, texture.wrap_t,
+                          texture.nearest};
     // The albedo before lighting; a factor of 1 multiplies exactly, so untextured draws keep
     // their bits.
     const glm::vec3 plain = textured ? glm::vec3(1.0f) : settings.base_color;

@@ -105,12 +105,19 @@ struct FixedVertex {
 };
 }  // namespace detail
 
+// How texture coordinates outside [0, 1] map onto the image (glTF sampler wrapS / wrapT).
+enum class TextureWrap { Repeat, ClampToEdge, MirroredRepeat };
+
 // A borrowed RGBA8 image: width*height*4 bytes, R G B A, rows top to bottom (row 0 is the
-// top of the image, glTF's v = 0).
+// top of the image, glTF's v = 0), and how it is sampled (glTF's sampler: wrap per axis, and
+// bilinear or, with nearest, the nearest texel: magFilter NEAREST).
 struct TextureRGBA8 {
     const std::uint8_t* texels = nullptr;
     int width = 0;
     int height = 0;
+    TextureWrap wrap_s = TextureWrap::Repeat;  // along u (x)
+    TextureWrap wrap_t = TextureWrap::Repeat;  // along v (y)
+    bool nearest = false;
 };
 
 // Borrowed pointers to a triangle mesh (all arrays C-contiguous).
@@ -119,7 +126,8 @@ struct TextureRGBA8 {
 // albedo is colors[i] if given, else white when textured, else settings.base_color; it is
 // multiplied by base_color_factor (rgb; alpha is ignored, surfaces are opaque) and lit as
 // before. With a texture, each pixel's lit colour is then multiplied by the texture sampled
-// at the pixel's (u, v): bilinear, wrap REPEAT on both axes, texel bytes / 255 used as they
+// at the pixel's (u, v): bilinear (or nearest), wrapped per axis as the texture says (REPEAT
+// by default, CLAMP_TO_EDGE, MIRRORED_REPEAT, glTF's sampler), texel bytes / 255 used as they
 // are (no sRGB decode), u, v interpolated perspective-correctly. u runs right, v DOWN the
 // image (glTF: (0, 0) is the top-left corner of the image).
 struct MeshArrays {

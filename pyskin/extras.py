@@ -5,6 +5,8 @@ backends (empty for formats that have none, such as the course's .skel/.obj/.att
 * ``notes``: list of str, what a reader skipped or could not use (e.g. meshes of another skin);
 * ``texcoords``: (V, 2) float32 TEXCOORD_0 or None; ``base_color_factor``: (4,) float32 or
   None; ``base_color_texture``: (H, W, 4) uint8 or None (the glTF material's base colour);
+  ``base_color_sampler``: how the texture is sampled, a glTF sampler dict (wrapS, wrapT,
+  magFilter) or None for glTF's defaults (REPEAT, bilinear);
 * ``file_normals``: (V, 3) float32 normals as the file gave them, or None (skinning uses
   normals computed from the bind mesh either way);
 * ``materials`` and ``face_materials``: for a mesh of several materials, a list of dicts
@@ -21,12 +23,13 @@ from typing import Any, Dict
 
 __all__ = ["EXTRA_ATTRIBUTES", "extras_of", "set_extras"]
 
-EXTRA_ATTRIBUTES = ("clips", "notes", "texcoords", "base_color_factor", "base_color_texture", "file_normals",
-                    "materials", "face_materials")
+EXTRA_ATTRIBUTES = ("clips", "notes", "texcoords", "base_color_factor", "base_color_texture", "base_color_sampler",
+                    "file_normals", "materials", "face_materials")
 
 
 def _defaults() -> Dict[str, Any]:
     return {"clips": [], "notes": [], "texcoords": None, "base_color_factor": None, "base_color_texture": None,
+            "base_color_sampler": None,
             "file_normals": None, "materials": None, "face_materials": None}
 
 

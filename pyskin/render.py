@@ -95,7 +95,7 @@ class Renderer:
 
     def draw_mesh(self, positions, faces, view, proj, *, normals=None, colors=None,
                   settings: Optional[RenderSettings] = None, texcoords=None, texture=None,
-                  base_color_factor=None) -> None:
+                  base_color_factor=None, sampler: Optional[dict] = None) -> None:
         """Draw a triangle mesh with the z-buffer.
 
         positions: (V, 3) float world positions. faces: (F, 3) int vertex indices.
@@ -108,7 +108,11 @@ class Renderer:
         v DOWN the image (glTF TEXCOORD_0); texture (H, W, 4) uint8 RGBA, row 0 at v = 0,
         sampled bilinearly with wrap REPEAT and perspective-correct (u, v); its bytes are
         used as they are (no sRGB decode). base_color_factor: (4,) RGBA multiplying the albedo
-        (alpha unused), None for 1. A texture without texcoords raises ValueError.
+        (alpha unused), None for 1. sampler: how the texture is sampled, a glTF sampler dict
+        (``wrapS`` / ``wrapT``: 10497 REPEAT, 33071 CLAMP_TO_EDGE, 33648 MIRRORED_REPEAT;
+        ``magFilter``: 9729 LINEAR or 9728 NEAREST; absent keys take glTF's defaults, REPEAT and
+        bilinear; minFilter is not used: there are no mipmaps). A texture without texcoords
+        raises ValueError.
         """
         p = real_array(positions, (None, 3), "positions")
         f = index_array(faces, (None, 3), "faces")
@@ -122,8 +126,10 @@ class Renderer:
         if base_color_factor is not None:
             r, g, b, a = (float(x) for x in real_array(base_color_factor, (4,), "base_color_factor"))
             k = (r, g, b, a)
+        wrap_s, wrap_t, nearest = _sampler(sampler)
         self._raster.draw_mesh(self._fb, p, f, n, c, _mat4(view, "view"), _mat4(proj, "proj"),
-                               settings if settings is not None else RenderSettings(), uv, tex, k)
+                               settings if settings is not None else RenderSettings(), uv, tex, k,
+                               wrap_s, wrap_t, nearest)
 
     def draw_skeleton(self, joint_to_world, parents, view, proj, style: Optional[SkeletonStyle] = None,
                       settings: Optional[RenderSettings] = None) -> None:
@@ -328,6 +334,20 @@ def _check_size(width, height) -> Tuple[int, int]:
     return w, h
 
 
+WRAPS = (10497, 33071, 33648)   # glTF sampler wrap modes: REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT
+FILTERS = (9728, 9729)          # glTF magFilter: NEAREST, LINEAR
+
+
+def _sampler(sampler: Optional[dict]) -> Tuple[int, int, bool]:
+    """(wrap_s, wrap_t, nearest) of a glTF sampler dict (None: the defaults)."""
+    s = sampler or {}
+    wrap_s, wrap_t, mag = s.get("wrapS", 10497), s.get("wrapT", 10497), s.get("magFilter", 9729)
+    for name, value, allowed in (("wrapS", wrap_s, WRAPS), ("wrapT", wrap_t, WRAPS), ("magFilter", mag, FILTERS)):
+        if value not in allowed or isinstance(value, bool):
+            raise ValueError(f"sampler {name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
+    return int(wrap_s), int(wrap_t), mag == 9728
+
+
 def _texture(value) -> np.ndarray:
     """An (H, W, 4) uint8 RGBA image, C-contiguous (copied if it is not)."""
     arr = np.asarray(value)
@@ -344,7 +364,7 @@ def material_arguments(model) -> dict:
     are not empty, the settings' base_color should be white: the factor is the albedo. For a
     model of several materials (model.face_materials) see material_groups."""
     return _base_color_arguments(getattr(model, "texcoords", None), getattr(model, "base_color_texture", None),
-                                 getattr(model, "base_color_factor", None))
+                                 getattr(model, "base_color_factor", None), getattr(model, "base_color_sampler", None))
 
 
 def material_groups(model) -> List[Tuple[np.ndarray, dict]]:
@@ -367,17 +387,20 @@ def material_groups(model) -> List[Tuple[np.ndarray, dict]]:
     for k, m in enumerate(materials):
         chosen = faces[ids == k]
         if len(chosen):
-            groups.append((chosen, _base_color_arguments(uv, m.get("base_color_texture"), m.get("base_color_factor"))))
+            groups.append((chosen, _base_color_arguments(uv, m.get("base_color_texture"), m.get("base_color_factor"),
+                                                         m.get("base_color_sampler"))))
     if any(args for _, args in groups):
         for _, args in groups:
             args.setdefault("base_color_factor", np.ones(4))
     return groups
 
 
-def _base_color_arguments(uv, tex, factor) -> dict:
+def _base_color_arguments(uv, tex, factor, sampler=None) -> dict:
     out = {}
     if tex is not None and uv is not None:
         out["texcoords"], out["texture"] = uv, tex
+        if sampler:
+            out["sampler"] = sampler
     # A white factor without a texture says nothing (the reader gives it to files without a
     # material too): such a model keeps the default surface colour, as before glTF materials.
     if factor is not None and (out or not np.array_equal(factor, np.ones(4))):

@@ -476,3 +476,39 @@ def test_a_set_name_with_a_leading_zero_or_other_spelling_is_no_joints_set(tmp_p
     with pytest.raises(pyskin.ParseError, match="matching JOINTS_n and WEIGHTS_n") as e:
         load_gltf_arrays(b.write(tmp_path / "m.gltf"))
     assert e.value.line == "meshes[0].primitives[0].attributes"
+
+
+def _textured(tmp_path, sampler=None):
+    pil = pytest.importorskip("PIL.Image")
+    b = two_bone()
+    attrs = b.json["meshes"][0]["primitives"][0]["attributes"]
+    attrs["TEXCOORD_0"] = b.accessor(np.random.default_rng(0).uniform(-1, 2, (6, 2)))
+    img = np.full((2, 2, 4), 200, np.uint8)
+    pil.fromarray(img).save(tmp_path / "tex.png")
+    b.add("images", {"uri": "tex.png"})
+    texture = {"source": 0}
+    if sampler is not None:
+        b.add("samplers", sampler)
+        texture["sampler"] = 0
+    b.add("textures", texture)
+    b.add("materials", {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}})
+    b.json["meshes"][0]["primitives"][0]["material"] = 0
+    return b.write(tmp_path / "m.gltf")
+
+
+def test_the_textures_sampler_is_read_and_written_back(tmp_path):
+    d = load_gltf_arrays(_textured(tmp_path, {"wrapS": 33071, "wrapT": 33648, "magFilter": 9728, "minFilter": 9987}))
+    assert d["base_color_sampler"] == {"wrapS": 33071, "wrapT": 33648, "magFilter": 9728}  # no mipmaps: minFilter unused
+    (tmp_path / "plain").mkdir()
+    assert load_gltf_arrays(_textured(tmp_path / "plain"))["base_color_sampler"] is None   # glTF's defaults
+    m = pyskin.load_model(_textured(tmp_path, {"wrapT": 33071}))
+    from pyskin.gltf import save_gltf
+    back = load_gltf_arrays(save_gltf(tmp_path / "out.glb", m))
+    assert back["base_color_sampler"] == {"wrapS": 10497, "wrapT": 33071, "magFilter": 9729}
+
+
+@pytest.mark.parametrize(("key", "value"), [("wrapS", 1), ("wrapT", 9728), ("magFilter", 9987), ("minFilter", 7)])
+def test_a_bad_sampler_value_is_a_parse_error_at_its_place(tmp_path, key, value):
+    with pytest.raises(pyskin.ParseError, match=key) as e:
+        load_gltf_arrays(_textured(tmp_path, {key: value}))
+    assert e.value.line == f"samplers[0].{key}"

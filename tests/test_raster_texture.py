@@ -238,3 +238,78 @@ def test_render_of_an_untextured_gltf_keeps_the_default_surface():
     mask = (red != render(model, 96, 72, textured=False)).any(axis=2)
     assert mask.sum() > 100
     assert (red[mask][:, 0].astype(int) > red[mask][:, 1].astype(int) + 30).mean() > 0.9
+
+
+# -- the glTF sampler: wrap modes and nearest filtering -----------------------------------------
+
+def _strip_texture():
+    """A 4 x 1 texture of four distinct texel colours (red, green, blue, white)."""
+    tex = np.zeros((1, 4, 4), np.uint8)
+    tex[0, :, :3] = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]]
+    tex[..., 3] = 255
+    return tex
+
+
+def _row_of_texels(u_range, sampler, size=64):
+    """The middle row of an unlit quad whose u runs over u_range left to right (v = 0.5)."""
+    u0, u1 = u_range
+    pos, uv = screen_quad([[u0, 0.5], [u1, 0.5], [u1, 0.5], [u0, 0.5]])
+    r = Renderer(size, size)
+    r.clear()
+    r.draw_mesh(pos, QUAD_FACES, EYE4, EYE4, settings=unlit(), texcoords=uv, texture=_strip_texture(),
+                sampler=sampler)
+    return r.read_rgba8()[size // 2, :, :3].astype(int)
+
+
+def _expected_row(u_range, wrap, size=64, nearest=True):
+    """What the sampler must give, texel by texel, written out from the glTF rules: pixel centre
+    x -> u, texel index floor(u * 4) wrapped by the mode."""
+    u0, u1 = u_range
+    colours = _strip_texture()[0, :, :3].astype(int)
+    out = []
+    for px in range(size):
+        u = u0 + (px + 0.5) / size * (u1 - u0)
+        i = int(np.floor(u * 4))
+        if wrap == 10497:
+            i %= 4
+        elif wrap == 33071:
+            i = min(max(i, 0), 3)
+        else:  # mirrored: 0 1 2 3 3 2 1 0 0 1 ...
+            k = i % 8
+            i = k if k < 4 else 7 - k
+        out.append(colours[i])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("wrap", [10497, 33071, 33648], ids=["repeat", "clamp", "mirror"])
+def test_nearest_sampling_wraps_by_the_glTF_rule(wrap):
+    u_range = (-1.0, 2.0)   # three texture widths: before, on and after the image
+    got = _row_of_texels(u_range, {"wrapS": wrap, "wrapT": wrap, "magFilter": 9728})
+    want = _expected_row(u_range, wrap)
+    # Pixels whose centre sits near a texel edge may round either way: compare the others.
+    size = 64
+    u = u_range[0] + (np.arange(size) + 0.5) / size * (u_range[1] - u_range[0])
+    clear = np.abs(u * 4 - np.round(u * 4)) > 0.05
+    assert_array_equal(got[clear], want[clear])
+
+
+def test_clamp_keeps_the_edge_texel_and_repeat_does_not():
+    clamp = _row_of_texels((1.0, 3.0), {"wrapS": 33071, "magFilter": 9728})
+    assert (clamp == [255, 255, 255]).all()   # past u = 1: the last texel (white) all the way
+    repeat = _row_of_texels((1.0, 3.0), {"wrapS": 10497, "magFilter": 9728})
+    assert (repeat == [255, 0, 0]).all(axis=1).any()   # the image again: red comes back
+
+
+def test_bilinear_clamp_blends_only_inside_the_image():
+    row = _row_of_texels((0.0, 1.0), {"wrapS": 33071})
+    # At the left edge, clamp blends texel 0 with itself: pure red; repeat would mix in white.
+    assert_array_equal(row[0], [255, 0, 0])
+    wrapped = _row_of_texels((0.0, 1.0), None)
+    assert wrapped[0, 1] > 100 and wrapped[0, 2] > 100   # red mixed with the white of texel 3
+
+
+def test_a_bad_sampler_is_refused_by_name():
+    with pytest.raises(ValueError, match="wrapS"):
+        _row_of_texels((0.0, 1.0), {"wrapS": 12345})
+    with pytest.raises(ValueError, match="magFilter"):
+        _row_of_texels((0.0, 1.0), {"magFilter": 9984})   # a minFilter code is no magFilter

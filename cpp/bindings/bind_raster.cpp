@@ -46,6 +46,18 @@ void require_frame(const Array& out, const pyskin::Framebuffer& fb, const char* 
     }
 }
 
+// A glTF sampler wrap code as the core's enum (type conversion only).
+pyskin::TextureWrap to_wrap(int code, const char* what) {
+    switch (code) {
+        case 10497: return pyskin::TextureWrap::Repeat;
+        case 33071: return pyskin::TextureWrap::ClampToEdge;
+        case 33648: return pyskin::TextureWrap::MirroredRepeat;
+        default:
+            throw py::value_error(std::string(what) + " must be 10497 (REPEAT), 33071 (CLAMP_TO_EDGE) or 33648 "
+                                  "(MIRRORED_REPEAT), got " + std::to_string(code));
+    }
+}
+
 }  // namespace
 
 void bind_raster(py::module_& m) {
@@ -148,7 +160,8 @@ void bind_raster(py::module_& m) {
                const py::array_t<double, py::array::c_style>& view,
                const py::array_t<double, py::array::c_style>& proj,
                const pyskin::RenderSettings& settings, const py::object& texcoords,
-               const py::object& texture, const std::array<float, 4>& factor) {
+               const py::object& texture, const std::array<float, 4>& factor, int wrap_s, int wrap_t,
+               bool nearest) {
                 require_shape(positions, {-1, 3}, "positions");
                 require_shape(faces, {-1, 3}, "faces");
                 const py::ssize_t V = positions.shape(0);
@@ -167,6 +180,9 @@ void bind_raster(py::module_& m) {
                     mesh.texture.texels = keep_texture.data();
                     mesh.texture.height = static_cast<int>(keep_texture.shape(0));
                     mesh.texture.width = static_cast<int>(keep_texture.shape(1));
+                    mesh.texture.wrap_s = to_wrap(wrap_s, "wrap_s");
+                    mesh.texture.wrap_t = to_wrap(wrap_t, "wrap_t");
+                    mesh.texture.nearest = nearest;
                 }
                 mesh.base_color_factor = glm::vec4(factor[0], factor[1], factor[2], factor[3]);
                 mesh.num_vertices = static_cast<std::size_t>(V);
@@ -179,11 +195,14 @@ void bind_raster(py::module_& m) {
             py::arg("colors"), py::arg("view"), py::arg("proj"), py::arg("settings"),
             py::arg("texcoords") = py::none(), py::arg("texture") = py::none(),
             py::arg("base_color_factor") = std::array<float, 4>{1.0f, 1.0f, 1.0f, 1.0f},
+            py::arg("wrap_s") = 10497, py::arg("wrap_t") = 10497, py::arg("nearest") = false,
             "Draw a mesh: positions (V, 3) float32, faces (F, 3) int32, normals (V, 3) float32 or "
             "None (flat), colors (V, 3) float32 in [0, 1] or None, view and proj (4, 4) row-major, "
             "texcoords (V, 2) float32 (u right, v down the image) or None, texture (H, W, 4) uint8 "
             "RGBA (row 0 = v 0) or None, base_color_factor (r, g, b, a) multiplying the albedo "
-            "(alpha unused). A texture without texcoords raises ValueError.")
+            "(alpha unused), wrap_s / wrap_t the glTF sampler's codes (10497 REPEAT, 33071 "
+            "CLAMP_TO_EDGE, 33648 MIRRORED_REPEAT), nearest: the nearest texel instead of bilinear. "
+            "A texture without texcoords raises ValueError.")
         .def(
             "draw_skeleton",
             [](pyskin::Rasterizer& r, pyskin::Framebuffer& fb, FloatArray joint_to_world,

@@ -14,8 +14,8 @@ from .writer import save_gltf
 __all__ = ["EXTRA_KEYS", "FROM_ARRAYS_KEYS", "load_gltf_arrays", "load_gltf_model", "read_gltf_kwargs", "save_gltf",
            "split_arrays"]
 
-EXTRA_KEYS = ("clips", "normals", "texcoords", "base_color_factor", "base_color_texture", "notes", "materials",
-              "face_materials")
+EXTRA_KEYS = ("clips", "normals", "texcoords", "base_color_factor", "base_color_texture", "base_color_sampler",
+              "notes", "materials", "face_materials")
 
 
 def split_arrays(arrays: Dict[str, Any]) -> Tuple[Dict[str, Any], Dict[str, Any]]:
@@ -31,7 +31,7 @@ def read_gltf_kwargs(path, skin: int = 0) -> Dict[str, Any]:
 def load_gltf_model(path, skin: int = 0, normalize: bool = True, model_class: Any = None):
     """skins[skin] of a .gltf / .glb as model_class.from_arrays(...) (pyskin.Model by default,
     or pyskin.reference.Model), with the extras attached: model.clips, model.texcoords,
-    model.base_color_factor, model.base_color_texture, model.file_normals, model.notes,
+    model.base_color_factor, model.base_color_texture, model.base_color_sampler, model.file_normals, model.notes,
     model.materials, model.face_materials."""
     if model_class is None:
         from ..model import Model as model_class
@@ -41,6 +41,7 @@ def load_gltf_model(path, skin: int = 0, normalize: bool = True, model_class: An
     model.texcoords = extras["texcoords"]
     model.base_color_factor = extras["base_color_factor"]
     model.base_color_texture = extras["base_color_texture"]
+    model.base_color_sampler = extras["base_color_sampler"]
     model.file_normals = extras["normals"]
     model.notes = extras["notes"]
     model.materials = extras["materials"]

@@ -303,6 +303,30 @@ def _csr(joints: np.ndarray, weights: np.ndarray, num_joints: int):
     return np.cumsum(offsets), (uniq % num_joints).astype(np.int32), summed
 
 
+_WRAPS = (10497, 33071, 33648)   # REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT
+_FILTERS = (9728, 9729, 9984, 9985, 9986, 9987)   # NEAREST, LINEAR and the mipmap ones (minFilter)
+
+
+def _sampler(doc: Document, texture: Dict[str, Any], texture_index: Any) -> Optional[Dict[str, int]]:
+    """textures[i]'s sampler as {wrapS, wrapT, magFilter} (the keys it gives), None when it has
+    none (glTF's defaults: REPEAT, and a filter the viewer picks: pyskin's is bilinear)."""
+    if "sampler" not in texture:
+        return None
+    index = texture["sampler"]
+    sampler = doc.item("samplers", index, f"textures[{texture_index}].sampler")
+    place = f"samplers[{index}]"
+    out: Dict[str, int] = {}
+    for key, allowed in (("wrapS", _WRAPS), ("wrapT", _WRAPS), ("magFilter", _FILTERS[:2]), ("minFilter", _FILTERS)):
+        if key not in sampler:
+            continue
+        value = get_int(doc, sampler, key, place)
+        if value not in allowed:
+            raise doc.error(f"{place}.{key}", f"{value} is not a glTF {key} ({', '.join(map(str, allowed))})")
+        if key != "minFilter":  # no mipmaps here: a texel of a far surface is sampled as a near one
+            out[key] = value
+    return out
+
+
 def _image(doc: Document, texture_index: Any, where: str, notes: List[str]) -> Optional[np.ndarray]:
     texture = doc.item("textures", texture_index, where)
     source = texture.get("source")
@@ -342,16 +366,18 @@ def _image(doc: Document, texture_index: Any, where: str, notes: List[str]) -> O
     return rgba
 
 
-def _material(doc: Document, index: Any, where: str, notes: List[str]) -> Tuple[np.ndarray, Optional[np.ndarray]]:
+def _material(doc: Document, index: Any, where: str,
+              notes: List[str]) -> Tuple[np.ndarray, Optional[np.ndarray], Optional[Dict[str, int]]]:
+    """(base colour factor (4,), texture (H, W, 4) uint8 or None, its sampler or None)."""
     if index is None:
-        return np.ones(4), None
+        return np.ones(4), None, None
     mat = doc.item("materials", index, where)
     pbr = mat.get("pbrMetallicRoughness", {})
     if not isinstance(pbr, dict):
         raise doc.error(f"materials[{index}].pbrMetallicRoughness", "must be an object")
     factor = _floats(doc, pbr.get("baseColorFactor"), 4, f"materials[{index}].baseColorFactor", [1, 1, 1, 1])
     tex = pbr.get("baseColorTexture")
-    image = None
+    image, sampler = None, None
     if tex is not None:
         if not isinstance(tex, dict):
             raise doc.error(f"materials[{index}].baseColorTexture", "must be an object")
@@ -359,7 +385,10 @@ def _material(doc: Document, index: Any, where: str, notes: List[str]) -> Tuple[
             notes.append(f"materials[{index}]: baseColorTexture uses a texCoord other than 0; not read")
         else:
             image = _image(doc, tex.get("index"), f"materials[{index}].baseColorTexture.index", notes)
-    return factor, image
+            if image is not None:
+                sampler = _sampler(doc, doc.item("textures", tex.get("index"), "baseColorTexture.index"),
+                                   tex.get("index"))
+    return factor, image, sampler
 
 
 def _vertex_attribute(doc: Document, attrs: Dict[str, Any], name: str, kind: str, count: int,
@@ -570,10 +599,12 @@ def load_gltf_arrays(path, skin: int = 0) -> Dict[str, Any]:
         (J, 4, 4) float64, joint_names [str] (unique), source_nodes (J,) int64 (glTF node of
         each joint), name (the file's stem), paths {"gltf": Path}
     and extras: clips [pyskin.Clip], normals (V, 3) float32 or None, texcoords (V, 2) float32
-    or None, base_color_factor (4,) float64, base_color_texture (H, W, 4) uint8 or None (the
+    or None, base_color_factor (4,) float64, base_color_texture (H, W, 4) uint8 or None and
+    base_color_sampler ({wrapS, wrapT, magFilter}, the keys the file gives, or None) (the
     first material's), notes [str] (what was skipped or ignored, and why), and for primitives
     of several materials: materials [{name, base_color_factor, base_color_texture}] (in order
-    of first use) and face_materials (F,) int32 (both None for one material).
+    of first use; each with its base_color_sampler) and face_materials (F,) int32 (both None
+    for one material).
     Raises pyskin.ParseError naming the file and the JSON place (``.line``, e.g. "accessors[3]").
     """
     p = Path(os.fspath(path))
@@ -604,10 +635,10 @@ def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
         key = index if isinstance(index, int) and not isinstance(index, bool) else None
         if key not in used:
             used[key] = len(looks)
-            factor, image = _material(doc, index, where, notes)
+            factor, image, sampler = _material(doc, index, where, notes)
             name = doc.json["materials"][index].get("name") if key is not None else None
             looks.append({"name": name if isinstance(name, str) else f"material{len(looks)}",
-                          "base_color_factor": factor, "base_color_texture": image})
+                          "base_color_factor": factor, "base_color_texture": image, "base_color_sampler": sampler})
     face_materials = None
     if len(looks) > 1:
         ids = [used[index if isinstance(index, int) and not isinstance(index, bool) else None]
@@ -622,6 +653,6 @@ def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
         "clips": clips, "normals": None if normals is None else normals.astype(np.float32),
         "texcoords": None if uv is None else uv.astype(np.float32),
         "base_color_factor": first["base_color_factor"], "base_color_texture": first["base_color_texture"],
-        "notes": notes,
+        "base_color_sampler": first["base_color_sampler"], "notes": notes,
         "materials": looks if face_materials is not None else None, "face_materials": face_materials,
     }

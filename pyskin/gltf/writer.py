@@ -152,7 +152,7 @@ def _materials(packer: _Packer, looks: Sequence[Dict[str, Any]], has_texcoords: 
     if skip_plain and len(looks) == 1 and (first.get("base_color_texture") is None or not has_texcoords) and (
             first.get("base_color_factor") is None or np.array_equal(first["base_color_factor"], np.ones(4))):
         return None
-    out: Dict[str, Any] = {"materials": [], "textures": [], "images": []}
+    out: Dict[str, Any] = {"materials": [], "textures": [], "images": [], "samplers": []}
     for k, look in enumerate(looks):
         pbr: Dict[str, Any] = {"metallicFactor": 0.0}
         factor, texture = look.get("base_color_factor"), look.get("base_color_texture")
@@ -160,13 +160,17 @@ def _materials(packer: _Packer, looks: Sequence[Dict[str, Any]], has_texcoords: 
             pbr["baseColorFactor"] = [float(x) for x in factor]
         if texture is not None and has_texcoords:
             pbr["baseColorTexture"] = {"index": len(out["textures"])}
-            out["textures"].append({"source": len(out["images"]), "sampler": 0})
+            sampler = {"magFilter": 9729, "minFilter": 9729, "wrapS": 10497, "wrapT": 10497}
+            sampler.update({k: int(v) for k, v in (look.get("base_color_sampler") or {}).items()
+                            if k in ("magFilter", "wrapS", "wrapT")})
+            if sampler["magFilter"] == 9728:
+                sampler["minFilter"] = 9728
+            out["textures"].append({"source": len(out["images"]), "sampler": len(out["samplers"])})
+            out["samplers"].append(sampler)
             out["images"].append({"bufferView": _png_view(packer, texture), "mimeType": "image/png"})
         out["materials"].append({"name": str(look.get("name") or f"material{k}"), "pbrMetallicRoughness": pbr})
-    if out["textures"]:
-        out["samplers"] = [{"magFilter": 9729, "minFilter": 9729, "wrapS": 10497, "wrapT": 10497}]
-    else:
-        del out["textures"], out["images"]
+    if not out["textures"]:
+        del out["textures"], out["images"], out["samplers"]
     return out
 
 
@@ -254,7 +258,8 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
             prim["material"] = k
     else:
         material = _materials(packer, [{"base_color_factor": getattr(model, "base_color_factor", None),
-                                        "base_color_texture": getattr(model, "base_color_texture", None)}],
+                                        "base_color_texture": getattr(model, "base_color_texture", None),
+                                        "base_color_sampler": getattr(model, "base_color_sampler", None)}],
                               texcoords is not None, skip_plain=True)
         if material is not None:
             prims[0]["material"] = 0
