@@ -157,3 +157,20 @@ def test_bad_files_name_the_file_and_the_json_place(humanoid, tmp_path, change, 
         load_clip(path, humanoid)
     assert info.value.path == str(path)
     assert str(info.value).startswith(str(path))
+
+
+def test_a_bvh_clip_round_trips_through_a_clip_file(tmp_path):
+    from conftest import ROOT
+
+    bvh = ROOT.parent / "shared" / "data" / "bvh" / "mixamo_walk.bvh"
+    if not bvh.is_file():
+        pytest.skip(f"{bvh} not found")
+    model = pyskin.load_model(bvh)
+    clip = model.clips[0]
+    save_clip(tmp_path / "walk.json", model, clip)
+    back = load_clip(tmp_path / "walk.json", model)
+    assert back.frame_time == clip.frame_time
+    assert_allclose(back.keys, clip.keys, atol=0)
+    # every track is LINEAR on the clip's frames: the two clips agree between the keys too
+    times = np.linspace(clip.start, clip.end, 301)
+    assert_allclose(back.sample_many(times), clip.sample_many(times), rtol=0, atol=1e-9)
