@@ -144,6 +144,11 @@ def cases():
     add("weights_without_joints.gltf",
         edit(lambda b: b.json["meshes"][0]["primitives"][0]["attributes"].pop("JOINTS_0")),
         f"{PRIM}.attributes", "JOINTS_n", "WEIGHTS_0 without JOINTS_0")
+    def leading_zero(b):
+        attrs = b.json["meshes"][0]["primitives"][0]["attributes"]
+        attrs["JOINTS_00"] = attrs.pop("JOINTS_0")
+    add("joints_set_leading_zero.gltf", edit(leading_zero), f"{PRIM}.attributes", "JOINTS_n",
+        "JOINTS_00 beside WEIGHTS_0 (found by fuzzing: a KeyError; set indices have no leading zeros)")
     p = np.zeros((6, 3), np.float32)
     p[1, 2] = np.inf
     add("position_inf.gltf", edit(lambda b: put(b, "POSITION", p, "float32")), f"{PRIM}.POSITION", "finite",
@@ -184,6 +189,23 @@ def cases():
         b.add("materials", {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}})
         b.json["meshes"][0]["primitives"][0]["material"] = 0
     add("image_uri_leaves_folder.gltf", edit(image_escape), "images[0].uri", "leaves", "texture ../../secret.png")
+
+    def bad_sampler(b):
+        import base64
+        import io
+
+        from PIL import Image
+        png = io.BytesIO()
+        Image.fromarray(np.full((2, 2, 4), 200, np.uint8)).save(png, "PNG")
+        attrs = b.json["meshes"][0]["primitives"][0]["attributes"]
+        attrs["TEXCOORD_0"] = b.accessor(np.zeros((6, 2), np.float32))
+        b.add("images", {"uri": "data:image/png;base64," + base64.b64encode(png.getvalue()).decode()})
+        b.add("samplers", {"wrapS": 10497, "wrapT": 1234})
+        b.add("textures", {"source": 0, "sampler": 0})
+        b.add("materials", {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}})
+        b.json["meshes"][0]["primitives"][0]["material"] = 0
+    add("sampler_unknown_wrap.gltf", edit(bad_sampler), "samplers[0].wrapT", "wrapT",
+        "a texture sampler whose wrapT is no glTF wrap mode")
     add("node_two_parents.gltf", edit(lambda b: b.json["nodes"][0].update(children=[2])), "nodes[2]",
         "two parents", "a node listed as the child of two nodes")
     add("node_cycle.gltf", edit(lambda b: (b.json["nodes"][2].update(children=[1]),
