@@ -437,3 +437,14 @@ def test_a_cmu_sized_file_reads_every_value(tmp_path):
     assert a["frames"].shape == (FRAMES, 96)
     clip = a["clips"][0]
     assert_allclose(clip.sample(1234 * clip.frame_time)[0, :3, 3], a["frames"][1234, :3], atol=0)
+
+
+def test_a_file_without_channels_has_no_clip(tmp_path, backend):
+    path = tmp_path / "still.bvh"
+    path.write_text("HIERARCHY\nROOT r\n{\nOFFSET 1 2 3\nCHANNELS 0\n}\nMOTION\nFrames: 1000000000000\n"
+                    "Frame Time: 0.1\n\n\n")
+    model = backend.load_model(path)
+    assert model.clips == []
+    path.write_text("HIERARCHY\nROOT r\n{\nOFFSET 1 2 3\nCHANNELS 0\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0\n")
+    with pytest.raises(pyskin.ParseError, match=r"still.bvh:10: a frame value, but no joint has channels"):
+        backend.load_model(path)

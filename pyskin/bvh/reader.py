@@ -357,8 +357,6 @@ def _clip(name: str, joints: Sequence[BvhJoint], rest: np.ndarray, values: np.nd
             for c in rotations[1:]:
                 q = _quat_mul(q, _axis_quaternions(c - 3, sin_half[:, cols[c]], cos_half[:, cols[c]]))
             tracks.append(KeyframeTrack(j, "rotation", times, q, "LINEAR"))
-    if not tracks:  # a file whose joints have no channels still has its frames: key the root's rest
-        tracks.append(KeyframeTrack(0, "translation", times, np.repeat(rest[:1, :3, 3], len(times), 0), "STEP"))
     clip = Clip.from_tracks(name, rest, tracks)
     _set_frame_time(clip, ft)
     return clip
@@ -400,6 +398,12 @@ def parse_bvh(path: str, raw: bytes) -> Dict[str, Any]:
     for joint in joints:
         joint.column = column
         column += len(joint.channels)
+    if column == 0:  # no joint has channels: frame lines are empty, Blender skips them, and there is no motion
+        rest_lines = tok.lines[tok.row:]
+        stray = next((k for k, ln in enumerate(rest_lines) if ln.split()), None)
+        if stray is not None:
+            raise ParseError(path, tok.row + 1 + stray, "a frame value, but no joint has channels")
+        frames = 0
     values = _frames(tok, tok.row, column, frames, frames_line)
     J = len(joints)
     parents = np.array([jt.parent for jt in joints], np.int32)

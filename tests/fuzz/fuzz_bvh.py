@@ -11,6 +11,11 @@ every frame time (each must give that frame's values back) and at the middle, an
 posed by it. save_bvh then writes the clip and the file written must load again with the same
 joints and the same world positions (to 1e-6 of the skeleton's size, in float64).
 
+Each input is also read as the choices of a valid file (_structured: joints, parents, channel
+subsets in any order, End Sites, offsets, frame values, CRLF or LF, a rotation order for the
+writer), whose joint world transforms must be the ones the rules give (computed in the harness)
+and whose save_bvh round trip must give the same world positions.
+
 --differential also builds the model with pyskin.reference and requires the same joint world
 transforms as the core (to 1e-5 of the size).
 """
@@ -61,14 +66,15 @@ class Harness:
         self.again = os.path.join(self.dir, "again.bvh")
 
     def one_input(self, data: bytes) -> None:
+        self._structured(data)
         with open(self.path, "wb") as f:
             f.write(data)
         try:
             arrays = load_bvh_arrays(self.path)
         except pyskin.ParseError as e:
             assert e.path == self.path, e.path
-            assert e.line is None or (type(e.line) is int and 1 <= e.line <= data.count(b"\n") + data.count(b"\r") + 1), \
-                e.line
+            lines = data.count(b"\n") + data.count(b"\r") + 1
+            assert e.line is None or (type(e.line) is int and 1 <= e.line <= lines), e.line
             assert e.reason and len(str(e)) < 1000 and str(e).isprintable(), repr(str(e))
             return
         self._check(arrays)
@@ -83,7 +89,7 @@ class Harness:
         frames = d["frames"]
         columns = sum(len(c) for c in d["channels"])
         assert frames.shape == (len(frames), columns) and np.isfinite(frames).all()
-        assert len(d["clips"]) == (1 if len(frames) else 0)
+        assert len(d["clips"]) == (1 if len(frames) and columns else 0)
         model = pyskin.Model.from_arrays(**{k: d[k] for k in FROM_ARRAYS_KEYS})
         ref = pyskin.reference.Model.from_arrays(**{k: d[k] for k in FROM_ARRAYS_KEYS}) if self.differential else None
         if not d["clips"]:
@@ -106,6 +112,98 @@ class Harness:
                     if np.isfinite(world).all():
                         np.testing.assert_allclose(world, ref_world, rtol=1e-5, atol=1e-5 * size)
         self._round_trip(d, clip)
+
+    def _structured(self, data: bytes) -> None:
+        """The same bytes as the choices of a valid file (joints, parents, channel subsets in any
+        order, End Sites, offsets, frames, line ends): the reader must give every joint's world
+        transform as the rules compute it here, and save_bvh's file must read back the same."""
+        fdp = atheris.FuzzedDataProvider(data)
+        count = fdp.ConsumeIntInRange(1, 10)
+        parents = [-1] + [fdp.ConsumeIntInRange(-1, j - 1) for j in range(1, count)]
+        kinds = list(pyskin.bvh.reader.CHANNELS)
+        joints = []
+        for j in range(count):
+            pool = list(kinds)
+            how_many = fdp.ConsumeIntInRange(0, 6)
+            channels = [pool.pop(fdp.ConsumeIntInRange(0, len(pool) - 1)) for _ in range(how_many)]
+            offset = [fdp.ConsumeFloatInRange(-100.0, 100.0) for _ in range(3)]
+            end = [fdp.ConsumeFloatInRange(-10.0, 10.0) for _ in range(3)] if fdp.ConsumeBool() else None
+            joints.append((f"j{j}", parents[j], offset, channels, end))
+        frames = fdp.ConsumeIntInRange(1, 6)
+        columns = sum(len(jt[3]) for jt in joints)
+        values = [[fdp.ConsumeFloatInRange(-400.0, 400.0) for _ in range(columns)] for _ in range(frames)]
+        ft = fdp.ConsumeFloatInRange(1e-3, 2.0)
+        newline = "\r\n" if fdp.ConsumeBool() else "\n"
+        order = pyskin.bvh.ROTATION_ORDERS[fdp.ConsumeIntInRange(0, 5)]
+        children = [[c for c in range(count) if parents[c] == j] for j in range(count)]
+        lines, file_order = ["HIERARCHY"], []
+        todo = [(r, 0, "open") for r in reversed(range(count)) if parents[r] < 0]
+        while todo:
+            j, depth, what = todo.pop()
+            name, _, offset, channels, end = joints[j]
+            pad = "\t" * depth
+            if what == "close":
+                if end is not None:
+                    end_offset = " ".join(map(repr, end))
+                    lines += [pad + "\tEnd Site", pad + "\t{", pad + "\t\tOFFSET " + end_offset, pad + "\t}"]
+                lines.append(pad + "}")
+                continue
+            file_order.append(j)
+            lines += [pad + ("ROOT " if parents[j] < 0 else "JOINT ") + name, pad + "{",
+                      pad + "\tOFFSET " + " ".join(map(repr, offset)),
+                      pad + f"\tCHANNELS {len(channels)} " + " ".join(channels)]
+            todo.append((j, depth, "close"))
+            todo.extend((c, depth + 1, "open") for c in reversed(children[j]))
+        column_of, col = {}, 0
+        for j in file_order:
+            column_of[j] = col
+            col += len(joints[j][3])
+        # A frame line lists the values in file order; values[f] is in that order already.
+        lines += ["MOTION", f"Frames: {frames}", f"Frame Time: {ft!r}"]
+        lines += [" ".join(map(repr, row)) for row in values]
+        with open(self.path, "w", newline="") as f:
+            f.write(newline.join(lines) + newline)
+        model = pyskin.reference.load_model(self.path)
+        if columns == 0:  # no channels, no motion
+            assert model.clips == []
+            return
+        clip = model.clips[0]
+        index = {n: k for k, n in enumerate(model.joint_names)}
+        ends = [jt[0] + "_end" for jt in joints if jt[4] is not None]
+        assert sorted(index) == sorted([jt[0] for jt in joints] + ends)
+        for f in range(frames):
+            got = _world(model, clip.sample(f * clip.frame_time))
+            want: dict = {}
+            for j in file_order:
+                name, p, offset, channels, end = joints[j]
+                vals = values[f][column_of[j]:column_of[j] + len(channels)]
+                local = np.eye(4)
+                local[:3, 3] = offset
+                if any(c.endswith("position") for c in channels):
+                    local[:3, 3] = 0.0
+                for c, v in zip(channels, vals):
+                    if c.endswith("position"):
+                        local["XYZ".index(c[0]), 3] = v
+                    else:
+                        a = np.radians(v)
+                        cs, sn = np.cos(a), np.sin(a)
+                        i, k = {"X": (1, 2), "Y": (2, 0), "Z": (0, 1)}[c[0]]
+                        e = np.eye(4)
+                        e[i, i], e[i, k], e[k, i], e[k, k] = cs, -sn, sn, cs
+                        local = local @ e
+                want[j] = local if p < 0 else want[p] @ local
+                np.testing.assert_allclose(got[index[name]], want[j], atol=1e-9 * (1 + np.abs(want[j]).max()))
+                if end is not None:
+                    tip = want[j] @ np.array([*end, 1.0])
+                    np.testing.assert_allclose(got[index[name + "_end"], :3, 3], tip[:3],
+                                               atol=1e-9 * (1 + np.abs(tip).max()))
+        save_bvh(self.again, model, clip, order=order)
+        again = pyskin.reference.load_model(self.again)
+        assert again.joint_names == model.joint_names
+        for f in range(frames):
+            a = _world(model, clip.sample(f * clip.frame_time))[:, :3, 3]
+            b = _world(again, again.clips[0].sample(f * again.clips[0].frame_time))[:, :3, 3]
+            np.testing.assert_allclose(b, a, atol=1e-6 * (1 + np.abs(a).max()))
 
     @staticmethod
     def _representable(local: np.ndarray) -> bool:
