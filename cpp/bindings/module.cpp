@@ -9,6 +9,7 @@ namespace py = pybind11;
 void bind_matrix_stack(py::module_& m);
 void bind_model(py::module_& m);
 void bind_raster(py::module_& m);
+void bind_visibility(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
     m.doc() = "pyskin's C++ core (GLM). Use the `pyskin` package; this module is private.";
@@ -25,4 +26,5 @@ PYBIND11_MODULE(_core, m) {
     bind_matrix_stack(m);
     bind_model(m);
     bind_raster(m);
+    bind_visibility(m);
 }
