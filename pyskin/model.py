@@ -338,6 +338,17 @@ class Model:
         self._core.skin(method, out, out_normals, 0)
         return out, out_normals
 
+    def with_weights(self, weights, normalize: bool = False) -> Model:
+        """A new model with this one's skeleton, bind mesh, names, paths and extras and these
+        weights: (V, J) dense or the CSR tuple weights_sparse() gives, checked as from_arrays
+        checks them (pyskin.auto_weights gives such rows). The new model is in its rest pose."""
+        other = Model.from_arrays(self.parents, self.rest_local, self.bind_vertices, self.faces, weights,
+                                  inverse_bind=self.bind_world_to_joint() if self.explicit_inverse_bind else None,
+                                  joint_names=self.joint_names, source_nodes=self.source_nodes,
+                                  normalize=normalize, name=self.name, paths=self.paths)
+        set_extras(other, extras_of(self))
+        return other
+
     def copy(self) -> Model:
         """An independent copy (pose included)."""
         other = Model(self._core.copy(), self.name, self.paths, self._joint_names, self._source_nodes)

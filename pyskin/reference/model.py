@@ -25,7 +25,7 @@ from pyskin._checks import (
     real_array,
 )
 from pyskin.bvh import load_bvh_model, read_bvh_kwargs
-from pyskin.extras import set_extras
+from pyskin.extras import extras_of, set_extras
 from pyskin.gltf import load_gltf_model, read_gltf_kwargs
 
 from .matrix_stack import MatrixStack
@@ -376,6 +376,17 @@ class Model:
         M = self._skinning_matrices(self._pose, self._root_translation, self._local, self._use_local)
         out[...], out_normals[...] = (lbs if method == "lbs" else dqs)(M, self._w64, self._p64, self._n64)
         return out, out_normals
+
+    def with_weights(self, weights, normalize: bool = False) -> Model:
+        """A new model with this one's skeleton, bind mesh, names, paths and extras and these
+        weights: (V, J) dense or the CSR tuple weights_sparse() gives, checked as from_arrays
+        checks them (pyskin.auto_weights gives such rows). The new model is in its rest pose."""
+        other = Model.from_arrays(self.parents, self.rest_local, self.bind_vertices, self.faces, weights,
+                                  inverse_bind=self.bind_world_to_joint() if self.explicit_inverse_bind else None,
+                                  joint_names=self.joint_names, source_nodes=self.source_nodes,
+                                  normalize=normalize, name=self.name, paths=self.paths)
+        set_extras(other, extras_of(self))
+        return other
 
     def copy(self) -> Model:
         """An independent copy, current pose included."""
