@@ -21,12 +21,17 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-__all__ = ["INTERPOLATIONS", "KEY_TOLERANCE", "PATHS", "Clip", "KeyframeTrack", "decompose_trs", "decompose_trs_many",
-           "euler_from_local", "euler_quaternions", "euler_matrices", "matrix_to_quat_many", "quat_to_matrix",
-           "root_translation_from_local", "trs_matrix"]
+__all__ = ["INTERPOLATIONS", "KEY_TOLERANCE", "REST_TOLERANCE", "PATHS", "Clip", "KeyframeTrack", "decompose_trs",
+           "decompose_trs_many", "euler_from_local", "euler_quaternions", "euler_matrices", "matrix_to_quat_many",
+           "quat_to_matrix", "root_translation_from_local", "trs_matrix"]
 
 KEY_TOLERANCE = 1e-6
 """Seconds: key times closer than this are the same key (set_key replaces, remove_key finds it)."""
+REST_TOLERANCE = 1e-6
+"""set_key gives a joint or path without a track a new one only when the keyed value differs
+from its rest by more than this (relative to the size of the values; radians for rotations):
+float32 precision, so local transforms read back from the core (Model.local_transforms) of
+joints at rest add no tracks."""
 
 INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
 PATHS = {"translation": 3, "rotation": 4, "scale": 3}
@@ -596,6 +601,7 @@ class Clip:
         every key time of the clip, with the rest value at the other keys, so the clip is
         unchanged there. ValueError (the clip unchanged) for a bad shape, a non-finite value, or
         a local transform that is not translation @ rotation @ positive scale after the prefix.
+        "Differs" is beyond REST_TOLERANCE (float32 precision).
         """
         t = float(t)
         if not math.isfinite(t):
@@ -612,7 +618,7 @@ class Clip:
         parts_of: Dict[int, Tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         size = max(1.0, float(np.abs(self.rest_local[:, :3, 3]).max()))
         for j in range(num):
-            if j not in animated and np.abs(local[j] - self.rest_local[j]).max() <= 1e-12 * size:
+            if j not in animated and np.abs(local[j] - self.rest_local[j]).max() <= REST_TOLERANCE * size:
                 continue  # not animated and left at rest: no track needed
             parts = decompose_trs(np.linalg.solve(self.prefix[j], local[j]))
             if parts is None:
@@ -634,8 +640,8 @@ class Clip:
                 if (j, path) in by_target:
                     continue
                 v, r = parts[i], rest_trs[i][j]
-                same = (abs(float(np.dot(v, r))) >= 1 - 1e-12 if path == "rotation"
-                        else np.abs(v - r).max() <= 1e-12 * max(1.0, float(np.abs(r).max())))
+                same = (2 * math.acos(min(1.0, abs(float(np.dot(v, r))))) <= REST_TOLERANCE if path == "rotation"
+                        else np.abs(v - r).max() <= REST_TOLERANCE * max(1.0, float(np.abs(r).max())))
                 if same:
                     continue
                 others = [k for k in old_keys if abs(k - t) > KEY_TOLERANCE]

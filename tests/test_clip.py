@@ -477,3 +477,18 @@ def test_decompose_trs_many_is_decompose_trs_of_each():
             assert_allclose(matrix_to_quat_many(m[:3, :3] / parts[2]), matrix_to_quat(m[:3, :3] / parts[2]),
                             atol=1e-12)
     assert ok[:43].all()
+
+
+def test_set_key_of_float32_local_transforms_adds_no_tracks_for_joints_at_rest():
+    """The app keys Model.local_transforms(), which the core stores as float32: a joint that is
+    at rest must not gain tracks from the rounding (REST_TOLERANCE)."""
+    clip = mixed_clip()
+    targets = {(tr.joint, tr.path) for tr in clip.tracks}
+    local = clip.sample(0.6).astype(np.float32).astype(np.float64)
+    assert np.abs(local - clip.sample(0.6)).max() > 1e-9  # the rounding is there
+    clip.set_key(0.6, local)
+    assert {(tr.joint, tr.path) for tr in clip.tracks} == targets  # joint 3 stays without tracks
+    assert_allclose(clip.sample(0.6), local, atol=1e-6)
+    local[3, :3, 3] += 1e-3  # a real change does add one
+    clip.set_key(0.6, local)
+    assert {(tr.joint, tr.path) for tr in clip.tracks} == targets | {(3, "translation")}
