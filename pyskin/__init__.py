@@ -30,6 +30,7 @@ try:
 except ImportError as error:  # not built, or built for another Python
     _core_error = error
 else:
+    from .autoweights import auto_weights
     from .bake import bake
     from .model import Model, load_arrays, load_model, save_obj, skin_batch
     from .render import Renderer, render
@@ -43,6 +44,7 @@ __all__ = [
     "Model",
     "ParseError",
     "Renderer",
+    "auto_weights",
     "bake",
     "data",
     "euler_from_local",

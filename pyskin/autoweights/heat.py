@@ -1,0 +1,140 @@
+"""Bone heat (Baran and Popovic, "Automatic Rigging and Animation of 3D Characters", 2007).
+
+For each bone i solve (-Delta + H) w_i = H p_i on the surface, where Delta is the cotangent
+Laplacian (laplacian.py), p_i,j = 1 when bone i is vertex j's nearest visible bone (shared
+1/k among k bones equally near: within a relative 1e-5, as Pinocchio does), H_jj = k c /
+d(j)^2 with d(j) the distance to that bone and c = 1 (the paper's value, and Pinocchio's
+default `initialHeatWeight`), and H_jj = 0 where no bone is visible. Multiplied through by
+the areas the system is symmetric positive definite on every connected component that has a
+vertex with H > 0: one sparse factorisation per component, one solve per bone seen from it.
+
+Departures from Pinocchio's code, each for a reason:
+- its nearest bone is the nearest of all (visible or not) and a vertex whose nearest bone is
+  hidden gets H = 0; here, as the paper says, the nearest *visible* bone counts;
+- its cotangent has 1e-6 added to |cross| (a zero-area triangle gives a huge weight); here a
+  zero-area triangle gives none;
+- it solves one system for the whole mesh (singular on an island that sees no bone); here
+  each island is solved alone, and an island (or a vertex on no triangle) that sees no bone
+  takes its nearest bone, visible or not (counted in `fallback`).
+"""
+from __future__ import annotations
+
+import time
+from typing import Dict, NamedTuple, Optional
+
+import numpy as np
+
+from .bones import bone_segments
+from .components import components, weld
+from .laplacian import cotangent_laplacian
+from .visibility import TriangleBvh, segment_visibility
+
+__all__ = ["HeatWeights", "bone_heat"]
+
+
+class HeatWeights(NamedTuple):
+    weights: np.ndarray   # (V, J) float64, rows summing to 1
+    unseen: int           # vertices that see no bone (H = 0): weighted by diffusion from their island
+    fallback: int         # vertices given their nearest bone: their island sees no bone at all
+    islands: int          # connected components (after welding)
+    duplicates: int       # vertices merged into another at the same position
+    solver: str           # "cholmod" or "superlu"
+    seconds: Dict[str, float]  # time of each stage: visibility, laplacian, solve
+
+
+def _factorize(matrix):
+    """A solve function for the SPD sparse matrix: CHOLMOD (scikit-sparse) when importable,
+    else SuperLU in symmetric mode."""
+    try:
+        from sksparse.cholmod import cholesky
+    except ImportError:
+        from scipy.sparse.linalg import splu
+
+        lu = splu(matrix.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                  options={"SymmetricMode": True})
+        return lu.solve, "superlu"
+    return cholesky(matrix.tocsc()), "cholmod"
+
+
+def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat: float = 1.0,
+              min_weight: float = 1e-3, threads: Optional[int] = None) -> HeatWeights:
+    """vertices (V, 3), faces (F, 3) int, parents (J,), joint_positions (J, 3) bind-pose world
+    positions, weighted (J,) bool: the joints that may carry weight (None: all). Weights below
+    min_weight are dropped before the rows are renormalised."""
+    import scipy.sparse as sp
+
+    seconds: Dict[str, float] = {}
+    t0 = time.perf_counter()
+    v = np.asarray(vertices, dtype=np.float64)
+    J = len(np.asarray(parents))
+    if len(v) == 0:
+        raise ValueError("the model has no mesh to weight")
+    welded = weld(v, faces)
+    wv, wf = welded.vertices, welded.faces
+    U = len(wv)
+    segs = bone_segments(parents, joint_positions, weighted)
+    bvh = TriangleBvh(wv.astype(np.float32), wf)
+    visible, dist = segment_visibility(bvh, wv.astype(np.float32), np.arange(U), segs.a.astype(np.float32),
+                                       segs.b.astype(np.float32), threads)
+    # Per joint: the distance to its nearest visible segment, and to its nearest one at all.
+    seen_dist = np.full((U, J), np.inf)
+    any_dist = np.full((U, J), np.inf)
+    for s, j in enumerate(segs.joint):
+        any_dist[:, j] = np.minimum(any_dist[:, j], dist[:, s])
+        seen_dist[:, j] = np.where(visible[:, s], np.minimum(seen_dist[:, j], dist[:, s]), seen_dist[:, j])
+    seconds["visibility"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    size = float(np.ptp(wv, axis=0).max()) or 1.0
+    dmin = seen_dist.min(axis=1)
+    seen = np.isfinite(dmin)
+    ties = seen_dist <= dmin[:, None] * (1.0 + 1e-5)
+    ties &= seen[:, None]
+    k = ties.sum(axis=1)
+    p = np.where(seen[:, None], ties / np.maximum(k, 1)[:, None], 0.0)
+    d = np.maximum(dmin, 1e-8 * size)
+    h = np.where(seen, heat * k / np.where(seen, d, 1.0) ** 2, 0.0)
+
+    lap = cotangent_laplacian(wv, wf)
+    labels = components(U, wf[lap.good])
+    order = np.argsort(labels, kind="stable")
+    bounds = np.flatnonzero(np.diff(np.concatenate([[-1], labels[order], [labels.max() + 1]])))
+    hm = h * lap.area
+    system = (lap.stiffness + sp.diags(hm)).tocsr()[order][:, order].tocsr()
+    rhs = (hm[:, None] * p)[order]
+    seconds["laplacian"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    wu = np.zeros((U, J))
+    nearest = any_dist <= any_dist.min(axis=1, keepdims=True) * (1.0 + 1e-5)
+    nearest = nearest / nearest.sum(axis=1, keepdims=True)
+    solver = "none"
+    for lo, hi in zip(bounds[:-1], bounds[1:]):
+        idx = order[lo:hi]
+        if not seen[idx].any():
+            wu[idx] = nearest[idx]
+            continue
+        if hi - lo == 1:  # on no triangle of positive area, but seeing a bone: its heat alone
+            wu[idx] = p[idx]
+            continue
+        cols = np.flatnonzero(rhs[lo:hi].any(axis=0))
+        solve, solver = _factorize(system[lo:hi, lo:hi])
+        wu[np.ix_(idx, cols)] = solve(np.ascontiguousarray(rhs[lo:hi][:, cols]))
+    seconds["solve"] = time.perf_counter() - t0
+
+    w = np.clip(wu, 0.0, 1.0)
+    w[w < min_weight] = 0.0
+    empty = w.sum(axis=1) <= 0.0
+    if empty.any():  # every weight tiny: keep the largest
+        w[empty, np.argmax(wu[empty], axis=1)] = 1.0
+    w /= w.sum(axis=1, keepdims=True)
+    return HeatWeights(w[welded.of_vertex], int((~seen)[welded.of_vertex].sum()),
+                       int(np.isin(welded.of_vertex, np.flatnonzero(_fallback_mask(labels, seen))).sum()),
+                       int(labels.max() + 1), welded.duplicates, solver, seconds)
+
+
+def _fallback_mask(labels: np.ndarray, seen: np.ndarray) -> np.ndarray:
+    """(U,) bool: the welded vertices whose island has no vertex that sees a bone."""
+    island_seen = np.zeros(labels.max() + 1, bool)
+    island_seen[labels[seen]] = True
+    return ~island_seen[labels]
