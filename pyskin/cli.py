@@ -148,7 +148,8 @@ def _info(args: argparse.Namespace) -> int:
     for line in weight_report(model):
         print(line)
     for clip in model.clips:
-        print(f"clip: {clip.name!r} from {clip.start:g} s to {clip.end:g} s")
+        frames = f", {1 / clip.frame_time:.4g} fps (frame time {clip.frame_time:g} s)" if clip.frame_time else ""
+        print(f"clip: {clip.name!r} from {clip.start:g} s to {clip.end:g} s, {len(clip.keys)} keys{frames}")
     for note in model.notes:
         print(f"skipped: {note}")
     return 0

@@ -226,3 +226,6 @@ def test_info_of_a_model_without_a_mesh():
         assert r.returncode == 0, r.stderr
         assert "vertices: 0" in r.stdout
         assert "no mesh: a skeleton only" in r.stdout
+        clip = pyskin.load_model(bvh).clips[0]
+        assert (f"clip: {clip.name!r} from 0 s to {clip.end:g} s, {len(clip.keys)} keys, "
+                f"{1 / clip.frame_time:.4g} fps (frame time {clip.frame_time:g} s)") in r.stdout
