@@ -7,14 +7,15 @@
 
 ``pyskin.reference`` is an independent pure-Python implementation with the same names. It
 imports without the C++ extension (pyskin._core), and so do ``pyskin.data``, ``Camera``,
-``Clip``, ``euler_from_local``, ``load_clip``, ``save_clip``, ``save_gltf``, ``save_bvh``,
+``ik`` (inverse kinematics), ``Clip``, ``euler_from_local``, ``load_clip``, ``save_clip``,
+``save_gltf``, ``save_bvh``,
 ``ParseError``, ``METHODS`` and ``model_paths``; the names that need the extension raise an
 ImportError saying why when it could not be loaded.
 """
 from importlib import metadata as _metadata
 from typing import Optional
 
-from . import data
+from . import data, ik
 from ._checks import METHODS, model_paths
 from .bvh import save_bvh
 from .camera import Camera
@@ -49,6 +50,7 @@ __all__ = [
     "data",
     "euler_from_local",
     "export_video",
+    "ik",
     "load_arrays",
     "load_clip",
     "load_model",
