@@ -8,7 +8,7 @@ import pytest
 
 import pyskin
 from pyskin.clip import Clip
-from pyskin.video import ExportCancelled, export_video, video_format
+from pyskin.video import ExportCancelled, export_video, quantize, video_format
 
 W, H, FPS = 160, 120, 20
 
@@ -72,8 +72,10 @@ def test_gif_frames_are_the_rendered_frames_after_the_palette(humanoid, clip, tm
         assert im.info["duration"] == 50
     assert len(frames) == n == len(expected)
     for got, want in zip(frames, expected):
+        palette = np.asarray(quantize(Image.fromarray(want.astype(np.uint8), "RGB")).convert("RGB"), int)
+        np.testing.assert_array_equal(got, palette)  # exactly the quantised render
         diff = np.abs(got - want)
-        assert diff.mean() < 1.5, diff.mean()
+        assert diff.mean() < 3, diff.mean()  # and close to the render itself
         assert np.percentile(diff, 99) <= 12
 
 
