@@ -1,4 +1,4 @@
-"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gltf,bvh,motion,gui]"""
+"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gltf,bvh,motion,gui,weights]"""
 from __future__ import annotations
 
 import argparse
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer batch sizes, for a smoke run")
     ap.add_argument("--json", type=Path, help="also write every figure to this JSON file")
-    ap.add_argument("--only", default="skin,load,frame,threads,gltf,bvh,motion,gui",
+    ap.add_argument("--only", default="skin,load,frame,threads,gltf,bvh,motion,gui,weights",
                     help="comma-separated parts to run")
     ap.add_argument("--threads", type=int, default=2, help="threads for the batch figures (default 2)")
     args = ap.parse_args(argv)
@@ -220,6 +220,29 @@ def main(argv=None) -> int:
                    f"{f['bake_ratio']:.0%}")
             target("export 300 frames at 640x480 to MP4 >= 60 frames/s", f["export_mp4_fps"] >= 60,
                    f"{f['export_mp4_fps']:.0f} frames/s")
+
+        if "weights" in parts:
+            from .weights import weights_figures
+            f = weights_figures(args.threads, rng)
+            results["weights"] = f
+            print("\n== automatic weights (bone heat) against the course's .attach; RMS of 5 random poses / extent")
+            for name in ("Model1", "Model2"):
+                if name in f:
+                    r = f[name]
+                    print(f"   {name}: same dominant joint {r['dominant']:.1%}, mean L1 {r['l1']:.3f}, RMS posed "
+                          f"{r['rms']:.2%}; {r['seconds']:.2f} s (visibility {r['visibility_s']:.2f}, Laplacian "
+                          f"{r['laplacian_s']:.2f}, solve {r['solve_s']:.2f}, {r['solver']}); {r['unseen']} vertices "
+                          f"see no bone, {r['fallback']} fall back")
+                    target(f"{name}: >= 90% same dominant joint as the course", r["dominant"] >= 0.9,
+                           f"{r['dominant']:.1%}")
+                    target(f"{name}: RMS posed distance <= 1% of the size", r["rms"] <= 0.01, f"{r['rms']:.2%}")
+            if "Model1" in f:
+                target("Model1 auto weights <= 2 s including visibility", f["Model1"]["seconds"] <= 2,
+                       f"{f['Model1']['seconds']:.2f} s")
+            big = f["big"]
+            print(f"   {big['vertices']} vertices ({big['source']} subdivided): {big['seconds']:.2f} s (visibility "
+                  f"{big['visibility_s']:.2f}, Laplacian {big['laplacian_s']:.2f}, solve {big['solve_s']:.2f})")
+            target("50k-vertex auto weights <= 10 s", big["seconds"] <= 10, f"{big['seconds']:.2f} s")
 
         if "skin" in parts:
             stems = {1: model1_stem, 2: cases_mod.write_model1_like(tmp, scale=2),
