@@ -235,3 +235,10 @@ def test_course_models_agree_with_their_own_weights(shared_model_dir, name):
     l1 = np.abs(r.weights - course).sum(axis=1).mean()
     assert dominant >= 0.90, dominant
     assert l1 <= 0.25, l1
+    # Posed by random angles, the two meshes stay within 2% (RMS) of the model's size.
+    rng = np.random.default_rng(1)
+    angles = rng.uniform(-0.6, 0.6, (3, model.num_joints, 3))
+    a = pyskin.skin_batch(model, angles).astype(np.float64)
+    b = pyskin.skin_batch(model.with_weights(r.weights), angles)
+    rms = np.sqrt(((a - b) ** 2).sum(axis=2).mean()) / model.extent()
+    assert rms <= 0.02, rms
