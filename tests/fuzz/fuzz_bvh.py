@@ -11,10 +11,11 @@ every frame time (each must give that frame's values back) and at the middle, an
 posed by it. save_bvh then writes the clip and the file written must load again with the same
 joints and the same world positions (to 1e-6 of the skeleton's size, in float64).
 
-Each input is also read as the choices of a valid file (_structured: joints, parents, channel
-subsets in any order, End Sites, offsets, frame values, CRLF or LF, a rotation order for the
-writer), whose joint world transforms must be the ones the rules give (computed in the harness)
-and whose save_bvh round trip must give the same world positions.
+One input in 16 (by a CRC of its bytes) is also read as the choices of a valid file
+(_structured: joints, parents, channel subsets in any order, End Sites, offsets, frame values,
+CRLF or LF, a rotation order for the writer), whose joint world transforms must be the ones the
+rules give (computed in the harness) and whose save_bvh round trip must give the same world
+positions.
 
 --differential also builds the model with pyskin.reference and requires the same joint world
 transforms as the core (to 1e-5 of the size).
@@ -27,6 +28,7 @@ import os
 import sys
 import tempfile
 import warnings
+import zlib
 
 import atheris
 import numpy as np
@@ -50,6 +52,7 @@ for _module in list(sys.modules.values()):
                         setattr(_value, _name, atheris.instrument_func(_method))
 
 MAX_SAMPLED_FRAMES = 64  # frames checked one by one (all of a small file)
+STRUCTURED_EVERY = 16
 
 
 def _world(model, local) -> np.ndarray:
@@ -66,7 +69,8 @@ class Harness:
         self.again = os.path.join(self.dir, "again.bvh")
 
     def one_input(self, data: bytes) -> None:
-        self._structured(data)
+        if zlib.crc32(data) % STRUCTURED_EVERY == 0:  # ~20 ms each: one input in 16, chosen by its bytes
+            self._structured(data)
         with open(self.path, "wb") as f:
             f.write(data)
         try:
