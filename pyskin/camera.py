@@ -185,5 +185,19 @@ class Camera:
         return np.c_[(ndc[:, 0] + 1.0) * 0.5 * width, (1.0 - ndc[:, 1]) * 0.5 * height]
 
 
+    def ray(self, x: float, y: float, width: int, height: int) -> Tuple[np.ndarray, np.ndarray]:
+        """The world ray under pixel (x, y) (x right, y down, as project gives them):
+        (origin (3,) on the near plane, unit direction (3,)). project() of any point on it is
+        (x, y)."""
+        if width <= 0 or height <= 0:
+            raise ValueError(f"width and height must be > 0, got {width}x{height}")
+        inverse = np.linalg.inv(self.projection_matrix(width / height) @ self.view_matrix())
+        ndc_x, ndc_y = 2.0 * x / width - 1.0, 1.0 - 2.0 * y / height
+        near = inverse @ np.array([ndc_x, ndc_y, -1.0, 1.0])
+        far = inverse @ np.array([ndc_x, ndc_y, 1.0, 1.0])
+        a, b = near[:3] / near[3], far[:3] / far[3]
+        return a, (b - a) / np.linalg.norm(b - a)
+
+
 def _clamp_pitch(pitch: float) -> float:
     return max(-PITCH_LIMIT, min(PITCH_LIMIT, float(pitch)))

@@ -26,7 +26,7 @@ from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Uni
 
 import numpy as np
 
-__all__ = ["solve", "chain_of", "DEFAULT_LIMITS", "forward"]
+__all__ = ["solve", "chain_of", "start_pose", "DEFAULT_LIMITS", "forward"]
 
 DEFAULT_LIMITS = (-np.pi, np.pi)
 """Each angle's range unless model.joint_limits says otherwise: the app's sliders' +-180 degrees."""
@@ -116,9 +116,10 @@ def _limits(model, J: int) -> np.ndarray:
     return out
 
 
-def _current_angles(model) -> np.ndarray:
-    """The model's Euler pose; joints whose local transform was set directly (a clip) as the
-    Euler angles of their rotation relative to the rest."""
+def start_pose(model) -> np.ndarray:
+    """(J, 3) the Euler pose an IK solve starts from: the model's angles, and for joints whose
+    local transform was set directly (a clip) the Euler angles of their rotation relative to
+    the rest."""
     pose = np.asarray(model.pose, np.float64)
     local = np.asarray(model.local_transforms(), np.float64)
     rest = np.asarray(model.rest_local_transforms(), np.float64)
@@ -156,7 +157,7 @@ def solve(model, joint: int, target: Sequence[float], chain: Optional[int] = Non
         raise ValueError(f"iterations must be >= 0, got {iterations}")
     rest = np.asarray(model.rest_local_transforms(), np.float64)
     root_t = np.asarray(model.root_translation, np.float64)
-    angles = (_current_angles(model) if start is None else np.asarray(start, np.float64)).copy()
+    angles = (start_pose(model) if start is None else np.asarray(start, np.float64)).copy()
     if angles.shape != (J, 3):
         raise ValueError(f"start must be ({J}, 3), got {angles.shape}")
     limits = _limits(model, J)

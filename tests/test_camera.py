@@ -141,3 +141,16 @@ def test_bad_parameters_are_refused():
         Camera(fov_y=180.0)
     with pytest.raises(ValueError):
         Camera().projection_matrix(0.0)
+
+
+def test_ray_goes_through_the_pixel_it_was_made_for():
+    cam = Camera(target=(0.3, 1.0, -0.2), distance=3.0, yaw=0.7, pitch=-0.4)
+    w, h = 640, 360
+    for x, y in ((0.0, 0.0), (320.0, 180.0), (611.5, 17.25), (5.0, 350.0)):
+        origin, direction = cam.ray(x, y, w, h)
+        assert abs(np.linalg.norm(direction) - 1.0) < 1e-12
+        for t in (0.5, 2.0, 7.0):
+            assert_allclose(cam.project(origin + t * direction, w, h)[0], [x, y], atol=1e-6)
+    # The centre pixel's ray points from the eye at the target.
+    origin, direction = cam.ray(w / 2, h / 2, w, h)
+    assert_allclose(direction, (cam.target - cam.eye) / np.linalg.norm(cam.target - cam.eye), atol=1e-9)

@@ -26,7 +26,8 @@ HELP_LINES = ("Left-drag in the view: orbit", "Right- or middle-drag: pan", "Whe
               "Ctrl+click a slider (or use the box next to it) to type a value",
               "Space: play / pause the clip; Left / Right: one frame; Ctrl+Left / Right: previous / next key",
               "K: key the pose at the current time (a new clip when none is shown); Delete: delete that key",
-              "Ctrl+Z: undo a pose or key edit; Ctrl+Shift+Z: redo")
+              "Ctrl+Z: undo a pose or key edit; Ctrl+Shift+Z: redo",
+              "Alt+drag a joint (or tick IK drag): move it, its chain follows; Alt+right-click: pin or unpin it")
 
 
 def _with_suffix(path: str, suffix: str) -> str:

@@ -341,6 +341,8 @@ class Toolbar:
             dpg.add_spacer(width=10)
             dpg.add_button(label="Fit (F)", callback=lambda: self._fit())
             dpg.add_button(label="Reset pose", callback=lambda: self._reset_pose())
+            dpg.add_spacer(width=10)
+            dpg.add_checkbox(label="IK drag", tag="ik_mode", callback=lambda s, v: setattr(self.state, "ik_mode", v))
 
     def sync(self) -> None:
         state = self.state
@@ -348,6 +350,7 @@ class Toolbar:
         dpg.set_value("method", METHOD_LABELS[state.method])
         dpg.set_value("color_mode", COLOR_LABELS[state.color_mode])
         dpg.set_value("shading", SHADING_LABELS[state.shading])
+        dpg.set_value("ik_mode", state.ik_mode)
 
     def _on_display(self, sender, label, user_data) -> None:
         self.state.set_display(_inverse(DISPLAY_LABELS)[label])

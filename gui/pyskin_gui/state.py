@@ -33,9 +33,11 @@ import numpy as np
 
 import pyskin
 import pyskin.data
+import pyskin.ik
 from pyskin._checks import model_paths
 from pyskin.camera import Camera
 from pyskin.clip import euler_from_local, euler_matrices
+from pyskin.ik import start_pose as ik_start
 from pyskin.render import default_camera, influence_colors, weight_colors
 
 from .history import History
@@ -64,6 +66,8 @@ PathLike = Union[str, "os.PathLike[str]"]
 POSE_FORMAT = "pyskin-pose"
 POSE_VERSION = 1
 GLTF_SUFFIXES = (".gltf", ".glb")
+PICK_RADIUS = 14.0   # pixels around a joint's centre that grab it for an IK drag
+IK_STEPS = 8         # damped least squares steps per drag event (each well under a millisecond)
 SINGLE_FILE_SUFFIXES = (*GLTF_SUFFIXES, ".bvh")   # a model in one file (glTF, or BVH motion capture)
 
 HUMANOID_JOINT_NAMES = (
@@ -318,6 +322,9 @@ class AppState:
         self._colors_key: Optional[tuple] = None
         self._colors: Optional[np.ndarray] = None
         self._shown_angles: Optional[np.ndarray] = None   # displayed_angles, last time
+        self._ik: Optional[Tuple[int, np.ndarray, np.ndarray]] = None   # (joint, plane point, normal) while dragging
+        self.pins: set = set()   # joints an IK drag keeps in place (of the current model)
+        self.ik_mode = False     # a left-drag on a joint drags it by IK (Alt+drag does too)
 
     def touch(self) -> None:
         """Note that something visible changed."""
@@ -380,6 +387,8 @@ class AppState:
         self.selected_joint = None
         self.timeline.reset()
         self._shown_angles = None
+        self._ik = None
+        self.pins = set()
         if entry.path.suffix.lower() == ".bvh" and self.clips:
             self.timeline.select(0)   # a motion capture file is its motion: show it, ready to play
         if self.color_mode is ColorMode.WEIGHTS:
@@ -476,6 +485,71 @@ class AppState:
         self.timeline.clip_index = None
         self.model.reset_pose()
         self.touch()
+
+    # -- IK: dragging a joint (pyskin.ik) --------------------------------------------------
+    # A drag moves the joint on the plane through where it was, facing the camera; its chain
+    # follows (damped least squares from the current pose each step), pinned joints stay put.
+    def pick_joint(self, x: float, y: float, width: int, height: int, radius: float = PICK_RADIUS) -> Optional[int]:
+        """The joint whose sphere is nearest the view pixel (x, y) within ``radius`` pixels
+        (nearest to the eye when several are), or None."""
+        world = self.model.joint_to_world()[:, :3, 3]
+        screen = self.camera.project(world, width, height)
+        d = np.hypot(screen[:, 0] - x, screen[:, 1] - y)
+        near = np.flatnonzero(np.nan_to_num(d, nan=np.inf) <= radius)
+        if not len(near):
+            return None
+        depth = (world[near] - self.camera.eye) @ self.camera.basis()[2]
+        return int(near[np.lexsort((depth, np.round(d[near] / 3.0)))[0]])
+
+    def begin_ik(self, joint: int) -> None:
+        """Start dragging ``joint`` (pauses; selects it)."""
+        j = self._joint(joint)
+        self.pause()
+        self._ik = (j, self.model.joint_to_world()[j, :3, 3].astype(np.float64), self.camera.basis()[2])
+        self.entry.history.end_merge()
+        self.select(j)
+
+    def drag_ik(self, x: float, y: float, width: int, height: int) -> bool:
+        """The cursor is at view pixel (x, y): solve for the joint there (on the drag plane);
+        True if the pose changed. Only the chain's joints change (by their Euler angles)."""
+        if self._ik is None:
+            return False
+        joint, point, normal = self._ik
+        origin, direction = self.camera.ray(x, y, width, height)
+        facing = float(direction @ normal)
+        if abs(facing) < 1e-9:
+            return False
+        target = origin + direction * float((point - origin) @ normal) / facing
+        start = ik_start(self.model)
+        pose = pyskin.ik.solve(self.model, joint, target, pins=sorted(self.pins - {joint}), iterations=IK_STEPS,
+                               start=start)
+        changed = np.flatnonzero(np.any(pose != start, axis=1))
+        if not len(changed):
+            return False
+        self._record(f"Drag joint {joint}", merge=("ik", joint))
+        for j in changed:
+            self.model.set_rotation(int(j), *pose[j])
+        self.touch()
+        return True
+
+    def end_ik(self) -> None:
+        self._ik = None
+        if self.entry is not None:
+            self.entry.history.end_merge()
+
+    @property
+    def dragging_joint(self) -> Optional[int]:
+        return None if self._ik is None else self._ik[0]
+
+    def toggle_pin(self, joint: int) -> bool:
+        """Pin ``joint`` (an IK drag keeps it where it is) or unpin it; True if now pinned."""
+        j = self._joint(joint)
+        if j in self.pins:
+            self.pins.discard(j)
+        else:
+            self.pins.add(j)
+        self.touch()
+        return j in self.pins
 
     # -- clips and the timeline (timeline.Timeline) ---------------------------------------
     @property

@@ -38,6 +38,7 @@ IDLE_SLEEP_S = 0.03          # then sleep this much per frame (Dear PyGui re-upl
                              # every frame, so an idle loop at full speed would burn a core)
 SETTLE_FRAME_LIMIT = 300     # frames to wait for a state before giving up (about 6 s at 50 fps;
                              # a settled window takes a handful, a modal's fade-in a sixth of a second)
+VIEW_DRAG, IK_DRAG, PIN_PRESS = "view", "ik", "pin"   # what a press in the 3D view started
 STILL_GRABS = 3              # a dimmed screen counts as faded in once this many grabs in a row agree
 
 
@@ -70,7 +71,7 @@ class App:
         self.throttle_when_idle = True
         self.quit_requested = False
         self._last_frame = time.perf_counter()
-        self._drag: Optional[Tuple[int, Tuple[float, float]]] = None
+        self._drag: Optional[Tuple[int, Tuple[float, float], str]] = None   # (button, last mouse, kind)
         self._texture: Optional[int] = None
         self._bound: Optional[np.ndarray] = None   # the buffer the raw texture reads
         self._status_text = ""
@@ -236,21 +237,52 @@ class App:
         if self._drag is None:
             for b in buttons:
                 if dpg.is_mouse_button_down(b) and dpg.is_item_hovered("image"):
-                    self._drag = (b, mouse)
+                    self._drag = (b, mouse, self._ik_press(b, mouse))
                     break
             return
-        button, last = self._drag
+        button, last, kind = self._drag
         if not dpg.is_mouse_button_down(button):
             self._drag = None
+            if kind == IK_DRAG:
+                self.state.end_ik()
+                self.panel.sync()   # the chain's joints show their new angles in the tree
             return
         dx, dy = mouse[0] - last[0], mouse[1] - last[1]
-        self._drag = (button, mouse)
-        if dx == 0 and dy == 0:
+        self._drag = (button, mouse, kind)
+        if (dx == 0 and dy == 0) or kind == PIN_PRESS:
             return
-        if button == dpg.mvMouseButton_Left:
+        if kind == IK_DRAG:
+            x, y = self._view_pixel(mouse)
+            if self.state.drag_ik(x, y, self.viewport.width, self.viewport.height):
+                self.panel.follow_pose()
+                self.timeline.sync()
+        elif button == dpg.mvMouseButton_Left:
             self.state.orbit(-dx * ORBIT_PER_PIXEL, dy * ORBIT_PER_PIXEL)
         else:
             self.state.pan(dx / self.viewport.height, dy / self.viewport.height)
+
+    def _view_pixel(self, mouse: Tuple[float, float]) -> Tuple[float, float]:
+        """Window mouse coordinates as pixel coordinates of the 3D view's picture."""
+        x0, y0 = self.image_rect()
+        return mouse[0] - x0, mouse[1] - y0
+
+    def _ik_press(self, button: int, mouse: Tuple[float, float]) -> str:
+        """What a press in the view starts: in IK mode (the toolbar's IK drag, or Alt held) a
+        left press on a joint drags it (IK_DRAG) and a right press pins or unpins it
+        (PIN_PRESS); anything else moves the camera (VIEW_DRAG)."""
+        alt = dpg.is_key_down(dpg.mvKey_LAlt) or dpg.is_key_down(dpg.mvKey_RAlt)
+        if not (self.state.ik_mode or alt) or button == dpg.mvMouseButton_Middle:
+            return VIEW_DRAG
+        x, y = self._view_pixel(mouse)
+        joint = self.state.pick_joint(x, y, self.viewport.width, self.viewport.height)
+        if joint is None:
+            return VIEW_DRAG
+        if button == dpg.mvMouseButton_Left:
+            self.state.begin_ik(joint)
+            self.panel.select(joint)
+            return IK_DRAG
+        self.state.toggle_pin(joint)
+        return PIN_PRESS
 
     # -- per frame --------------------------------------------------------------------------
     def _view_size_wanted(self) -> Optional[Tuple[int, int]]:
@@ -294,6 +326,8 @@ class App:
                 f"{s.method.value.upper()}")
         if s.selected_joint is not None:
             text += f"   |   selected: {joint_label(s.selected_joint, s.joint_names).replace('  ', ' ')}"
+        if s.pins:
+            text += f"   |   pinned: {', '.join(str(j) for j in sorted(s.pins))}"
         if text != self._status_text:
             dpg.set_value("status", text)
             self._status_text = text
