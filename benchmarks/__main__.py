@@ -225,7 +225,7 @@ def main(argv=None) -> int:
             from .weights import weights_figures
             f = weights_figures(args.threads, rng)
             results["weights"] = f
-            print("\n== automatic weights (bone heat) against the course's .attach; RMS of 5 random poses / extent")
+            print("\n== automatic weights (bone heat) against the course's .attach; RMS of 20 random poses / extent")
             for name in ("Model1", "Model2"):
                 if name in f:
                     r = f[name]
@@ -233,6 +233,15 @@ def main(argv=None) -> int:
                           f"{r['rms']:.2%}; {r['seconds']:.2f} s (visibility {r['visibility_s']:.2f}, Laplacian "
                           f"{r['laplacian_s']:.2f}, solve {r['solve_s']:.2f}, {r['solver']}); {r['unseen']} vertices "
                           f"see no bone, {r['fallback']} fall back")
+                    if "blender_dominant" in r:
+                        print(f"   {name} Blender 3.4 Automatic Weights (same segments): same dominant joint "
+                              f"{r['blender_dominant']:.1%}, mean L1 {r['blender_l1']:.3f}, RMS posed "
+                              f"{r['blender_rms']:.2%}; {r['blender_seconds']:.2f} s (its parenting alone)")
+                        target(f"{name}: pyskin at least as close to the course as Blender (dominant, L1, RMS)",
+                               r["dominant"] >= r["blender_dominant"] and r["l1"] <= r["blender_l1"]
+                               and r["rms"] <= r["blender_rms"],
+                               f"{r['dominant']:.1%}/{r['l1']:.3f}/{r['rms']:.2%} vs Blender "
+                               f"{r['blender_dominant']:.1%}/{r['blender_l1']:.3f}/{r['blender_rms']:.2%}")
                     target(f"{name}: >= 90% same dominant joint as the course", r["dominant"] >= 0.9,
                            f"{r['dominant']:.1%}")
                     target(f"{name}: RMS posed distance <= 1% of the size", r["rms"] <= 0.01, f"{r['rms']:.2%}")
@@ -242,6 +251,8 @@ def main(argv=None) -> int:
             big = f["big"]
             print(f"   {big['vertices']} vertices ({big['source']} subdivided): {big['seconds']:.2f} s (visibility "
                   f"{big['visibility_s']:.2f}, Laplacian {big['laplacian_s']:.2f}, solve {big['solve_s']:.2f})")
+            if "blender_seconds" in big:
+                print(f"   Blender's Automatic Weights on it: {big['blender_seconds']:.2f} s")
             target("50k-vertex auto weights <= 10 s", big["seconds"] <= 10, f"{big['seconds']:.2f} s")
 
         if "skin" in parts:

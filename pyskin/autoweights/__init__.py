@@ -14,7 +14,8 @@ import numpy as np
 from .bones import BoneSegments, bone_segments
 from .heat import HeatWeights, bone_heat
 
-__all__ = ["METHODS", "BoneSegments", "HeatWeights", "auto_weights", "bone_heat", "bone_segments", "heat_weights"]
+__all__ = ["METHODS", "BoneSegments", "HeatWeights", "auto_weights", "bone_heat", "bone_segments", "heat_weights",
+           "model_segments"]
 
 METHODS = ("heat",)
 
@@ -39,13 +40,23 @@ def heat_weights(model: Any, *, root_weight: Optional[bool] = None, heat: float 
     bone, fallbacks, islands, duplicates, time per stage). root_weight: whether roots (parent
     -1) may carry weight; None: not for a model read from .skel files, else yes."""
     _require_scipy()
+    parents, positions, weighted = _skeleton(model, root_weight)
+    return bone_heat(model.bind_vertices, model.faces, parents, positions, weighted, heat=heat,
+                     min_weight=min_weight, threads=threads)
+
+
+def _skeleton(model: Any, root_weight: Optional[bool]):
     parents = np.asarray(model.parents)
     weighted = np.ones(len(parents), bool)
     if not _root_weight(model, root_weight):
         weighted[parents < 0] = False
     positions = np.asarray(model.bind_joint_to_world(), dtype=np.float64)[:, :3, 3]
-    return bone_heat(model.bind_vertices, model.faces, parents, positions, weighted, heat=heat,
-                     min_weight=min_weight, threads=threads)
+    return parents, positions, weighted
+
+
+def model_segments(model: Any, root_weight: Optional[bool] = None) -> BoneSegments:
+    """The bone segments bone heat uses for a model (bones.py; root_weight as in heat_weights)."""
+    return bone_segments(*_skeleton(model, root_weight))
 
 
 def auto_weights(model: Any, method: str = "heat", max_influences: Optional[int] = None, *,
