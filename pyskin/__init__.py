@@ -36,6 +36,7 @@ else:
     from .model import Model, load_arrays, load_model, save_obj, skin_batch
     from .render import Renderer, render
     from .video import export_video
+    from .weights import save_attach
 
 __all__ = [
     "METHODS",
@@ -58,6 +59,7 @@ __all__ = [
     "render",
     "retarget",
     "save_bvh",
+    "save_attach",
     "save_clip",
     "save_gltf",
     "save_obj",
