@@ -33,6 +33,7 @@ except ImportError as error:  # not built, or built for another Python
 else:
     from .autoweights import auto_weights
     from .bake import bake
+    from .distortion import distortion
     from .model import Model, load_arrays, load_model, save_obj, skin_batch
     from .render import Renderer, render
     from .video import export_video
@@ -49,6 +50,7 @@ __all__ = [
     "auto_weights",
     "bake",
     "data",
+    "distortion",
     "euler_from_local",
     "export_video",
     "ik",

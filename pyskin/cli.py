@@ -20,10 +20,11 @@ from ._checks import GLTF_SUFFIXES, METHODS
 from .bake import bake
 from .clip import Clip
 from .clip_file import load_clip
+from .distortion import distortion
 from .gltf import save_gltf
 from .gltf.container import read_document
 from .model import Model, load_model, save_obj
-from .render import render, weight_colors
+from .render import distortion_colors, method_difference_colors, render, weight_colors
 from .video import export_video, require, video_format
 
 __all__ = ["main", "build_parser", "model_help", "parse_rotation", "parse_size", "apply_rotations",
@@ -164,6 +165,23 @@ def _pose(args: argparse.Namespace) -> int:
     return 0
 
 
+def _compare(args: argparse.Namespace) -> int:
+    """pyskin compare MODEL --rot ...: both methods' distortion (pyskin.distortion) in the pose."""
+    model = _load(args)
+    apply_clip(model, args.clip, args.time, args.clip_file)
+    apply_rotations(model, args.rot)
+    lbs, dqs = model.skin("lbs"), model.skin("dqs")
+    gap = np.linalg.norm(lbs.astype(np.float64) - dqs, axis=1) / max(float(model.extent()), 1e-12)
+    print(f"{model.name}: {model.num_vertices} vertices; change against a rigid motion of the bind mesh, "
+          f"per vertex over its one-ring (docs/conventions.md)")
+    print(f"{'':6} {'measure':8} {'mean |change|':>14} {'worst':>9}")
+    for method, verts in (("lbs", lbs), ("dqs", dqs)):
+        for measure, (mean, worst) in distortion(model, verts).summary().items():
+            print(f"{method:6} {measure:8} {mean:>13.2%} {worst:>+9.1%}")
+    print(f"LBS vs DQS: vertices apart by {gap.mean():.3%} of the size on average, {gap.max():.2%} at most")
+    return 0
+
+
 def _size(args: argparse.Namespace, default: Tuple[int, int]) -> Tuple[int, int]:
     w, h = args.size if args.size is not None else default
     for value, what in ((args.width, "--width"), (args.height, "--height")):
@@ -182,7 +200,13 @@ def _render(args: argparse.Namespace) -> int:
     model = _load(args)
     apply_clip(model, args.clip, args.time, args.clip_file)
     apply_rotations(model, args.rot)
+    if args.weights is not None and args.colour is not None:
+        raise ValueError("--weights and --colour choose the colours both; give one")
     colors = None if args.weights is None else weight_colors(model, args.weights)
+    if args.colour == "distortion":   # the local volume change of the method drawn
+        colors = distortion_colors(model, args.method)
+    elif args.colour == "lbs-vs-dqs":
+        colors = method_difference_colors(model)
     w, h = _size(args, (800, 600))
     img = render(model, w, h, method=args.method, show_skeleton=args.skeleton, wireframe=args.wire,
                  shading="flat" if args.flat else "smooth", colors=colors)
@@ -302,7 +326,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--wire", action="store_true", help="draw the triangle edges")
     p.add_argument("--flat", action="store_true", help="flat shading (one colour per face)")
     p.add_argument("--weights", type=int, metavar="J", help="colour by the weights of joint J")
+    p.add_argument("--colour", choices=["distortion", "lbs-vs-dqs"],
+                   help="colour by the local volume change of --method (blue lost, red gained, +-50%%), or by "
+                        "how far apart LBS and DQS put each vertex (up to 2%% of the size)")
     p.set_defaults(func=_render)
+
+    p = sub.add_parser("compare", help="LBS against DQS in a pose: each one's edge, area and volume distortion")
+    _add_pose_arguments(p)
+    p.set_defaults(func=_compare)
 
     p = sub.add_parser("bake", help="skin every frame of a clip and write them to an .npz file")
     _add_model_argument(p)

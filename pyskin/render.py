@@ -36,6 +36,9 @@ __all__ = [
     "render",
     "default_camera",
     "skeleton_scale",
+    "diverging_colormap",
+    "distortion_colors",
+    "method_difference_colors",
     "skeleton_style",
     "material_arguments",
     "material_groups",
@@ -320,6 +323,43 @@ def influence_colors(model) -> np.ndarray:
     (INFLUENCE_PALETTE)."""
     counts = np.count_nonzero(np.asarray(model.weights_dense()) > 0.0, axis=1)
     return INFLUENCE_PALETTE[np.minimum(counts, len(INFLUENCE_PALETTE) - 1)].copy()
+
+
+DISTORTION_RANGE = 0.5
+"""distortion_colors saturates at this relative volume change (-50% deep blue, +50% deep red)."""
+DIFFERENCE_RANGE = 0.02
+"""method_difference_colors saturates at this distance, as a fraction of the model's size."""
+
+_DIVERGING_STOPS = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
+_DIVERGING_RGB = np.array([
+    [0.10, 0.25, 0.80],   # -1: volume lost (deep blue)
+    [0.45, 0.62, 0.92],
+    [0.86, 0.86, 0.86],   # 0: as rigid
+    [0.95, 0.58, 0.45],
+    [0.82, 0.13, 0.12],   # +1: volume gained (deep red)
+])
+
+
+def diverging_colormap(values) -> np.ndarray:
+    """Map values in [-1, 1] (clipped) to (N, 3) float32 RGB: blue -> light grey (0) -> red."""
+    v = np.clip(np.asarray(values, np.float64).reshape(-1), -1.0, 1.0)
+    rgb = np.stack([np.interp(v, _DIVERGING_STOPS, _DIVERGING_RGB[:, k]) for k in range(3)], axis=1)
+    return rgb.astype(np.float32)
+
+
+def distortion_colors(model, method: str = "lbs") -> np.ndarray:
+    """(V, 3) float32: each vertex by the local volume change of ``method``'s skin of the
+    model's current pose (pyskin.distortion's volume; blue lost, red gained, saturating at
+    DISTORTION_RANGE)."""
+    from .distortion import distortion
+    return diverging_colormap(distortion(model, model.skin(method)).volume / DISTORTION_RANGE)
+
+
+def method_difference_colors(model) -> np.ndarray:
+    """(V, 3) float32 heat map of where LBS and DQS place each vertex apart in the current
+    pose: |p_lbs - p_dqs| / model size, saturating at DIFFERENCE_RANGE."""
+    gap = np.linalg.norm(np.asarray(model.skin("lbs"), np.float64) - np.asarray(model.skin("dqs"), np.float64), axis=1)
+    return heat_colormap(gap / (DIFFERENCE_RANGE * max(float(model.extent()), 1e-12)))
 
 
 # -- helpers -----------------------------------------------------------------------------------

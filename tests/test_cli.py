@@ -229,3 +229,30 @@ def test_info_of_a_model_without_a_mesh():
         clip = pyskin.load_model(bvh).clips[0]
         assert (f"clip: {clip.name!r} from 0 s to {clip.end:g} s, {len(clip.keys)} keys, "
                 f"{1 / clip.frame_time:.4g} fps (frame time {clip.frame_time:g} s)") in r.stdout
+
+
+def test_compare_prints_both_methods_distortion_as_the_api_computes_it():
+    r = run("compare", DATA / "arm", "--rot", "2=180,0,0")
+    assert r.returncode == 0, r.stderr
+    m = pyskin.load_model(DATA / "arm")
+    m.set_rotation(2, math.pi, 0.0, 0.0)
+    from pyskin.distortion import distortion
+    for method in ("lbs", "dqs"):
+        mean, worst = distortion(m, m.skin(method)).summary()["volume"]
+        line = next(x for x in r.stdout.splitlines() if x.split()[:2] == [method, "volume"])
+        assert line.split()[2:] == [f"{mean:.2%}", f"{worst:+.1%}"]
+    lbs_worst = next(x for x in r.stdout.splitlines() if x.split()[:2] == ["lbs", "volume"]).split()[3]
+    assert float(lbs_worst.rstrip("%")) < -90   # the candy wrapper, in numbers
+
+
+def test_render_colour_distortion_paints_the_collapse_blue(tmp_path):
+    from PIL import Image
+    out = tmp_path / "d.png"
+    r = run("render", DATA / "arm", "--rot", "2=180,0,0", "--colour", "distortion", "-o", out, "--size", "320x240")
+    assert r.returncode == 0, r.stderr
+    img = np.asarray(Image.open(out)).astype(int)
+    blue = (img[..., 2] > img[..., 0] + 80) & (img[..., 2] > 150)
+    assert blue.sum() > 200   # the collapsed elbow
+    r = run("render", DATA / "arm", "--colour", "distortion", "--weights", "1", "-o", out)
+    assert r.returncode == 1
+    assert "give one" in r.stderr

@@ -549,3 +549,22 @@ def test_export_writes_the_current_pose_as_a_one_key_clip(clip_state, tmp_path):
     assert_allclose(back.skin("lbs"), posed, atol=1e-5 * s.model.extent())
     s.reset_pose()
     assert [c.name for c in pyskin.load_model(s.export_gltf(tmp_path / "rest.glb")).clips] == ["bend"]
+
+
+def test_distortion_colour_modes_follow_the_pose_and_have_a_legend():
+    s = AppState(ModelLibrary(DATA))
+    s.switch_to(s.library.find_name("arm"))
+    s.set_color_mode(ColorMode.DISTORTION_LBS)
+    rest = s.vertex_colors().copy()
+    assert np.ptp(rest, axis=0).max() < 1e-6   # at rest: one colour (no distortion)
+    s.set_angle(2, 0, math.pi)
+    twisted = s.vertex_colors()
+    assert not np.allclose(twisted, rest)   # recomputed for the new pose
+    elbow = np.abs(s.model.bind_vertices[:, 0] - 1.0) < 0.05
+    assert (twisted[elbow, 2] > twisted[elbow, 0] + 0.3).all()   # blue: volume lost
+    s.set_color_mode(ColorMode.DISTORTION_DQS)
+    assert np.abs(s.vertex_colors()[elbow] - rest[elbow]).max() < 0.05   # DQS keeps it
+    s.set_color_mode(ColorMode.LBS_VS_DQS)
+    assert "LBS vs DQS" in s.color_legend()
+    s.set_color_mode(ColorMode.SURFACE)
+    assert s.color_legend() == ""

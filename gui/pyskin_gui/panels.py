@@ -26,7 +26,8 @@ DISPLAY_LABELS = {DisplayMode.MESH: "Mesh", DisplayMode.SKELETON: "Skeleton", Di
                   DisplayMode.WIREFRAME: "Wireframe"}
 METHOD_LABELS = {Method.LBS: "LBS", Method.DQS: "DQS"}
 COLOR_LABELS = {ColorMode.SURFACE: "Surface", ColorMode.WEIGHTS: "Weights of selected joint",
-                ColorMode.INFLUENCES: "Influence count"}
+                ColorMode.INFLUENCES: "Influence count", ColorMode.DISTORTION_LBS: "Distortion (LBS)",
+                ColorMode.DISTORTION_DQS: "Distortion (DQS)", ColorMode.LBS_VS_DQS: "LBS vs DQS"}
 SHADING_LABELS = {Shading.SMOOTH: "Smooth", Shading.FLAT: "Flat"}
 
 

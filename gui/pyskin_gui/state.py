@@ -38,7 +38,15 @@ from pyskin._checks import model_paths
 from pyskin.camera import Camera
 from pyskin.clip import euler_from_local, euler_matrices
 from pyskin.ik import start_pose as ik_start
-from pyskin.render import default_camera, influence_colors, weight_colors
+from pyskin.render import (
+    DIFFERENCE_RANGE,
+    DISTORTION_RANGE,
+    default_camera,
+    distortion_colors,
+    influence_colors,
+    method_difference_colors,
+    weight_colors,
+)
 
 from .history import History
 from .timeline import Timeline, key_times
@@ -100,6 +108,14 @@ class ColorMode(Enum):
     SURFACE = "surface"        # one material colour
     WEIGHTS = "weights"        # heat map of the selected joint's weights
     INFLUENCES = "influences"  # number of joints that move each vertex
+    DISTORTION_LBS = "distortion-lbs"   # local volume change of LBS in the current pose
+    DISTORTION_DQS = "distortion-dqs"   # the same for DQS
+    LBS_VS_DQS = "lbs-vs-dqs"           # how far apart the two methods put each vertex
+
+    @property
+    def follows_pose(self) -> bool:
+        """The colours change with the pose (recomputed when it does)."""
+        return self in (ColorMode.DISTORTION_LBS, ColorMode.DISTORTION_DQS, ColorMode.LBS_VS_DQS)
 
 
 class Method(Enum):
@@ -797,12 +813,34 @@ class AppState:
         if self.color_mode is ColorMode.SURFACE or (self.color_mode is ColorMode.WEIGHTS
                                                     and self.selected_joint is None):
             return None
-        key = (id(self.entry), self.color_mode, self.selected_joint)
+        key: tuple = (id(self.entry), self.color_mode, self.selected_joint)
+        if self.color_mode.follows_pose:
+            m = self.model
+            key += (m.local_transforms().tobytes(), m.root_translation.tobytes())
         if key != self._colors_key:
-            self._colors = (weight_colors(self.model, self.selected_joint)
-                            if self.color_mode is ColorMode.WEIGHTS else influence_colors(self.model))
+            mode, m = self.color_mode, self.model
+            if mode is ColorMode.WEIGHTS:
+                self._colors = weight_colors(m, self.selected_joint)
+            elif mode is ColorMode.INFLUENCES:
+                self._colors = influence_colors(m)
+            elif mode is ColorMode.LBS_VS_DQS:
+                self._colors = method_difference_colors(m)
+            else:
+                self._colors = distortion_colors(m, "lbs" if mode is ColorMode.DISTORTION_LBS else "dqs")
             self._colors_key = key
         return self._colors
+
+    def color_legend(self) -> str:
+        """One line saying what the colours of the colour mode mean ('' for the surface)."""
+        return {
+            ColorMode.WEIGHTS: "weight of the selected joint: blue 0 .. red 1",
+            ColorMode.INFLUENCES: "joints per vertex: blue 1, green 2, yellow 3, orange 4, red 5+",
+            ColorMode.DISTORTION_LBS: f"LBS local volume: blue lost .. grey kept .. red gained "
+                                      f"(+-{DISTORTION_RANGE:.0%})",
+            ColorMode.DISTORTION_DQS: f"DQS local volume: blue lost .. grey kept .. red gained "
+                                      f"(+-{DISTORTION_RANGE:.0%})",
+            ColorMode.LBS_VS_DQS: f"LBS vs DQS: blue same .. red {DIFFERENCE_RANGE:.0%} of the size apart",
+        }.get(self.color_mode, "")
 
     # -- camera -----------------------------------------------------------------------------
     # Until the user orbits, pans or zooms, the camera refits whenever the view changes shape

@@ -320,8 +320,12 @@ class App:
         s, m, t = self.state, self.state.model, self.viewport.times
         fps = 1000.0 / self.frame_ms if self.frame_ms > 0 else 0.0
         clip = "" if s.clip is None else f"{s.clip.name} {s.clip_time:.2f} s{' (playing)' if s.playing else ''}   |   "
-        text = (f"{s.entry.name}   V {m.num_vertices}  F {m.num_faces}  J {m.num_joints}   |   {clip}"
-                f"skin {t.skin:.1f} ms   raster {t.raster:.1f} ms   upload+gui {self.gui_ms:.1f} ms   "
+        # A colour mode's key takes the place of the frame-time details (it must not cover the
+        # picture: the view shows exactly what was drawn).
+        legend = s.color_legend() if s.display.shows_mesh else ""
+        detail = (f"colours: {legend}" if legend else
+                  f"skin {t.skin:.1f} ms   raster {t.raster:.1f} ms   upload+gui {self.gui_ms:.1f} ms")
+        text = (f"{s.entry.name}   V {m.num_vertices}  F {m.num_faces}  J {m.num_joints}   |   {clip}{detail}   "
                 f"|   {fps:.0f} fps   |   {self.viewport.width}x{self.viewport.height}   "
                 f"{s.method.value.upper()}")
         if s.selected_joint is not None:
