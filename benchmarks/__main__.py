@@ -233,6 +233,9 @@ def main(argv=None) -> int:
                           f"{r['rms']:.2%}; {r['seconds']:.2f} s (visibility {r['visibility_s']:.2f}, Laplacian "
                           f"{r['laplacian_s']:.2f}, solve {r['solve_s']:.2f}, {r['solver']}); {r['unseen']} vertices "
                           f"see no bone, {r['fallback']} fall back")
+                    print(f"   {name} with Pinocchio's nearest-bone rule (nearest=\"any\"): same dominant joint "
+                          f"{r['any_dominant']:.1%}, mean L1 {r['any_l1']:.3f}, RMS posed {r['any_rms']:.2%}; "
+                          f"{r['any_seconds']:.2f} s")
                     if "blender_dominant" in r:
                         print(f"   {name} Blender 3.4 Automatic Weights (same segments): same dominant joint "
                               f"{r['blender_dominant']:.1%}, mean L1 {r['blender_l1']:.3f}, RMS posed "

@@ -75,12 +75,12 @@ def scores(model, w_auto: np.ndarray, rng: np.random.Generator, poses: int = POS
     return {"dominant": dominant, "l1": l1, "rms": rms}
 
 
-def timed_heat(model, threads: Optional[int] = None, repeats: int = 3):
+def timed_heat(model, threads: Optional[int] = None, repeats: int = 3, nearest: str = "visible"):
     """The best of `repeats` runs of heat_weights (seconds) and the last result."""
     best, result = float("inf"), None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        result = heat_weights(model, threads=threads)
+        result = heat_weights(model, threads=threads, nearest=nearest)
         best = min(best, time.perf_counter() - t0)
     return best, result
 
@@ -115,6 +115,9 @@ def weights_figures(threads: Optional[int], rng: np.random.Generator) -> Dict[st
         f = scores(model, r.weights, np.random.default_rng(seed))
         f.update({"seconds": seconds, "vertices": model.num_vertices, "unseen": r.unseen,
                   "fallback": r.fallback, "solver": r.solver, **{f"{k}_s": v for k, v in r.seconds.items()}})
+        any_seconds, pin = timed_heat(model, threads, nearest="any")
+        f.update({f"any_{k}": v for k, v in scores(model, pin.weights, np.random.default_rng(seed)).items()})
+        f["any_seconds"] = any_seconds
         blender = blender_weights(model)
         if blender is not None:
             w, b_seconds, empty = blender

@@ -242,3 +242,26 @@ def test_course_models_agree_with_their_own_weights(shared_model_dir, name):
     b = pyskin.skin_batch(model.with_weights(r.weights), angles)
     rms = np.sqrt(((a - b) ** 2).sum(axis=2).mean()) / model.extent()
     assert rms <= 0.02, rms
+
+
+def test_nearest_visible_against_pinocchios_nearest():
+    # A plate inside the tube at x = 1.6 and, between it and the axis, a sheet in the plane
+    # y = 0.01 over x in [1.4, 2]: the line from each plate corner to bone 1 (straight down to
+    # the axis) crosses the sheet, the line to bone 0 (to (1, 0, 0)) passes beside it.
+    # "visible" (the paper): the plate takes bone 0, the nearest bone it sees. "any" (Pinocchio):
+    # its nearest bone (1) is hidden, so no heat; the island sees nothing and falls back to it.
+    tube_v, tube_f = cylinder()
+    plate = np.array([[1.6, y, z] for y, z in ((0.02, 0.02), (0.08, 0.02), (0.08, 0.08), (0.02, 0.08))])
+    sheet = np.array([[1.4, 0.01, -0.15], [2.0, 0.01, -0.15], [2.0, 0.01, 0.15], [1.4, 0.01, 0.15]])
+    v = np.vstack([tube_v, plate, sheet])
+    quad = np.array([[0, 1, 2], [0, 2, 3]])
+    f = np.vstack([tube_f, quad + len(tube_v), quad + len(tube_v) + 4])
+    n = len(tube_v)
+    visible = heat(v, f)
+    assert_allclose(visible.weights[n:n + 4], [[1.0, 0.0, 0.0]] * 4)
+    pinocchio = heat(v, f, nearest="any")
+    assert_allclose(pinocchio.weights[n:n + 4], [[0.0, 1.0, 0.0]] * 4)
+    assert pinocchio.fallback == 4
+    assert visible.fallback == 0
+    with pytest.raises(ValueError, match="nearest"):
+        heat(v, f, nearest="closest")

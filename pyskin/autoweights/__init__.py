@@ -34,15 +34,16 @@ def _root_weight(model: Any, root_weight: Optional[bool]) -> bool:
 
 
 def heat_weights(model: Any, *, root_weight: Optional[bool] = None, heat: float = 1.0, min_weight: float = 1e-3,
-                 threads: Optional[int] = None) -> HeatWeights:
+                 nearest: str = "visible", threads: Optional[int] = None) -> HeatWeights:
     """Bone heat for a model's bind mesh and skeleton (either backend), ignoring its weights:
     a HeatWeights with the (V, J) weights and what was found on the way (vertices that see no
     bone, fallbacks, islands, duplicates, time per stage). root_weight: whether roots (parent
-    -1) may carry weight; None: not for a model read from .skel files, else yes."""
+    -1) may carry weight; None: not for a model read from .skel files, else yes. nearest:
+    "visible" (the paper) or "any" (Pinocchio's code), see bone_heat."""
     _require_scipy()
     parents, positions, weighted = _skeleton(model, root_weight)
     return bone_heat(model.bind_vertices, model.faces, parents, positions, weighted, heat=heat,
-                     min_weight=min_weight, threads=threads)
+                     min_weight=min_weight, nearest=nearest, threads=threads)
 
 
 def _skeleton(model: Any, root_weight: Optional[bool]):
@@ -60,17 +61,19 @@ def model_segments(model: Any, root_weight: Optional[bool] = None) -> BoneSegmen
 
 
 def auto_weights(model: Any, method: str = "heat", max_influences: Optional[int] = None, *,
-                 root_weight: Optional[bool] = None, threads: Optional[int] = None) -> np.ndarray:
+                 root_weight: Optional[bool] = None, nearest: str = "visible",
+                 threads: Optional[int] = None) -> np.ndarray:
     """Automatic weights for a model's bind mesh and skeleton: (V, J) float64, rows summing to
     1, the model's own weights ignored. method: "heat" (bone heat, Baran and Popovic 2007;
     heat_weights gives the details). max_influences: keep each vertex's k largest weights (then
-    renormalise), None: all. Use ``model.with_weights(W)`` for a model that skins with them."""
+    renormalise), None: all. nearest: "visible" (the paper's rule) or "any" (Pinocchio's), see
+    pyskin.autoweights.bone_heat. Use ``model.with_weights(W)`` for a model that skins with them."""
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if max_influences is not None and (isinstance(max_influences, bool) or int(max_influences) != max_influences
                                        or max_influences < 1):
         raise ValueError(f"max_influences must be None or a positive integer, got {max_influences!r}")
-    w = heat_weights(model, root_weight=root_weight, threads=threads).weights
+    w = heat_weights(model, root_weight=root_weight, nearest=nearest, threads=threads).weights
     if max_influences is not None and max_influences < w.shape[1]:
         drop = np.argsort(-w, axis=1, kind="stable")[:, int(max_influences):]
         np.put_along_axis(w, drop, 0.0, axis=1)

@@ -10,7 +10,9 @@ vertex with H > 0: one sparse factorisation per component, one solve per bone se
 
 Departures from Pinocchio's code, each for a reason:
 - its nearest bone is the nearest of all (visible or not) and a vertex whose nearest bone is
-  hidden gets H = 0; here, as the paper says, the nearest *visible* bone counts;
+  hidden gets H = 0; here, as the paper and issue #12 say, the nearest *visible* bone counts
+  by default (nearest="any" is Pinocchio's rule, closer to the course models' weights: see
+  benchmarks/weights.py);
 - its cotangent has 1e-6 added to |cross| (a zero-area triangle gives a huge weight); here a
   zero-area triangle gives none;
 - it solves one system for the whole mesh (singular on an island that sees no bone); here
@@ -57,12 +59,17 @@ def _factorize(matrix):
 
 
 def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat: float = 1.0,
-              min_weight: float = 1e-3, threads: Optional[int] = None) -> HeatWeights:
+              min_weight: float = 1e-3, nearest: str = "visible", threads: Optional[int] = None) -> HeatWeights:
     """vertices (V, 3), faces (F, 3) int, parents (J,), joint_positions (J, 3) bind-pose world
     positions, weighted (J,) bool: the joints that may carry weight (None: all). Weights below
-    min_weight are dropped before the rows are renormalised."""
+    min_weight are dropped before the rows are renormalised. nearest: "visible" (the paper and
+    issue #12: p and H from the nearest of the visible bones) or "any" (Pinocchio's code: the
+    nearest bones, with heat only from those of them that are visible; a vertex whose nearest
+    bone is hidden gets H = 0 and its weights by diffusion)."""
     import scipy.sparse as sp
 
+    if nearest not in ("visible", "any"):
+        raise ValueError(f"nearest must be 'visible' or 'any', got {nearest!r}")
     seconds: Dict[str, float] = {}
     t0 = time.perf_counter()
     v = np.asarray(vertices, dtype=np.float64)
@@ -86,10 +93,14 @@ def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat:
 
     t0 = time.perf_counter()
     size = float(np.ptp(wv, axis=0).max()) or 1.0
-    dmin = seen_dist.min(axis=1)
-    seen = np.isfinite(dmin)
-    ties = seen_dist <= dmin[:, None] * (1.0 + 1e-5)
-    ties &= seen[:, None]
+    if nearest == "visible":  # the paper: the nearest of the visible bones
+        dmin = seen_dist.min(axis=1)
+        ties = seen_dist <= dmin[:, None] * (1.0 + 1e-5)
+    else:  # Pinocchio's code: the nearest bones, heat only from those of them that are visible
+        dmin = any_dist.min(axis=1)
+        ties = (any_dist <= dmin[:, None] * (1.0 + 1e-5)) & (seen_dist <= dmin[:, None] * (1.0 + 1e-5))
+    ties &= np.isfinite(seen_dist)
+    seen = ties.any(axis=1)
     k = ties.sum(axis=1)
     p = np.where(seen[:, None], ties / np.maximum(k, 1)[:, None], 0.0)
     d = np.maximum(dmin, 1e-8 * size)
