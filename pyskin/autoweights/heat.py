@@ -117,13 +117,13 @@ def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat:
 
     t0 = time.perf_counter()
     wu = np.zeros((U, J))
-    nearest = any_dist <= any_dist.min(axis=1, keepdims=True) * (1.0 + 1e-5)
-    nearest = nearest / nearest.sum(axis=1, keepdims=True)
+    closest = any_dist <= any_dist.min(axis=1, keepdims=True) * (1.0 + 1e-5)
+    closest = closest / closest.sum(axis=1, keepdims=True)
     solver = "none"
     for lo, hi in zip(bounds[:-1], bounds[1:]):
         idx = order[lo:hi]
         if not seen[idx].any():
-            wu[idx] = nearest[idx]
+            wu[idx] = closest[idx]
             continue
         if hi - lo == 1:  # on no triangle of positive area, but seeing a bone: its heat alone
             wu[idx] = p[idx]
