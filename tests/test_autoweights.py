@@ -265,3 +265,22 @@ def test_nearest_visible_against_pinocchios_nearest():
     assert visible.fallback == 0
     with pytest.raises(ValueError, match="nearest"):
         heat(v, f, nearest="closest")
+
+
+def test_load_unweighted_gives_the_weights_of_the_full_model(tmp_path):
+    from pyskin.autoweights import load_unweighted
+
+    model = pyskin.load_model("humanoid")
+    for key in ("skel", "obj"):
+        (tmp_path / f"h.{key}").write_bytes(model.paths[key].read_bytes())
+    bare = load_unweighted(tmp_path / "h.obj", tmp_path / "h.skel")
+    assert_array_equal(bare.weights_dense()[:, 1], 1.0)
+    calls = []
+    got = heat_weights(bare, progress=lambda done, total: calls.append((done, total))).weights
+    assert_allclose(got, heat_weights(model).weights, atol=0)
+    assert_array_equal(got[:, 0], 0.0)
+    assert calls[-1][0] == calls[-1][1]
+    assert [c[0] for c in calls] == list(range(1, len(calls) + 1))
+    (tmp_path / "bad.skel").write_text("0 0 0 -1\n")  # a root alone cannot be skinned
+    with pytest.raises(pyskin.ParseError, match="at least 2 joints"):
+        load_unweighted(tmp_path / "h.obj", tmp_path / "bad.skel")

@@ -7,7 +7,9 @@ C++ BVH queries), laplacian (the cotangent Laplacian), components (welding and i
 from __future__ import annotations
 
 import importlib.util
-from typing import Any, Optional
+import os
+from pathlib import Path
+from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
@@ -15,7 +17,7 @@ from .bones import BoneSegments, bone_segments
 from .heat import HeatWeights, bone_heat
 
 __all__ = ["METHODS", "BoneSegments", "HeatWeights", "auto_weights", "bone_heat", "bone_segments", "heat_weights",
-           "model_segments"]
+           "load_unweighted", "model_segments"]
 
 METHODS = ("heat",)
 
@@ -34,16 +36,17 @@ def _root_weight(model: Any, root_weight: Optional[bool]) -> bool:
 
 
 def heat_weights(model: Any, *, root_weight: Optional[bool] = None, heat: float = 1.0, min_weight: float = 1e-3,
-                 nearest: str = "visible", threads: Optional[int] = None) -> HeatWeights:
+                 nearest: str = "visible", threads: Optional[int] = None,
+                 progress: Optional[Callable[[int, int], None]] = None) -> HeatWeights:
     """Bone heat for a model's bind mesh and skeleton (either backend), ignoring its weights:
     a HeatWeights with the (V, J) weights and what was found on the way (vertices that see no
     bone, fallbacks, islands, duplicates, time per stage). root_weight: whether roots (parent
     -1) may carry weight; None: not for a model read from .skel files, else yes. nearest:
-    "visible" (the paper) or "any" (Pinocchio's code), see bone_heat."""
+    "visible" (the paper) or "any" (Pinocchio's code), see bone_heat; progress as there."""
     _require_scipy()
     parents, positions, weighted = _skeleton(model, root_weight)
     return bone_heat(model.bind_vertices, model.faces, parents, positions, weighted, heat=heat,
-                     min_weight=min_weight, nearest=nearest, threads=threads)
+                     min_weight=min_weight, nearest=nearest, threads=threads, progress=progress)
 
 
 def _skeleton(model: Any, root_weight: Optional[bool]):
@@ -79,3 +82,21 @@ def auto_weights(model: Any, method: str = "heat", max_influences: Optional[int]
         np.put_along_axis(w, drop, 0.0, axis=1)
         w /= w.sum(axis=1, keepdims=True)
     return w
+
+
+def load_unweighted(mesh: Union[str, os.PathLike[str]], skeleton: Union[str, os.PathLike[str]]) -> Any:
+    """A pyskin.Model from an .obj mesh and a .skel skeleton with no .attach (the course files'
+    rules and errors), for auto_weights: until ``with_weights`` every vertex is bound to joint 1
+    alone. Its paths name the two files, so auto_weights leaves the root without weight."""
+    from .. import _core
+    from .._checks import check_skinnable
+    from ..model import Model
+
+    skel, obj = Path(os.fspath(skeleton)), Path(os.fspath(mesh))
+    offsets, parents = _core.load_skel(str(skel))
+    check_skinnable(skel, len(parents))
+    vertices, faces = _core.load_obj(str(obj))
+    placeholder = np.zeros((len(vertices), len(parents)))
+    placeholder[:, 1] = 1.0
+    return Model.from_arrays(parents, offsets, vertices, faces, placeholder, name=obj.stem,
+                             paths={"skel": skel, "obj": obj})

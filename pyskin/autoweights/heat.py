@@ -22,7 +22,7 @@ Departures from Pinocchio's code, each for a reason:
 from __future__ import annotations
 
 import time
-from typing import Dict, NamedTuple, Optional
+from typing import Callable, Dict, NamedTuple, Optional
 
 import numpy as np
 
@@ -59,7 +59,8 @@ def _factorize(matrix):
 
 
 def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat: float = 1.0,
-              min_weight: float = 1e-3, nearest: str = "visible", threads: Optional[int] = None) -> HeatWeights:
+              min_weight: float = 1e-3, nearest: str = "visible", threads: Optional[int] = None,
+              progress: Optional[Callable[[int, int], None]] = None) -> HeatWeights:
     """vertices (V, 3), faces (F, 3) int, parents (J,), joint_positions (J, 3) bind-pose world
     positions, weighted (J,) bool: the joints that may carry weight (None: all). Weights below
     min_weight are dropped before the rows are renormalised. nearest: "visible" (the paper and
@@ -90,6 +91,7 @@ def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat:
         any_dist[:, j] = np.minimum(any_dist[:, j], dist[:, s])
         seen_dist[:, j] = np.where(visible[:, s], np.minimum(seen_dist[:, j], dist[:, s]), seen_dist[:, j])
     seconds["visibility"] = time.perf_counter() - t0
+    report = progress or (lambda done, total: None)
 
     t0 = time.perf_counter()
     size = float(np.ptp(wv, axis=0).max()) or 1.0
@@ -114,23 +116,26 @@ def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat:
     system = (lap.stiffness + sp.diags(hm)).tocsr()[order][:, order].tocsr()
     rhs = (hm[:, None] * p)[order]
     seconds["laplacian"] = time.perf_counter() - t0
+    total = 2 + len(bounds) - 1
+    report(1, total)
+    report(2, total)
 
     t0 = time.perf_counter()
     wu = np.zeros((U, J))
     closest = any_dist <= any_dist.min(axis=1, keepdims=True) * (1.0 + 1e-5)
     closest = closest / closest.sum(axis=1, keepdims=True)
     solver = "none"
-    for lo, hi in zip(bounds[:-1], bounds[1:]):
+    for island, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
         idx = order[lo:hi]
         if not seen[idx].any():
             wu[idx] = closest[idx]
-            continue
-        if hi - lo == 1:  # on no triangle of positive area, but seeing a bone: its heat alone
+        elif hi - lo == 1:  # on no triangle of positive area, but seeing a bone: its heat alone
             wu[idx] = p[idx]
-            continue
-        cols = np.flatnonzero(rhs[lo:hi].any(axis=0))
-        solve, solver = _factorize(system[lo:hi, lo:hi])
-        wu[np.ix_(idx, cols)] = solve(np.ascontiguousarray(rhs[lo:hi][:, cols]))
+        else:
+            cols = np.flatnonzero(rhs[lo:hi].any(axis=0))
+            solve, solver = _factorize(system[lo:hi, lo:hi])
+            wu[np.ix_(idx, cols)] = solve(np.ascontiguousarray(rhs[lo:hi][:, cols]))
+        report(3 + island, total)
     seconds["solve"] = time.perf_counter() - t0
 
     w = np.clip(wu, 0.0, 1.0)
