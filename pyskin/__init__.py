@@ -7,7 +7,7 @@
 
 ``pyskin.reference`` is an independent pure-Python implementation with the same names. It
 imports without the C++ extension (pyskin._core), and so do ``pyskin.data``, ``Camera``,
-``ik`` (inverse kinematics), ``Clip``, ``euler_from_local``, ``load_clip``, ``save_clip``,
+``ik`` (inverse kinematics), ``mirror`` (mirrored poses), ``Clip``, ``euler_from_local``, ``load_clip``, ``save_clip``,
 ``save_gltf``, ``save_bvh``,
 ``ParseError``, ``METHODS`` and ``model_paths``; the names that need the extension raise an
 ImportError saying why when it could not be loaded.
@@ -15,7 +15,7 @@ ImportError saying why when it could not be loaded.
 from importlib import metadata as _metadata
 from typing import Optional
 
-from . import data, ik
+from . import data, ik, mirror
 from ._checks import METHODS, model_paths
 from .bvh import save_bvh
 from .camera import Camera
@@ -54,6 +54,7 @@ __all__ = [
     "euler_from_local",
     "export_video",
     "ik",
+    "mirror",
     "load_arrays",
     "load_clip",
     "load_model",

@@ -82,3 +82,35 @@ def test_dragging_pauses_a_clip_and_keeps_the_other_joints_clip_pose(state):
     others = [j for j in range(s.model.num_joints) if j not in (4, 5, 6)]   # the wrist's chain turned
     assert_allclose(after[others], before[others], atol=1e-6)
     assert not np.allclose(after[5], before[5], atol=1e-4)
+
+
+def test_mirror_and_copy_side_in_the_app_are_undoable(state):
+    s = state
+    s.set_angle(5, 2, -0.9)   # the left shoulder down
+    left = s.model.joint_to_world()[7, :3, 3].copy()
+    s.mirror()
+    right = s.model.joint_to_world()[11, :3, 3]
+    assert_allclose(right, [-left[0], left[1], left[2]], atol=1e-5)
+    assert_allclose(s.rotations[5], 0.0, atol=1e-9)   # the left arm is back at rest
+    assert s.undo() == "Mirror pose"
+    assert_allclose(s.model.joint_to_world()[7, :3, 3], left, atol=1e-6)
+    s.copy_side("left")
+    assert_allclose(s.model.joint_to_world()[11, :3, 3], [-left[0], left[1], left[2]], atol=1e-5)
+    assert_allclose(s.model.joint_to_world()[7, :3, 3], left, atol=1e-6)   # the left stays
+    assert s.undo() == "Copy left to right"
+
+
+def test_a_saved_pose_of_a_clip_pose_holds_the_angles_shown(state, tmp_path):
+    import pyskin
+    s = state
+    rng = np.random.default_rng(8)
+    poses = rng.uniform(-0.5, 0.5, (2, s.model.num_joints, 3))
+    s.model.clips = [pyskin.Clip.from_poses(s.model, [0.0, 1.0], poses, "c")]
+    s.select_clip(0)
+    s.set_clip_time(1.0)
+    shown = s.model.joint_to_world()
+    s.save_pose(tmp_path / "p.json")
+    s.select_clip(None)
+    s.reset_pose()
+    s.load_pose(tmp_path / "p.json")
+    assert_allclose(s.model.joint_to_world(), shown, atol=1e-5)

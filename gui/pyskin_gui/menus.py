@@ -73,6 +73,10 @@ class Menus:
             with dpg.menu(label="Pose"):
                 dpg.add_menu_item(label="Reset pose", callback=lambda: app.reset_pose())
                 dpg.add_menu_item(label="Reset selected joint", callback=lambda: app.panel.reset_joint(None))
+                dpg.add_separator()
+                dpg.add_menu_item(label="Mirror pose (left <-> right)", callback=lambda: app.pose_tool("mirror"))
+                dpg.add_menu_item(label="Copy left side to right", callback=lambda: app.pose_tool("left"))
+                dpg.add_menu_item(label="Copy right side to left", callback=lambda: app.pose_tool("right"))
             with dpg.menu(label="View"):
                 dpg.add_menu_item(label="Fit model  (F)", callback=lambda: app.fit())
                 dpg.add_menu_item(label="Front view", callback=lambda: app.front_view())

@@ -34,6 +34,7 @@ import numpy as np
 import pyskin
 import pyskin.data
 import pyskin.ik
+import pyskin.mirror
 from pyskin._checks import model_paths
 from pyskin.camera import Camera
 from pyskin.clip import euler_from_local, euler_matrices
@@ -567,6 +568,36 @@ class AppState:
         self.touch()
         return j in self.pins
 
+    # -- mirror (pyskin.mirror) -----------------------------------------------------------
+    def mirror(self) -> None:
+        """Mirror the pose left <-> right (one undo step). A pose of Euler angles stays one
+        (mirror_pose); a pose a clip set (translations too) is mirrored exactly as local
+        transforms (mirror_local)."""
+        self.pause()
+        self._record("Mirror pose")
+        m = self.model
+        if self._direct_joints().any():
+            local, root = pyskin.mirror.mirror_local(m)
+            m.set_local_transforms(local)
+        else:
+            pose, root = pyskin.mirror.mirror_pose(m)
+            m.set_pose(pose)
+        m.set_root_translation(root)
+        self._shown_angles = None
+        self.touch()
+
+    def copy_side(self, source: str) -> None:
+        """Turn each joint of the other side as the mirror of its ``source`` ("left" or
+        "right") partner (one undo step); the source side and the middle keep their pose."""
+        self.pause()
+        start = ik_start(self.model)
+        pose = pyskin.mirror.copy_side(self.model, source, pose=start)
+        changed = np.flatnonzero(np.any(np.abs(pose - start) > 0, axis=1))
+        self._record(f"Copy {source} to {'right' if source == 'left' else 'left'}")
+        for j in changed:
+            self.model.set_rotation(int(j), *pose[j])
+        self.touch()
+
     # -- clips and the timeline (timeline.Timeline) ---------------------------------------
     @property
     def clips(self) -> List[pyskin.Clip]:
@@ -758,7 +789,9 @@ class AppState:
 
     # -- pose files -------------------------------------------------------------------------
     def pose_json(self) -> str:
-        return pose_to_json(self.entry.name, self.rotations, self.root_translation)
+        """The pose as the sliders show it (a joint a clip posed as its Euler angles; a clip's
+        translation of a joint other than the root is not in a version 1 pose file)."""
+        return pose_to_json(self.entry.name, self.displayed_angles(), self.root_translation)
 
     def save_pose(self, path: PathLike) -> None:
         Path(path).write_text(self.pose_json() + "\n")

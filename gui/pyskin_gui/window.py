@@ -165,6 +165,12 @@ class App:
             shift = dpg.is_key_down(dpg.mvKey_LShift) or dpg.is_key_down(dpg.mvKey_RShift)
             self.redo() if shift else self.undo()
 
+    def pose_tool(self, tool: str) -> None:
+        """Pose > Mirror pose ("mirror") / Copy left or right side ("left", "right")."""
+        self.guarded("Cannot change the pose", lambda: self.state.mirror() if tool == "mirror"
+                     else self.state.copy_side(tool))
+        self.after_timeline_edit()
+
     def undo(self) -> None:
         label = self.state.undo()
         if label is not None:
