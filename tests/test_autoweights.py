@@ -284,3 +284,17 @@ def test_load_unweighted_gives_the_weights_of_the_full_model(tmp_path):
     (tmp_path / "bad.skel").write_text("0 0 0 -1\n")  # a root alone cannot be skinned
     with pytest.raises(pyskin.ParseError, match="at least 2 joints"):
         load_unweighted(tmp_path / "h.obj", tmp_path / "bad.skel")
+
+
+def test_gltf_skeletons_use_the_same_rule(tmp_path):
+    # The humanoid written as glTF and read back: the same bind mesh and joints, so the same
+    # weights (the root kept at 0 for both; a glTF root may otherwise carry weight).
+    model = pyskin.load_model("humanoid")
+    pyskin.save_gltf(tmp_path / "h.glb", model)
+    gltf = pyskin.load_model(tmp_path / "h.glb")
+    assert "skel" not in gltf.paths
+    want = pyskin.auto_weights(model)
+    assert_allclose(pyskin.auto_weights(gltf, root_weight=False), want, atol=1e-5)
+    assert_array_equal(want[:, 0], 0.0)
+    # By default the glTF root may carry weight, and the humanoid's root has bones to give it.
+    assert pyskin.auto_weights(gltf)[:, 0].max() > 0.5
