@@ -1,4 +1,4 @@
-"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gltf,bvh,motion,gui,weights]"""
+"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gltf,bvh,motion,posing,gui,weights]"""
 from __future__ import annotations
 
 import argparse
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer batch sizes, for a smoke run")
     ap.add_argument("--json", type=Path, help="also write every figure to this JSON file")
-    ap.add_argument("--only", default="skin,load,frame,threads,gltf,bvh,motion,gui,weights",
+    ap.add_argument("--only", default="skin,load,frame,threads,gltf,bvh,motion,posing,gui,weights",
                     help="comma-separated parts to run")
     ap.add_argument("--threads", type=int, default=2, help="threads for the batch figures (default 2)")
     args = ap.parse_args(argv)
@@ -220,6 +220,18 @@ def main(argv=None) -> int:
                    f"{f['bake_ratio']:.0%}")
             target("export 300 frames at 640x480 to MP4 >= 60 frames/s", f["export_mp4_fps"] >= 60,
                    f"{f['export_mp4_fps']:.0f} frames/s")
+
+        if "posing" in parts:
+            from .posing import posing_figures
+            f = posing_figures()
+            results["posing"] = f
+            print(f"\n== posing: the bundled humanoid ({f['posing_joints']:.0f} joints, "
+                  f"{f['posing_vertices']:.0f} vertices)")
+            print(f"   IK: one damped least squares step {f['ik_step_ms']:.3f} ms (a solve of one step with its set-up "
+                  f"{f['ik_solve_1_ms']:.3f} ms; forward kinematics alone {f['ik_forward_ms']:.3f} ms, one a step and one per halving)")
+            print(f"   distortion of one pose {f['distortion_ms']:.1f} ms ({f['distortion_ms'] / f['distortion_skin_ms']:.0f}x "
+                  f"the LBS skin it measures, {f['distortion_skin_ms']:.2f} ms)")
+            target("one IK step for an 18-joint figure <= 1 ms", f["ik_step_ms"] <= 1.0, f"{f['ik_step_ms']:.3f} ms")
 
         if "weights" in parts:
             from .weights import weights_figures

@@ -12,7 +12,9 @@ backends (empty for formats that have none, such as the course's .skel/.obj/.att
 * ``materials`` and ``face_materials``: for a mesh of several materials, a list of dicts
   (name, base_color_factor, base_color_texture) and (F,) int32, each face's index into it;
   both None for one material, which base_color_factor / base_color_texture then describe
-  (pyskin.render.material_groups draws either).
+  (pyskin.render.material_groups draws either);
+* ``joint_limits``: (J, 3, 2) radians, each Euler angle's (low, high), or None for +-pi: what
+  pyskin.ik.solve keeps the angles within (a user sets it; no reader does).
 
 Plain data, no C++: readers fill it (pyskin.gltf.load_gltf_model); pickling and copies keep it.
 """
@@ -24,13 +26,13 @@ from typing import Any, Dict
 __all__ = ["EXTRA_ATTRIBUTES", "extras_of", "set_extras"]
 
 EXTRA_ATTRIBUTES = ("clips", "notes", "texcoords", "base_color_factor", "base_color_texture", "base_color_sampler",
-                    "file_normals", "materials", "face_materials")
+                    "file_normals", "materials", "face_materials", "joint_limits")
 
 
 def _defaults() -> Dict[str, Any]:
     return {"clips": [], "notes": [], "texcoords": None, "base_color_factor": None, "base_color_texture": None,
             "base_color_sampler": None,
-            "file_normals": None, "materials": None, "face_materials": None}
+            "file_normals": None, "materials": None, "face_materials": None, "joint_limits": None}
 
 
 def set_extras(model: Any, extras: Any = None) -> None:

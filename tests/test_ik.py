@@ -174,3 +174,17 @@ def test_one_step_on_the_humanoid_takes_well_under_a_millisecond():
     for _ in range(20):
         ik.solve(m, L_WRIST, target, iterations=1)
     assert (time.perf_counter() - t0) / 20 < 0.02
+
+
+def test_joint_limits_travel_with_copies_and_pickles(humanoid):
+    import copy
+    import pickle
+    limits = np.zeros((humanoid.num_joints, 3, 2))
+    limits[..., 1] = 0.5
+    assert humanoid.joint_limits is None   # no limits: +-pi
+    humanoid.joint_limits = limits
+    for other in (humanoid.copy(), pickle.loads(pickle.dumps(humanoid)), copy.deepcopy(humanoid)):
+        assert np.array_equal(other.joint_limits, limits)
+        pose = ik.solve(other, L_WRIST, other.joint_to_world()[L_WRIST, :3, 3] + [-0.1, -0.2, 0.0])
+        assert pose.min() >= 0.0
+        assert pose.max() <= 0.5
