@@ -114,3 +114,30 @@ def test_a_saved_pose_of_a_clip_pose_holds_the_angles_shown(state, tmp_path):
     s.reset_pose()
     s.load_pose(tmp_path / "p.json")
     assert_allclose(s.model.joint_to_world(), shown, atol=1e-5)
+
+
+def test_the_pose_library_saves_applies_and_names_poses(state):
+    s = state
+    s.set_angle(5, 2, -0.9)
+    s.set_root_translation(1, 0.1)
+    first = s.save_to_library("  wave ")
+    assert first.name == "wave"
+    assert first.thumbnail.shape == (96, 96, 4)
+    assert first.thumbnail[..., 3].min() == 255   # an opaque picture
+    posed = s.model.joint_to_world().copy()
+    s.reset_pose()
+    s.set_root_translation(1, 0.0)
+    rest_thumb = s.save_to_library("wave").thumbnail
+    assert s.pose_library.poses[1].name == "wave (2)"
+    assert not np.array_equal(rest_thumb, first.thumbnail)   # the thumbnails show the poses
+    s.apply_from_library("wave")
+    assert_allclose(s.model.joint_to_world(), posed, atol=1e-6)
+    assert_allclose(s.rotations[5], [0.0, 0.0, -0.9], atol=1e-6)   # the slider pose comes back as angles
+    assert s.undo() == "Apply pose wave"
+    with pytest.raises(KeyError):
+        s.apply_from_library("nothing")
+    assert s.pose_library.remove("wave (2)")
+    assert [p.name for p in s.pose_library.poses] == ["wave"]
+    other = s.library.find_name("arm")
+    s.switch_to(other)
+    assert s.pose_library.poses == []   # each model has its own

@@ -77,6 +77,8 @@ class Menus:
                 dpg.add_menu_item(label="Mirror pose (left <-> right)", callback=lambda: app.pose_tool("mirror"))
                 dpg.add_menu_item(label="Copy left side to right", callback=lambda: app.pose_tool("left"))
                 dpg.add_menu_item(label="Copy right side to left", callback=lambda: app.pose_tool("right"))
+                dpg.add_separator()
+                dpg.add_menu_item(label="Pose library...", callback=lambda: app.library_window.open())
             with dpg.menu(label="View"):
                 dpg.add_menu_item(label="Fit model  (F)", callback=lambda: app.fit())
                 dpg.add_menu_item(label="Front view", callback=lambda: app.front_view())

@@ -50,6 +50,7 @@ from pyskin.render import (
 )
 
 from .history import History
+from .pose_library import PoseLibrary, SavedPose
 from .timeline import Timeline, key_times
 
 __all__ = [
@@ -235,6 +236,7 @@ class ModelEntry:
     camera: Optional[Camera] = None
     auto_fit: bool = True   # refit when the view's shape changes, until the user moves the camera
     history: History = field(default_factory=History)   # this model's undo/redo
+    poses: PoseLibrary = field(default_factory=PoseLibrary)   # this model's saved poses
 
     @property
     def label(self) -> str:
@@ -567,6 +569,32 @@ class AppState:
             self.pins.add(j)
         self.touch()
         return j in self.pins
+
+    # -- the pose library (pose_library.PoseLibrary, one per model) ------------------------
+    @property
+    def pose_library(self) -> PoseLibrary:
+        return self.entry.poses
+
+    def save_to_library(self, name: str) -> SavedPose:
+        """Save the current pose (and its thumbnail from the current camera) under ``name``."""
+        m = self.model
+        # The view's direction, framing the posed model in the square picture.
+        v = m.skin(self.method.value) if m.num_vertices else m.joint_to_world()[:, :3, 3]
+        cam = self.camera.copy()
+        cam.fit(v.min(axis=0), v.max(axis=0), 1.0)
+        return self.pose_library.add(m, name, cam, self.method.value)
+
+    def apply_from_library(self, name: str) -> None:
+        """Pose the model as the saved pose ``name`` (one undo step; pauses a clip). KeyError
+        for a name not in the library."""
+        saved = self.pose_library.find(name)
+        if saved is None:
+            raise KeyError(f"no saved pose named {name!r}")
+        self.pause()
+        self._record(f"Apply pose {name}")
+        PoseLibrary.apply(self.model, saved)
+        self._shown_angles = None
+        self.touch()
 
     # -- mirror (pyskin.mirror) -----------------------------------------------------------
     def mirror(self) -> None:

@@ -20,6 +20,7 @@ import numpy as np
 import pyskin
 
 from .export_dialog import ExportDialog
+from .library_window import LibraryWindow
 from .menus import ERROR_DIALOG, Menus
 from .panels import JointPanel, Toolbar
 from .state import AppState, ModelEntry, PoseFileError, joint_label
@@ -64,6 +65,7 @@ class App:
         self.toolbar = Toolbar(state, fit=self.fit, reset_pose=self.reset_pose)
         self.menus = Menus(self)
         self.export_dialog = ExportDialog(self)
+        self.library_window = LibraryWindow(self)
         self.async_render = True   # draw the next picture on a worker while Dear PyGui draws
         self.frame_ms = 0.0        # smoothed wall time per frame
         self.gui_ms = 0.0          # smoothed Dear PyGui frame (includes the texture upload)
@@ -114,6 +116,7 @@ class App:
         dpg.bind_item_theme("view", NO_PADDING)
         self.menus.build_dialogs()
         self.export_dialog.build()
+        self.library_window.build()
         self.panel.build()
         self.timeline.build()
         self.sync_widgets()
@@ -219,6 +222,7 @@ class App:
     def _after_model_change(self) -> None:
         self.panel.build()
         self.sync_widgets()
+        self.library_window.refresh()   # the library is the current model's
 
     def guarded(self, title: str, action: Callable[[], object]) -> bool:
         """Run ``action``; show an error dialog for the expected failures."""
