@@ -98,3 +98,18 @@ def test_unknown_name_error_lists_the_bundled_models(backend, tmp_path, monkeypa
         backend.load_model(tmp_path / "humanoid")
     assert info.value.filename == str(tmp_path / "humanoid.skel")
     assert "bundled" not in str(info.value)
+
+
+def test_bundled_models_have_joint_names_and_course_files_none(tmp_path):
+    import shutil
+
+    import pyskin.reference
+    for backend in (pyskin, pyskin.reference):
+        assert backend.load_model("humanoid").joint_names[:4] == ["root", "spine", "neck", "head"]
+        assert backend.load_model("arm").joint_names == ["root", "shoulder", "elbow"]
+    # A copy of the same files anywhere has them too; an edited skeleton is another one.
+    for suffix in (".skel", ".obj", ".attach"):
+        shutil.copy(pyskin.data.path("arm").with_suffix(suffix), tmp_path / ("arm" + suffix))
+    assert pyskin.load_model(tmp_path / "arm").joint_names == ["root", "shoulder", "elbow"]
+    (tmp_path / "arm.skel").write_text((tmp_path / "arm.skel").read_text().replace("1 0 0 1", "1.5 0 0 1"))
+    assert pyskin.load_model(tmp_path / "arm").joint_names == ["joint 0", "joint 1", "joint 2"]

@@ -215,7 +215,7 @@ def test_display_and_colour_modes(state):
     state.set_method(Method.DQS)
     state.set_method(Method.DQS)
     assert state.revision == rev + 1
-    assert state.joint_names == HUMANOID_JOINT_NAMES
+    assert list(state.joint_names) == list(HUMANOID_JOINT_NAMES)
     assert joint_depths(state.model.parents)[:8] == [0, 1, 2, 3, 2, 3, 4, 5]
 
 
@@ -399,8 +399,10 @@ def clip_state(clip_file):
 def test_a_gltf_file_opens_with_its_joint_names_and_clips(clip_state, clip_file):
     s, _ = clip_state
     assert s.entry.name == "tiny.glb" and s.entry.path == clip_file.resolve()
-    assert s.joint_names == list(s.model.joint_names)
-    assert s.joint_labels()[1] == f"Joint 1  {s.model.joint_names[1]}"
+    # save_gltf named the course model's joints "joint 0".. : numbers only, no names to show
+    assert list(s.model.joint_names) == ["joint 0", "joint 1", "joint 2"]
+    assert s.joint_names is None
+    assert s.joint_labels()[1] == "Joint 1"
     assert [c.name for c in s.clips] == ["bend"] and s.clip is None
     assert s.library.find(clip_file) is s.entry
     with pytest.raises(FileNotFoundError):
@@ -409,9 +411,10 @@ def test_a_gltf_file_opens_with_its_joint_names_and_clips(clip_state, clip_file)
 
 
 def test_course_models_keep_their_names(state):
-    assert state.joint_names == HUMANOID_JOINT_NAMES
+    assert list(state.joint_names) == list(HUMANOID_JOINT_NAMES)
     state.switch_to(state.library.find_name("arm"))
-    assert state.joint_names is None and state.clips == [] and state.clip is None
+    assert state.joint_names == ["root", "shoulder", "elbow"]   # the bundled arm's (pyskin.data)
+    assert state.clips == [] and state.clip is None
 
 
 def test_the_filter_shows_matches_and_their_ancestors(state):

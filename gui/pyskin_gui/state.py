@@ -80,13 +80,8 @@ PICK_RADIUS = 14.0   # pixels around a joint's centre that grab it for an IK dra
 IK_STEPS = 8         # damped least squares steps per drag event (each well under a millisecond)
 SINGLE_FILE_SUFFIXES = (*GLTF_SUFFIXES, ".bvh")   # a model in one file (glTF, or BVH motion capture)
 
-HUMANOID_JOINT_NAMES = (
-    "root", "spine", "neck", "head",
-    "l_clavicle", "l_shoulder", "l_elbow", "l_wrist",
-    "r_clavicle", "r_shoulder", "r_elbow", "r_wrist",
-    "l_hip", "l_knee", "l_ankle", "r_hip", "r_knee", "r_ankle",
-)
-"""Names of the bundled humanoid's joints (data/README.md); .skel files carry no names."""
+HUMANOID_JOINT_NAMES = pyskin.data.JOINT_NAMES["humanoid"]
+"""Names of the bundled humanoid's joints (pyskin.data: a .skel file holds none)."""
 
 
 class DisplayMode(Enum):
@@ -364,15 +359,14 @@ class AppState:
 
     @property
     def joint_names(self) -> Optional[Sequence[str]]:
-        """Joint names when known (the bundled humanoid, a glTF file's nodes), else None."""
+        """Joint names when known (a bundled model's, a glTF file's nodes, a BVH file's joints),
+        else None (a course file's joints have only numbers, "joint 3")."""
         if self.entry is None:
             return None
-        if self.entry.bundled and self.entry.name == "humanoid" \
-                and self.model.num_joints == len(HUMANOID_JOINT_NAMES):
-            return HUMANOID_JOINT_NAMES
-        if self.entry.path.suffix.lower() in SINGLE_FILE_SUFFIXES:
-            return list(self.model.joint_names)
-        return None
+        names = list(self.model.joint_names)
+        if names == [f"joint {j}" for j in range(len(names))]:
+            return None
+        return names
 
     def joint_labels(self) -> List[str]:
         """Every joint's tree label without angles ('Joint 5  l_shoulder')."""

@@ -16,11 +16,20 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
-from typing import List
+from typing import List, Optional, Tuple
 
 from .._checks import MODEL_SUFFIXES
 
-__all__ = ["names", "path"]
+__all__ = ["names", "path", "joint_names", "JOINT_NAMES"]
+
+JOINT_NAMES = {
+    "humanoid": ("root", "spine", "neck", "head",
+                 "l_clavicle", "l_shoulder", "l_elbow", "l_wrist",
+                 "r_clavicle", "r_shoulder", "r_elbow", "r_wrist",
+                 "l_hip", "l_knee", "l_ankle", "r_hip", "r_knee", "r_ankle"),
+    "arm": ("root", "shoulder", "elbow"),
+}
+"""The bundled models' joint names, in joint order (data/README.md; a .skel file holds none)."""
 
 
 def names() -> List[str]:
@@ -40,3 +49,22 @@ def path(name: str) -> Path:
     if not isinstance(skel, Path):  # a Traversable that is no file on disk: pyskin imported from a zip
         raise OSError(f"the bundled models need pyskin installed as files, not in an archive ({skel})")
     return skel.with_name(name)
+
+
+def joint_names(skel) -> Optional[Tuple[str, ...]]:
+    """The joint names of a bundled model's skeleton: for a .skel file whose bytes are those of
+    a bundled model's .skel (this package's copy, or the repository's data/ it was made from),
+    else None. The course format holds no names, so only the models made here have them."""
+    try:
+        given = Path(skel)
+        size = given.stat().st_size
+    except (OSError, TypeError, ValueError):
+        return None
+    for name, joints in JOINT_NAMES.items():
+        try:
+            mine = path(name).with_suffix(".skel")
+            if mine.stat().st_size == size and mine.read_bytes() == given.read_bytes():
+                return joints
+        except (OSError, ValueError):
+            continue
+    return None
