@@ -1,4 +1,4 @@
-"""The ``pyskin`` command line: ``info``, ``pose``, ``render``, ``bake`` and ``convert``.
+"""The ``pyskin`` command line: ``info``, ``pose``, ``render``, ``bake``, ``batch`` and ``convert``.
 
 The only module that knows argparse and tqdm: the commands parse their arguments here and call
 the library (pyskin.model, pyskin.render, pyskin.bake, pyskin.video; only pyskin.video writes
@@ -257,6 +257,29 @@ def _bake(args: argparse.Namespace) -> int:
     return 0
 
 
+def _batch(args: argparse.Namespace) -> int:
+    """pyskin batch: poses (.npy, .zarr or a clip) skinned on Dask into a Zarr group (pyskin.dask.write)."""
+    from . import dask as pyskin_dask  # dask is optional (the dask extra): imported only here
+
+    model = _load(args)
+    times = None
+    if args.clip is not None or args.clip_file is not None:
+        if args.poses is not None:
+            raise ValueError("give POSES or --clip/--clip-file, not both")
+        clip = find_clip(model, args.clip, args.clip_file)
+        poses, times = pyskin_dask.clip_poses(model, clip, args.fps, args.chunk)
+        what = f"clip {clip.name!r} at {args.fps:g} fps"
+    elif args.poses is None:
+        raise ValueError("give the poses: a .npy or .zarr file, or --clip NAME / --clip-file FILE")
+    else:
+        poses, what = pyskin_dask.open_poses(args.poses, args.chunk), args.poses
+    n = pyskin_dask.write(model, poses, args.output, method=args.method, normals=args.normals,
+                          scheduler=args.scheduler, times=times, attrs={"source": str(what)})
+    print(f"wrote {args.output} ({n} poses of {model.num_vertices} vertices from {what}, {args.method}, "
+          f"chunks of {args.chunk})")
+    return 0
+
+
 def _fps(text: str) -> float:
     try:
         fps = float(text)
@@ -344,6 +367,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, metavar="N", help="skinning threads (default: one per core)")
     p.add_argument("-o", "--output", required=True, help="output .npz: positions (N, V, 3), times (N,), faces")
     p.set_defaults(func=_bake)
+
+    p = sub.add_parser("batch", help="skin many poses on Dask into a Zarr group, chunk by chunk (the dask extra)")
+    _add_model_argument(p)
+    p.add_argument("poses", nargs="?", help="(N, J, 3) radians or (N, J, 4, 4) local transforms: .npy or .zarr")
+    p.add_argument("--clip", metavar="NAME", help="the frames of this clip of the file instead of POSES")
+    p.add_argument("--clip-file", metavar="FILE", help="the frames of the clip in this pose JSON file")
+    p.add_argument("--fps", type=_fps, default=30.0, help="frames per second of a clip (default 30)")
+    p.add_argument("-o", "--output", required=True, help="output .zarr group: positions (N, V, 3), faces, times")
+    p.add_argument("--scheduler", default="threads", metavar="threads|processes|ADDRESS",
+                   help="dask's threads or processes, or a dask.distributed scheduler address (default threads)")
+    p.add_argument("--chunk", type=int, default=256, metavar="N", help="poses per chunk (default 256)")
+    p.add_argument("--method", choices=METHODS, default=METHODS[0], help=f"skinning method (default {METHODS[0]})")
+    p.add_argument("--normals", action="store_true", help="also write the skinned normals")
+    p.set_defaults(func=_batch)
     return parser
 
 
