@@ -130,7 +130,7 @@ BAD = [
     (lambda d: d.update(version=True), r"version: True", None),
     (lambda d: d["keys"][2].update(time=0.1), r"keys\[2\]\.time: 0\.1 is not after keys\[1\]\.time", None),
     (lambda d: d["keys"][0].update(time="0"), r"keys\[0\]\.time: must be a finite number", None),
-    (shear, r"keys\[1\]\.local\[5\]: joint 'joint 5' is not its rest", None),
+    (shear, r"keys\[1\]\.local\[5\]: joint 'l_shoulder' is not its rest", None),
     (lambda d: d["keys"][1]["local"][2].pop(), r"keys\[1\]\.local\[2\]: must be a list of 16 numbers", None),
     (lambda d: d["keys"][1]["local"].pop(), r"keys\[1\]\.local: has 17 entries for 18 joints", None),
     (lambda d: d["keys"][0]["local"][3].__setitem__(0, "x"), r"keys\[0\]\.local\[3\]: 'x' is not a number", None),
@@ -140,7 +140,7 @@ BAD = [
     (lambda d: d.update(keys=[]), r"keys: must be a non-empty list", None),
     (lambda d: d.update(frame_time=-1), r"frame_time: must be null or a positive number", None),
     (lambda d: d.update(interpolation="CUBICSPLINE"), r"interpolation: must be STEP or LINEAR", None),
-    (lambda d: d.update(joint_names=[*d["joint_names"][:-1], "joint 0"]), r"joint_names: names a joint twice", None),
+    (lambda d: d.update(joint_names=[*d["joint_names"][:-1], "root"]), r"joint_names: names a joint twice", None),
     (lambda d: d.update(angle_unit="degrees"), r'angle_unit: must be "radians"', None),
 ]
 

@@ -7,7 +7,7 @@ import pickle
 
 import numpy as np
 import pytest
-from conftest import DATA
+from conftest import DATA, write_model
 from general_models import general_arrays, local_poses
 from numpy.testing import assert_allclose, assert_array_equal
 
@@ -136,7 +136,7 @@ def test_euler_poses_of_a_course_model_are_local_transforms_rest_times_r():
         assert_array_equal(n, before[k][1], err_msg=k)
 
 
-def test_joint_names_and_source_nodes(backend):
+def test_joint_names_and_source_nodes(backend, tmp_path):
     rng = np.random.default_rng(9)
     a = general_arrays(rng, 4, 10)
     m = backend.Model.from_arrays(**a)
@@ -145,8 +145,11 @@ def test_joint_names_and_source_nodes(backend):
     plain = backend.Model.from_arrays(**dict(a, joint_names=None, source_nodes=None))
     assert plain.joint_names == ["joint 0", "joint 1", "joint 2", "joint 3"]
     assert_array_equal(plain.source_nodes, np.arange(4))
-    loaded = backend.load_model(DATA / "arm")
-    assert loaded.joint_names == [f"joint {j}" for j in range(loaded.num_joints)]
+    loaded = backend.load_model(DATA / "arm")   # a bundled model's files: its names (pyskin.data)
+    assert loaded.joint_names == ["root", "shoulder", "elbow"]
+    course = backend.load_model(write_model(tmp_path, "three", "0 0 0 -1\n0 1 0 0\n0 1 0 1\n",
+                                            "v 0 0 0\nv 1 0 0\nv 0 2 0\nf 1 2 3\n", "1 0\n1 0\n0 1\n"))
+    assert course.joint_names == [f"joint {j}" for j in range(course.num_joints)]   # a course file has none
 
 
 def test_pickle_carries_the_new_fields_and_a_mixed_pose(backend):
