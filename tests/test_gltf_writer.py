@@ -153,3 +153,27 @@ def test_a_model_without_a_material_writes_none(tmp_path):
     assert "TEXCOORD_0" not in doc["meshes"][0]["primitives"][0]["attributes"]
     m.base_color_texture = np.zeros((2, 2, 4), np.uint8)  # a texture without texcoords is not drawn: not written
     assert "images" not in json_of(save_gltf(tmp_path / "h2.glb", m))
+
+
+def test_step_and_cubicspline_tracks_round_trip_between_their_keys(tmp_path):
+    """A glTF clip with a CUBICSPLINE translation and a STEP rotation: written back as they are,
+    the clip samples alike at any time, not only at its keys (LINEAR resampling would not)."""
+    from gltf_builder import two_bone
+    b = two_bone()
+    t = b.accessor(np.array([1.0, 3.0], np.float32))
+    cubic = b.accessor(np.array([[0, 0, 0], [0, 1, 0], [2, 0, 0], [0, 0, 0], [1, 1, 0], [0, 0, 0]], np.float32))
+    ts = b.accessor(np.array([0.5, 1.5, 2.5], np.float32))
+    step = b.accessor(np.array([quat([0, 0, 1], a) for a in (0.1, 0.7, -0.4)], np.float32))
+    b.json["animations"] = [{"name": "mixed", "samplers": [
+        {"input": t, "output": cubic, "interpolation": "CUBICSPLINE"},
+        {"input": ts, "output": step, "interpolation": "STEP"}],
+        "channels": [{"sampler": 0, "target": {"node": 2, "path": "translation"}},
+                     {"sampler": 1, "target": {"node": 2, "path": "rotation"}}]}]
+    m = pyskin.load_model(b.write(tmp_path / "m.gltf"))
+    clip = m.clips[0]
+    path = save_gltf(tmp_path / "out.glb", m, clips=m.clips)
+    doc = json_of(path)
+    assert sorted(s["interpolation"] for s in doc["animations"][0]["samplers"]) == ["CUBICSPLINE", "STEP"]
+    back = pyskin.load_model(path).clips[0]
+    for time in (0.5, 0.9, 1.2, 1.5, 1.99, 2.0, 2.4, 2.7, 3.0, 3.5):
+        assert_allclose(back.sample(time), clip.sample(time), atol=1e-6)

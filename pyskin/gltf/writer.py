@@ -5,7 +5,8 @@ transform is not translation @ rotation @ positive scale), one skin with inverse
 matrices, one mesh node (POSITION, NORMAL (the file's normals where the model was read with
 them), TEXCOORD_0 when the model has texcoords, as many JOINTS_n / WEIGHTS_n sets as the
 weights need; one TRIANGLES primitive per material, all on those accessors; each material's
-base colour factor and texture, embedded as PNG), and each clip as an animation with LINEAR
+base colour factor and texture, embedded as PNG), and each clip as an animation: a joint's
+own tracks as they are where that is exact (STEP and CUBICSPLINE kept), else LINEAR
 translation / rotation / scale channels sampled at the clip's key times.
 """
 from __future__ import annotations
@@ -109,16 +110,68 @@ def _influence_sets(model, max_influences: Optional[int]):
     return j, w.astype(np.float32)
 
 
+def _raw_joints(clip: Clip, rest: np.ndarray) -> Dict[int, List[Any]]:
+    """{joint: its tracks} for the joints whose own tracks can be written as they are: nothing
+    folded before the joint's TRS (clip.prefix is identity), the TRS the clip takes for paths
+    without a track equal to what the node will hold (rest decomposed), and one track per path
+    (glTF allows one channel per node and path). Those keep STEP and CUBICSPLINE exactly."""
+    tracks = getattr(clip, "tracks", None)
+    prefix = getattr(clip, "prefix", None)
+    rest_trs = getattr(clip, "rest_trs", None)
+    if tracks is None or prefix is None or rest_trs is None:
+        return {}
+    by_joint: Dict[int, List[Any]] = {}
+    for tr in tracks:
+        by_joint.setdefault(int(tr.joint), []).append(tr)
+    raw = {}
+    for j, own in by_joint.items():
+        if len({tr.path for tr in own}) != len(own) or not np.allclose(prefix[j], np.eye(4), atol=1e-12):
+            continue
+        parts = decompose_trs(rest[j])
+        if parts is None:
+            continue
+        t, q, sc = parts
+        if (np.allclose(t, rest_trs[0][j], atol=1e-9) and np.allclose(sc, rest_trs[2][j], atol=1e-9)
+                and abs(abs(float(np.dot(q, rest_trs[1][j]))) - 1.0) < 1e-9):
+            raw[j] = own
+    return raw
+
+
 def _clip_channels(packer: _Packer, clip: Clip, rest: np.ndarray, node_of: List[int], index: int) -> Dict[str, Any]:
+    """The animation of a clip. Joints whose tracks can be written as they are (_raw_joints: a
+    glTF clip's, or one built from arrays) keep their key times, values and interpolation; the
+    others (joints with something folded before them, such as an Armature's transform, or
+    Euler-keyed clips from Clip.from_poses) are sampled at the clip's key times and written
+    LINEAR, exact at the keys and, for rotations about a fixed rest, between them too."""
     times = clip.times() if hasattr(clip, "times") else np.array([clip.start, clip.end])
     times = np.unique(np.asarray(times, np.float64))
     mats = np.stack([clip.sample(t) for t in times])
     if mats.shape[1:] != rest.shape:
         raise ValueError(f"clips[{index}] samples {mats.shape[1:]} transforms; the model has {rest.shape}")
-    time_acc = packer.add(times.astype(np.float32), FLOAT, "SCALAR", minmax=True)
+    raw = _raw_joints(clip, rest)
+    time_accessors: Dict[bytes, int] = {}
+
+    def time_accessor(ts: np.ndarray) -> int:
+        key = np.asarray(ts, np.float32).tobytes()
+        if key not in time_accessors:
+            time_accessors[key] = packer.add(np.asarray(ts, np.float32), FLOAT, "SCALAR", minmax=True)
+        return time_accessors[key]
+
     samplers: List[Dict[str, Any]] = []
     channels: List[Dict[str, Any]] = []
+
+    def channel(j: int, path: str, input_acc: int, values: np.ndarray, interpolation: str) -> None:
+        kind = "VEC4" if path == "rotation" else "VEC3"
+        out = packer.add(values.astype(np.float32), FLOAT, kind)
+        samplers.append({"input": input_acc, "output": out, "interpolation": interpolation})
+        channels.append({"sampler": len(samplers) - 1, "target": {"node": node_of[j], "path": path}})
+
     for j in range(rest.shape[0]):
+        if j in raw:
+            for tr in raw[j]:
+                values = tr.values.reshape(-1, tr.values.shape[-1])  # CUBICSPLINE: in, value, out per key
+                channel(j, tr.path, time_accessor(tr.times), values, tr.interpolation)
+            continue
         if np.abs(mats[:, j] - rest[j]).max() == 0:
             continue
         trs = np.zeros((len(times), 10))
@@ -130,15 +183,10 @@ def _clip_channels(packer: _Packer, clip: Clip, rest: np.ndarray, node_of: List[
             trs[k, :3], trs[k, 3:7], trs[k, 7:] = parts
             if k and np.dot(trs[k - 1, 3:7], trs[k, 3:7]) < 0:  # one hemisphere: slerp goes the short way
                 trs[k, 3:7] *= -1
-        for path, cols, kind in (("translation", slice(0, 3), "VEC3"), ("rotation", slice(3, 7), "VEC4"),
-                                 ("scale", slice(7, 10), "VEC3")):
-            out = packer.add(trs[:, cols].astype(np.float32), FLOAT, kind)
-            samplers.append({"input": time_acc, "output": out, "interpolation": "LINEAR"})
-            channels.append({"sampler": len(samplers) - 1, "target": {"node": node_of[j], "path": path}})
+        for path, cols in (("translation", slice(0, 3)), ("rotation", slice(3, 7)), ("scale", slice(7, 10))):
+            channel(j, path, time_accessor(times), trs[:, cols], "LINEAR")
     if not channels:  # a clip that moves nothing still needs a channel: the root's rest translation
-        out = packer.add(np.tile(rest[0][:3, 3], (len(times), 1)).astype(np.float32), FLOAT, "VEC3")
-        samplers.append({"input": time_acc, "output": out, "interpolation": "LINEAR"})
-        channels.append({"sampler": 0, "target": {"node": node_of[0], "path": "translation"}})
+        channel(0, "translation", time_accessor(times), np.tile(rest[0][:3, 3], (len(times), 1)), "LINEAR")
     return {"name": clip.name, "samplers": samplers, "channels": channels}
 
 
@@ -196,7 +244,8 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
 
     max_influences: keep the largest weights of each vertex and renormalise (glTF viewers often
     read only JOINTS_0 / WEIGHTS_0: max_influences=4); None writes every influence (ceil(k / 4)
-    sets). Clips are written LINEAR, sampled at their key times. Returns the path written.
+    sets). A clip keeps its own tracks (STEP, LINEAR, CUBICSPLINE) where they can be written as they
+    are, else is sampled at its key times and written LINEAR. Returns the path written.
     """
     p = Path(os.fspath(path))
     suffix = p.suffix.lower()
