@@ -298,3 +298,24 @@ def test_gltf_skeletons_use_the_same_rule(tmp_path):
     assert_array_equal(want[:, 0], 0.0)
     # By default the glTF root may carry weight, and the humanoid's root has bones to give it.
     assert pyskin.auto_weights(gltf)[:, 0].max() > 0.5
+
+
+def test_a_triangle_soup_is_solved_by_conjugate_gradients_to_the_factorisations_answer(monkeypatch):
+    # Random triangles over random vertices inside the tube: no surface (almost no edge has two
+    # triangles), whose factor would fill in; conjugate gradients give the direct solve's weights.
+    from pyskin.autoweights import heat as heat_module
+
+    rng = np.random.default_rng(4)
+    tube_v, tube_f = cylinder()
+    soup_v = np.column_stack([rng.uniform(0.1, 1.9, 400), rng.uniform(-0.1, 0.1, (400, 2))])
+    soup_f = rng.integers(0, 400, (300, 3)) + len(tube_v)
+    v, f = np.vstack([tube_v, soup_v]), np.vstack([tube_f, soup_f])
+    r = heat(v, f, min_weight=0.0)
+    assert r.solver == "cg"  # the last island solved is a soup one
+    labels = heat_module.components(len(v), f)
+    surface = heat_module._surface_like(labels, f, labels.max() + 1)
+    assert not surface[labels[soup_f[0, 0]]]
+    assert surface[labels[0]]
+    monkeypatch.setattr(heat_module, "_surface_like", lambda labels, faces, n: np.ones(n, bool))
+    direct = heat(v, f, min_weight=0.0)
+    assert_allclose(r.weights, direct.weights, atol=1e-6)  # CG to a relative residual of 1e-10

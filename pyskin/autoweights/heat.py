@@ -6,7 +6,9 @@ Laplacian (laplacian.py), p_i,j = 1 when bone i is vertex j's nearest visible bo
 d(j)^2 with d(j) the distance to that bone and c = 1 (the paper's value, and Pinocchio's
 default `initialHeatWeight`), and H_jj = 0 where no bone is visible. Multiplied through by
 the areas the system is symmetric positive definite on every connected component that has a
-vertex with H > 0: one sparse factorisation per component, one solve per bone seen from it.
+vertex with H > 0: one sparse factorisation per component, one solve per bone seen from it
+(a component that is no surface, a triangle soup, is solved by conjugate gradients instead:
+its factor would fill in).
 
 Departures from Pinocchio's code, each for a reason:
 - its nearest bone is the nearest of all (visible or not) and a vertex whose nearest bone is
@@ -40,8 +42,40 @@ class HeatWeights(NamedTuple):
     fallback: int         # vertices given their nearest bone: their island sees no bone at all
     islands: int          # connected components (after welding)
     duplicates: int       # vertices merged into another at the same position
-    solver: str           # "cholmod" or "superlu"
+    solver: str           # "cholmod" or "superlu" (the last island's), "cg" for a triangle soup
     seconds: Dict[str, float]  # time of each stage: visibility, laplacian, solve
+
+
+def _conjugate_gradients(matrix, rhs: np.ndarray) -> Optional[np.ndarray]:
+    """Jacobi-preconditioned conjugate gradients, column by column, to a relative residual of
+    1e-10; None when a column does not converge in 5000 iterations."""
+    from scipy.sparse import diags
+    from scipy.sparse.linalg import cg
+
+    jacobi = diags(1.0 / matrix.diagonal())
+    out = np.zeros_like(rhs)
+    for c in range(rhs.shape[1]):
+        try:
+            x, info = cg(matrix, rhs[:, c], M=jacobi, rtol=1e-10, atol=0.0, maxiter=5000)
+        except TypeError:  # scipy < 1.12 names it tol
+            x, info = cg(matrix, rhs[:, c], M=jacobi, tol=1e-10, atol=0.0, maxiter=5000)
+        if info != 0:
+            return None
+        out[:, c] = x
+    return out
+
+
+def _surface_like(labels: np.ndarray, faces: np.ndarray, islands: int) -> np.ndarray:
+    """(islands,) bool: whether at least half of an island's edges have exactly two triangles.
+    A surface's graph is nearly planar and factorises with little fill; a triangle soup's is
+    an expander, whose factor fills in (a 13k-vertex soup: 27 s in SuperLU) while conjugate
+    gradients converge in a few steps."""
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    edges, counts = np.unique(e, axis=0, return_counts=True)
+    of = labels[edges[:, 0]]
+    total = np.bincount(of, minlength=islands)
+    two = np.bincount(of, weights=counts == 2, minlength=islands)
+    return two >= 0.5 * np.maximum(total, 1)
 
 
 def _factorize(matrix):
@@ -125,6 +159,7 @@ def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat:
     closest = any_dist <= any_dist.min(axis=1, keepdims=True) * (1.0 + 1e-5)
     closest = closest / closest.sum(axis=1, keepdims=True)
     solver = "none"
+    surface = _surface_like(labels, wf[lap.good], int(labels.max()) + 1)
     for island, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
         idx = order[lo:hi]
         if not seen[idx].any():
@@ -133,8 +168,14 @@ def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat:
             wu[idx] = p[idx]
         else:
             cols = np.flatnonzero(rhs[lo:hi].any(axis=0))
-            solve, solver = _factorize(system[lo:hi, lo:hi])
-            wu[np.ix_(idx, cols)] = solve(np.ascontiguousarray(rhs[lo:hi][:, cols]))
+            block, b = system[lo:hi, lo:hi], np.ascontiguousarray(rhs[lo:hi][:, cols])
+            x = None if surface[labels[idx[0]]] else _conjugate_gradients(block, b)
+            if x is None:
+                solve, solver = _factorize(block)
+                x = solve(b)
+            else:
+                solver = "cg"
+            wu[np.ix_(idx, cols)] = x
         report(3 + island, total)
     seconds["solve"] = time.perf_counter() - t0
 
