@@ -18,6 +18,7 @@ dask is imported when a function here is first called. docs/scale.md has the clu
 from __future__ import annotations
 
 import contextlib
+import math
 import re
 import sys
 import uuid
@@ -86,6 +87,16 @@ def _check_poses(model: Any, poses: Any) -> bool:
 _INDEX = re.compile(r"^poses\[(\d+)\]")
 
 
+def _index_from(error: ValueError, start: int) -> ValueError:
+    """skin_batch's error for poses[start:], naming the bad matrix within all poses (poses[2][5]
+    of a block starting at 10 is poses[12][5])."""
+    return ValueError(_INDEX.sub(lambda m: f"poses[{int(m.group(1)) + start}]", str(error), count=1))
+
+
+def _block_start(block_info: Optional[Dict[Any, Any]]) -> int:
+    return int(block_info[0]["array-location"][0][0]) if block_info and 0 in block_info else 0
+
+
 def _skin_block(poses: np.ndarray, model: Any, method: str, normals: bool, threads: int,
                 block_info: Optional[Dict[Any, Any]] = None) -> np.ndarray:
     """One block: (n, J, 3) or (n, J, 4, 4) -> (n, V, 3), or (n, 2, V, 3) positions then normals."""
@@ -97,10 +108,7 @@ def _skin_block(poses: np.ndarray, model: Any, method: str, normals: bool, threa
         skin_batch(model, poses, method=method, threads=threads, out=buf[0], out_normals=buf[1])
         return buf.transpose(1, 0, 2, 3)  # [:, 0] of it is buf[0] again, a contiguous view
     except ValueError as error:
-        # skin_batch names the bad matrix within this block (poses[2][5]): name it within all poses.
-        start = block_info[0]["array-location"][0][0] if block_info and 0 in block_info else 0
-        message = _INDEX.sub(lambda m: f"poses[{int(m.group(1)) + start}]", str(error), count=1)
-        raise ValueError(message) from None
+        raise _index_from(error, _block_start(block_info)) from None
 
 
 def skin(model: Any, poses: dask.array.Array, method: str = "lbs", normals: bool = False,
@@ -200,51 +208,117 @@ def _client(scheduler: str) -> Any:
     return distributed.Client(scheduler)
 
 
+ZARR_CHUNK_BYTES = 8 << 20
+"""Largest Zarr chunk write() makes: a dask chunk is written as several Zarr chunks, so the
+buffer each write copies stays small beside the chunk itself."""
+
+
+def _zarr_rows(chunks: Tuple[int, ...], row_bytes: int) -> int:
+    """Rows per Zarr chunk along N: a divisor of every dask chunk but the last (no two tasks
+    write the same Zarr chunk, so no lock is needed), of at most ZARR_CHUNK_BYTES when it can."""
+    g = 0
+    for c in chunks[:-1] or chunks:
+        g = math.gcd(g, int(c))
+    g = max(g, 1)
+    return max((d for d in range(1, g + 1) if g % d == 0 and d * row_bytes <= ZARR_CHUNK_BYTES), default=1)
+
+
+def _create_array(group: Any, name: str, shape: Tuple[int, ...], chunks: Tuple[int, ...], dtype: Any,
+                  compress: bool) -> Any:
+    """An empty Zarr array in ``group``, in zarr 3's API or zarr 2's (both are supported)."""
+    import zarr
+
+    if int(zarr.__version__.split(".")[0]) >= 3:
+        return group.create_array(name, shape=shape, chunks=chunks, dtype=dtype,
+                                  **({} if compress else {"compressors": None}))
+    return group.create_dataset(name, shape=shape, chunks=chunks, dtype=dtype,
+                                **({} if compress else {"compressor": None}))
+
+
+def _write_block(poses: np.ndarray, model: Any, targets: Any, method: str, normals: bool, threads: int,
+                 rows: int, block_info: Optional[Dict[Any, Any]] = None) -> np.ndarray:
+    """Skin one block ``rows`` poses at a time into the Zarr arrays ``targets`` (positions, then
+    normals), so a task holds one Zarr chunk of output, not a dask chunk; (n,) True when done."""
+    skin_batch = _backend_skin_batch(model)
+    start, n = _block_start(block_info), len(poses)
+    buf = np.empty((2 if normals else 1, min(rows, n), model.num_vertices, 3), np.float32)
+    for a in range(0, n, rows):
+        b = min(a + rows, n)
+        pos, nor = buf[0, :b - a], (buf[1, :b - a] if normals else None)  # C-contiguous prefixes
+        try:
+            skin_batch(model, poses[a:b], method=method, threads=threads, out=pos, out_normals=nor)
+        except ValueError as error:
+            raise _index_from(error, start + a) from None
+        targets[0][start + a:start + b] = pos
+        if normals:
+            targets[1][start + a:start + b] = nor
+    return np.ones(n, bool)
+
+
 def write(model: Any, poses: dask.array.Array, path: Union[str, Path], method: str = "lbs", normals: bool = False,
           scheduler: Optional[str] = "threads", progress: bool = True, attrs: Optional[Dict[str, Any]] = None,
-          times: Optional[np.ndarray] = None) -> int:
-    """Skin ``poses`` (as ``skin`` takes them) into the Zarr group ``path``, chunk by chunk, never
-    holding more than the chunks in flight: arrays ``positions`` (N, V, 3) float32 (and
-    ``normals``), ``faces`` (F, 3) int32, ``times`` (N,) when given; ``attrs`` go into the
-    group's attributes with the model's name and the method. An existing group is replaced.
+          times: Optional[np.ndarray] = None, compress: bool = False, threads: Optional[int] = 1) -> int:
+    """Skin ``poses`` (as ``skin`` takes them, with skin's checks) into the Zarr group ``path``:
+    each task skins its dask chunk one Zarr chunk at a time and writes it, so a worker thread
+    holds one Zarr chunk of output, whatever N and the dask chunk. Arrays ``positions`` (N, V, 3)
+    float32 (and ``normals``), ``faces`` (F, 3) int32, ``times`` (N,) when given; ``attrs`` go
+    into the group's attributes with the model's name and the method. An existing group is
+    replaced. Zarr chunks hold whole poses, at most ZARR_CHUNK_BYTES (a divisor of the dask
+    chunk). compress: Zarr's default codec (zstd in zarr 3: 7% smaller for vertex positions, and
+    encoding costs about five times the skinning); by default the chunks are stored raw.
 
     scheduler: "threads", "processes" or "synchronous" (local, dask.diagnostics.ProgressBar), or
         a dask.distributed scheduler address such as "tcp://10.0.0.5:8786" (distributed's
         progress bar; the workers must see ``path``), or None: dask's current default.
-    Returns N.
+    threads: skin_batch's per task (1: one per Dask worker thread). Returns N.
     """
     da = _require()
     import dask
     import zarr
 
-    out = skin(model, poses, method=method, normals=normals)
-    arrays: Dict[str, Any] = {"positions": out[0], "normals": out[1]} if normals else {"positions": out}
-    arrays["faces"] = da.from_array(np.ascontiguousarray(model.faces, np.int32))
-    if times is not None:
-        arrays["times"] = da.from_array(np.asarray(times, np.float64))
+    check_method(method)
+    check_threads(threads)
+    _backend_skin_batch(model)
+    local = _check_poses(model, poses)
+    n = poses.shape[0]
+    if not isinstance(n, (int, np.integer)) or math.isnan(n):
+        raise ValueError("write needs poses of known length (dask array chunks known along N)")
     path = str(path)
-    zarr.open_group(path, mode="w")  # replaces what was there; both zarr 2 and 3 take this
-    stores = [a.to_zarr(path, component=name, compute=False) for name, a in arrays.items()]
+    group = zarr.open_group(path, mode="w")  # replaces what was there; zarr 2 and 3 alike
+    rows = _zarr_rows(poses.chunks[0], model.num_vertices * 12)
+    shape = (int(n), model.num_vertices, 3)
+    targets = [_create_array(group, name, shape, (rows, max(model.num_vertices, 1), 3), np.float32, compress)
+               for name in (("positions", "normals") if normals else ("positions",))]
+    faces = np.ascontiguousarray(model.faces, np.int32)
+    _create_array(group, "faces", faces.shape, (max(len(faces), 1), 3), np.int32, compress)[...] = faces
+    if times is not None:
+        t = np.asarray(times, np.float64)
+        _create_array(group, "times", t.shape, (max(len(t), 1),), np.float64, compress)[...] = t
+    keys = {"model": model.copy(), "targets": targets}
+    model_key, targets_key = (dask.delayed(v, name=f"pyskin-{k}-{uuid.uuid4().hex}", traverse=False)
+                              for k, v in keys.items())
+    store = da.map_blocks(_write_block, poses, model_key, targets_key, method, normals, threads, rows,
+                          drop_axis=list(range(1, 4 if local else 3)), chunks=(poses.chunks[0],), dtype=bool,
+                          meta=np.empty((0,), bool), name=f"pyskin-write-{method}-{uuid.uuid4().hex}")
     if scheduler in ("threads", "processes", "synchronous", None):
         from dask.diagnostics import ProgressBar
 
         with dask.config.set(scheduler=scheduler) if scheduler else contextlib.nullcontext(), \
                 ProgressBar(out=sys.stdout if progress else _Discard()):
-            dask.compute(*stores)
+            dask.compute(store)
     else:
         import distributed
 
         client = _client(scheduler)
         try:
-            futures = client.compute(stores)
+            future = client.compute(store)
             if progress:
-                distributed.progress(futures)
-            client.gather(futures)
+                distributed.progress(future)
+            future.result()
         finally:
             client.close()
-    group = zarr.open_group(path, mode="a")
     group.attrs.update({"model": getattr(model, "name", ""), "method": method, **(attrs or {})})
-    return int(poses.shape[0])
+    return int(n)
 
 
 class _Discard:

@@ -165,7 +165,7 @@ def test_bad_method_threads_and_model_raise_at_once(humanoid):
         pyskin.dask.skin(humanoid, euler(humanoid, 4))
 
 
-def test_nan_and_non_affine_poses_raise_skin_batch_errors_when_computed(humanoid):
+def test_nan_and_non_affine_poses_raise_skin_batch_errors_when_computed(humanoid, tmp_path):
     angles = euler(humanoid, 12)
     angles[9, 4, 1] = np.nan
     with pytest.raises(ValueError, match="poses") as direct:
@@ -181,6 +181,9 @@ def test_nan_and_non_affine_poses_raise_skin_batch_errors_when_computed(humanoid
         pyskin.dask.skin(humanoid, lazy(transforms, 4)).compute(scheduler="threads")
     assert str(raised.value) == str(direct.value)
     assert str(raised.value).startswith("poses[9][4] must be an affine transform")
+    with pytest.raises(ValueError, match="poses") as written:  # write's tasks skin Zarr chunk by Zarr chunk
+        pyskin.dask.write(humanoid, lazy(transforms, 8), tmp_path / "w.zarr", progress=False)
+    assert str(written.value) == str(direct.value)
 
 
 # --- processes and a cluster ------------------------------------------------------------------
@@ -311,3 +314,43 @@ def test_cli_batch_refuses_bad_input_in_one_line(tmp_path):
         assert done.returncode == 1
         assert done.stderr.startswith("pyskin batch: error:")
         assert message in done.stderr
+
+
+PEAK_SCRIPT = """
+import sys
+import numpy as np
+import pyskin, pyskin.dask
+
+def status(field):
+    for line in open("/proc/self/status"):
+        if line.startswith(field):
+            return int(line.split()[1]) * 1024
+
+model = pyskin.load_model("humanoid")
+poses = pyskin.dask.as_poses(np.random.default_rng(0).uniform(-0.5, 0.5, (2000, model.num_joints, 3)), 256)
+pyskin.dask.write(model, poses[:2], sys.argv[1], progress=False)  # imports, pools, zarr's threads
+start = status("VmRSS")
+try:
+    open("/proc/self/clear_refs", "w").write("5")  # VmHWM from here on
+except OSError:
+    pass  # then VmHWM also counts what loading took: a larger figure, never a smaller one
+pyskin.dask.write(model, poses, sys.argv[1], scheduler="threads", progress=False)
+print(status("VmHWM") - start)
+"""
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="reads VmHWM from /proc")
+def test_write_streams_holding_less_than_two_chunks(humanoid, tmp_path):
+    """2,000 poses (342 MB of output) in chunks of 256 (44 MB): the peak beyond the start stays
+    under two chunks plus the model (measured: 12 MB, one 32-pose Zarr chunk per thread)."""
+    done = subprocess.run([sys.executable, "-c", PEAK_SCRIPT, str(tmp_path / "p.zarr")], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    chunk_bytes = 256 * humanoid.num_vertices * 12
+    model_bytes = len(pickle.dumps(humanoid))
+    assert int(done.stdout) < 2 * chunk_bytes + model_bytes
+    group = zarr.open_group(str(tmp_path / "p.zarr"), mode="r")
+    assert group["positions"].shape == (2000, humanoid.num_vertices, 3)
+    assert group["positions"].chunks == (32, humanoid.num_vertices, 3)  # 256 / 8: at most 8 MiB each
+    poses = np.random.default_rng(0).uniform(-0.5, 0.5, (2000, humanoid.num_joints, 3))
+    np.testing.assert_array_equal(group["positions"][1990:], pyskin.skin_batch(humanoid, poses[1990:]))
