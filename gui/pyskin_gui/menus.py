@@ -79,6 +79,13 @@ class Menus:
                 dpg.add_menu_item(label="Copy right side to left", callback=lambda: app.pose_tool("right"))
                 dpg.add_separator()
                 dpg.add_menu_item(label="Pose library...", callback=lambda: app.library_window.open())
+            with dpg.menu(label="Weights"):
+                dpg.add_menu_item(label="Compute automatic weights (bone heat)...",
+                                  callback=lambda: app.weights_dialog.start())
+                dpg.add_separator()
+                dpg.add_menu_item(label="Smooth", callback=lambda: app.weights_tool("smooth"))
+                dpg.add_menu_item(label="Limit to 4 influences", callback=lambda: app.weights_tool("limit"))
+                dpg.add_menu_item(label="Normalize", callback=lambda: app.weights_tool("normalize"))
             with dpg.menu(label="View"):
                 dpg.add_menu_item(label="Fit model  (F)", callback=lambda: app.fit())
                 dpg.add_menu_item(label="Front view", callback=lambda: app.front_view())

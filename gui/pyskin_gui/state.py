@@ -304,6 +304,7 @@ class ModelLibrary:
 @dataclass(frozen=True)
 class _Snapshot:
     """What an undo step brings back (see AppState._snapshot)."""
+    model: object           # the model object itself (a weights edit replaces it)
     pose: np.ndarray        # (J, 3) Euler angles (0 for joints set directly)
     local: np.ndarray       # (J, 4, 4) local transforms
     root: np.ndarray        # (3,) root translation
@@ -590,6 +591,37 @@ class AppState:
         self._shown_angles = None
         self.touch()
 
+    # -- weights (pyskin.autoweights, pyskin.weights) ---------------------------------------
+    def set_weights(self, weights, label: str) -> None:
+        """Skin the model with new (V, J) weights (Model.with_weights), keeping its pose, clips
+        and extras: one undo step, which brings the old model back."""
+        old = self.model
+        new = old.with_weights(weights, normalize=True)
+        self._record(label)
+        new.set_local_transforms(old.local_transforms())
+        for j in np.flatnonzero(np.any(old.pose != 0.0, axis=1)):
+            new.set_rotation(int(j), *old.pose[j])
+        new.set_root_translation(old.root_translation)
+        self.entry.model = new
+        self._colors_key = None
+        self.touch()
+
+    def weights_tool(self, tool: str) -> None:
+        """Weights > Smooth ("smooth": one step of Laplacian smoothing on the surface), Limit to
+        4 ("limit": each vertex's 4 largest, renormalised) or Normalize ("normalize")."""
+        import pyskin.weights as tools
+        w = self.model.weights_dense()
+        if tool == "smooth":
+            w = tools.smooth(self.model, w, steps=1)
+        elif tool == "limit":
+            w = tools.limit(w, 4)
+        elif tool == "normalize":
+            w = tools.normalize(w)
+        else:
+            raise ValueError(f"unknown weights tool {tool!r}")
+        self.set_weights(w, {"smooth": "Smooth weights", "limit": "Limit weights to 4",
+                             "normalize": "Normalize weights"}[tool])
+
     # -- mirror (pyskin.mirror) -----------------------------------------------------------
     def mirror(self) -> None:
         """Mirror the pose left <-> right (one undo step). A pose of Euler angles stays one
@@ -744,13 +776,16 @@ class AppState:
     # be kept as it is.
     def _snapshot(self) -> _Snapshot:
         m = self.model
-        return _Snapshot(m.pose, m.local_transforms(), m.root_translation, tuple(self.clips), self.clip_index,
+        return _Snapshot(m, m.pose, m.local_transforms(), m.root_translation, tuple(self.clips), self.clip_index,
                          self.clip_time)
 
     def _record(self, label: str, merge: Optional[tuple] = None) -> None:
         self.entry.history.record(label, self._snapshot(), merge)
 
     def _restore(self, snap: _Snapshot) -> None:
+        if snap.model is not self.entry.model:   # a weights edit: the model it replaced comes back
+            self.entry.model = snap.model
+            self._colors_key = None
         m = self.model
         self.pause()
         m.clips = list(snap.clips)

@@ -27,6 +27,7 @@ from .state import AppState, ModelEntry, PoseFileError, joint_label
 from .theme import NO_PADDING, build_fonts_and_themes
 from .timeline_panel import TIMELINE_HEIGHT, TimelinePanel
 from .viewport import MIN_SIZE, Viewport
+from .weights_dialog import WeightsDialog
 
 __all__ = ["App", "NotSettledError", "SETTLE_FRAME_LIMIT", "LEFT_WIDTH"]
 
@@ -66,6 +67,7 @@ class App:
         self.menus = Menus(self)
         self.export_dialog = ExportDialog(self)
         self.library_window = LibraryWindow(self)
+        self.weights_dialog = WeightsDialog(self)
         self.async_render = True   # draw the next picture on a worker while Dear PyGui draws
         self.frame_ms = 0.0        # smoothed wall time per frame
         self.gui_ms = 0.0          # smoothed Dear PyGui frame (includes the texture upload)
@@ -117,6 +119,7 @@ class App:
         self.menus.build_dialogs()
         self.export_dialog.build()
         self.library_window.build()
+        self.weights_dialog.build()
         self.panel.build()
         self.timeline.build()
         self.sync_widgets()
@@ -167,6 +170,11 @@ class App:
         if self._ctrl():
             shift = dpg.is_key_down(dpg.mvKey_LShift) or dpg.is_key_down(dpg.mvKey_RShift)
             self.redo() if shift else self.undo()
+
+    def weights_tool(self, tool: str) -> None:
+        """Weights > Smooth / Limit to 4 / Normalize: one undo step each."""
+        self.guarded("Cannot change the weights", lambda: self.state.weights_tool(tool))
+        self.sync_widgets()
 
     def pose_tool(self, tool: str) -> None:
         """Pose > Mirror pose ("mirror") / Copy left or right side ("left", "right")."""
@@ -365,6 +373,7 @@ class App:
             dpg.set_value(self._texture, self.viewport.texture)
             self._bound = self.viewport.texture
         self.export_dialog.poll()
+        self.weights_dialog.poll()
         self._idle_wait(rendered)   # an export runs on while the idle window sleeps: more CPU for it
         t0 = time.perf_counter()
         dpg.render_dearpygui_frame()
@@ -483,5 +492,6 @@ class App:
 
     def shutdown(self) -> None:
         self.export_dialog.shutdown()
+        self.weights_dialog.shutdown()
         self.viewport.close()
         dpg.destroy_context()
