@@ -137,17 +137,42 @@ bool TriangleBvh::segment_hits(const glm::dvec3& a, const glm::dvec3& b, std::in
 
 void segment_visibility(const TriangleBvh& bvh, const glm::vec3* points, const std::int64_t* point_vertex,
                         std::size_t num_points, const glm::vec3* seg_a, const glm::vec3* seg_b,
-                        std::size_t num_segments, int threads, std::uint8_t* visible, double* distance) {
+                        std::size_t num_segments, int threads, std::uint8_t* visible, double* distance,
+                        VisibilityQueries queries, double tie) {
     constexpr std::size_t kBlock = 64;
     const std::size_t blocks = (num_points + kBlock - 1) / kBlock;
     run_parallel(blocks, resolve_threads(threads), [&](std::size_t block, int) {
+        std::vector<std::size_t> order(num_segments);
+        std::vector<glm::dvec3> closest(num_segments);
         const std::size_t end = std::min(num_points, (block + 1) * kBlock);
         for (std::size_t p = block * kBlock; p < end; ++p) {
             const glm::dvec3 x(points[p]);
+            double* dist = distance + p * num_segments;
+            std::uint8_t* vis = visible + p * num_segments;
             for (std::size_t s = 0; s < num_segments; ++s) {
-                const glm::dvec3 c = closest_point_on_segment(x, glm::dvec3(seg_a[s]), glm::dvec3(seg_b[s]));
-                distance[p * num_segments + s] = glm::length(x - c);
-                visible[p * num_segments + s] = bvh.segment_hits(x, c, point_vertex[p]) ? 0 : 1;
+                closest[s] = closest_point_on_segment(x, glm::dvec3(seg_a[s]), glm::dvec3(seg_b[s]));
+                dist[s] = glm::length(x - closest[s]);
+                order[s] = s;
+            }
+            if (queries == VisibilityQueries::All) {
+                for (std::size_t s = 0; s < num_segments; ++s)
+                    vis[s] = bvh.segment_hits(x, closest[s], point_vertex[p]) ? 0 : 1;
+                continue;
+            }
+            // By increasing distance (equal ones by index), so what is tested does not depend on
+            // the sort's stability.
+            std::sort(order.begin(), order.end(),
+                      [&](std::size_t i, std::size_t j) { return dist[i] < dist[j] || (dist[i] == dist[j] && i < j); });
+            double limit = queries == VisibilityQueries::Nearest && num_segments ? dist[order[0]] * (1.0 + tie)
+                                                                                 : INFINITY;
+            for (std::size_t k = 0; k < num_segments; ++k) {
+                const std::size_t s = order[k];
+                if (dist[s] > limit) {
+                    vis[s] = kUntested;
+                    continue;
+                }
+                vis[s] = bvh.segment_hits(x, closest[s], point_vertex[p]) ? 0 : 1;
+                if (vis[s] && limit == INFINITY) limit = dist[s] * (1.0 + tie);
             }
         }
     });

@@ -45,13 +45,25 @@ private:
     std::vector<Node> nodes_;
 };
 
+// Which (point, segment) pairs segment_visibility tests; the others get visible = kUntested.
+// Bone heat needs only the nearest visible segments (and those tied with them), or only the
+// nearest segments, so it need not test every pair.
+enum class VisibilityQueries {
+    All,           // every pair
+    UntilVisible,  // a point's segments by increasing distance, up to (1 + tie) times the first visible one's
+    Nearest,       // a point's segments within (1 + tie) times its nearest one's distance
+};
+constexpr std::uint8_t kUntested = 2;
+
 // For every point p (P of them) and segment s (S of them): distance[p * S + s] = |p - c| with
 // c the closest point of segment s to p, and visible[p * S + s] = 1 when the segment from p to
 // c crosses no triangle (triangles with point_vertex[p] as a corner skipped; -1 skips none),
-// else 0. Runs the P points over `threads` threads (run_parallel); results do not depend on
-// the number of threads.
+// 0 when it does, kUntested for the pairs `queries` leaves out (distances are always given).
+// Runs the P points over `threads` threads (run_parallel); results do not depend on the number
+// of threads.
 void segment_visibility(const TriangleBvh& bvh, const glm::vec3* points, const std::int64_t* point_vertex,
                         std::size_t num_points, const glm::vec3* seg_a, const glm::vec3* seg_b,
-                        std::size_t num_segments, int threads, std::uint8_t* visible, double* distance);
+                        std::size_t num_segments, int threads, std::uint8_t* visible, double* distance,
+                        VisibilityQueries queries = VisibilityQueries::All, double tie = 1e-5);
 
 }  // namespace pyskin

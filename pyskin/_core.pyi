@@ -124,7 +124,15 @@ class TriangleBvh:
     def num_faces(self) -> int: ...
     def segment_hits(self, a: F32, b: F32, skip_vertex: npt.NDArray[np.int64]) -> npt.NDArray[np.uint8]: ...
 
+class VisibilityQueries:
+    ALL: VisibilityQueries
+    UNTIL_VISIBLE: VisibilityQueries
+    NEAREST: VisibilityQueries
+
+UNTESTED: int
+
 def segment_visibility(bvh: TriangleBvh, points: F32, point_vertex: npt.NDArray[np.int64], seg_a: F32, seg_b: F32,
-                       threads: int = 0) -> Tuple[npt.NDArray[np.uint8], npt.NDArray[np.float64]]: ...
+                       threads: int = 0, queries: VisibilityQueries = ..., tie: float = 1e-5
+                       ) -> Tuple[npt.NDArray[np.uint8], npt.NDArray[np.float64]]: ...
 def closest_point_on_segment(points: npt.NDArray[np.float64], a: npt.NDArray[np.float64],
                              b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...

@@ -319,3 +319,18 @@ def test_a_triangle_soup_is_solved_by_conjugate_gradients_to_the_factorisations_
     monkeypatch.setattr(heat_module, "_surface_like", lambda labels, faces, n: np.ones(n, bool))
     direct = heat(v, f, min_weight=0.0)
     assert_allclose(r.weights, direct.weights, atol=1e-6)  # CG to a relative residual of 1e-10
+
+
+@pytest.mark.parametrize("nearest", ["visible", "any"])
+def test_testing_only_the_pairs_the_rule_uses_changes_nothing(nearest):
+    # bone_heat tests only the (vertex, segment) pairs its rule can use; testing all gives the
+    # same weights and counts (the humanoid: islands, and vertices that see no bone).
+    model = pyskin.load_model("humanoid")
+    w = np.ones(model.num_joints, bool)
+    w[0] = False
+    args = (model.bind_vertices, model.faces, model.parents, model.bind_joint_to_world()[:, :3, 3], w)
+    fast = bone_heat(*args, nearest=nearest)
+    every = bone_heat(*args, nearest=nearest, _queries="all")
+    assert_array_equal(fast.weights, every.weights)
+    assert (fast.unseen, fast.fallback) == (every.unseen, every.fallback)
+    assert fast.unseen > 0

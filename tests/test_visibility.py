@@ -62,7 +62,8 @@ def test_visibility_equals_naive_loop(seed):
     point_vertex = np.concatenate([np.arange(len(vertices)), np.full(len(free), -1)])
     bvh = TriangleBvh(vertices, faces)
     for threads in (1, 2):
-        visible, distance = segment_visibility(bvh, points, point_vertex, seg_a, seg_b, threads=threads)
+        visible, distance, tested = segment_visibility(bvh, points, point_vertex, seg_a, seg_b, threads=threads)
+        assert tested.all()
         want_vis = np.zeros_like(visible)
         want_dist = np.zeros_like(distance)
         for i, p in enumerate(points.astype(np.float64)):
@@ -117,7 +118,7 @@ def test_degenerate_triangles_are_never_hit():
     # The second segment hits the real triangle (0, 1, 3) at (0.3, 0.3): skip it to see the point
     # triangle alone does not block.
     assert not bvh.segment_hits(a[1:2], b[1:2], [0])[0]
-    _, distance = segment_visibility(bvh, a, np.full(4, -1), b[:1], b[:1])
+    _, distance, _ = segment_visibility(bvh, a, np.full(4, -1), b[:1], b[:1])
     assert np.isfinite(distance).all()
 
 
@@ -149,3 +150,31 @@ def test_bad_arrays_raise_value_error():
     bvh = TriangleBvh(np.eye(3), [[0, 1, 2]])
     with pytest.raises(ValueError, match="point_vertex"):
         segment_visibility(bvh, np.zeros((2, 3)), [0], np.zeros((1, 3)), np.zeros((1, 3)))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_fewer_queries_agree_with_all_on_what_they_test(seed):
+    # "until_visible" tests a point's segments by increasing distance up to (1 + tie) times the
+    # first visible one's; "nearest" those within (1 + tie) of the nearest. What they test
+    # equals "all"; what they leave out is exactly beyond that limit.
+    rng = np.random.default_rng(seed)
+    vertices, faces = random_mesh(rng, 80, 40)
+    seg_a = rng.normal(0.0, 0.5, (9, 3)).astype(np.float32)
+    seg_b = rng.normal(0.0, 0.5, (9, 3)).astype(np.float32)
+    seg_a[5], seg_b[5] = seg_a[4], seg_b[4]  # an exact tie
+    bvh = TriangleBvh(vertices, faces)
+    pv = np.arange(len(vertices))
+    full = segment_visibility(bvh, vertices, pv, seg_a, seg_b)
+    tie = 1e-5
+    for queries in ("until_visible", "nearest"):
+        got = segment_visibility(bvh, vertices, pv, seg_a, seg_b, queries=queries, tie=tie, threads=2)
+        assert_array_equal(got.distance, full.distance)
+        assert_array_equal(got.visible[got.tested], full.visible[got.tested])
+        assert not got.visible[~got.tested].any()
+        d = full.distance
+        if queries == "nearest":
+            limit = d.min(axis=1) * (1 + tie)
+        else:
+            limit = np.where(full.visible, d, np.inf).min(axis=1) * (1 + tie)
+        assert_array_equal(got.tested, d <= limit[:, None])
+        assert (~got.tested).any()

@@ -56,7 +56,8 @@ UInt8Array segment_hits(const pyskin::TriangleBvh& bvh, const FloatArray& a, con
 }
 
 py::tuple segment_visibility(const pyskin::TriangleBvh& bvh, const FloatArray& points, const Int64Array& point_vertex,
-                             const FloatArray& seg_a, const FloatArray& seg_b, int threads) {
+                             const FloatArray& seg_a, const FloatArray& seg_b, int threads,
+                             pyskin::VisibilityQueries queries, double tie) {
     require_shape(points, {-1, 3}, "points");
     const py::ssize_t P = points.shape(0);
     require_shape(point_vertex, {P}, "point_vertex");
@@ -70,7 +71,8 @@ py::tuple segment_visibility(const pyskin::TriangleBvh& bvh, const FloatArray& p
     {
         py::gil_scoped_release release;
         pyskin::segment_visibility(bvh, vec3s(points), point_vertex.data(), static_cast<std::size_t>(P),
-                                   vec3s(seg_a), vec3s(seg_b), static_cast<std::size_t>(S), threads, pv, pd);
+                                   vec3s(seg_a), vec3s(seg_b), static_cast<std::size_t>(S), threads, pv, pd,
+                                   queries, tie);
     }
     return py::make_tuple(visible, distance);
 }
@@ -101,12 +103,20 @@ void bind_visibility(py::module_& m) {
              "a, b (N, 3) float32, skip_vertex (N,) int64 -> (N,) uint8: 1 where the closed segment [a, b] meets "
              "a triangle without skip_vertex as a corner (-1 skips none). Zero-area triangles and those in the "
              "segment's plane are never hit.");
+    py::enum_<pyskin::VisibilityQueries>(m, "VisibilityQueries", "Which (point, segment) pairs are tested.")
+        .value("ALL", pyskin::VisibilityQueries::All, "every pair")
+        .value("UNTIL_VISIBLE", pyskin::VisibilityQueries::UntilVisible,
+               "by increasing distance, up to (1 + tie) times the first visible one's")
+        .value("NEAREST", pyskin::VisibilityQueries::Nearest, "within (1 + tie) times the nearest one's distance");
+    m.attr("UNTESTED") = py::int_(pyskin::kUntested);
     m.def("segment_visibility", &segment_visibility, py::arg("bvh"), py::arg("points"), py::arg("point_vertex"),
           py::arg("seg_a"), py::arg("seg_b"), py::arg("threads") = 0,
+          py::arg("queries") = pyskin::VisibilityQueries::All, py::arg("tie") = 1e-5,
           "points (P, 3) float32, point_vertex (P,) int64, seg_a/seg_b (S, 3) float32 -> (visible (P, S) uint8, "
           "distance (P, S) float64): the distance from each point to its closest point on each segment, and 1 "
           "where the segment from the point to that closest point crosses no triangle (those with "
-          "point_vertex as a corner skipped). GIL released; threads <= 0: one per core.");
+          "point_vertex as a corner skipped), 0 where it does, UNTESTED for pairs `queries` leaves out. GIL "
+          "released; threads <= 0: one per core.");
     m.def("closest_point_on_segment", &closest_point_on_segment, py::arg("points"), py::arg("a"), py::arg("b"),
           "points, a, b (N, 3) float64 -> (N, 3) float64: a + t (b - a), t = clamp(dot(p - a, b - a) / |b - a|^2, "
           "0, 1); a for a zero-length segment.");

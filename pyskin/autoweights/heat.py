@@ -33,7 +33,9 @@ from .components import components, weld
 from .laplacian import cotangent_laplacian
 from .visibility import TriangleBvh, segment_visibility
 
-__all__ = ["HeatWeights", "bone_heat"]
+__all__ = ["TIE", "HeatWeights", "bone_heat"]
+
+TIE = 1e-5  # bones within a relative 1e-5 of the nearest distance are tied (Pinocchio's 1.00001)
 
 
 class HeatWeights(NamedTuple):
@@ -94,7 +96,7 @@ def _factorize(matrix):
 
 def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat: float = 1.0,
               min_weight: float = 1e-3, nearest: str = "visible", threads: Optional[int] = None,
-              progress: Optional[Callable[[int, int], None]] = None) -> HeatWeights:
+              progress: Optional[Callable[[int, int], None]] = None, _queries: Optional[str] = None) -> HeatWeights:
     """vertices (V, 3), faces (F, 3) int, parents (J,), joint_positions (J, 3) bind-pose world
     positions, weighted (J,) bool: the joints that may carry weight (None: all). Weights below
     min_weight are dropped before the rows are renormalised. nearest: "visible" (the paper and
@@ -105,6 +107,8 @@ def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat:
 
     if nearest not in ("visible", "any"):
         raise ValueError(f"nearest must be 'visible' or 'any', got {nearest!r}")
+    if _queries is None:
+        _queries = "until_visible" if nearest == "visible" else "nearest"
     seconds: Dict[str, float] = {}
     t0 = time.perf_counter()
     v = np.asarray(vertices, dtype=np.float64)
@@ -116,8 +120,11 @@ def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat:
     U = len(wv)
     segs = bone_segments(parents, joint_positions, weighted)
     bvh = TriangleBvh(wv.astype(np.float32), wf)
-    visible, dist = segment_visibility(bvh, wv.astype(np.float32), np.arange(U), segs.a.astype(np.float32),
-                                       segs.b.astype(np.float32), threads)
+    # Only the pairs the rule can use are tested: by distance up to the first visible segment
+    # (and its ties), or the nearest segments alone for Pinocchio's rule.
+    visible, dist, _ = segment_visibility(bvh, wv.astype(np.float32), np.arange(U), segs.a.astype(np.float32),
+                                          segs.b.astype(np.float32), threads,
+                                          queries=_queries, tie=TIE)
     # Per joint: the distance to its nearest visible segment, and to its nearest one at all.
     seen_dist = np.full((U, J), np.inf)
     any_dist = np.full((U, J), np.inf)
@@ -131,10 +138,10 @@ def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat:
     size = float(np.ptp(wv, axis=0).max()) or 1.0
     if nearest == "visible":  # the paper: the nearest of the visible bones
         dmin = seen_dist.min(axis=1)
-        ties = seen_dist <= dmin[:, None] * (1.0 + 1e-5)
+        ties = seen_dist <= dmin[:, None] * (1.0 + TIE)
     else:  # Pinocchio's code: the nearest bones, heat only from those of them that are visible
         dmin = any_dist.min(axis=1)
-        ties = (any_dist <= dmin[:, None] * (1.0 + 1e-5)) & (seen_dist <= dmin[:, None] * (1.0 + 1e-5))
+        ties = (any_dist <= dmin[:, None] * (1.0 + TIE)) & (seen_dist <= dmin[:, None] * (1.0 + TIE))
     ties &= np.isfinite(seen_dist)
     seen = ties.any(axis=1)
     k = ties.sum(axis=1)
@@ -156,7 +163,7 @@ def bone_heat(vertices, faces, parents, joint_positions, weighted=None, *, heat:
 
     t0 = time.perf_counter()
     wu = np.zeros((U, J))
-    closest = any_dist <= any_dist.min(axis=1, keepdims=True) * (1.0 + 1e-5)
+    closest = any_dist <= any_dist.min(axis=1, keepdims=True) * (1.0 + TIE)
     closest = closest / closest.sum(axis=1, keepdims=True)
     solver = "none"
     surface = _surface_like(labels, wf[lap.good], int(labels.max()) + 1)

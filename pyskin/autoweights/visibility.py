@@ -6,14 +6,24 @@ lies on its own triangles).
 """
 from __future__ import annotations
 
-from typing import Optional, Tuple
+from typing import NamedTuple, Optional
 
 import numpy as np
 
 from .. import _core
 from .._checks import check_threads
 
-__all__ = ["TriangleBvh", "segment_visibility", "closest_point_on_segment"]
+__all__ = ["QUERIES", "TriangleBvh", "Visibility", "segment_visibility", "closest_point_on_segment"]
+
+# Which (point, segment) pairs segment_visibility tests (cpp/visibility.h VisibilityQueries).
+QUERIES = {"all": _core.VisibilityQueries.ALL, "until_visible": _core.VisibilityQueries.UNTIL_VISIBLE,
+           "nearest": _core.VisibilityQueries.NEAREST}
+
+
+class Visibility(NamedTuple):
+    visible: np.ndarray   # (P, S) bool, tested and crossing no triangle
+    distance: np.ndarray  # (P, S) float64, to the segment's closest point
+    tested: np.ndarray    # (P, S) bool, which pairs were tested (all of them for queries="all")
 
 
 def _points(a, what: str) -> np.ndarray:
@@ -54,12 +64,15 @@ class TriangleBvh:
         return self._core.segment_hits(pa, pb, skip).astype(bool)
 
 
-def segment_visibility(bvh: TriangleBvh, points, point_vertex, seg_a, seg_b,
-                       threads: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray]:
+def segment_visibility(bvh: TriangleBvh, points, point_vertex, seg_a, seg_b, threads: Optional[int] = None,
+                       queries: str = "all", tie: float = 1e-5) -> Visibility:
     """For points (P, 3), the vertex each one is (point_vertex (P,) int, -1: none) and segments
-    seg_a/seg_b (S, 3): (visible (P, S) bool, distance (P, S) float64), distance from each
-    point to its closest point on each segment and whether the segment between the two crosses
-    no triangle (the point's own triangles skipped). Threads: None = one per core."""
+    seg_a/seg_b (S, 3): the distance from each point to its closest point on each segment and
+    whether the segment between the two crosses no triangle (the point's own triangles
+    skipped). queries: "all" pairs; "until_visible": each point's segments by increasing
+    distance up to (1 + tie) times the first visible one's; "nearest": those within (1 + tie)
+    times its nearest one's distance (the others are not tested: tested False, visible False).
+    Threads: None = one per core."""
     p = _points(points, "points")
     pv = np.ascontiguousarray(point_vertex, np.int64)
     if pv.shape != (len(p),):
@@ -67,8 +80,11 @@ def segment_visibility(bvh: TriangleBvh, points, point_vertex, seg_a, seg_b,
     a, b = _points(seg_a, "seg_a"), _points(seg_b, "seg_b")
     if a.shape != b.shape:
         raise ValueError(f"seg_a has shape {a.shape} but seg_b has shape {b.shape}")
-    visible, distance = _core.segment_visibility(bvh._core, p, pv, a, b, check_threads(threads))
-    return visible.astype(bool), distance
+    if queries not in QUERIES:
+        raise ValueError(f"queries must be one of {sorted(QUERIES)}, got {queries!r}")
+    code, distance = _core.segment_visibility(bvh._core, p, pv, a, b, check_threads(threads), QUERIES[queries],
+                                              float(tie))
+    return Visibility(code == 1, distance, code != _core.UNTESTED)
 
 
 def closest_point_on_segment(points, a, b) -> np.ndarray:
