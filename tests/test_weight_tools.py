@@ -120,3 +120,11 @@ def test_save_attach_round_trip(tmp_path):
     assert len((tmp_path / "own.attach").read_text().splitlines()) == model.num_vertices
     with pytest.raises(ValueError, match="root"):
         wt.save_attach(tmp_path / "bad.attach", model, np.eye(model.num_joints)[np.zeros(model.num_vertices, int)])
+
+
+def test_computed_weights_last_in_gltf(tmp_path):
+    model = pyskin.load_model("arm")
+    w = pyskin.auto_weights(model)
+    pyskin.save_gltf(tmp_path / "arm.glb", model.with_weights(w))
+    back = pyskin.load_model(tmp_path / "arm.glb")
+    assert_allclose(back.weights_dense(), w, atol=1e-6)
