@@ -1,4 +1,5 @@
-"""python -m benchmarks [--quick] [--json FILE] [--only skin,load,frame,threads,gltf,bvh,motion,posing,gui,weights]"""
+"""python -m benchmarks [--quick] [--json FILE]
+[--only skin,load,frame,threads,gltf,bvh,motion,posing,scale,gui,weights]"""
 from __future__ import annotations
 
 import argparse
@@ -49,7 +50,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer batch sizes, for a smoke run")
     ap.add_argument("--json", type=Path, help="also write every figure to this JSON file")
-    ap.add_argument("--only", default="skin,load,frame,threads,gltf,bvh,motion,posing,gui,weights",
+    ap.add_argument("--only", default="skin,load,frame,threads,gltf,bvh,motion,posing,scale,gui,weights",
                     help="comma-separated parts to run")
     ap.add_argument("--threads", type=int, default=2, help="threads for the batch figures (default 2)")
     args = ap.parse_args(argv)
@@ -220,6 +221,34 @@ def main(argv=None) -> int:
                    f"{f['bake_ratio']:.0%}")
             target("export 300 frames at 640x480 to MP4 >= 60 frames/s", f["export_mp4_fps"] >= 60,
                    f"{f['export_mp4_fps']:.0f} frames/s")
+
+        if "scale" in parts:
+            try:
+                from .scale import scale_figures
+                f = scale_figures(model1_stem, args.threads, quick=args.quick)
+            except ImportError as e:  # the dask extra is not installed
+                print(f"\n== scale (Dask): skipped ({e})")
+            else:
+                results["scale"] = f
+                print(f"\n== scale: pyskin.dask.skin of N = {f['N']} poses of {model1_desc}, chunks of 256")
+                print(f"   in-process skin_batch on {f['workers']} threads {f['in_process_mvert']:.0f} Mvert/s "
+                      f"(into a reused out= {f['in_process_out_mvert']:.0f}); "
+                      f"dask threads {f['threads_mvert']:.0f} ({f['threads_mvert'] / f['in_process_mvert']:.0%}); "
+                      f"LocalCluster of {f['workers']} 1-thread worker processes {f['cluster_mvert']:.0f} "
+                      f"({f['cluster_vs_in_process']:.0%}, results left on the workers; gathered to the client "
+                      f"{f['gathered_mvert']:.0f})")
+                print(f"   scheduler cost: {f['overhead_ms_per_chunk']:.2f} ms per chunk beyond in-process skinning; "
+                      f"a no-op task {f['noop_task_ms']:.2f} ms")
+                table(f["by_chunk"], ["chunk", "chunks", "mvert", "vs_in_process", "overhead_ms_per_chunk"], "{:>12}")
+                print(f"   streamed to Zarr: {f['memory_poses']} poses ({f['memory_output_gib']:.2f} GiB) in "
+                      f"{f['memory_seconds']:.1f} s ({f['memory_mvert']:.0f} Mvert/s with the writes), peak "
+                      f"{f['memory_peak_mib']:.1f} MiB above the start = {f['memory_peak_chunks']:.2f} chunks of "
+                      f"{f['memory_chunk_mib']:.1f} MiB (model {f['memory_model_mib']:.1f} MiB)")
+                target("Dask LocalCluster, 2 workers, N = 4096: >= 80% of in-process skin_batch",
+                       f["cluster_vs_in_process"] >= 0.8, f"{f['cluster_vs_in_process']:.0%}")
+                target("streamed batch peak < 2 chunks of output + the model",
+                       f["memory_peak_mib"] < 2 * f["memory_chunk_mib"] + f["memory_model_mib"],
+                       f"{f['memory_peak_mib']:.1f} MiB, {f['memory_peak_chunks']:.2f} chunks")
 
         if "posing" in parts:
             from .posing import posing_figures
