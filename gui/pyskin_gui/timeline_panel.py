@@ -35,6 +35,7 @@ class TimelinePanel:
         self.parent = parent
         self.after_edit = after_edit
         self._markers_key: Optional[Tuple] = None   # what the key markers were drawn for
+        self._now_line: Optional[int] = None        # the current time's mark among them
 
     def build(self) -> None:
         with dpg.group(horizontal=True, parent=self.parent):
@@ -126,32 +127,37 @@ class TimelinePanel:
         self._draw_markers()
 
     def _draw_markers(self) -> None:
-        """A tick under the time slider at each key (and a mark at the current time), redrawn
-        only when the keys, the slider's width or the time change."""
+        """A tick under the time slider at each key, drawn again only when the keys or the
+        slider's width change, and a mark at the current time, moved every frame."""
         state = self.state
         clip = state.clip
         width = int(dpg.get_item_rect_size("tl_time")[0])
+        if width < 2:
+            return
         keys = state.key_times()
-        what = (id(clip), width, tuple(keys), state.clip_time if clip is not None else None)
-        if what == self._markers_key or width < 2:
-            return
-        self._markers_key = what
-        dpg.delete_item("tl_markers", children_only=True)
-        dpg.configure_item("tl_markers", width=width, height=MARKER_HEIGHT)
-        if clip is None:
-            return
+        what = (id(clip), width, keys.tobytes())
         # The slider's grab travels over the width less its own size; keys sit at its centres.
         grab = 10.0
-        span = max(clip.end - clip.start, 1e-9)
+        span = max(clip.end - clip.start, 1e-9) if clip is not None else 1.0
 
         def x_of(t: float) -> float:
             return grab / 2 + (t - clip.start) / span * (width - grab)
-        for t in keys:
-            x = x_of(float(t))
-            dpg.draw_triangle((x, 0), (x - 4, MARKER_HEIGHT - 1), (x + 4, MARKER_HEIGHT - 1), color=MARKER_COLOR,
-                              fill=MARKER_COLOR, parent="tl_markers")
-        x = x_of(state.clip_time)
-        dpg.draw_line((x, 0), (x, MARKER_HEIGHT), color=CURRENT_COLOR, thickness=2, parent="tl_markers")
+        if what != self._markers_key:
+            self._markers_key = what
+            dpg.delete_item("tl_markers", children_only=True)
+            dpg.configure_item("tl_markers", width=width, height=MARKER_HEIGHT)
+            self._now_line = None
+            if clip is None:
+                return
+            for t in keys:
+                x = x_of(float(t))
+                dpg.draw_triangle((x, 0), (x - 4, MARKER_HEIGHT - 1), (x + 4, MARKER_HEIGHT - 1),
+                                  color=MARKER_COLOR, fill=MARKER_COLOR, parent="tl_markers")
+            self._now_line = dpg.draw_line((0, 0), (0, MARKER_HEIGHT), color=CURRENT_COLOR, thickness=2,
+                                           parent="tl_markers")
+        if clip is not None and self._now_line is not None:
+            x = x_of(state.clip_time)
+            dpg.configure_item(self._now_line, p1=(x, 0), p2=(x, MARKER_HEIGHT))
 
     def marker_positions(self) -> List[float]:
         """The key markers' x positions in the drawlist (what the GUI tests look at)."""
