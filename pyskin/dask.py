@@ -269,7 +269,8 @@ def write(model: Any, poses: dask.array.Array, path: Union[str, Path], method: s
 
     scheduler: "threads", "processes" or "synchronous" (local, dask.diagnostics.ProgressBar), or
         a dask.distributed scheduler address such as "tcp://10.0.0.5:8786" (distributed's
-        progress bar; the workers must see ``path``), or None: dask's current default.
+        progress bar; the workers must see ``path``: a relative path is made absolute here), or
+        None: dask's current default.
     threads: skin_batch's per task (1: one per Dask worker thread). Returns N.
     """
     da = _require()
@@ -284,6 +285,8 @@ def write(model: Any, poses: dask.array.Array, path: Union[str, Path], method: s
     if not isinstance(n, (int, np.integer)) or math.isnan(n):
         raise ValueError("write needs poses of known length (dask array chunks known along N)")
     path = str(path)
+    if "://" not in path:  # workers elsewhere (processes, a cluster) must not resolve it from their own folder
+        path = str(Path(path).resolve())
     group = zarr.open_group(path, mode="w")  # replaces what was there; zarr 2 and 3 alike
     rows = _zarr_rows(poses.chunks[0], model.num_vertices * 12)
     shape = (int(n), model.num_vertices, 3)

@@ -354,3 +354,18 @@ def test_write_streams_holding_less_than_two_chunks(humanoid, tmp_path):
     assert group["positions"].chunks == (32, humanoid.num_vertices, 3)  # 256 / 8: at most 8 MiB each
     poses = np.random.default_rng(0).uniform(-0.5, 0.5, (2000, humanoid.num_joints, 3))
     np.testing.assert_array_equal(group["positions"][1990:], pyskin.skin_batch(humanoid, poses[1990:]))
+
+
+def test_cli_batch_on_a_scheduler_address(humanoid, client, tmp_path):
+    poses = local(humanoid, 10)
+    np.save(tmp_path / "poses.npy", poses)
+    address = client.scheduler.address
+    done = _cli("batch", "humanoid", "poses.npy", "-o", "d.zarr", "--chunk", 4, "--normals", "--scheduler", address,
+                cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "100% Completed" in done.stdout  # distributed's text progress bar
+    assert "wrote d.zarr (10 poses" in done.stdout
+    group = zarr.open_group(str(tmp_path / "d.zarr"), mode="r")
+    want_pos, want_nor = pyskin.skin_batch(humanoid, poses, normals=True)
+    np.testing.assert_array_equal(group["positions"][:], want_pos)
+    np.testing.assert_array_equal(group["normals"][:], want_nor)
