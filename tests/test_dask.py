@@ -215,6 +215,14 @@ def test_local_cluster_equals_skin_batch_bit_for_bit(humanoid, client, method):
     assert len(set(both.values())) == 2  # two worker processes
 
 
+def test_local_cluster_skins_a_reference_model(client, tmp_path):
+    rng = np.random.default_rng(4)
+    model = pyskin.reference.load_model(write_model(tmp_path, "r", *random_model_text(rng, 5, 30, 20)))
+    poses = rng.uniform(-1, 1, (6, 5, 3))
+    got = client.compute(pyskin.dask.skin(model, lazy(poses, 2), "dqs"), sync=True)
+    np.testing.assert_array_equal(got, pyskin.reference.skin_batch(model, poses, "dqs"))
+
+
 def test_the_cluster_gets_the_model_pickled_as_often_for_twelve_tasks_as_for_one(humanoid, client, monkeypatch):
     count = _count_model_pickles(monkeypatch)
     poses = euler(humanoid, 12)
