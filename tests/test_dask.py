@@ -278,6 +278,24 @@ def test_to_zarr_and_write_stream_the_same_values(humanoid, tmp_path):
     assert dict(group.attrs) == {"model": "humanoid", "method": "dqs", "note": "x"}
 
 
+def _codecs(array):
+    """The compressors of a Zarr array, in zarr 3's API (.compressors) or zarr 2's (.compressor)."""
+    if hasattr(array, "compressors"):
+        return tuple(array.compressors)
+    return () if array.compressor is None else (array.compressor,)
+
+
+def test_write_stores_raw_chunks_unless_asked_to_compress(humanoid, tmp_path):
+    poses = euler(humanoid, 6)
+    want = pyskin.skin_batch(humanoid, poses)
+    for compress in (False, True):
+        path = tmp_path / f"{compress}.zarr"
+        pyskin.dask.write(humanoid, lazy(poses, 3), path, compress=compress, progress=False)
+        positions = zarr.open_group(str(path), mode="r")["positions"]
+        np.testing.assert_array_equal(positions[:], want)
+        assert bool(_codecs(positions)) == compress
+
+
 def _cli(*args, cwd):
     return subprocess.run([sys.executable, "-m", "pyskin.cli", *map(str, args)], cwd=cwd, capture_output=True,
                           text=True, timeout=120)
