@@ -121,7 +121,8 @@ def skin(model: Any, poses: dask.array.Array, method: str = "lbs", normals: bool
     poses: dask array (N, J, 3) Euler angles in radians (R = Rx @ Ry @ Rz) or (N, J, 4, 4)
         local transforms (row-major, as skin_batch takes them), chunked along N only.
     method: "lbs" or "dqs". normals: also return the skinned normals, ``(positions, normals)``,
-        both (N, V, 3) float32 and computed by the same tasks. threads: skin_batch's threads per
+        both (N, V, 3) float32 and computed by the same tasks when computed together
+        (``dask.compute(p, n)``, ``da.store``, ``write``; each alone skins again). threads: skin_batch's threads per
         block (1: one skinning thread per Dask worker thread; None: one per core).
     Block n equals ``skin_batch(model, poses[block n], method)`` bit for bit.
     Raises at once (nothing computed) what the array's metadata shows: a method, dtype or shape
