@@ -366,6 +366,8 @@ print(status("VmHWM") - start)
 
 
 @pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="reads VmHWM from /proc")
+@pytest.mark.skipif("asan" in os.environ.get("LD_PRELOAD", ""),
+                    reason="AddressSanitizer keeps freed memory in quarantine (.ci/sanitize): the peak says nothing")
 def test_write_streams_holding_less_than_two_chunks(humanoid, tmp_path):
     """2,000 poses (342 MB of output) in chunks of 256 (44 MB): the peak beyond the start stays
     under two chunks plus the model (measured: 12 MB, one 32-pose Zarr chunk per thread)."""
