@@ -201,6 +201,19 @@ def clip_poses(model: Any, clip: Any, fps: float = 30.0, chunk: int = CHUNK) -> 
     return poses, times
 
 
+def _current_client() -> Any:
+    """The dask.distributed client dask computes on now (distributed.Client(...) made one the
+    default), or None."""
+    try:
+        from distributed import default_client
+    except ImportError:
+        return None
+    try:
+        return default_client()
+    except ValueError:  # no client
+        return None
+
+
 def _client(scheduler: str) -> Any:
     try:
         import distributed
@@ -271,7 +284,8 @@ def write(model: Any, poses: dask.array.Array, path: Union[str, Path], method: s
     scheduler: "threads", "processes" or "synchronous" (local, dask.diagnostics.ProgressBar), or
         a dask.distributed scheduler address such as "tcp://10.0.0.5:8786" (distributed's
         progress bar; the workers must see ``path``: a relative path is made absolute here), or
-        None: dask's current default.
+        None: dask's current default (the current distributed client, with its progress bar, when
+        there is one).
     threads: skin_batch's per task (1: one per Dask worker thread). Returns N.
     """
     da = _require()
@@ -304,7 +318,8 @@ def write(model: Any, poses: dask.array.Array, path: Union[str, Path], method: s
     store = da.map_blocks(_write_block, poses, model_key, targets_key, method, normals, threads, rows,
                           drop_axis=list(range(1, 4 if local else 3)), chunks=(poses.chunks[0],), dtype=bool,
                           meta=np.empty((0,), bool), name=f"pyskin-write-{method}-{uuid.uuid4().hex}")
-    if scheduler in ("threads", "processes", "synchronous", None):
+    current = _current_client() if scheduler is None else None
+    if current is None and scheduler in ("threads", "processes", "synchronous", None):
         from dask.diagnostics import ProgressBar
 
         with dask.config.set(scheduler=scheduler) if scheduler else contextlib.nullcontext(), \
@@ -313,14 +328,15 @@ def write(model: Any, poses: dask.array.Array, path: Union[str, Path], method: s
     else:
         import distributed
 
-        client = _client(scheduler)
+        client = current or _client(str(scheduler))
         try:
             future = client.compute(store)
             if progress:
                 distributed.progress(future)
             future.result()
         finally:
-            client.close()
+            if current is None:  # ours: close it; the caller's stays open
+                client.close()
     group.attrs.update({"model": getattr(model, "name", ""), "method": method, **(attrs or {})})
     return int(n)
 

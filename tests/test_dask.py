@@ -236,6 +236,16 @@ def test_the_cluster_gets_the_model_pickled_as_often_for_twelve_tasks_as_for_one
     assert counts[0] == counts[1] <= 2
 
 
+def test_write_uses_the_current_client_and_leaves_it_open(humanoid, client, tmp_path, capsys):
+    poses = euler(humanoid, 8)
+    pyskin.dask.write(humanoid, lazy(poses, 4), tmp_path / "c.zarr", scheduler=None)
+    assert "100% Completed" in capsys.readouterr().out  # distributed's bar, not the local one
+    group = zarr.open_group(str(tmp_path / "c.zarr"), mode="r")
+    np.testing.assert_array_equal(group["positions"][:], pyskin.skin_batch(humanoid, poses))
+    assert client.status == "running"
+    assert len(client.run(os.getpid)) == 2
+
+
 def test_a_worker_killed_mid_run_is_replaced_and_the_output_is_complete(humanoid, client, tmp_path):
     marker = str(tmp_path / "killed")
     poses = euler(humanoid, 40)
