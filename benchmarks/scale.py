@@ -132,7 +132,7 @@ def scale_figures(stem: Path, threads: int = 2, quick: bool = False) -> Dict[str
         with dask.config.set(scheduler="threads", num_workers=threads):
             da.store(pyskin.dask.skin(model, pyskin.dask.as_poses(poses, 256)), out, lock=False)
 
-    with distributed.LocalCluster(n_workers=threads, threads_per_worker=1, processes=True, dashboard_address=":0",   # a free port: 8787 may be taken
+    with distributed.LocalCluster(n_workers=threads, threads_per_worker=1, processes=True, dashboard_address=":0",
                                   silence_logs=40) as cluster, distributed.Client(cluster) as client:
         f["noop_task_ms"] = _noop_per_task(client)
 
