@@ -388,7 +388,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (OSError, ValueError, IndexError) as e:  # ParseError is a ValueError
+    except (OSError, ValueError, IndexError, ImportError) as e:  # ParseError is a ValueError; an extra missing
         print(f"pyskin {args.command}: error: {e}", file=sys.stderr)
         return 1
 
