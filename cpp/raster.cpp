@@ -54,8 +54,13 @@ struct Sampler {
     TextureWrap wrap_s, wrap_t;
     bool nearest;
 
-    // A texel index of any integer, wrapped into [0, n).
+    // A texel index of any integer, wrapped into [0, n). Inside the image (nearly every
+    // sample) it is the index itself: no division on the way.
     static int wrap(long long i, int n, TextureWrap mode) {
+        if (i >= 0 && i < n) return static_cast<int>(i);
+        if (mode == TextureWrap::Repeat && i >= -n && i < 2LL * n) {  // one image away: REPEAT's t is in [0, 1]
+            return static_cast<int>(i < 0 ? i + n : i - n);
+        }
         switch (mode) {
             case TextureWrap::ClampToEdge:
                 return static_cast<int>(i < 0 ? 0 : (i >= n ? n - 1 : i));
