@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import math
 import sys
 from pathlib import Path
@@ -300,6 +301,51 @@ def _convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def _weights(args: argparse.Namespace) -> int:
+    """pyskin weights MESH.obj SKELETON.skel -o out.attach | pyskin weights in.glb -o out.glb:
+    bone heat (pyskin.auto_weights), with a bar on the solves when tqdm is installed."""
+    from .autoweights import heat_weights, load_unweighted
+    from .weights import limit, save_attach
+
+    inputs = [Path(x) for x in args.inputs]
+    suffixes = sorted(x.suffix.lower() for x in inputs)
+    if suffixes == [".obj", ".skel"]:
+        mesh = next(x for x in inputs if x.suffix.lower() == ".obj")
+        skel = next(x for x in inputs if x.suffix.lower() == ".skel")
+        model = load_unweighted(mesh, skel)
+    elif len(inputs) == 1:
+        model = load_model(inputs[0], skin=args.skin)
+    else:
+        raise ValueError("expected MESH.obj SKELETON.skel, or one model (a .gltf/.glb file or a model stem)")
+    out = Path(args.output)
+    if out.suffix.lower() not in (".attach", *GLTF_SUFFIXES):
+        raise ValueError(f"the output must be an .attach, .gltf or .glb file, not {out.name!r}")
+    bar = None
+    if importlib.util.find_spec("tqdm") is not None:
+        bar = importlib.import_module("tqdm").tqdm(unit="step", desc="bone heat", file=sys.stderr, leave=False)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+    try:
+        r = heat_weights(model, root_weight=False if out.suffix.lower() == ".attach" else None,
+                         nearest=args.nearest, threads=args.threads, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    w = r.weights if args.max_influences is None else limit(r.weights, args.max_influences)
+    if out.suffix.lower() == ".attach":
+        save_attach(out, model, w)
+    else:
+        save_gltf(out, model.with_weights(w), clips=getattr(model, "clips", None))
+    print(f"wrote {out} ({model.num_vertices} vertices, {model.num_joints} joints, {r.islands} islands, "
+          f"{r.duplicates} duplicate vertices; {r.unseen} see no bone, {r.fallback} took their nearest bone; "
+          f"{sum(r.seconds.values()):.2f} s)")
+    return 0
+
+
 def _add_model_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument("model", help=model_help())
     p.add_argument("--skin", type=int, default=0, metavar="N", help="which skin of a glTF file (default 0)")
@@ -381,6 +427,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=METHODS, default=METHODS[0], help=f"skinning method (default {METHODS[0]})")
     p.add_argument("--normals", action="store_true", help="also write the skinned normals")
     p.set_defaults(func=_batch)
+    p = sub.add_parser("weights", help="compute automatic weights (bone heat) for a mesh and skeleton")
+    p.add_argument("inputs", nargs="+", metavar="INPUT",
+                   help="MESH.obj SKELETON.skel, or one model (" + model_help() + ")")
+    p.add_argument("-o", "--output", required=True,
+                   help="output .attach (joints 1..J-1, the root unweighted) or .gltf/.glb (the model with them)")
+    p.add_argument("--skin", type=int, default=0, metavar="N", help="which skin of a glTF file (default 0)")
+    p.add_argument("--max-influences", type=int, metavar="K", help="keep each vertex's K largest weights")
+    p.add_argument("--nearest", choices=["visible", "any"], default="visible",
+                   help="the nearest visible bone (the paper, default) or Pinocchio's nearest bone if visible")
+    p.add_argument("--threads", type=int, metavar="N", help="visibility threads (default: one per core)")
+    p.set_defaults(func=_weights)
     return parser
 
 
