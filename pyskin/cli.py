@@ -149,6 +149,13 @@ def _info(args: argparse.Namespace) -> int:
     print(f"bounds: min {np.array2string(lo, precision=4)} max {np.array2string(hi, precision=4)}")
     for line in weight_report(model):
         print(line)
+    if getattr(args, "weights", False) and model.num_vertices:
+        from .weights import report   # the histogram and what only the root moves
+        r = report(model)
+        total = model.num_vertices
+        print("influences per vertex, histogram: " + ", ".join(
+            f"{k}: {n} ({n / total:.1%})" for k, n in sorted(r.influences.items())))
+        print(f"vertices only the root moves (no bone reaches them): {r.unreached}")
     for clip in model.clips:
         frames = f", {1 / clip.frame_time:.4g} fps (frame time {clip.frame_time:g} s)" if clip.frame_time else ""
         print(f"clip: {clip.name!r} from {clip.start:g} s to {clip.end:g} s, {len(clip.keys)} keys{frames}")
@@ -368,6 +375,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("info", help="print counts, bounds, a weight report, clips and what was skipped")
     _add_model_argument(p)
+    p.add_argument("--weights", action="store_true",
+                   help="also the influences-per-vertex histogram and the vertices no bone reaches")
     p.set_defaults(func=_info)
 
     p = sub.add_parser("convert", help="write a model (course files or glTF) as .gltf/.glb, with its clips")

@@ -256,3 +256,15 @@ def test_render_colour_distortion_paints_the_collapse_blue(tmp_path):
     r = run("render", DATA / "arm", "--colour", "distortion", "--weights", "1", "-o", out)
     assert r.returncode == 1
     assert "give one" in r.stderr
+
+
+def test_info_weights_prints_the_influence_histogram():
+    r = run("info", DATA / "humanoid", "--weights")
+    assert r.returncode == 0, r.stderr
+    m = pyskin.load_model(DATA / "humanoid")
+    counts = np.diff(m.weights_sparse()[0].astype(np.int64))
+    line = next(x for x in r.stdout.splitlines() if x.startswith("influences per vertex, histogram:"))
+    for k in np.unique(counts):
+        n = int((counts == k).sum())
+        assert f"{k}: {n} (" in line
+    assert "vertices only the root moves (no bone reaches them): 0" in r.stdout
