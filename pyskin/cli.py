@@ -150,7 +150,7 @@ def _info(args: argparse.Namespace) -> int:
     for line in weight_report(model):
         print(line)
     if getattr(args, "weights", False) and model.num_vertices:
-        from .weights import report   # the histogram and what only the root moves
+        from .weights import report  # the histogram and what only the root moves
         r = report(model)
         total = model.num_vertices
         print("influences per vertex, histogram: " + ", ".join(
