@@ -26,7 +26,7 @@ from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Uni
 
 import numpy as np
 
-__all__ = ["solve", "chain_of", "start_pose", "DEFAULT_LIMITS", "forward"]
+__all__ = ["solve", "chain_of", "start_pose", "direct_joints", "DEFAULT_LIMITS", "forward"]
 
 DEFAULT_LIMITS = (-np.pi, np.pi)
 """Each angle's range unless model.joint_limits says otherwise: the app's sliders' +-180 degrees."""
@@ -116,17 +116,25 @@ def _limits(model, J: int) -> np.ndarray:
     return out
 
 
-def start_pose(model) -> np.ndarray:
-    """(J, 3) the Euler pose an IK solve starts from: the model's angles, and for joints whose
-    local transform was set directly (a clip) the Euler angles of their rotation relative to
-    the rest."""
-    pose = np.asarray(model.pose, np.float64)
+def direct_joints(model) -> np.ndarray:
+    """(J,) bool: the joints whose local transform was set directly (a clip's pose), not by
+    Euler angles: the model reports zero angles for them and their local transform is not the
+    rest."""
     local = np.asarray(model.local_transforms(), np.float64)
     rest = np.asarray(model.rest_local_transforms(), np.float64)
-    direct = np.all(pose == 0, axis=1) & np.any(np.abs(local - rest) > 0, axis=(1, 2))
+    return np.all(np.asarray(model.pose) == 0, axis=1) & np.any(local != rest, axis=(1, 2))
+
+
+def start_pose(model, previous: Optional[np.ndarray] = None) -> np.ndarray:
+    """(J, 3) the model's pose as Euler angles: its angles, and for the joints set directly
+    (direct_joints) the Euler angles of their rotation relative to the rest, unwrapped against
+    ``previous`` (J, 3) when given (pyskin.euler_from_local). Where an IK solve starts, and what
+    the app's sliders show."""
+    pose = np.asarray(model.pose, np.float64)
+    direct = direct_joints(model)
     if direct.any():
         from .clip import euler_from_local
-        pose[direct] = euler_from_local(model, local)[direct]
+        pose[direct] = euler_from_local(model, model.local_transforms(), previous=previous)[direct]
     return pose
 
 

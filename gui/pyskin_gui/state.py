@@ -37,7 +37,7 @@ import pyskin.ik
 import pyskin.mirror
 from pyskin._checks import model_paths
 from pyskin.camera import Camera
-from pyskin.clip import euler_from_local, euler_matrices
+from pyskin.clip import euler_matrices
 from pyskin.ik import start_pose as ik_start
 from pyskin.render import (
     DIFFERENCE_RANGE,
@@ -427,21 +427,14 @@ class AppState:
         whose local transform was set directly (a clip's pose) shows the Euler angles (R = Rx
         Ry Rz) of its rotation relative to the rest, unwrapped against what was shown last, so
         a playing clip moves the sliders without jumps of 360 degrees or to the other solution."""
-        m = self.model
-        pose = m.pose
-        direct = self._direct_joints()
-        if direct.any():
-            previous = self._shown_angles if self._shown_angles is not None and \
-                self._shown_angles.shape == pose.shape else None
-            pose[direct] = euler_from_local(m, m.local_transforms(), previous=previous)[direct]
-        self._shown_angles = pose
-        return pose.copy()
+        shown = self._shown_angles
+        previous = shown if shown is not None and shown.shape == (self.model.num_joints, 3) else None
+        self._shown_angles = ik_start(self.model, previous)
+        return self._shown_angles.copy()
 
     def _direct_joints(self) -> np.ndarray:
-        """(J,) bool: joints whose local transform is not rest @ R(their Euler angles), i.e. was
-        set directly (the model reports zero angles for those)."""
-        m = self.model
-        return np.all(m.pose == 0.0, axis=1) & np.any(m.local_transforms() != m.rest_local_transforms(), axis=(1, 2))
+        """(J,) bool: joints whose local transform was set directly (pyskin.ik.direct_joints)."""
+        return pyskin.ik.direct_joints(self.model)
 
     def set_angle(self, joint: int, axis: int, radians: float) -> None:
         """Set one Euler angle (axis 0, 1, 2 = x, y, z) of one joint, the others staying as the
