@@ -501,10 +501,16 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
             materials, face_counts)
 
 
+def _int_key(value: Any) -> Optional[int]:
+    """``value`` when it is a JSON integer index (not a bool), else None: a key for caching
+    what an index names (a bad one still gets its ParseError where it is read)."""
+    return value if isinstance(value, int) and not isinstance(value, bool) else None
+
+
 def _key_times(doc: Document, index: Any, where: str, cache: Dict[Any, np.ndarray]) -> np.ndarray:
     """A sampler's input accessor as (K,) float64 key times, checked finite and increasing; read
     once per accessor (the cache is keyed by the index as the file writes it)."""
-    key = index if isinstance(index, int) and not isinstance(index, bool) else None
+    key = _int_key(index)
     if key is not None and key in cache:
         return cache[key]
     times = read_accessor(doc, index, where, expect_types=("SCALAR",))
@@ -631,19 +637,17 @@ def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
     # Each distinct material of the primitives read, in order of first use; faces say which.
     used: Dict[Any, int] = {}
     looks: List[Dict[str, Any]] = []
+    ids: List[int] = []   # each primitive's look
     for index, where in materials:
-        key = index if isinstance(index, int) and not isinstance(index, bool) else None
+        key = _int_key(index)
         if key not in used:
             used[key] = len(looks)
             factor, image, sampler = _material(doc, index, where, notes)
             name = doc.json["materials"][index].get("name") if key is not None else None
             looks.append({"name": name if isinstance(name, str) else f"material{len(looks)}",
                           "base_color_factor": factor, "base_color_texture": image, "base_color_sampler": sampler})
-    face_materials = None
-    if len(looks) > 1:
-        ids = [used[index if isinstance(index, int) and not isinstance(index, bool) else None]
-               for index, _ in materials]
-        face_materials = np.repeat(np.array(ids, np.int32), face_counts)
+        ids.append(used[key])
+    face_materials = np.repeat(np.array(ids, np.int32), face_counts) if len(looks) > 1 else None
     first: Dict[str, Any] = looks[0]
     clips = _clips(doc, nodes, order, rest, prefix, rest_trs, notes)
     return {
