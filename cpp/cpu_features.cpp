@@ -4,11 +4,18 @@
 #include <cstring>
 
 namespace pyskin {
+namespace {
+
+const char* forced_build() {
+    const char* force = std::getenv("PYSKIN_SIMD");
+    return force ? force : "";
+}
+
+}  // namespace
 
 bool use_avx2_fma() {
     static const bool yes = [] {
-        const char* force = std::getenv("PYSKIN_SIMD");
-        if (force && std::strcmp(force, "generic") == 0) return false;
+        if (std::strcmp(forced_build(), "generic") == 0) return false;
 #ifdef PYSKIN_HAVE_AVX2_BUILD
         __builtin_cpu_init();
         return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
@@ -18,5 +25,21 @@ bool use_avx2_fma() {
     }();
     return yes;
 }
+
+bool use_avx512() {
+    static const bool yes = [] {
+        if (!use_avx2_fma() || std::strcmp(forced_build(), "avx2") == 0) return false;
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+        // libgcc's and compiler-rt's checks include the OS saving the AVX-512 registers (XCR0).
+        return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+               __builtin_cpu_supports("avx512dq");
+#else
+        return false;
+#endif
+    }();
+    return yes;
+}
+
+const char* kernel_build() { return use_avx512() ? "avx512" : use_avx2_fma() ? "avx2" : "generic"; }
 
 }  // namespace pyskin

@@ -1,23 +1,32 @@
 // Which build of the SIMD kernels to run, chosen once per process. Every kernel has a portable
 // build; on x86-64 with GCC or Clang there is also an AVX2 + FMA build (PYSKIN_HAVE_AVX2_BUILD),
-// run when the processor has both. PYSKIN_SIMD=generic forces the portable build, so the
-// tests can check it on any machine.
+// run when the processor has both, and the batch kernels that put poses in the lanes have an
+// AVX-512 build with sixteen poses in a register, run when the processor (and the OS) have
+// AVX-512 F, VL and DQ. PYSKIN_SIMD=generic forces the portable build and PYSKIN_SIMD=avx2 the
+// AVX2 one even where AVX-512 is present, so the tests can check every build a machine can run.
 #pragma once
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define PYSKIN_HAVE_AVX2_BUILD 1
 #define PYSKIN_TARGET_AVX2 __attribute__((target("avx2,fma")))
+#define PYSKIN_TARGET_AVX512 __attribute__((target("avx512f,avx512vl,avx512dq,avx2,fma")))
 #endif
 
 namespace pyskin {
 
 // True when the AVX2 + FMA builds should run (always false without them).
 bool use_avx2_fma();
+// True when the AVX-512 builds should run (implies use_avx2_fma()).
+bool use_avx512();
+// The widest build this process runs: "avx512" (the batch kernels; one pose runs the AVX2
+// build), "avx2" or "generic".
+const char* kernel_build();
 
 }  // namespace pyskin
 
 // Runs the chosen build of a kernel: NAME_avx2(args...) where that build exists and
-// use_avx2_fma(), else NAME_generic(args...). The one place kernels pick their build.
+// use_avx2_fma(), else NAME_generic(args...). The one place kernels pick their build (the
+// batch kernels' AVX-512 build is picked by the width of their block of poses, PoseBlock).
 #ifdef PYSKIN_HAVE_AVX2_BUILD
 #define PYSKIN_RUN_BUILD(name, ...) \
     (::pyskin::use_avx2_fma() ? name##_avx2(__VA_ARGS__) : name##_generic(__VA_ARGS__))

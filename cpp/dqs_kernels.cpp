@@ -88,49 +88,49 @@ PYSKIN_INLINE void dqs_chunks_kernel(const BlendLayout& L, const float* dual, co
     }
 }
 
-// DQS for a block of eight poses, with the arithmetic of dqs_chunks.
-template <bool kNormals>
-PYSKIN_INLINE void dqs_pose_lanes_kernel(const BlendLayout& L, const AlignedFloat8* D, const AlignedFloat8* S, const float* P, const float* N,
-                                  std::size_t v0, std::size_t v1, float* const* out, float* const* outN,
-                                  std::size_t lanes) {
+// DQS for a block of W poses, with the arithmetic of dqs_chunks.
+template <std::size_t W, bool kNormals>
+PYSKIN_INLINE void dqs_pose_lanes_kernel(const BlendLayout& L, const PoseBlock& B, std::size_t v0, std::size_t v1,
+                                         const LaneOutputs& out) {
+    typedef lanes_t<W> V;
     const std::size_t J = L.num_joints;
+    const V* D = B.dual_quaternions.lanes<W>();
+    const V* S = B.flip_signs.lanes<W>();
+    const float* P = L.positions.data();
+    const float* N = L.normals.data();
     const BlendLayout::Influence* inf = L.influences.data();
-    pose_lane_vertices<kNormals>(v0, v1, out, outN, lanes, [&](std::size_t i, float8_t* p, float8_t* n) PYSKIN_LAMBDA_INLINE {
-        const float8_t zero{0, 0, 0, 0, 0, 0, 0, 0};
-        const AlignedFloat8* flip = S + J * static_cast<std::size_t>(L.vertex_pivot[i]);
-        float8_t b[8];
-        for (auto& e : b) e = zero;
+    pose_lane_vertices<W, kNormals>(v0, v1, out, [&](std::size_t i, V* p, V* n) PYSKIN_LAMBDA_INLINE {
+        const V* flip = S + J * static_cast<std::size_t>(L.vertex_pivot[i]);
+        V b[8];
+        for (auto& e : b) e = V{};
         for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
             const std::size_t j = static_cast<std::size_t>(inf[k].joint);
-            const float8_t s = inf[k].weight * flip[j].v;
-            const AlignedFloat8* d = D + 8 * j;
-            for (int e = 0; e < 8; ++e) b[e] += s * d[e].v;
+            const V s = inf[k].weight * flip[j];
+            const V* d = D + 8 * j;
+            for (int e = 0; e < 8; ++e) b[e] += s * d[e];
         }
-        float8_t r[12];
+        V r[12];
         rigid_from_dual_quaternion(b, r);
         const float px = P[3 * i], py = P[3 * i + 1], pz = P[3 * i + 2];
         for (int c = 0; c < 3; ++c) p[c] = r[4 * c] * px + r[4 * c + 1] * py + r[4 * c + 2] * pz + r[4 * c + 3];
         if (kNormals) {
             const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
             for (int c = 0; c < 3; ++c) n[c] = r[4 * c] * nx + r[4 * c + 1] * ny + r[4 * c + 2] * nz;
-            const float8_t len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            const float8_t ninv = len > 0.0f ? 1.0f / len : zero;
+            const V len = sqrt_lanes(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            const V ninv = len > 0.0f ? 1.0f / len : V{};
             for (int c = 0; c < 3; ++c) n[c] *= ninv;
         }
     });
 }
 
-// Vertex blocks [b0, b1) for a block of eight poses.
+// Vertex blocks [b0, b1) for a block of W poses.
+template <std::size_t W>
 PYSKIN_INLINE void dqs_pose_block_kernel(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
-                                         float* const* out, float* const* outN, std::size_t lanes) {
+                                         const LaneOutputs& out) {
     const std::size_t v0 = b0 * BlendLayout::kBlockVertices;
     const std::size_t v1 = std::min(L.num_vertices, b1 * BlendLayout::kBlockVertices);
-    const float* P = L.positions.data();
-    const float* N = L.normals.data();
-    const AlignedFloat8* D = B.dual_quaternions.data();
-    const AlignedFloat8* S = B.flip_signs.data();
-    if (outN) return dqs_pose_lanes_kernel<true>(L, D, S, P, N, v0, v1, out, outN, lanes);
-    dqs_pose_lanes_kernel<false>(L, D, S, P, N, v0, v1, out, outN, lanes);
+    if (out.with_normals) dqs_pose_lanes_kernel<W, true>(L, B, v0, v1, out);
+    else dqs_pose_lanes_kernel<W, false>(L, B, v0, v1, out);
 }
 
 // DQS with stretch (joint_blend.h): one vertex's blend in eight lanes is finished here.
@@ -160,65 +160,71 @@ PYSKIN_INLINE void stretched_vertex(const T* b, T* S, float wsum, const float* P
     for (int c = 0; c < 3; ++c) n[c] = r[4 * c] * m[0] + r[4 * c + 1] * m[1] + r[4 * c + 2] * m[2];
 }
 
-// Stretched DQS for a block of eight poses (also one pose, in all eight lanes).
-template <bool kNormals>
+// Stretched DQS for a block of W poses (also one pose, in all eight lanes).
+template <std::size_t W, bool kNormals>
 PYSKIN_INLINE void dqs_stretched_lanes_kernel(const BlendLayout& L, const PoseBlock& B, std::size_t v0,
-                                              std::size_t v1, float* const* out, float* const* outN,
-                                              std::size_t lanes) {
+                                              std::size_t v1, const LaneOutputs& out) {
+    typedef lanes_t<W> V;
     const std::size_t J = L.num_joints;
-    const AlignedFloat8* D = B.dual_quaternions.data();
-    const AlignedFloat8* F = B.flip_signs.data();
-    const AlignedFloat8* ST = B.stretch.data();
+    const V* D = B.dual_quaternions.lanes<W>();
+    const V* F = B.flip_signs.lanes<W>();
+    const V* ST = B.stretch.lanes<W>();
     const BlendLayout::Influence* inf = L.influences.data();
-    pose_lane_vertices<kNormals>(v0, v1, out, outN, lanes, [&](std::size_t i, float8_t* p, float8_t* n) PYSKIN_LAMBDA_INLINE {
-        const float8_t zero{0, 0, 0, 0, 0, 0, 0, 0};
-        const AlignedFloat8* flip = F + J * static_cast<std::size_t>(L.vertex_pivot[i]);
-        float8_t b[8], S[9];
-        for (auto& e : b) e = zero;
-        for (auto& e : S) e = zero;
+    pose_lane_vertices<W, kNormals>(v0, v1, out, [&](std::size_t i, V* p, V* n) PYSKIN_LAMBDA_INLINE {
+        const V* flip = F + J * static_cast<std::size_t>(L.vertex_pivot[i]);
+        V b[8], S[9];
+        for (auto& e : b) e = V{};
+        for (auto& e : S) e = V{};
         float wsum = 0.0f;
         for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
             const std::size_t j = static_cast<std::size_t>(inf[k].joint);
             const float w = inf[k].weight;
-            const float8_t sw = w * flip[j].v;
-            const AlignedFloat8* d = D + 8 * j;
-            for (int e = 0; e < 8; ++e) b[e] += sw * d[e].v;
-            const AlignedFloat8* st = ST + 9 * j;
-            for (int e = 0; e < 9; ++e) S[e] += w * st[e].v;
+            const V sw = w * flip[j];
+            const V* d = D + 8 * j;
+            for (int e = 0; e < 8; ++e) b[e] += sw * d[e];
+            const V* st = ST + 9 * j;
+            for (int e = 0; e < 9; ++e) S[e] += w * st[e];
             wsum += w;
         }
         stretched_vertex<kNormals>(b, S, wsum, L.positions.data() + 3 * i, L.normals.data() + 3 * i, p, n);
         if (kNormals) {
-            const float8_t len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            const float8_t ninv = len > 0.0f ? 1.0f / len : zero;
+            const V len = sqrt_lanes(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            const V ninv = len > 0.0f ? 1.0f / len : V{};
             for (int c = 0; c < 3; ++c) n[c] *= ninv;
         }
     });
 }
 
+template <std::size_t W>
 PYSKIN_INLINE void dqs_stretched_pose_block_kernel(const BlendLayout& L, const PoseBlock& B, std::size_t b0,
-                                                   std::size_t b1, float* const* out, float* const* outN,
-                                                   std::size_t lanes) {
+                                                   std::size_t b1, const LaneOutputs& out) {
     const std::size_t v0 = b0 * BlendLayout::kBlockVertices;
     const std::size_t v1 = std::min(L.num_vertices, b1 * BlendLayout::kBlockVertices);
-    if (outN) return dqs_stretched_lanes_kernel<true>(L, B, v0, v1, out, outN, lanes);
-    dqs_stretched_lanes_kernel<false>(L, B, v0, v1, out, outN, lanes);
+    if (out.with_normals) dqs_stretched_lanes_kernel<W, true>(L, B, v0, v1, out);
+    else dqs_stretched_lanes_kernel<W, false>(L, B, v0, v1, out);
 }
 
-// The two builds of each kernel.
+// The builds of each kernel: AVX2 (and AVX-512 for the blocks of sixteen poses) and portable.
 #ifdef PYSKIN_HAVE_AVX2_BUILD
 PYSKIN_TARGET_AVX2 void dqs_chunks_avx2(const BlendLayout& L, const float* dual, const float* sign, std::size_t b,
                                         std::size_t e, float* oP, float* oN) {
     dqs_chunks_kernel<Float8OneRegister>(L, dual, sign, b, e, oP, oN);
 }
 PYSKIN_TARGET_AVX2 void dqs_pose_block_avx2(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
-                                            float* const* o, float* const* oN, std::size_t lanes) {
-    dqs_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
+                                            const LaneOutputs& out) {
+    dqs_pose_block_kernel<kPoseLanes>(L, B, b0, b1, out);
 }
 PYSKIN_TARGET_AVX2 void dqs_stretched_pose_block_avx2(const BlendLayout& L, const PoseBlock& B, std::size_t b0,
-                                                      std::size_t b1, float* const* o, float* const* oN,
-                                                      std::size_t lanes) {
-    dqs_stretched_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
+                                                      std::size_t b1, const LaneOutputs& out) {
+    dqs_stretched_pose_block_kernel<kPoseLanes>(L, B, b0, b1, out);
+}
+PYSKIN_TARGET_AVX512 void dqs_pose_block_avx512(const BlendLayout& L, const PoseBlock& B, std::size_t b0,
+                                                std::size_t b1, const LaneOutputs& out) {
+    dqs_pose_block_kernel<kMaxPoseLanes>(L, B, b0, b1, out);
+}
+PYSKIN_TARGET_AVX512 void dqs_stretched_pose_block_avx512(const BlendLayout& L, const PoseBlock& B, std::size_t b0,
+                                                          std::size_t b1, const LaneOutputs& out) {
+    dqs_stretched_pose_block_kernel<kMaxPoseLanes>(L, B, b0, b1, out);
 }
 #endif
 void dqs_chunks_generic(const BlendLayout& L, const float* dual, const float* sign, std::size_t b, std::size_t e,
@@ -226,12 +232,12 @@ void dqs_chunks_generic(const BlendLayout& L, const float* dual, const float* si
     dqs_chunks_kernel<Float8TwoRegisters>(L, dual, sign, b, e, oP, oN);
 }
 void dqs_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
-                            float* const* o, float* const* oN, std::size_t lanes) {
-    dqs_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
+                            const LaneOutputs& out) {
+    dqs_pose_block_kernel<kPoseLanes>(L, B, b0, b1, out);
 }
 void dqs_stretched_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
-                                      float* const* o, float* const* oN, std::size_t lanes) {
-    dqs_stretched_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
+                                      const LaneOutputs& out) {
+    dqs_stretched_pose_block_kernel<kPoseLanes>(L, B, b0, b1, out);
 }
 
 }  // namespace
@@ -244,13 +250,19 @@ void dqs_chunks(const BlendLayout& layout, const JointBlend& blend, std::size_t 
 }
 
 void dqs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
-                    float* const* out, float* const* out_normals, std::size_t lanes) {
-    PYSKIN_RUN_BUILD(dqs_pose_block, layout, poses, begin, end, out, out_normals, lanes);
+                    const LaneOutputs& out) {
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+    if (poses.width == kMaxPoseLanes) return dqs_pose_block_avx512(layout, poses, begin, end, out);
+#endif
+    PYSKIN_RUN_BUILD(dqs_pose_block, layout, poses, begin, end, out);
 }
 
 void dqs_stretched_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
-                              float* const* out, float* const* out_normals, std::size_t lanes) {
-    PYSKIN_RUN_BUILD(dqs_stretched_pose_block, layout, poses, begin, end, out, out_normals, lanes);
+                              const LaneOutputs& out) {
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+    if (poses.width == kMaxPoseLanes) return dqs_stretched_pose_block_avx512(layout, poses, begin, end, out);
+#endif
+    PYSKIN_RUN_BUILD(dqs_stretched_pose_block, layout, poses, begin, end, out);
 }
 
 }  // namespace pyskin

@@ -1,5 +1,5 @@
 // The rigid transform of a blended dual quaternion, written once for one vertex (float) and
-// for eight lanes (float8_t), so that the one-pose and the batch DQS kernels give the same bits.
+// for a vector of lanes (lanes_t<8> or lanes_t<16>), so that the one-pose and the batch DQS kernels give the same bits.
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -9,9 +9,11 @@
 namespace pyskin {
 
 PYSKIN_INLINE float lane_sqrt(float v) { return std::sqrt(v); }
-PYSKIN_INLINE float8_t lane_sqrt(float8_t v) { return sqrt8(v); }
+template <class V>
+PYSKIN_INLINE V lane_sqrt(V v) { return sqrt_lanes(v); }
 PYSKIN_INLINE float at_least(float v, float m) { return std::max(v, m); }
-PYSKIN_INLINE float8_t at_least(float8_t v, float m) { return v < m ? float8_t{} + m : v; }
+template <class V>
+PYSKIN_INLINE V at_least(V v, float m) { return v < m ? V{} + m : v; }
 
 // b: a blended dual quaternion, q0 (w, x, y, z) then qe (w, x, y, z), not yet normalised. r:
 // rows 0..2 of the 3x4 rigid transform of b / |q0| (row i, column c at 4i + c). |q0|^2 is

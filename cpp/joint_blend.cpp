@@ -6,6 +6,8 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/mat3x3.hpp>
 
+#include "cpu_features.h"
+
 namespace pyskin {
 
 bool is_rigid(const std::vector<glm::mat4>& M) {
@@ -93,31 +95,37 @@ void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& o
         }
     if (!out.stretch.empty() && with_lanes) {
         auto lanes = std::make_shared<PoseBlock>();
-        lanes->resize(method, J);
+        lanes->resize(method, J, kPoseLanes);
         for (std::size_t p = 0; p < kPoseLanes; ++p) lanes->set_lane(method, p, out);
         out.stretched_lanes = std::move(lanes);
     }
 }
 
-void PoseBlock::resize(Method method, std::size_t J) {
-    matrix_rows.resize(method == Method::LBS ? J * 12 : 0);
-    dual_quaternions.resize(method == Method::DQS ? J * 8 : 0);
-    flip_signs.resize(method == Method::DQS ? J * J : 0);
-    stretch.resize(method == Method::DQS ? J * 9 : 0);
+std::size_t batch_pose_lanes() { return use_avx512() ? kMaxPoseLanes : kPoseLanes; }
+
+void PoseBlock::resize(Method method, std::size_t J, std::size_t lanes) {
+    width = lanes;
+    matrix_rows.resize(method == Method::LBS ? J * 12 * width : 0);
+    dual_quaternions.resize(method == Method::DQS ? J * 8 * width : 0);
+    flip_signs.resize(method == Method::DQS ? J * J * width : 0);
+    stretch.resize(method == Method::DQS ? J * 9 * width : 0);
 }
 
 void PoseBlock::set_lane(Method method, std::size_t p, const JointBlend& blend) {
+    const std::size_t W = width;
     if (method == Method::LBS) {
         const std::size_t J = blend.matrix_columns.size() / 16;
+        float* rows = matrix_rows.data();
         for (std::size_t j = 0; j < J; ++j)
             for (std::size_t r = 0; r < 3; ++r)
                 for (std::size_t c = 0; c < 4; ++c)
-                    matrix_rows[j * 12 + 4 * r + c].v[p] = blend.matrix_columns[j * 16 + 4 * c + r];
+                    rows[(j * 12 + 4 * r + c) * W + p] = blend.matrix_columns[j * 16 + 4 * c + r];
         return;
     }
-    for (std::size_t k = 0; k < blend.dual_quaternions.size(); ++k) dual_quaternions[k].v[p] = blend.dual_quaternions[k];
-    for (std::size_t k = 0; k < blend.flip_signs.size(); ++k) flip_signs[k].v[p] = blend.flip_signs[k];
-    for (std::size_t k = 0; k < blend.stretch.size(); ++k) stretch[k].v[p] = blend.stretch[k];
+    for (std::size_t k = 0; k < blend.dual_quaternions.size(); ++k)
+        dual_quaternions.data()[k * W + p] = blend.dual_quaternions[k];
+    for (std::size_t k = 0; k < blend.flip_signs.size(); ++k) flip_signs.data()[k * W + p] = blend.flip_signs[k];
+    for (std::size_t k = 0; k < blend.stretch.size(); ++k) stretch.data()[k * W + p] = blend.stretch[k];
 }
 
 }  // namespace pyskin

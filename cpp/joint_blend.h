@@ -1,6 +1,6 @@
 // The per-pose data the skinning kernels blend, computed once per pose from the skinning
-// matrices M_j = T_j * inverse(B_j): for one pose (JointBlend), and for eight poses side by
-// side, one per lane (PoseBlock, for the batch kernels).
+// matrices M_j = T_j * inverse(B_j): for one pose (JointBlend), and for a block of eight or
+// sixteen poses side by side, one per lane (PoseBlock, for the batch kernels).
 #pragma once
 #include <cstddef>
 #include <memory>
@@ -43,19 +43,27 @@ bool is_rigid(const std::vector<glm::mat4>& skinning_matrices);
 void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrices, JointBlend& out,
                    bool with_lanes = true);
 
-// Eight poses in the lanes: lane p of every entry belongs to pose p of a block of eight.
+// Poses in the lanes: lane p of every entry belongs to pose p of a block of `width` poses.
+// Blocks are eight wide (one AVX2 register), or sixteen where the AVX-512 build runs
+// (batch_pose_lanes()); kMaxPoseLanes bounds both.
 constexpr std::size_t kPoseLanes = 8;
+constexpr std::size_t kMaxPoseLanes = 16;
+
+// Poses per block in skin_batch: 16 with the AVX-512 build, else 8.
+std::size_t batch_pose_lanes();
 
 struct PoseBlock {
-    AlignedFloat8Array matrix_rows;       // (J, 12): row r, column c of M_j at 4r + c (LBS)
-    AlignedFloat8Array dual_quaternions;  // (J, 8) as JointBlend::dual_quaternions (DQS)
-    AlignedFloat8Array flip_signs;        // (J, J) as JointBlend::flip_signs (DQS)
-    AlignedFloat8Array stretch;           // (J, 9) as JointBlend::stretch (DQS; a lane of a rigid pose keeps old values)
+    std::size_t width = kPoseLanes;  // poses side by side; every array holds `width` floats per entry
+    AlignedFloats matrix_rows;       // (J, 12): row r, column c of M_j at 4r + c (LBS)
+    AlignedFloats dual_quaternions;  // (J, 8) as JointBlend::dual_quaternions (DQS)
+    AlignedFloats flip_signs;        // (J, J) as JointBlend::flip_signs (DQS)
+    AlignedFloats stretch;           // (J, 9) as JointBlend::stretch (DQS; a lane of a rigid pose keeps old values)
 
-    // Sizes the arrays for J joints (zeroed).
-    void resize(Method method, std::size_t num_joints);
+    // Sizes the arrays for J joints and `width` lanes (zeroed).
+    void resize(Method method, std::size_t num_joints, std::size_t width);
     // Puts one pose's blend into lane p.
     void set_lane(Method method, std::size_t p, const JointBlend& blend);
 };
+
 
 }  // namespace pyskin

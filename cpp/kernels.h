@@ -7,8 +7,9 @@
 //     matrices.
 //   * DQS with stretched joints (dqs_kernels.cpp): poses in the lanes only, vertex by vertex;
 //     a single pose fills all eight lanes.
-//   * Both, a block of eight poses: poses in the lanes, so a vertex's influences are read once
-//     per eight poses and no lane gathers; results leave through 4 x 4 transposes.
+//   * Both, a block of eight poses (sixteen in the AVX-512 build): poses in the lanes, so a
+//     vertex's influences are read once per block and no lane gathers; results leave through
+//     4 x 4 transposes.
 // The batch kernels run the one-pose kernels' multiply-adds in the same order, so a vertex
 // gets the same bits whether it is skinned alone, in a batch of any size, or on any number of
 // threads (tests/test_kernels.py).
@@ -29,17 +30,25 @@ void dqs_chunks(const BlendLayout& layout, const JointBlend& blend, std::size_t 
                 float* out_positions, float* out_normals);
 
 
-// Vertex blocks [begin, end) of the layout for a block of eight poses: out[p] (and
-// out_normals[p], unless out_normals is null) is pose p's (V, 3) output, for p < lanes.
+// Where the batch kernels write a block of poses: pose p's (V, 3) positions at positions[p]
+// (and normals at normals[p] with with_normals), for p < lanes.
+struct LaneOutputs {
+    std::size_t lanes = 0;
+    float* positions[kMaxPoseLanes] = {};
+    float* normals[kMaxPoseLanes] = {};
+    bool with_normals = false;
+};
+
+// Vertex blocks [begin, end) of the layout for a block of poses (poses.width of them).
 void lbs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
-                    float* const* out, float* const* out_normals, std::size_t lanes);
+                    const LaneOutputs& out);
 void dqs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
-                    float* const* out, float* const* out_normals, std::size_t lanes);
+                    const LaneOutputs& out);
 // DQS of poses whose joint matrices are not all rigid (PoseBlock::stretch set in every lane):
 // S = sum_j w_j S_j / sum_j w_j, then the blended rigid transform of the dual quaternions of
 // (Q_j, t_j) applied to S p; normals: cof(S) n, rotated, normalised. Single poses run here too,
-// in all eight lanes (JointBlend::stretched_lanes) with lanes = 1.
+// in all eight lanes of JointBlend::stretched_lanes with lanes = 1.
 void dqs_stretched_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
-                              float* const* out, float* const* out_normals, std::size_t lanes);
+                              const LaneOutputs& out);
 
 }  // namespace pyskin

@@ -33,27 +33,27 @@ PYSKIN_INLINE void scatter_xyz(float* out, const std::int32_t* lane, const float
 // A row (a0, a1, a2, a3) of a blended matrix applied to (x, y, z, 1), written so that every
 // build contracts it to the same three multiply-adds: a0 x + (a1 y + (a2 z + a3)).
 template <class S, class T>
-PYSKIN_INLINE float8_t apply_row(const T* a, S x, S y, S z) {
+PYSKIN_INLINE T apply_row(const T* a, S x, S y, S z) {
     return ((a[3] + a[2] * z) + a[1] * y) + a[0] * x;
 }
 
 // The unit normal cof(A3) n = n.x * (a1 x a2) + n.y * (a2 x a0) + n.z * (a0 x a1), a_k the
 // columns of the blended 3x3 in a (row r, column c at 4r + c); zero where it vanishes.
-template <class S>
-PYSKIN_INLINE void cofactor_normal(const float8_t* a, S nx, S ny, S nz, float8_t* n) {
-    auto cross = [](const float8_t* u, const float8_t* v, float8_t* o) {
+template <class V, class S>
+PYSKIN_INLINE void cofactor_normal(const V* a, S nx, S ny, S nz, V* n) {
+    auto cross = [](const V* u, const V* v, V* o) PYSKIN_LAMBDA_INLINE {
         o[0] = u[1] * v[2] - v[1] * u[2];
         o[1] = u[2] * v[0] - v[2] * u[0];
         o[2] = u[0] * v[1] - v[0] * u[1];
     };
-    const float8_t c0[3] = {a[0], a[4], a[8]}, c1[3] = {a[1], a[5], a[9]}, c2[3] = {a[2], a[6], a[10]};
-    float8_t k12[3], k20[3], k01[3];
+    const V c0[3] = {a[0], a[4], a[8]}, c1[3] = {a[1], a[5], a[9]}, c2[3] = {a[2], a[6], a[10]};
+    V k12[3], k20[3], k01[3];
     cross(c1, c2, k12);
     cross(c2, c0, k20);
     cross(c0, c1, k01);
     for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
-    const float8_t len = sqrt8(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    const float8_t inv = len > 0.0f ? 1.0f / len : float8_t{0, 0, 0, 0, 0, 0, 0, 0};
+    const V len = sqrt_lanes(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    const V inv = len > 0.0f ? 1.0f / len : V{};
     for (int r = 0; r < 3; ++r) n[r] *= inv;
 }
 
@@ -89,19 +89,22 @@ PYSKIN_INLINE void lbs_tiles_kernel(const BlendLayout& L, const float* columns, 
     }
 }
 
-// LBS for a block of eight poses, with lbs_tiles' arithmetic: the same multiply-adds on the
-// same operands in the same order (a tile's zero weights add exact zeros), so the same bits.
-template <bool kNormals>
-PYSKIN_INLINE void lbs_pose_lanes_kernel(const BlendLayout& L, const AlignedFloat8* A, const float* P, const float* N,
-                                         std::size_t v0, std::size_t v1, float* const* out, float* const* outN, std::size_t lanes) {
+// LBS for a block of W poses, with lbs_tiles' arithmetic: the same multiply-adds on the same
+// operands in the same order (a tile's zero weights add exact zeros), so the same bits.
+template <std::size_t W, bool kNormals>
+PYSKIN_INLINE void lbs_pose_lanes_kernel(const BlendLayout& L, const lanes_t<W>* A, std::size_t v0, std::size_t v1,
+                                         const LaneOutputs& out) {
+    typedef lanes_t<W> V;
     const BlendLayout::Influence* inf = L.influences.data();
-    pose_lane_vertices<kNormals>(v0, v1, out, outN, lanes, [&](std::size_t i, float8_t* p, float8_t* n) PYSKIN_LAMBDA_INLINE {
-        float8_t a[12];  // A = sum_j w_j M_j per pose: row r, column c at 4r + c
-        for (auto& v : a) v = float8_t{0, 0, 0, 0, 0, 0, 0, 0};
+    const float* P = L.positions.data();
+    const float* N = L.normals.data();
+    pose_lane_vertices<W, kNormals>(v0, v1, out, [&](std::size_t i, V* p, V* n) PYSKIN_LAMBDA_INLINE {
+        V a[12];  // A = sum_j w_j M_j per pose: row r, column c at 4r + c
+        for (auto& v : a) v = V{};
         for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
-            const AlignedFloat8* m = A + 12 * static_cast<std::size_t>(inf[k].joint);
+            const V* m = A + 12 * static_cast<std::size_t>(inf[k].joint);
             const float w = inf[k].weight;
-            for (int e = 0; e < 12; ++e) a[e] += w * m[e].v;
+            for (int e = 0; e < 12; ++e) a[e] += w * m[e];
         }
         const float x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
         for (int r = 0; r < 3; ++r) p[r] = apply_row(a + 4 * r, x, y, z);
@@ -109,15 +112,14 @@ PYSKIN_INLINE void lbs_pose_lanes_kernel(const BlendLayout& L, const AlignedFloa
     });
 }
 
-// Vertex blocks [b0, b1) for a block of eight poses.
+// Vertex blocks [b0, b1) for a block of W poses.
+template <std::size_t W>
 PYSKIN_INLINE void lbs_pose_block_kernel(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
-                                         float* const* out, float* const* outN, std::size_t lanes) {
+                                         const LaneOutputs& out) {
     const std::size_t v0 = b0 * BlendLayout::kBlockVertices;
     const std::size_t v1 = std::min(L.num_vertices, b1 * BlendLayout::kBlockVertices);
-    const float* P = L.positions.data();
-    const float* N = L.normals.data();
-    if (outN) return lbs_pose_lanes_kernel<true>(L, B.matrix_rows.data(), P, N, v0, v1, out, outN, lanes);
-    lbs_pose_lanes_kernel<false>(L, B.matrix_rows.data(), P, N, v0, v1, out, outN, lanes);
+    if (out.with_normals) lbs_pose_lanes_kernel<W, true>(L, B.matrix_rows.lanes<W>(), v0, v1, out);
+    else lbs_pose_lanes_kernel<W, false>(L, B.matrix_rows.lanes<W>(), v0, v1, out);
 }
 
 PYSKIN_INLINE void lbs_tiles_build(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e,
@@ -133,8 +135,12 @@ PYSKIN_TARGET_AVX2 void lbs_tiles_avx2(const BlendLayout& L, const float* column
     lbs_tiles_build(L, columns, b, e, oP, oN);
 }
 PYSKIN_TARGET_AVX2 void lbs_pose_block_avx2(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
-                                            float* const* o, float* const* oN, std::size_t lanes) {
-    lbs_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
+                                            const LaneOutputs& out) {
+    lbs_pose_block_kernel<kPoseLanes>(L, B, b0, b1, out);
+}
+PYSKIN_TARGET_AVX512 void lbs_pose_block_avx512(const BlendLayout& L, const PoseBlock& B, std::size_t b0,
+                                                std::size_t b1, const LaneOutputs& out) {
+    lbs_pose_block_kernel<kMaxPoseLanes>(L, B, b0, b1, out);
 }
 #endif
 void lbs_tiles_generic(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e, float* oP,
@@ -142,8 +148,8 @@ void lbs_tiles_generic(const BlendLayout& L, const float* columns, std::size_t b
     lbs_tiles_build(L, columns, b, e, oP, oN);
 }
 void lbs_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
-                            float* const* o, float* const* oN, std::size_t lanes) {
-    lbs_pose_block_kernel(L, B, b0, b1, o, oN, lanes);
+                            const LaneOutputs& out) {
+    lbs_pose_block_kernel<kPoseLanes>(L, B, b0, b1, out);
 }
 
 }  // namespace
@@ -155,8 +161,11 @@ void lbs_tiles(const BlendLayout& layout, const JointBlend& blend, std::size_t b
 }
 
 void lbs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
-                    float* const* out, float* const* out_normals, std::size_t lanes) {
-    PYSKIN_RUN_BUILD(lbs_pose_block, layout, poses, begin, end, out, out_normals, lanes);
+                    const LaneOutputs& out) {
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+    if (poses.width == kMaxPoseLanes) return lbs_pose_block_avx512(layout, poses, begin, end, out);
+#endif
+    PYSKIN_RUN_BUILD(lbs_pose_block, layout, poses, begin, end, out);
 }
 
 }  // namespace pyskin

@@ -48,39 +48,50 @@ struct Float8TwoRegisters {
     PYSKIN_INLINE float operator[](int i) const { return i < 4 ? lo[i] : hi[i - 4]; }
 };
 
-// A float8_t in 32-byte aligned memory. alignas: outside an AVX build GCC gives 32-byte vector
-// types only 16-byte alignment, while the AVX2 kernels load them with aligned instructions.
-struct alignas(32) AlignedFloat8 {
-    float8_t v;
+// W floats side by side, one vector register in a build whose registers hold W floats (8:
+// AVX2, 16: AVX-512). lanes_t<8> is float8_t.
+template <std::size_t W>
+struct LaneVector {
+    typedef float type __attribute__((vector_size(4 * W)));
 };
+template <std::size_t W>
+using lanes_t = typename LaneVector<W>::type;
 
-// A fixed-size array of AlignedFloat8 in 32-byte aligned memory, zeroed when sized.
-class AlignedFloat8Array {
+// Floats in 64-byte aligned memory (a whole AVX-512 register's worth), zeroed when sized: the
+// batch kernels read it as lanes_t vectors with aligned loads.
+class AlignedFloats {
 public:
-    AlignedFloat8Array() = default;
-    AlignedFloat8Array(const AlignedFloat8Array&) = delete;
-    AlignedFloat8Array& operator=(const AlignedFloat8Array&) = delete;
-    ~AlignedFloat8Array() { release(); }
+    static constexpr std::size_t kAlignment = 64;
+    AlignedFloats() = default;
+    AlignedFloats(const AlignedFloats&) = delete;
+    AlignedFloats& operator=(const AlignedFloats&) = delete;
+    ~AlignedFloats() { release(); }
     void resize(std::size_t n) {
         release();
         if (n == 0) return;
-        p_ = static_cast<AlignedFloat8*>(::operator new(n * sizeof(AlignedFloat8), std::align_val_t(alignof(AlignedFloat8))));
-        std::memset(static_cast<void*>(p_), 0, n * sizeof(AlignedFloat8));  // trivial type: zeroed memory is n zeros
+        p_ = static_cast<float*>(::operator new(n * sizeof(float), std::align_val_t(kAlignment)));
+        std::memset(static_cast<void*>(p_), 0, n * sizeof(float));
     }
-    AlignedFloat8& operator[](std::size_t i) { return p_[i]; }
-    const AlignedFloat8* data() const { return p_; }
+    float* data() { return p_; }
+    const float* data() const { return p_; }
+    // The same memory as vectors of W lanes.
+    template <std::size_t W>
+    const lanes_t<W>* lanes() const {
+        return reinterpret_cast<const lanes_t<W>*>(p_);
+    }
 
 private:
     void release() {
-        if (p_) ::operator delete(p_, std::align_val_t(alignof(AlignedFloat8)));
+        if (p_) ::operator delete(p_, std::align_val_t(kAlignment));
         p_ = nullptr;
     }
-    AlignedFloat8* p_ = nullptr;
+    float* p_ = nullptr;
 };
 
-// Lane-wise square root, correctly rounded like std::sqrt.
-PYSKIN_INLINE float8_t sqrt8(float8_t v) {
-    for (int i = 0; i < 8; ++i) v[i] = std::sqrt(v[i]);
+// Lane-wise square root of a vector of floats, correctly rounded like std::sqrt.
+template <class V>
+PYSKIN_INLINE V sqrt_lanes(V v) {
+    for (std::size_t i = 0; i < sizeof(V) / sizeof(float); ++i) v[i] = std::sqrt(v[i]);
     return v;
 }
 

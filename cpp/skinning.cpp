@@ -69,9 +69,12 @@ void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& ble
     if (method == Method::LBS)
         return lbs_tiles(layout, blend, layout.tile_block[begin], layout.tile_block[end], out_positions, out_normals);
     if (!blend.stretch.empty()) {  // lane 0 of the pose in all eight lanes (JointBlend::stretched_lanes)
-        float* const op[1] = {out_positions};
-        float* const on[1] = {out_normals};
-        return dqs_stretched_pose_block(layout, *blend.stretched_lanes, begin, end, op, out_normals ? on : nullptr, 1);
+        LaneOutputs out;
+        out.lanes = 1;
+        out.positions[0] = out_positions;
+        out.normals[0] = out_normals;
+        out.with_normals = out_normals != nullptr;
+        return dqs_stretched_pose_block(layout, *blend.stretched_lanes, begin, end, out);
     }
     dqs_chunks(layout, blend, layout.block[begin], layout.block[end], out_positions, out_normals);
 }
@@ -138,10 +141,11 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         });
     };
     if (num_poses < kMinPoseLanes) return pose_by_pose(nullptr, num_poses);
-    // Blocks of eight poses in the lanes. Items are (pose block, segment of vertex blocks):
+    // Blocks of W poses in the lanes (8, or 16 with the AVX-512 build). Items are (pose block, segment of vertex blocks):
     // one segment per pose block when there are enough of those, else as many as give every
     // thread kItemsPerThread items.
-    const std::size_t blocks = (num_poses + kPoseLanes - 1) / kPoseLanes;
+    const std::size_t W = batch_pose_lanes();
+    const std::size_t blocks = (num_poses + W - 1) / W;
     const std::size_t want = kItemsPerThread * static_cast<std::size_t>(t);
     const std::size_t segments = t == 1 ? 1 : std::min(B, (want + blocks - 1) / blocks);
     // DQS: a block whose poses are all rigid or all stretched runs in the lanes with the kernel
@@ -154,14 +158,14 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
     run_parallel(blocks * segments, t, [&](std::size_t item, int slot) {
         Scratch& s = scratch[static_cast<std::size_t>(slot)];
         const std::size_t nb = item / segments, seg = item % segments;
-        const std::size_t first = nb * kPoseLanes;
-        const std::size_t lanes = std::min(kPoseLanes, num_poses - first);
-        if (s.prepared == kNone) s.block.resize(method, J);
+        const std::size_t first = nb * W;
+        const std::size_t lanes = std::min(W, num_poses - first);
+        if (s.prepared == kNone) s.block.resize(method, J, W);
         bool& skip_block = skip[static_cast<std::size_t>(slot)];
         bool& stretched_block = stretched_lanes[static_cast<std::size_t>(slot)];
         if (s.prepared != nb) {
             skip_block = false;
-            for (std::size_t p = 0; p < kPoseLanes && !skip_block; ++p) {
+            for (std::size_t p = 0; p < W && !skip_block; ++p) {
                 prepare(first + std::min(p, lanes - 1), s, false);  // padding repeats a pose
                 const bool lane_stretched = !s.blend.stretch.empty();
                 if (p == 0) stretched_block = lane_stretched;
@@ -172,24 +176,25 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
             if (skip_block) mixed[nb].store(1, std::memory_order_relaxed);
         }
         if (skip_block) return;
-        float* op[kPoseLanes];
-        float* on[kPoseLanes];
+        LaneOutputs o;
+        o.lanes = lanes;
+        o.with_normals = out_normals != nullptr;
         for (std::size_t p = 0; p < lanes; ++p) {
-            op[p] = out + (first + p) * V * 3;
-            on[p] = out_normals ? out_normals + (first + p) * V * 3 : nullptr;
+            o.positions[p] = out + (first + p) * V * 3;
+            o.normals[p] = out_normals ? out_normals + (first + p) * V * 3 : nullptr;
         }
         const std::size_t b0 = B * seg / segments, b1 = B * (seg + 1) / segments;
         if (method == Method::LBS)
-            lbs_pose_block(layout, s.block, b0, b1, op, out_normals ? on : nullptr, lanes);
+            lbs_pose_block(layout, s.block, b0, b1, o);
         else if (stretched_block)
-            dqs_stretched_pose_block(layout, s.block, b0, b1, op, out_normals ? on : nullptr, lanes);
+            dqs_stretched_pose_block(layout, s.block, b0, b1, o);
         else
-            dqs_pose_block(layout, s.block, b0, b1, op, out_normals ? on : nullptr, lanes);
+            dqs_pose_block(layout, s.block, b0, b1, o);
     });
     std::vector<std::size_t> rest;  // the poses of the skipped blocks
     for (std::size_t nb = 0; nb < blocks; ++nb)
         if (mixed[nb].load(std::memory_order_relaxed))
-            for (std::size_t n = nb * kPoseLanes; n < std::min(num_poses, (nb + 1) * kPoseLanes); ++n) rest.push_back(n);
+            for (std::size_t n = nb * W; n < std::min(num_poses, (nb + 1) * W); ++n) rest.push_back(n);
     if (!rest.empty()) pose_by_pose(rest.data(), rest.size());
 }
 

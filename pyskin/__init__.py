@@ -27,7 +27,7 @@ from .retarget import retarget
 
 _core_error: Optional[ImportError] = None
 try:
-    from ._core import MatrixStack
+    from ._core import MatrixStack, kernel_build
 except ImportError as error:  # not built, or built for another Python
     _core_error = error
 else:
@@ -53,6 +53,7 @@ __all__ = [
     "distortion",
     "euler_from_local",
     "export_video",
+    "kernel_build",
     "ik",
     "mirror",
     "load_arrays",

@@ -38,8 +38,12 @@ def test_one_pose_matches_the_reference_at_tile_and_block_edges(tmp_path, num_ve
             assert_allclose(n, rn, rtol=0, atol=1e-4, err_msg=method)
 
 
+# Batch sizes around the blocks of poses in the lanes: 8 (AVX2, portable) and 16 (AVX-512).
+POSE_COUNTS = (1, 2, 3, 7, 8, 9, 15, 16, 17, 33, 40)
+
+
 @pytest.mark.parametrize("num_vertices", (9, 513))
-@pytest.mark.parametrize("num_poses", (1, 2, 3, 7, 8, 9, 17, 40))
+@pytest.mark.parametrize("num_poses", POSE_COUNTS)
 def test_batches_of_any_size_equal_one_pose_at_a_time_bit_for_bit(tmp_path, num_vertices, num_poses):
     core, _, rng = models(tmp_path, num_vertices, seed=7)
     poses = rng.uniform(-1.5, 1.5, (num_poses, core.num_joints, 3))
@@ -89,7 +93,7 @@ def test_vertices_sharing_a_tile_do_not_change_each_others_result(tmp_path):
 
 
 @pytest.mark.parametrize("num_vertices", (9, 513))
-@pytest.mark.parametrize("num_poses", (7, 8, 9))
+@pytest.mark.parametrize("num_poses", (7, 8, 9, 16, 17))
 @pytest.mark.parametrize("stretch", [(1.0, 1.0), (0.6, 1.5)], ids=["rigid", "stretched"])
 def test_local_transform_batches_equal_one_pose_at_a_time_bit_for_bit(tmp_path, num_vertices, num_poses, stretch):
     """(N, J, 4, 4) batches: rigid ones through the same kernels as Euler batches (lanes from
@@ -107,3 +111,51 @@ def test_local_transform_batches_equal_one_pose_at_a_time_bit_for_bit(tmp_path, 
             p, nn = core.skin_with_normals(method)
             assert_array_equal(batch[n], p, err_msg=f"{method} pose {n}")
             assert_allclose(batch_normals[n], nn, rtol=0, atol=1e-6, err_msg=f"{method} pose {n}")
+
+
+_BUILD_PROBE = r"""
+import sys
+import numpy as np
+import pyskin
+sys.path.insert(0, sys.argv[1])
+from general_models import local_poses
+m = pyskin.load_model(sys.argv[2])
+rng = np.random.default_rng(5)
+out = {"build": np.array(pyskin.kernel_build())}
+poses = rng.uniform(-1.5, 1.5, (41, m.num_joints, 3))
+rest = m.rest_local_transforms().astype(np.float64)
+stretched = local_poses(rng, rest, 19, scale=(0.6, 1.5), shear=0.2)
+for method in ("lbs", "dqs"):
+    out[method + "_p"], out[method + "_n"] = pyskin.skin_batch(m, poses, method, normals=True)
+    out[method + "_sp"], out[method + "_sn"] = pyskin.skin_batch(m, stretched, method, normals=True)
+np.savez(sys.argv[3], **out)
+"""
+
+
+def test_every_simd_build_this_cpu_runs_gives_the_same_bits(tmp_path):
+    """The AVX-512 build (16 poses a register) runs the AVX2 build's multiply-adds lane by lane:
+    the same bits, normals included, for rigid and stretched batches with partial blocks.
+    PYSKIN_SIMD=avx2 picks the AVX2 build in a process of its own (the choice is made once)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    if pyskin.kernel_build() != "avx512":
+        pytest.skip(f"this CPU runs the {pyskin.kernel_build()} build: no wider build to compare")
+    core, _, _ = models(tmp_path, 1030, seed=17)
+    stem = tmp_path / "m1030"
+    got = {}
+    for build in ("avx512", "avx2"):
+        env = dict(os.environ)
+        env.pop("PYSKIN_SIMD", None)
+        if build == "avx2":
+            env["PYSKIN_SIMD"] = "avx2"
+        subprocess.run([sys.executable, "-c", _BUILD_PROBE, str(Path(__file__).parent), str(stem),
+                        str(tmp_path / f"{build}.npz")], check=True, env=env)
+        got[build] = np.load(tmp_path / f"{build}.npz")
+        assert str(got[build]["build"]) == build
+    for key in got["avx2"].files:
+        if key != "build":
+            assert_array_equal(got["avx512"][key], got["avx2"][key], err_msg=key)
+    assert not np.allclose(got["avx2"]["lbs_p"][3], core.bind_vertices, atol=1e-3)

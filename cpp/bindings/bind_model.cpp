@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "conversions.h"
+#include "cpu_features.h"
 #include "mesh.h"
 #include "model.h"
 #include "skeleton.h"
@@ -259,4 +260,8 @@ void bind_model(py::module_& m) {
           py::arg("out"), py::arg("out_normals"),
           "poses (N, J, 3) float32 Euler angles or (N, J, 4, 4) float32 row-major local transforms.");
     m.def("save_obj", &save_obj, py::arg("path"), py::arg("vertices"), py::arg("faces"));
+    m.def("kernel_build", &pyskin::kernel_build,
+          "The widest SIMD build of the skinning kernels this process runs: 'avx512' (batches, 16 poses a "
+          "register; one pose runs the AVX2 build), 'avx2' or 'generic'. PYSKIN_SIMD=avx2 or generic, set "
+          "before pyskin is imported, picks a narrower one.");
 }
