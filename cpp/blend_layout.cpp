@@ -5,11 +5,13 @@
 
 namespace pyskin {
 
-BlendLayout make_blend_layout(const Weights& w, const float* positions, const float* normals) {
+BlendLayout make_blend_layout(const Weights& w, const float* positions, const float* normals,
+                              std::size_t tile_width) {
     constexpr std::size_t L = BlendLayout::kLanes;
     BlendLayout out;
     out.num_vertices = w.num_vertices();
     out.num_joints = w.num_joints;
+    out.tile = tile_width;
     out.offset.push_back(0);
     out.block.push_back(0);
     out.tile_offset.push_back(0);
@@ -61,7 +63,7 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
             const auto ja = joints_of(a), jb = joints_of(b);
             return std::lexicographical_compare(ja.first, ja.second, jb.first, jb.second);
         });
-        constexpr std::size_t T = BlendLayout::kTile;
+        const std::size_t T = out.tile;
         for (std::size_t first = 0; first < order.size(); first += T) {
             const std::size_t n = std::min(T, order.size() - first);
             std::vector<std::int32_t> uni;
@@ -77,6 +79,8 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
             for (std::size_t l = 0; l < T; ++l) {
                 const std::int32_t v = l < n ? order[first + l] : -1;
                 out.tile_vertex.push_back(v);
+                out.tile_slot.push_back(v < 0 ? static_cast<std::uint32_t>(BlendLayout::kBlockVertices)
+                                              : static_cast<std::uint32_t>(static_cast<std::size_t>(v) - b0));
                 if (v < 0) continue;
                 for (std::uint32_t k = w.offsets[v]; k < w.offsets[v + 1]; ++k) {
                     const std::size_t e = static_cast<std::size_t>(
@@ -92,7 +96,7 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
     out.normals.assign(normals, normals + 3 * out.num_vertices);
     // The tiles' bind pose in structure-of-arrays form: the tile kernel loads it, no gathers.
     {
-        constexpr std::size_t T = BlendLayout::kTile;
+        const std::size_t T = out.tile;
         const std::size_t tiles = out.tile_vertex.size() / T;
         out.tile_position.resize(tiles * 3 * T);
         out.tile_normal.resize(tiles * 3 * T);

@@ -31,18 +31,20 @@ struct BlendLayout {
     std::vector<float> weights;         // (sum of count * kLanes)
     std::vector<std::uint32_t> block;   // (B+1) the first chunk of each block of vertices
 
-    // LBS joint tiles: kTile vertices of a block side by side, the block's vertices sorted by
-    // their set of joints so that a tile's union of joints is barely larger than one vertex's
-    // set. Per tile and joint of the union, one weight per lane (0 where the lane's vertex lacks
-    // the joint): each joint's matrix is broadcast once for the whole tile, and no lane gathers.
-    static constexpr std::size_t kTile = 8;
-    std::vector<std::int32_t> tile_vertex;   // (T * kTile) the vertex of each lane, or -1
+    // LBS joint tiles: `tile` vertices of a block side by side (8, or 16 for the AVX-512 build:
+    // lbs_tile_width()), the block's vertices sorted by their set of joints so that a tile's
+    // union of joints is barely larger than one vertex's set. Per tile and joint of the union,
+    // one weight per lane (0 where the lane's vertex lacks the joint): each joint's matrix is
+    // broadcast once for the whole tile, and no lane gathers.
+    std::size_t tile = 8;
+    std::vector<std::int32_t> tile_vertex;   // (T * tile) the vertex of each lane, or -1
+    std::vector<std::uint32_t> tile_slot;    // (T * tile) the lane's vertex less its block's first, or kBlockVertices
     std::vector<std::uint32_t> tile_offset;  // (T+1) start of each tile's entries in tile_joint
     std::vector<std::int32_t> tile_joint;    // (E) ascending within a tile
-    std::vector<float> tile_weight;          // (E * kTile)
+    std::vector<float> tile_weight;          // (E * tile)
     std::vector<std::uint32_t> tile_block;   // (B+1) the first tile of each block of vertices
-    std::vector<float> tile_position;        // (T, 3, kTile) the lanes' bind x, y, z (padding: vertex 0)
-    std::vector<float> tile_normal;          // (T, 3, kTile) the same for the bind normals
+    std::vector<float> tile_position;        // (T, 3, tile) the lanes' bind x, y, z (padding: vertex 0)
+    std::vector<float> tile_normal;          // (T, 3, tile) the same for the bind normals
 
     // The bind pose the layout was made for, (V, 3) each: the kernels read it from here.
     std::vector<float> positions;
@@ -59,7 +61,9 @@ struct BlendLayout {
 
 };
 
-// The layout of `weights` for the bind positions and normals (V, 3) of the same vertices.
-BlendLayout make_blend_layout(const Weights& weights, const float* positions, const float* normals);
+// The layout of `weights` for the bind positions and normals (V, 3) of the same vertices, with
+// joint tiles of tile_width (8 or 16) vertices.
+BlendLayout make_blend_layout(const Weights& weights, const float* positions, const float* normals,
+                              std::size_t tile_width);
 
 }  // namespace pyskin

@@ -103,13 +103,6 @@ PYSKIN_INLINE float4_t load4(const float* p) {
 
 PYSKIN_INLINE void store8(float* dst, const float8_t& v) { std::memcpy(dst, &v, sizeof v); }
 
-// Three rows of eight floats (x, y, z of eight lanes).
-PYSKIN_INLINE void load_xyz(const float* p, float8_t& x, float8_t& y, float8_t& z) {
-    std::memcpy(&x, p, sizeof x);
-    std::memcpy(&y, p + 8, sizeof y);
-    std::memcpy(&z, p + 16, sizeof z);
-}
-
 // A 4 x 4 transpose of rows a, b, c, d.
 PYSKIN_INLINE void transpose4(float4_t& a, float4_t& b, float4_t& c, float4_t& d) {
     const float4_t t0 = __builtin_shufflevector(a, b, 0, 4, 1, 5), t1 = __builtin_shufflevector(a, b, 2, 6, 3, 7);

@@ -67,7 +67,7 @@ int threads_for(Method method, std::size_t influences, int threads) {
 void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& blend, std::size_t begin,
                  std::size_t end, float* out_positions, float* out_normals) {
     if (method == Method::LBS)
-        return lbs_tiles(layout, blend, layout.tile_block[begin], layout.tile_block[end], out_positions, out_normals);
+        return lbs_blocks(layout, blend, begin, end, out_positions, out_normals);
     if (!blend.stretch.empty()) {  // lane 0 of the pose in all eight lanes (JointBlend::stretched_lanes)
         LaneOutputs out;
         out.lanes = 1;
