@@ -24,16 +24,20 @@ def target(name: str, passed: bool, detail: str) -> None:
     TARGETS.append((name, passed, detail))
 
 
-def machine() -> str:
+def cpu_model() -> str:
     cpu = platform.processor() or platform.machine()
     try:
         for line in open("/proc/cpuinfo"):
             if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
+                return line.split(":", 1)[1].strip()
     except OSError:
         pass
-    return f"{os.cpu_count()} cores, {cpu}, Python {platform.python_version()}, numpy {np.__version__}"
+    return cpu
+
+
+def machine() -> str:
+    return (f"{os.cpu_count()} cores, {cpu_model()}, kernels {pyskin.kernel_build()}, "
+            f"Python {platform.python_version()}, numpy {np.__version__}")
 
 
 def table(rows, columns, fmt="{:>10}") -> None:
@@ -100,21 +104,45 @@ def main(argv=None) -> int:
                 if igl_col:
                     print("   LBS vs libigl lbs_matrix: "
                           + ", ".join(f"N={r['N']}: {r[f'lbs_t{t}'] / r['libigl']:.1f}x" for r in rows))
+                build = pyskin.kernel_build()
                 bound = peak.lbs_bound(model, t)
+                wide = peak.lbs_bound(model, t, peak.build_lanes(build)) if peak.build_lanes(build) > 8 else None
+                res["kernel_build"] = build
                 if bound and rows:
-                    r = rows[-1]
                     res["lbs_bound_mvert"] = bound
-                    print(f"   hardware bound for LBS (measured 8-wide FMA peak; 12 multiply-adds per influence "
-                          f"and 12 to apply, per vertex-pose): {bound:.0f} Mvert/s on {t} threads; "
-                          f"N={r['N']} runs at {100 * r[f'lbs_t{t}'] / bound:.0f}% of it")
-                big = [r for r in rows if r["N"] == 256]
+                    print(f"   hardware bound for LBS ({peak.mean_influences(model):.2f} influences per vertex; 12 "
+                          f"multiply-adds per influence and 12 to apply, per vertex-pose) on {t} threads of "
+                          f"this {cpu_model()}: {bound:.0f} Mvert/s from the measured 8-wide FMA peak"
+                          + (f", {wide:.0f} from the 16-wide one" if wide else ""))
+                    print(f"   kernels: the {build} build"
+                          + (" (batches: 16 poses a register)" if build == "avx512" else ""))
+                    for r in rows:
+                        r["lbs_share_of_bound"] = r[f"lbs_t{t}"] / bound
+                        r["dqs_vs_lbs"] = r[f"dqs_t{t}"] / r[f"lbs_t{t}"]
+                        if wide:
+                            r["lbs_share_of_wide_bound"] = r[f"lbs_t{t}"] / wide
+                            res["lbs_wide_bound_mvert"] = wide
+                    print("   LBS share of the 8-wide bound: " + ", ".join(
+                        f"N={r['N']}: {r['lbs_share_of_bound']:.0%}"
+                        + (f" ({r['lbs_share_of_wide_bound']:.0%} of the 16-wide)" if wide else "") for r in rows))
+                    print("   DQS / LBS: " + ", ".join(f"N={r['N']}: {r['dqs_vs_lbs']:.0%}" for r in rows))
+                big = [r for r in rows if r["N"] in (256, 1024)]
                 if is_model1 and big:
-                    r = big[0]
+                    r = [r for r in big if r["N"] == 256][0]
                     target(f"batch LBS N=256 {t} threads >= 250 Mvert/s and >= 50x numpy",
                            r[f"lbs_t{t}"] >= 250 and r["lbs_vs_numpy"] >= 50,
                            f"{r[f'lbs_t{t}']:.0f} Mvert/s, {r['lbs_vs_numpy']:.0f}x")
-                    ratio = r[f"dqs_t{t}"] / r[f"lbs_t{t}"]
-                    target("DQS throughput >= 60% of LBS", ratio >= 0.6, f"{ratio:.0%}")
+                    if bound:
+                        worst = min(b["lbs_share_of_bound"] for b in big)
+                        target(f"batch LBS N=256 and 1024, {t} threads, >= 50% of the 8-wide FMA bound "
+                               f"({bound:.0f} Mvert/s)", worst >= 0.5,
+                               ", ".join(f"N={b['N']}: {b[f'lbs_t{t}']:.0f} Mvert/s = {b['lbs_share_of_bound']:.0%}"
+                                         for b in big))
+                    ratio = min(b[f"dqs_t{t}"] / b[f"lbs_t{t}"] for b in big)
+                    target("DQS throughput >= 60% of LBS (N=256 and 1024)", ratio >= 0.6, f"{ratio:.0%}")
+                if is_model1:
+                    ms = res["one_pose_lbs_ms"]
+                    target("one pose (set_pose + skin, Python call included) <= 0.03 ms", ms <= 0.03, f"{ms:.3f} ms")
                 f = skinning.reference_figure(stem, rng)
                 res.update(f)
                 print(f"   vs pyskin.reference (N={f['reference_N']}): {f['core_mvert']:.1f} vs "
