@@ -84,7 +84,7 @@ def test_rigid_local_transform_poses_take_the_rigid_kernels_bit_for_bit():
         assert_array_equal(pyskin.skin_batch(m, np.stack(L), method), pyskin.skin_batch(m, poses, method))
 
 
-@pytest.mark.parametrize("num_poses", (1, 3, 8, 9, 17))
+@pytest.mark.parametrize("num_poses", (1, 3, 8, 9, 17, 33))
 def test_core_batches_of_local_transforms_equal_one_pose_at_a_time_bit_for_bit(num_poses):
     rng = np.random.default_rng(num_poses)
     a = general_arrays(rng, 9, 1030, roots=2, inverse_bind="other", max_influences=5)
