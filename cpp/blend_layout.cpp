@@ -1,12 +1,19 @@
 #include "blend_layout.h"
 
 #include <algorithm>
+#include <limits>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace pyskin {
 
 BlendLayout make_blend_layout(const Weights& w, const float* positions, const float* normals,
                               std::size_t tile_width) {
+    constexpr std::uint32_t kRowBytes = 12 * 8 * sizeof(float);  // one joint's rows in a block of eight poses
+    if (w.num_joints > std::numeric_limits<std::uint32_t>::max() / kRowBytes)
+        throw std::length_error("more than " + std::to_string(std::numeric_limits<std::uint32_t>::max() / kRowBytes) +
+                                " joints");
     constexpr std::size_t L = BlendLayout::kLanes;
     BlendLayout out;
     out.num_vertices = w.num_vertices();
@@ -111,11 +118,13 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
     }
     out.vertex_offset.assign(w.offsets.begin(), w.offsets.end());
     out.influences.resize(w.joints.size());
+    out.lbs_influences.resize(w.joints.size());
     out.vertex_pivot.assign(out.num_vertices, 0);
     for (std::size_t i = 0; i < out.num_vertices; ++i) {
         float largest = -1.0f;
         for (std::uint32_t k = w.offsets[i]; k < w.offsets[i + 1]; ++k) {
             out.influences[k] = {w.joints[k], w.weights[k]};
+            out.lbs_influences[k] = {static_cast<std::uint32_t>(w.joints[k]) * kRowBytes, w.weights[k]};
             if (w.weights[k] > largest) largest = w.weights[k], out.vertex_pivot[i] = w.joints[k];  // ties: lowest
         }
     }

@@ -175,14 +175,15 @@ template <std::size_t W, bool kNormals>
 PYSKIN_INLINE void lbs_pose_lanes_kernel(const BlendLayout& L, const lanes_t<W>* A, std::size_t v0, std::size_t v1,
                                          const LaneOutputs& out) {
     typedef lanes_t<W> V;
-    const BlendLayout::Influence* inf = L.influences.data();
+    const BlendLayout::RowInfluence* inf = L.lbs_influences.data();
     const float* P = L.positions.data();
     const float* N = L.normals.data();
+    const char* rows = reinterpret_cast<const char*>(A);
     pose_lane_vertices<W, kNormals>(v0, v1, out, [&](std::size_t i, V* p, V* n) PYSKIN_LAMBDA_INLINE {
         V a[12];  // A = sum_j w_j M_j per pose: row r, column c at 4r + c
         for (auto& v : a) v = V{};
         for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
-            const V* m = A + 12 * static_cast<std::size_t>(inf[k].joint);
+            const V* m = reinterpret_cast<const V*>(rows + (W / 8) * static_cast<std::size_t>(inf[k].offset));
             const float w = inf[k].weight;
             for (int e = 0; e < 12; ++e) a[e] += w * m[e];
         }
