@@ -116,6 +116,9 @@ def main(argv=None) -> int:
                           + (f", {wide:.0f} from the 16-wide one" if wide else ""))
                     print(f"   kernels: the {build} build"
                           + (" (batches: 16 poses a register)" if build == "avx512" else ""))
+                    if wide and wide < 1.5 * bound:
+                        print("   note: this CPU's 512-bit multiply-adds are not much faster than its 256-bit ones "
+                              f"({wide / bound:.2f}x); compare PYSKIN_SIMD=avx2 python -m benchmarks --only skin")
                     for r in rows:
                         r["lbs_share_of_bound"] = r[f"lbs_t{t}"] / bound
                         r["dqs_vs_lbs"] = r[f"dqs_t{t}"] / r[f"lbs_t{t}"]
