@@ -27,9 +27,10 @@ def target(name: str, passed: bool, detail: str) -> None:
 def cpu_model() -> str:
     cpu = platform.processor() or platform.machine()
     try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
     except OSError:
         pass
     return cpu
@@ -95,7 +96,7 @@ def main(argv=None) -> int:
                 rows = skinning.batch_figures(model, rng, args.threads, sizes)
                 res["batch"] = rows
                 t = args.threads
-                print(f"   batch throughput, Mvert/s (t = threads; numpy = dense baseline):")
+                print("   batch throughput, Mvert/s (t = threads; numpy = dense baseline):")
                 igl_col = ["libigl"] if rows and "libigl" in rows[0] else []
                 table(rows, ["N", "lbs_t1", f"lbs_t{t}", "dqs_t1", f"dqs_t{t}", "numpy"] + igl_col)
                 for row in rows:
