@@ -44,19 +44,17 @@ template <std::size_t W, bool kNormals, class VertexFn>
 PYSKIN_INLINE void pose_lane_vertices(std::size_t v0, std::size_t v1, const LaneOutputs& out, VertexFn&& vertex) {
     typedef lanes_t<W> V;
     constexpr std::size_t T = kTileVertices;
-    alignas(64) float bufP[3 * T][W];
-    alignas(64) float bufN[3 * T][W];
+    // The vertex function writes straight into these (GCC otherwise built each result on the
+    // stack and copied it over in a loop of 16-byte moves: 8% of the AVX2 kernel's time).
+    alignas(64) V bufP[3 * T];
+    alignas(64) V bufN[3 * T];
+    const auto* rowsP = reinterpret_cast<const float(*)[W]>(bufP);
+    const auto* rowsN = reinterpret_cast<const float(*)[W]>(bufN);
     for (std::size_t first = v0; first < v1; first += T) {
         const std::size_t count = std::min(T, v1 - first);
-        for (std::size_t t = 0; t < count; ++t) {
-            V p[3], n[3];
-            vertex(first + t, p, n);
-            for (int c = 0; c < 3; ++c) std::memcpy(bufP[3 * t + c], &p[c], sizeof(V));
-            if (kNormals)
-                for (int c = 0; c < 3; ++c) std::memcpy(bufN[3 * t + c], &n[c], sizeof(V));
-        }
-        write_tile<W>(bufP, count, first, out.positions, out.lanes);
-        if (kNormals) write_tile<W>(bufN, count, first, out.normals, out.lanes);
+        for (std::size_t t = 0; t < count; ++t) vertex(first + t, bufP + 3 * t, bufN + 3 * t);
+        write_tile<W>(rowsP, count, first, out.positions, out.lanes);
+        if (kNormals) write_tile<W>(rowsN, count, first, out.normals, out.lanes);
     }
 }
 
