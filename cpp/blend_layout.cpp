@@ -11,9 +11,8 @@ namespace pyskin {
 BlendLayout make_blend_layout(const Weights& w, const float* positions, const float* normals,
                               std::size_t tile_width) {
     constexpr std::uint32_t kRowBytes = 12 * 8 * sizeof(float);  // one joint's rows in a block of eight poses
-    if (w.num_joints > std::numeric_limits<std::uint32_t>::max() / kRowBytes)
-        throw std::length_error("more than " + std::to_string(std::numeric_limits<std::uint32_t>::max() / kRowBytes) +
-                                " joints");
+    constexpr std::size_t kMaxJoints = std::numeric_limits<std::uint32_t>::max() / kRowBytes;
+    if (w.num_joints > kMaxJoints) throw std::length_error("more than " + std::to_string(kMaxJoints) + " joints");
     constexpr std::size_t L = BlendLayout::kLanes;
     BlendLayout out;
     out.num_vertices = w.num_vertices();

@@ -32,7 +32,7 @@ struct BlendLayout {
     std::vector<std::uint32_t> block;   // (B+1) the first chunk of each block of vertices
 
     // LBS joint tiles: `tile` vertices of a block side by side (8, or 16 for the AVX-512 build:
-    // lbs_tile_width()), the block's vertices sorted by their set of joints so that a tile's
+    // widest_lanes()), the block's vertices sorted by their set of joints so that a tile's
     // union of joints is barely larger than one vertex's set. Per tile and joint of the union,
     // one weight per lane (0 where the lane's vertex lacks the joint): each joint's matrix is
     // broadcast once for the whole tile, and no lane gathers.

@@ -40,6 +40,8 @@ bool use_avx512() {
     return yes;
 }
 
+std::size_t widest_lanes() { return use_avx512() ? 16 : 8; }
+
 const char* kernel_build() { return use_avx512() ? "avx512" : use_avx2_fma() ? "avx2" : "generic"; }
 
 }  // namespace pyskin

@@ -116,9 +116,7 @@ PYSKIN_INLINE void dqs_pose_lanes_kernel(const BlendLayout& L, const PoseBlock& 
         if (kNormals) {
             const float nx = N[3 * i], ny = N[3 * i + 1], nz = N[3 * i + 2];
             for (int c = 0; c < 3; ++c) n[c] = r[4 * c] * nx + r[4 * c + 1] * ny + r[4 * c + 2] * nz;
-            const V len = sqrt_lanes(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            const V ninv = len > 0.0f ? 1.0f / len : V{};
-            for (int c = 0; c < 3; ++c) n[c] *= ninv;
+            normalize_lanes(n);
         }
     });
 }
@@ -188,9 +186,7 @@ PYSKIN_INLINE void dqs_stretched_lanes_kernel(const BlendLayout& L, const PoseBl
         }
         stretched_vertex<kNormals>(b, S, wsum, L.positions.data() + 3 * i, L.normals.data() + 3 * i, p, n);
         if (kNormals) {
-            const V len = sqrt_lanes(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            const V ninv = len > 0.0f ? 1.0f / len : V{};
-            for (int c = 0; c < 3; ++c) n[c] *= ninv;
+            normalize_lanes(n);
         }
     });
 }
@@ -251,18 +247,12 @@ void dqs_chunks(const BlendLayout& layout, const JointBlend& blend, std::size_t 
 
 void dqs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
                     const LaneOutputs& out) {
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (poses.width == kMaxPoseLanes) return dqs_pose_block_avx512(layout, poses, begin, end, out);
-#endif
-    PYSKIN_RUN_BUILD(dqs_pose_block, layout, poses, begin, end, out);
+    PYSKIN_RUN_WIDE_BUILD(poses.width == kMaxPoseLanes, dqs_pose_block, layout, poses, begin, end, out);
 }
 
 void dqs_stretched_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
                               const LaneOutputs& out) {
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (poses.width == kMaxPoseLanes) return dqs_stretched_pose_block_avx512(layout, poses, begin, end, out);
-#endif
-    PYSKIN_RUN_BUILD(dqs_stretched_pose_block, layout, poses, begin, end, out);
+    PYSKIN_RUN_WIDE_BUILD(poses.width == kMaxPoseLanes, dqs_stretched_pose_block, layout, poses, begin, end, out);
 }
 
 }  // namespace pyskin

@@ -1,5 +1,6 @@
 // The rigid transform of a blended dual quaternion, written once for one vertex (float) and
-// for a vector of lanes (lanes_t<8> or lanes_t<16>), so that the one-pose and the batch DQS kernels give the same bits.
+// for a vector of lanes (lanes_t<8> or lanes_t<16>), so that the one-pose and the batch DQS
+// kernels give the same bits.
 #pragma once
 #include <algorithm>
 #include <cmath>

@@ -6,8 +6,6 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/mat3x3.hpp>
 
-#include "cpu_features.h"
-
 namespace pyskin {
 
 bool is_rigid(const std::vector<glm::mat4>& M) {
@@ -100,8 +98,6 @@ void prepare_blend(Method method, const std::vector<glm::mat4>& M, JointBlend& o
         out.stretched_lanes = std::move(lanes);
     }
 }
-
-std::size_t batch_pose_lanes() { return use_avx512() ? kMaxPoseLanes : kPoseLanes; }
 
 void PoseBlock::resize(Method method, std::size_t J, std::size_t lanes) {
     width = lanes;

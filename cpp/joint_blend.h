@@ -45,12 +45,9 @@ void prepare_blend(Method method, const std::vector<glm::mat4>& skinning_matrice
 
 // Poses in the lanes: lane p of every entry belongs to pose p of a block of `width` poses.
 // Blocks are eight wide (one AVX2 register), or sixteen where the AVX-512 build runs
-// (batch_pose_lanes()); kMaxPoseLanes bounds both.
+// (widest_lanes(), cpu_features.h); kMaxPoseLanes bounds both.
 constexpr std::size_t kPoseLanes = 8;
 constexpr std::size_t kMaxPoseLanes = 16;
-
-// Poses per block in skin_batch: 16 with the AVX-512 build, else 8.
-std::size_t batch_pose_lanes();
 
 struct PoseBlock {
     std::size_t width = kPoseLanes;  // poses side by side; every array holds `width` floats per entry
@@ -64,6 +61,5 @@ struct PoseBlock {
     // Puts one pose's blend into lane p.
     void set_lane(Method method, std::size_t p, const JointBlend& blend);
 };
-
 
 }  // namespace pyskin

@@ -1,5 +1,6 @@
 // The skinning kernels, each with an AVX2 + FMA build and a portable one, and for LBS and the
-// batch kernels an AVX-512 build too (cpu_features.h picks one per process). They write only the vertices they are given, so threads can share outputs.
+// batch kernels an AVX-512 build too (cpu_features.h picks one per process). They write only
+// the vertices they are given, so threads can share outputs.
 //   * LBS, one pose (lbs_kernels.cpp): joint tiles, eight vertices in the lanes (sixteen in the
 //     AVX-512 build), each joint's matrix broadcast once per tile.
 //   * DQS, one pose (dqs_kernels.cpp): chunks of four vertices grouped by influence count, then
@@ -20,10 +21,6 @@
 #include "joint_blend.h"
 
 namespace pyskin {
-
-// Vertices per LBS joint tile (BlendLayout::tile) for this process's build: 16 with AVX-512
-// (one register of lanes), else 8.
-std::size_t lbs_tile_width();
 
 // LBS of vertex blocks [begin, end) for one pose; out_normals may be null.
 void lbs_blocks(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,

@@ -12,26 +12,21 @@
 namespace pyskin {
 namespace {
 
-// Floats 4q .. 4q + 3 of a vector.
-template <std::size_t Q, class V>
-PYSKIN_INLINE float4_t quarter(const V& v) {
-    return __builtin_shufflevector(v, v, 4 * Q, 4 * Q + 1, 4 * Q + 2, 4 * Q + 3);
-}
-
 // The eight lanes of a tile (the AVX2 and portable builds): lane l's (x, y, z) to
 // out[3 v .. 3 v + 2] for its vertex v (skipped for -1), 12 bytes per lane so that no
 // neighbouring vertex is touched.
 PYSKIN_INLINE void scatter_eight(float* out, const std::int32_t* lane, const float8_t& x, const float8_t& y,
                                  const float8_t& z) {
-    constexpr std::size_t H = 0;
     const float4_t zero4{0, 0, 0, 0};
-    float4_t r[8] = {quarter<2 * H>(x), quarter<2 * H>(y), quarter<2 * H>(z), zero4,
-                     quarter<2 * H + 1>(x), quarter<2 * H + 1>(y), quarter<2 * H + 1>(z), zero4};
+    float4_t r[8] = {__builtin_shufflevector(x, x, 0, 1, 2, 3), __builtin_shufflevector(y, y, 0, 1, 2, 3),
+                     __builtin_shufflevector(z, z, 0, 1, 2, 3), zero4,
+                     __builtin_shufflevector(x, x, 4, 5, 6, 7), __builtin_shufflevector(y, y, 4, 5, 6, 7),
+                     __builtin_shufflevector(z, z, 4, 5, 6, 7), zero4};
     transpose4(r[0], r[1], r[2], r[3]);
     transpose4(r[4], r[5], r[6], r[7]);
     for (std::size_t l = 0; l < 8; ++l) {
-        if (lane[8 * H + l] < 0) continue;
-        float* o = out + 3 * static_cast<std::size_t>(lane[8 * H + l]);
+        if (lane[l] < 0) continue;
+        float* o = out + 3 * static_cast<std::size_t>(lane[l]);
         std::memcpy(o, &r[l], 2 * sizeof(float));
         o[2] = r[l][2];
     }
@@ -113,9 +108,7 @@ PYSKIN_INLINE void cofactor_normal(const V* a, S nx, S ny, S nz, V* n) {
     cross(c2, c0, k20);
     cross(c0, c1, k01);
     for (int r = 0; r < 3; ++r) n[r] = nx * k12[r] + ny * k20[r] + nz * k01[r];
-    const V len = sqrt_lanes(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    const V inv = len > 0.0f ? 1.0f / len : V{};
-    for (int r = 0; r < 3; ++r) n[r] *= inv;
+    normalize_lanes(n);
 }
 
 // LBS over vertex blocks [begin, end), one pose, each block's joint tiles with their vertices
@@ -183,7 +176,7 @@ PYSKIN_INLINE void lbs_pose_lanes_kernel(const BlendLayout& L, const lanes_t<W>*
         V a[12];  // A = sum_j w_j M_j per pose: row r, column c at 4r + c
         for (auto& v : a) v = V{};
         for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
-            const V* m = reinterpret_cast<const V*>(rows + (W / 8) * static_cast<std::size_t>(inf[k].offset));
+            const V* m = reinterpret_cast<const V*>(rows + (W / kPoseLanes) * static_cast<std::size_t>(inf[k].offset));
             const float w = inf[k].weight;
             for (int e = 0; e < 12; ++e) a[e] += w * m[e];
         }
@@ -210,7 +203,7 @@ PYSKIN_INLINE void lbs_blocks_build(const BlendLayout& L, const float* columns, 
     lbs_blocks_kernel<W, false>(L, columns, b, e, oP, oN);
 }
 
-// The two builds of each kernel.
+// The builds of each kernel: AVX2, AVX-512 (sixteen lanes) and portable.
 #ifdef PYSKIN_HAVE_AVX2_BUILD
 PYSKIN_TARGET_AVX2 void lbs_blocks_avx2(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e,
                                        float* oP, float* oN) {
@@ -240,23 +233,15 @@ void lbs_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_
 
 }  // namespace
 
-std::size_t lbs_tile_width() { return use_avx512() ? 16 : 8; }
-
 void lbs_blocks(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
                 float* out_positions, float* out_normals) {
     const float* columns = blend.matrix_columns.data();
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (layout.tile == 16) return lbs_blocks_avx512(layout, columns, begin, end, out_positions, out_normals);
-#endif
-    PYSKIN_RUN_BUILD(lbs_blocks, layout, columns, begin, end, out_positions, out_normals);
+    PYSKIN_RUN_WIDE_BUILD(layout.tile == 16, lbs_blocks, layout, columns, begin, end, out_positions, out_normals);
 }
 
 void lbs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,
                     const LaneOutputs& out) {
-#ifdef PYSKIN_HAVE_AVX2_BUILD
-    if (poses.width == kMaxPoseLanes) return lbs_pose_block_avx512(layout, poses, begin, end, out);
-#endif
-    PYSKIN_RUN_BUILD(lbs_pose_block, layout, poses, begin, end, out);
+    PYSKIN_RUN_WIDE_BUILD(poses.width == kMaxPoseLanes, lbs_pose_block, layout, poses, begin, end, out);
 }
 
 }  // namespace pyskin

@@ -1,6 +1,6 @@
 #include "model.h"
 
-#include "kernels.h"
+#include "cpu_features.h"
 
 #include <algorithm>
 #include <cmath>
@@ -50,7 +50,7 @@ Model::Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats)
     vertex_normals(mesh_.vertices.data(), mesh_.vertices.size(), mesh_.faces.data(), mesh_.faces.size(),
                    bind_normals_.data());
     layout_ = make_blend_layout(weights_, reinterpret_cast<const float*>(mesh_.vertices.data()),
-                                reinterpret_cast<const float*>(bind_normals_.data()), lbs_tile_width());
+                                reinterpret_cast<const float*>(bind_normals_.data()), widest_lanes());
 }
 
 static void check_angles(float rx, float ry, float rz) {

@@ -95,13 +95,19 @@ PYSKIN_INLINE V sqrt_lanes(V v) {
     return v;
 }
 
+// n[0..2] (x, y, z of every lane) scaled to unit length; zero where the length is zero.
+template <class V>
+PYSKIN_INLINE void normalize_lanes(V* n) {
+    const V len = sqrt_lanes(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    const V inv = len > 0.0f ? 1.0f / len : V{};
+    for (int c = 0; c < 3; ++c) n[c] *= inv;
+}
+
 PYSKIN_INLINE float4_t load4(const float* p) {
     float4_t r;
     std::memcpy(&r, p, sizeof r);
     return r;
 }
-
-PYSKIN_INLINE void store8(float* dst, const float8_t& v) { std::memcpy(dst, &v, sizeof v); }
 
 // A 4 x 4 transpose of rows a, b, c, d.
 PYSKIN_INLINE void transpose4(float4_t& a, float4_t& b, float4_t& c, float4_t& d) {

@@ -8,6 +8,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "cpu_features.h"
 #include "kernels.h"
 #include "parallel.h"
 
@@ -141,10 +142,10 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         });
     };
     if (num_poses < kMinPoseLanes) return pose_by_pose(nullptr, num_poses);
-    // Blocks of W poses in the lanes (8, or 16 with the AVX-512 build). Items are (pose block, segment of vertex blocks):
-    // one segment per pose block when there are enough of those, else as many as give every
-    // thread kItemsPerThread items.
-    const std::size_t W = batch_pose_lanes();
+    // Blocks of W poses in the lanes (8, or 16 with the AVX-512 build). Items are (pose block,
+    // segment of vertex blocks): one segment per pose block when there are enough of those,
+    // else as many as give every thread kItemsPerThread items.
+    const std::size_t W = widest_lanes();
     const std::size_t blocks = (num_poses + W - 1) / W;
     const std::size_t want = kItemsPerThread * static_cast<std::size_t>(t);
     const std::size_t segments = t == 1 ? 1 : std::min(B, (want + blocks - 1) / blocks);

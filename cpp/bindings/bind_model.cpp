@@ -262,6 +262,6 @@ void bind_model(py::module_& m) {
     m.def("save_obj", &save_obj, py::arg("path"), py::arg("vertices"), py::arg("faces"));
     m.def("kernel_build", &pyskin::kernel_build,
           "The widest SIMD build of the skinning kernels this process runs: 'avx512' (batches, 16 poses a "
-          "register; one pose runs the AVX2 build), 'avx2' or 'generic'. PYSKIN_SIMD=avx2 or generic, set "
+          "register, and one-pose LBS; one-pose DQS runs the AVX2 build), 'avx2' or 'generic'. PYSKIN_SIMD=avx2 or generic, set "
           "before pyskin is imported, picks a narrower one.");
 }
