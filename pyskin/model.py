@@ -34,7 +34,7 @@ from ._checks import (
 )
 from .bvh import load_bvh_model, read_bvh_kwargs
 from .clip import Clip
-from .data import joint_names as bundled_joint_names
+from .data import triple_kwargs
 from .extras import extras_of, set_extras
 from .gltf import load_gltf_model, read_gltf_kwargs
 
@@ -403,12 +403,7 @@ def _read_skel_obj_attach(path: PathLike) -> Dict[str, Any]:
     check_skinnable(paths["skel"], len(parents))
     vertices, faces = _core.load_obj(str(paths["obj"]))
     weights = _core.load_attach(str(paths["attach"]), len(parents), len(vertices))
-    out = {"parents": parents, "rest_local": offsets, "vertices": vertices, "faces": faces, "weights": weights,
-           "name": paths["skel"].name[: -len(".skel")], "paths": paths}
-    names = bundled_joint_names(paths["skel"])   # a bundled model's joints have names
-    if names is not None and len(names) == len(parents):
-        out["joint_names"] = names
-    return out
+    return triple_kwargs(paths, offsets, parents, vertices, faces, weights)
 
 
 # A reader per file suffix; a path with none of these is the stem of a .skel/.obj/.attach triple.

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
-from typing import List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 from .._checks import MODEL_SUFFIXES
 
@@ -68,3 +68,16 @@ def joint_names(skel) -> Optional[Tuple[str, ...]]:
         except (OSError, ValueError):
             continue
     return None
+
+
+def triple_kwargs(paths: Dict[str, Path], offsets, parents, vertices, faces, weights) -> Dict[str, Any]:
+    """What a .skel/.obj/.attach triple's reader returns, the keyword arguments of
+    Model.from_arrays, from the parsed arrays and model_paths' files: the model is named after
+    the .skel, and a bundled model's joints get their names (joint_names). Shared by the core's
+    and the reference's readers, which parse the files independently."""
+    out: Dict[str, Any] = {"parents": parents, "rest_local": offsets, "vertices": vertices, "faces": faces,
+                           "weights": weights, "name": paths["skel"].name[: -len(".skel")], "paths": paths}
+    names = joint_names(paths["skel"])
+    if names is not None and len(names) == len(parents):
+        out["joint_names"] = names
+    return out

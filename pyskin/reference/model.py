@@ -25,7 +25,7 @@ from pyskin._checks import (
     real_array,
 )
 from pyskin.bvh import load_bvh_model, read_bvh_kwargs
-from pyskin.data import joint_names as bundled_joint_names
+from pyskin.data import triple_kwargs
 from pyskin.extras import extras_of, set_extras
 from pyskin.gltf import load_gltf_model, read_gltf_kwargs
 
@@ -443,12 +443,7 @@ def _read_skel_obj_attach(path: PathLike) -> Dict[str, Any]:
     check_skinnable(paths["skel"], len(parents))
     vertices, faces = load_obj(paths["obj"])
     weights = load_attach(paths["attach"], len(parents), len(vertices), normalize=False)
-    out = {"parents": parents, "rest_local": offsets, "vertices": vertices, "faces": faces, "weights": weights,
-           "name": paths["skel"].name[: -len(".skel")], "paths": paths}
-    names = bundled_joint_names(paths["skel"])   # a bundled model's joints have names
-    if names is not None and len(names) == len(parents):
-        out["joint_names"] = names
-    return out
+    return triple_kwargs(paths, offsets, parents, vertices, faces, weights)
 
 
 # A reader per file suffix; a path with none of these is the stem of a .skel/.obj/.attach triple.
