@@ -21,7 +21,6 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
     out.offset.push_back(0);
     out.block.push_back(0);
     out.tile_offset.push_back(0);
-    out.tile_block.push_back(0);
     std::vector<std::vector<std::int32_t>> by_count;
     for (std::size_t b0 = 0; b0 < out.num_vertices; b0 += BlendLayout::kBlockVertices) {
         const std::size_t b1 = std::min(out.num_vertices, b0 + BlendLayout::kBlockVertices);
@@ -58,13 +57,15 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
             }
         }
         out.block.push_back(static_cast<std::uint32_t>(out.count.size()));
-
-        // Joint tiles: the block's vertices sorted by their joint set (then index).
+    }
+    // Joint tiles: each group's vertices sorted by their joint set (then index).
+    auto joints_of = [&](std::int32_t v) {
+        return std::make_pair(w.joints.begin() + w.offsets[v], w.joints.begin() + w.offsets[v + 1]);
+    };
+    for (std::size_t g0 = 0; g0 < out.num_vertices; g0 += BlendLayout::kTileGroupVertices) {
+        const std::size_t g1 = std::min(out.num_vertices, g0 + BlendLayout::kTileGroupVertices);
         std::vector<std::int32_t> order;
-        for (std::size_t i = b0; i < b1; ++i) order.push_back(static_cast<std::int32_t>(i));
-        auto joints_of = [&](std::int32_t v) {
-            return std::make_pair(w.joints.begin() + w.offsets[v], w.joints.begin() + w.offsets[v + 1]);
-        };
+        for (std::size_t i = g0; i < g1; ++i) order.push_back(static_cast<std::int32_t>(i));
         std::stable_sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
             const auto ja = joints_of(a), jb = joints_of(b);
             return std::lexicographical_compare(ja.first, ja.second, jb.first, jb.second);
@@ -85,8 +86,6 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
             for (std::size_t l = 0; l < T; ++l) {
                 const std::int32_t v = l < n ? order[first + l] : -1;
                 out.tile_vertex.push_back(v);
-                out.tile_slot.push_back(v < 0 ? static_cast<std::uint32_t>(BlendLayout::kBlockVertices)
-                                              : static_cast<std::uint32_t>(static_cast<std::size_t>(v) - b0));
                 if (v < 0) continue;
                 for (std::uint32_t k = w.offsets[v]; k < w.offsets[v + 1]; ++k) {
                     const std::size_t e = static_cast<std::size_t>(
@@ -96,7 +95,6 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
             }
             out.tile_offset.push_back(static_cast<std::uint32_t>(out.tile_joint.size()));
         }
-        out.tile_block.push_back(static_cast<std::uint32_t>(out.tile_offset.size() - 1));
     }
     out.positions.assign(positions, positions + 3 * out.num_vertices);
     out.normals.assign(normals, normals + 3 * out.num_vertices);

@@ -31,18 +31,21 @@ struct BlendLayout {
     std::vector<float> weights;         // (sum of count * kLanes)
     std::vector<std::uint32_t> block;   // (B+1) the first chunk of each block of vertices
 
-    // LBS joint tiles: `tile` vertices of a block side by side (8, or 16 for the AVX-512 build:
-    // widest_lanes()), the block's vertices sorted by their set of joints so that a tile's
-    // union of joints is barely larger than one vertex's set. Per tile and joint of the union,
-    // one weight per lane (0 where the lane's vertex lacks the joint): each joint's matrix is
-    // broadcast once for the whole tile, and no lane gathers.
+    // LBS joint tiles: `tile` vertices side by side (8, or 16 for the AVX-512 build:
+    // widest_lanes()), each group of kTileGroupVertices consecutive vertices sorted by their
+    // set of joints so that a tile's union of joints is barely larger than one vertex's set.
+    // Per tile and joint of the union, one weight per lane (0 where the lane's vertex lacks the
+    // joint): each joint's matrix is broadcast once for the whole tile, and no lane gathers.
+    // The kernel writes each lane's 12 bytes in place, so tiles may be taken in any share by
+    // any thread. Model1, 16 lanes: groups of 512 vertices need 6,383 tile-joint entries, of
+    // 2,048 5,317, of 8,192 4,915 (the whole mesh: 4,803), and a group's outputs (96 KB of
+    // positions) stay in the L2 cache while its tiles write them in joint-set order.
+    static constexpr std::size_t kTileGroupVertices = 8192;
     std::size_t tile = 8;
     std::vector<std::int32_t> tile_vertex;   // (T * tile) the vertex of each lane, or -1
-    std::vector<std::uint32_t> tile_slot;    // (T * tile) the lane's vertex less its block's first, or kBlockVertices
     std::vector<std::uint32_t> tile_offset;  // (T+1) start of each tile's entries in tile_joint
     std::vector<std::int32_t> tile_joint;    // (E) ascending within a tile
     std::vector<float> tile_weight;          // (E * tile)
-    std::vector<std::uint32_t> tile_block;   // (B+1) the first tile of each block of vertices
     std::vector<float> tile_position;        // (T, 3, tile) the lanes' bind x, y, z (padding: vertex 0)
     std::vector<float> tile_normal;          // (T, 3, tile) the same for the bind normals
 

@@ -2,7 +2,8 @@
 // batch kernels an AVX-512 build too (cpu_features.h picks one per process). They write only
 // the vertices they are given, so threads can share outputs.
 //   * LBS, one pose (lbs_kernels.cpp): joint tiles, eight vertices in the lanes (sixteen in the
-//     AVX-512 build), each joint's matrix broadcast once per tile.
+//     AVX-512 build), each joint's matrix broadcast once per tile, each lane's result written
+//     in place.
 //   * DQS, one pose (dqs_kernels.cpp): chunks of four vertices grouped by influence count, then
 //     a branch-free structure-of-arrays pass that turns the blended dual quaternions into
 //     matrices.
@@ -22,9 +23,9 @@
 
 namespace pyskin {
 
-// LBS of vertex blocks [begin, end) for one pose; out_normals may be null.
-void lbs_blocks(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
-                float* out_positions, float* out_normals);
+// LBS of joint tiles [begin, end) for one pose (the vertices they hold); out_normals may be null.
+void lbs_tiles(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
+               float* out_positions, float* out_normals);
 
 // DQS of chunks [begin, end) for one pose; out_normals may be null.
 void dqs_chunks(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,

@@ -32,59 +32,43 @@ PYSKIN_INLINE void scatter_eight(float* out, const std::int32_t* lane, const flo
     }
 }
 
-// With sixteen lanes (the AVX-512 build) a block's results leave in two steps instead: each
-// tile puts lane l's (x, y, z, 0) into its vertex's 16-byte slot of a scratch for the block
-// (one 4 x 4 transpose per 128-bit chunk of the lanes, then one 16-byte store per lane;
-// padding lanes write a spare slot), then the block's slots are packed into the (V, 3) output
-// in vertex order, sixteen vertices in three shuffles and three stores. Model1, one pose:
-// 28 -> 26 us; with eight lanes the same two steps were slower than scatter_eight (33 -> 40).
-typedef float Slots[BlendLayout::kBlockVertices + 1][4];
-
-// A tile's (x, y, z) in sixteen lanes to the slots of its lanes.
-PYSKIN_INLINE void put_quads(Slots& slots, const std::uint32_t* slot, const lanes_t<16>& x, const lanes_t<16>& y,
-                             const lanes_t<16>& z) {
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+// The sixteen lanes of a tile (the AVX-512 build) the same way: a 4 x 4 transpose per 128-bit
+// chunk of the lanes gives each lane's (x, y, z, 0), which a 12-byte masked store (lanes 0-3)
+// or masked extract (the others) puts at its vertex. Written as assembly because the
+// templates that call it are compiled for no particular CPU (GCC refuses to inline AVX-512
+// intrinsics into them); only the AVX-512 build instantiates it. Model1, one pose: 2 to 4 us
+// faster than a per-block scratch of 16-byte slots packed into the output afterwards, and the
+// tiles need no longer stay inside a block.
+struct Vec3Bytes {
+    float v[3];
+};
+PYSKIN_INLINE void scatter_sixteen(float* out, const std::int32_t* lane, const lanes_t<16>& x, const lanes_t<16>& y,
+                                   const lanes_t<16>& z) {
     typedef lanes_t<16> V;
     const V o{};
     const V xy_lo = __builtin_shufflevector(x, y, 0, 16, 1, 17, 4, 20, 5, 21, 8, 24, 9, 25, 12, 28, 13, 29);
     const V xy_hi = __builtin_shufflevector(x, y, 2, 18, 3, 19, 6, 22, 7, 23, 10, 26, 11, 27, 14, 30, 15, 31);
     const V z_lo = __builtin_shufflevector(z, o, 0, 16, 1, 17, 4, 20, 5, 21, 8, 24, 9, 25, 12, 28, 13, 29);
     const V z_hi = __builtin_shufflevector(z, o, 2, 18, 3, 19, 6, 22, 7, 23, 10, 26, 11, 27, 14, 30, 15, 31);
+    // Lane 4c + i is 128-bit chunk c of q[i].
     const V q[4] = {__builtin_shufflevector(xy_lo, z_lo, 0, 1, 16, 17, 4, 5, 20, 21, 8, 9, 24, 25, 12, 13, 28, 29),
                     __builtin_shufflevector(xy_lo, z_lo, 2, 3, 18, 19, 6, 7, 22, 23, 10, 11, 26, 27, 14, 15, 30, 31),
                     __builtin_shufflevector(xy_hi, z_hi, 0, 1, 16, 17, 4, 5, 20, 21, 8, 9, 24, 25, 12, 13, 28, 29),
                     __builtin_shufflevector(xy_hi, z_hi, 2, 3, 18, 19, 6, 7, 22, 23, 10, 11, 26, 27, 14, 15, 30, 31)};
-    // Lane 4c + i is chunk c of q[i]: through the stack, whose 16-byte reloads the CPU
-    // forwards from the wide stores.
-    alignas(64) float qs[4][16];
-    for (std::size_t i = 0; i < 4; ++i) std::memcpy(qs[i], &q[i], sizeof(V));
-    for (std::size_t l = 0; l < 16; ++l) std::memcpy(slots[slot[l]], &qs[l % 4][4 * (l / 4)], 4 * sizeof(float));
-}
-
-// Slots [0, n) -> out[3 i + c] (i < n): the quads packed to 12 bytes a vertex, sixteen
-// vertices (three 16-float stores) at a time, then four, then one.
-PYSKIN_INLINE void pack_slots(const Slots& slots, std::size_t n, float* out) {
-    typedef lanes_t<16> V;
-    std::size_t i = 0;
-    for (; i + 16 <= n; i += 16) {
-        V a, b, c, d;
-        std::memcpy(&a, slots[i], sizeof a), std::memcpy(&b, slots[i + 4], sizeof b);
-        std::memcpy(&c, slots[i + 8], sizeof c), std::memcpy(&d, slots[i + 12], sizeof d);
-        const V r0 = __builtin_shufflevector(a, b, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, 16, 17, 18, 20);
-        const V r1 = __builtin_shufflevector(b, c, 5, 6, 8, 9, 10, 12, 13, 14, 16, 17, 18, 20, 21, 22, 24, 25);
-        const V r2 = __builtin_shufflevector(c, d, 10, 12, 13, 14, 16, 17, 18, 20, 21, 22, 24, 25, 26, 28, 29, 30);
-        float* o = out + 3 * i;
-        std::memcpy(o, &r0, sizeof r0), std::memcpy(o + 16, &r1, sizeof r1), std::memcpy(o + 32, &r2, sizeof r2);
+    const unsigned short xyz = 7;  // the mask of the three floats a lane writes
+    Vec3Bytes spare;               // where padding lanes (vertex -1) write
+    for (std::size_t l = 0; l < 16; ++l) {
+        Vec3Bytes* d = lane[l] < 0 ? &spare : reinterpret_cast<Vec3Bytes*>(out + 3 * static_cast<std::size_t>(lane[l]));
+        if (l < 4) {
+            const float4_t low = __builtin_shufflevector(q[l], q[l], 0, 1, 2, 3);
+            __asm__("vmovups %1, %0%{%2%}" : "=m"(*d) : "v"(low), "Yk"(xyz));
+        } else {
+            __asm__("vextractf32x4 %3, %1, %0%{%2%}" : "=m"(*d) : "v"(q[l % 4]), "Yk"(xyz), "i"(l / 4));
+        }
     }
-    for (; i + 4 <= n; i += 4) {
-        const float4_t a = load4(slots[i]), b = load4(slots[i + 1]), c = load4(slots[i + 2]), d = load4(slots[i + 3]);
-        const float4_t r0 = __builtin_shufflevector(a, b, 0, 1, 2, 4);
-        const float4_t r1 = __builtin_shufflevector(b, c, 1, 2, 4, 5);
-        const float4_t r2 = __builtin_shufflevector(c, d, 2, 4, 5, 6);
-        float* o = out + 3 * i;
-        std::memcpy(o, &r0, sizeof r0), std::memcpy(o + 4, &r1, sizeof r1), std::memcpy(o + 8, &r2, sizeof r2);
-    }
-    for (; i < n; ++i) std::memcpy(out + 3 * i, slots[i], 3 * sizeof(float));
 }
+#endif
 
 // A row (a0, a1, a2, a3) of a blended matrix applied to (x, y, z, 1), written so that every
 // build contracts it to the same three multiply-adds: a0 x + (a1 y + (a2 z + a3)).
@@ -111,58 +95,48 @@ PYSKIN_INLINE void cofactor_normal(const V* a, S nx, S ny, S nz, V* n) {
     normalize_lanes(n);
 }
 
-// LBS over vertex blocks [begin, end), one pose, each block's joint tiles with their vertices
-// in the lanes: per lane A = sum over the tile's joints of w_j M_j (12 multiply-adds each, the
-// joint's matrix broadcast to all lanes), then p' = A p. Zero weights add exact zeros, so a
-// vertex's result does not depend on which other vertices share its tile. Normals: the
-// cofactor of A's 3x3.
+// LBS of joint tiles [begin, end), one pose, the tile's vertices in the lanes: per lane
+// A = sum over the tile's joints of w_j M_j (12 multiply-adds each, the joint's matrix
+// broadcast to all lanes), then p' = A p. Zero weights add exact zeros, so a vertex's result
+// does not depend on which other vertices share its tile. Normals: the cofactor of A's 3x3.
 template <std::size_t W, bool kNormals>
-PYSKIN_INLINE void lbs_blocks_kernel(const BlendLayout& L, const float* columns, std::size_t begin, std::size_t end,
-                                     float* outP, float* outN) {
+PYSKIN_INLINE void lbs_tiles_kernel(const BlendLayout& L, const float* columns, std::size_t begin, std::size_t end,
+                                    float* outP, float* outN) {
     typedef lanes_t<W> V;
-    constexpr bool kSlots = W == 16;
-    alignas(64) Slots slotsP, slotsN;
-    for (std::size_t b = begin; b < end; ++b) {
-        const std::size_t v0 = b * BlendLayout::kBlockVertices;
-        const std::size_t nv = std::min(L.num_vertices, v0 + BlendLayout::kBlockVertices) - v0;
-        for (std::size_t t = L.tile_block[b]; t < L.tile_block[b + 1]; ++t) {
-            const std::uint32_t* slot = L.tile_slot.data() + t * W;
-            const std::int32_t* lane = L.tile_vertex.data() + t * W;
-            V x, y, z, nx{}, ny{}, nz{};
-            const float* tp = L.tile_position.data() + t * 3 * W;
-            std::memcpy(&x, tp, sizeof x), std::memcpy(&y, tp + W, sizeof y), std::memcpy(&z, tp + 2 * W, sizeof z);
-            if (kNormals) {
-                const float* tn = L.tile_normal.data() + t * 3 * W;
-                std::memcpy(&nx, tn, sizeof nx), std::memcpy(&ny, tn + W, sizeof ny), std::memcpy(&nz, tn + 2 * W, sizeof nz);
-            }
-            V a[12];  // A = sum_j w_j M_j per lane: row r, column c at 4r + c
-            for (auto& e : a) e = V{};
-            for (std::uint32_t e = L.tile_offset[t]; e < L.tile_offset[t + 1]; ++e) {
-                const float* m = columns + 16 * static_cast<std::size_t>(L.tile_joint[e]);  // column c, row r at 4c + r
-                V w;
-                std::memcpy(&w, L.tile_weight.data() + e * W, sizeof w);
-                for (int r = 0; r < 3; ++r)
-                    for (int c = 0; c < 4; ++c) a[4 * r + c] += w * m[4 * c + r];
-            }
-            const V X = apply_row(a, x, y, z), Y = apply_row(a + 4, x, y, z), Z = apply_row(a + 8, x, y, z);
-            V n[3];
-            if (kNormals) cofactor_normal(a, nx, ny, nz, n);
-            if constexpr (kSlots) {
-                put_quads(slotsP, slot, X, Y, Z);
-                if (kNormals) put_quads(slotsN, slot, n[0], n[1], n[2]);
-            } else {
-                scatter_eight(outP, lane, X, Y, Z);
-                if (kNormals) scatter_eight(outN, lane, n[0], n[1], n[2]);
-            }
+    for (std::size_t t = begin; t < end; ++t) {
+        const std::int32_t* lane = L.tile_vertex.data() + t * W;
+        V x, y, z, nx{}, ny{}, nz{};
+        const float* tp = L.tile_position.data() + t * 3 * W;
+        std::memcpy(&x, tp, sizeof x), std::memcpy(&y, tp + W, sizeof y), std::memcpy(&z, tp + 2 * W, sizeof z);
+        if (kNormals) {
+            const float* tn = L.tile_normal.data() + t * 3 * W;
+            std::memcpy(&nx, tn, sizeof nx), std::memcpy(&ny, tn + W, sizeof ny), std::memcpy(&nz, tn + 2 * W, sizeof nz);
         }
-        if constexpr (kSlots) {
-            pack_slots(slotsP, nv, outP + 3 * v0);
-            if (kNormals) pack_slots(slotsN, nv, outN + 3 * v0);
+        V a[12];  // A = sum_j w_j M_j per lane: row r, column c at 4r + c
+        for (auto& e : a) e = V{};
+        for (std::uint32_t e = L.tile_offset[t]; e < L.tile_offset[t + 1]; ++e) {
+            const float* m = columns + 16 * static_cast<std::size_t>(L.tile_joint[e]);  // column c, row r at 4c + r
+            V w;
+            std::memcpy(&w, L.tile_weight.data() + e * W, sizeof w);
+            for (int r = 0; r < 3; ++r)
+                for (int c = 0; c < 4; ++c) a[4 * r + c] += w * m[4 * c + r];
+        }
+        const V X = apply_row(a, x, y, z), Y = apply_row(a + 4, x, y, z), Z = apply_row(a + 8, x, y, z);
+        V n[3];
+        if (kNormals) cofactor_normal(a, nx, ny, nz, n);
+        if constexpr (W == 16) {
+#ifdef PYSKIN_HAVE_AVX2_BUILD
+            scatter_sixteen(outP, lane, X, Y, Z);
+            if (kNormals) scatter_sixteen(outN, lane, n[0], n[1], n[2]);
+#endif
+        } else {
+            scatter_eight(outP, lane, X, Y, Z);
+            if (kNormals) scatter_eight(outN, lane, n[0], n[1], n[2]);
         }
     }
 }
 
-// LBS for a block of W poses, with lbs_blocks' arithmetic: the same multiply-adds on the same
+// LBS for a block of W poses, with lbs_tiles' arithmetic: the same multiply-adds on the same
 // operands in the same order (a tile's zero weights add exact zeros), so the same bits.
 template <std::size_t W, bool kNormals>
 PYSKIN_INLINE void lbs_pose_lanes_kernel(const BlendLayout& L, const lanes_t<W>* A, std::size_t v0, std::size_t v1,
@@ -197,21 +171,21 @@ PYSKIN_INLINE void lbs_pose_block_kernel(const BlendLayout& L, const PoseBlock& 
 }
 
 template <std::size_t W>
-PYSKIN_INLINE void lbs_blocks_build(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e,
-                                    float* oP, float* oN) {
-    if (oN) return lbs_blocks_kernel<W, true>(L, columns, b, e, oP, oN);
-    lbs_blocks_kernel<W, false>(L, columns, b, e, oP, oN);
+PYSKIN_INLINE void lbs_tiles_build(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e,
+                                   float* oP, float* oN) {
+    if (oN) return lbs_tiles_kernel<W, true>(L, columns, b, e, oP, oN);
+    lbs_tiles_kernel<W, false>(L, columns, b, e, oP, oN);
 }
 
 // The builds of each kernel: AVX2, AVX-512 (sixteen lanes) and portable.
 #ifdef PYSKIN_HAVE_AVX2_BUILD
-PYSKIN_TARGET_AVX2 void lbs_blocks_avx2(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e,
-                                       float* oP, float* oN) {
-    lbs_blocks_build<8>(L, columns, b, e, oP, oN);
+PYSKIN_TARGET_AVX2 void lbs_tiles_avx2(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e,
+                                      float* oP, float* oN) {
+    lbs_tiles_build<8>(L, columns, b, e, oP, oN);
 }
-PYSKIN_TARGET_AVX512 void lbs_blocks_avx512(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e,
-                                           float* oP, float* oN) {
-    lbs_blocks_build<16>(L, columns, b, e, oP, oN);
+PYSKIN_TARGET_AVX512 void lbs_tiles_avx512(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e,
+                                          float* oP, float* oN) {
+    lbs_tiles_build<16>(L, columns, b, e, oP, oN);
 }
 PYSKIN_TARGET_AVX2 void lbs_pose_block_avx2(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
                                             const LaneOutputs& out) {
@@ -222,9 +196,9 @@ PYSKIN_TARGET_AVX512 void lbs_pose_block_avx512(const BlendLayout& L, const Pose
     lbs_pose_block_kernel<kMaxPoseLanes>(L, B, b0, b1, out);
 }
 #endif
-void lbs_blocks_generic(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e, float* oP,
-                       float* oN) {
-    lbs_blocks_build<8>(L, columns, b, e, oP, oN);
+void lbs_tiles_generic(const BlendLayout& L, const float* columns, std::size_t b, std::size_t e, float* oP,
+                      float* oN) {
+    lbs_tiles_build<8>(L, columns, b, e, oP, oN);
 }
 void lbs_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_t b0, std::size_t b1,
                             const LaneOutputs& out) {
@@ -233,10 +207,10 @@ void lbs_pose_block_generic(const BlendLayout& L, const PoseBlock& B, std::size_
 
 }  // namespace
 
-void lbs_blocks(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
-                float* out_positions, float* out_normals) {
+void lbs_tiles(const BlendLayout& layout, const JointBlend& blend, std::size_t begin, std::size_t end,
+               float* out_positions, float* out_normals) {
     const float* columns = blend.matrix_columns.data();
-    PYSKIN_RUN_WIDE_BUILD(layout.tile == 16, lbs_blocks, layout, columns, begin, end, out_positions, out_normals);
+    PYSKIN_RUN_WIDE_BUILD(layout.tile == 16, lbs_tiles, layout, columns, begin, end, out_positions, out_normals);
 }
 
 void lbs_pose_block(const BlendLayout& layout, const PoseBlock& poses, std::size_t begin, std::size_t end,

@@ -65,10 +65,12 @@ int threads_for(Method method, std::size_t influences, int threads) {
 
 }  // namespace
 
-void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& blend, std::size_t begin,
+void skin_shares(Method method, const BlendLayout& layout, const JointBlend& blend, std::size_t begin,
                  std::size_t end, float* out_positions, float* out_normals) {
-    if (method == Method::LBS)
-        return lbs_blocks(layout, blend, begin, end, out_positions, out_normals);
+    if (method == Method::LBS) {
+        const std::size_t B = layout.block.size() - 1, T = layout.tile_offset.size() - 1;
+        return lbs_tiles(layout, blend, T * begin / B, T * end / B, out_positions, out_normals);
+    }
     if (!blend.stretch.empty()) {  // lane 0 of the pose in all eight lanes (JointBlend::stretched_lanes)
         LaneOutputs out;
         out.lanes = 1;
@@ -82,10 +84,10 @@ void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& ble
 
 void skin(Method method, const BlendLayout& layout, const JointBlend& blend, float* out_positions, float* out_normals,
           int threads) {
-    // Items are blocks of vertices: no two threads write the same cache lines.
+    // Items are the shares of skin_shares: vertex blocks (DQS), runs of joint tiles (LBS).
     const std::size_t B = layout.block.size() - 1;
     run_parallel(B, threads_for(method, layout.influences.size(), threads), [&](std::size_t b, int) {
-        skin_blocks(method, layout, blend, b, b + 1, out_positions, out_normals);
+        skin_shares(method, layout, blend, b, b + 1, out_positions, out_normals);
     });
 }
 
@@ -129,7 +131,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         skeleton.skinning_matrices(s.pose, s.mats);
         prepare_blend(method, s.mats, s.blend, with_lanes);
     };
-    // Pose by pose, each cut into blocks of vertices: items are (pose, block) for the poses
+    // Pose by pose, each cut into shares (skin_shares): items are (pose, share) for the poses
     // first[0 .. count) (or 0 .. count when first is null).
     auto pose_by_pose = [&](const std::size_t* first, std::size_t count) {
         for (std::size_t k = 0; k < static_cast<std::size_t>(t); ++k) scratch[k].prepared = kNone;
@@ -137,7 +139,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
             Scratch& s = scratch[static_cast<std::size_t>(slot)];
             const std::size_t n = first ? first[item / B] : item / B, b = item % B;
             if (s.prepared != n) prepare(n, s, true), s.prepared = n;
-            skin_blocks(method, layout, s.blend, b, b + 1, out + n * V * 3,
+            skin_shares(method, layout, s.blend, b, b + 1, out + n * V * 3,
                         out_normals ? out_normals + n * V * 3 : nullptr);
         });
     };

@@ -6,7 +6,7 @@
 // M_j = T_j * inverse(B_j) are the skinning matrices (Skeleton::skinning_matrices). This file
 // only schedules: the data is in blend_layout.h (per model) and joint_blend.h (per pose), the
 // arithmetic in kernels.h. Work too small to pay for waking a thread runs on the calling
-// thread; the rest is cut into blocks of vertices that any thread takes (parallel.h), and a
+// thread; the rest is cut into shares of the vertices that any thread takes (parallel.h), and a
 // vertex's result never depends on the thread count, the batch size or the path taken.
 #pragma once
 #include <cstddef>
@@ -21,9 +21,11 @@
 
 namespace pyskin {
 
-// Skins the vertices of blocks [begin, end) of the layout into out_positions/out_normals
-// (V, 3); out_normals may be null.
-void skin_blocks(Method method, const BlendLayout& layout, const JointBlend& blend, std::size_t begin,
+// Skins shares [begin, end) of the B = layout.block.size() - 1 shares of one pose into
+// out_positions/out_normals (V, 3); out_normals may be null. Share b is vertex block b for
+// DQS and joint tiles [T b / B, T (b + 1) / B) for LBS (T tiles, which hold the vertices in
+// joint-set order): either way B shares write every vertex once.
+void skin_shares(Method method, const BlendLayout& layout, const JointBlend& blend, std::size_t begin,
                  std::size_t end, float* out_positions, float* out_normals);
 
 // One pose, on up to `threads` threads (<= 0: one per core).

@@ -12,8 +12,9 @@ import pyskin.reference
 
 from conftest import random_model_text, write_model
 
-# Sizes around the 8-vertex tiles and the 512-vertex blocks the layout is cut into.
-SIZES = (3, 7, 8, 9, 511, 512, 513, 1030)
+# Sizes around the 8- and 16-vertex tiles, the 512-vertex blocks (DQS) and the 8192-vertex
+# groups the LBS tiles are sorted in (BlendLayout::kTileGroupVertices).
+SIZES = (3, 7, 8, 9, 16, 17, 511, 512, 513, 1030, 8192, 8193)
 
 
 def models(tmp_path, num_vertices, seed, max_influences=8, num_joints=12):
@@ -111,6 +112,45 @@ def test_local_transform_batches_equal_one_pose_at_a_time_bit_for_bit(tmp_path, 
             p, nn = core.skin_with_normals(method)
             assert_array_equal(batch[n], p, err_msg=f"{method} pose {n}")
             assert_allclose(batch_normals[n], nn, rtol=0, atol=1e-6, err_msg=f"{method} pose {n}")
+
+
+_THREADS_PROBE = r"""
+import sys
+import numpy as np
+import pyskin
+m = pyskin.load_model(sys.argv[1])
+rng = np.random.default_rng(3)
+poses = rng.uniform(-1.5, 1.5, (3, m.num_joints, 3))
+out = {}
+for method in ("lbs", "dqs"):
+    for t in (1, 2, 3):
+        # Fewer than eight poses: each pose cut into shares that the threads take in turn.
+        out[f"{method}{t}"], out[f"{method}{t}n"] = pyskin.skin_batch(m, poses, method, threads=t, normals=True)
+np.savez(sys.argv[2], **out)
+"""
+
+
+def test_one_pose_shares_do_not_depend_on_the_thread_count(tmp_path):
+    """Below eight poses a pose is cut into shares (runs of joint tiles for LBS, whose vertices
+    lie anywhere in the output; vertex blocks for DQS) that any thread takes. With the cut-off
+    for handing work to other threads lowered to 1 (in a process of its own: it is read once),
+    1, 2 and 3 threads give the same bits."""
+    import os
+    import subprocess
+    import sys
+
+    core, _, _ = models(tmp_path, 8193, seed=19)
+    env = dict(os.environ, PYSKIN_MIN_PARALLEL_WORK="1")
+    subprocess.run([sys.executable, "-c", _THREADS_PROBE, str(tmp_path / "m8193"), str(tmp_path / "t.npz")],
+                   check=True, env=env)
+    got = np.load(tmp_path / "t.npz")
+    for method in ("lbs", "dqs"):
+        for t in (2, 3):
+            assert_array_equal(got[f"{method}{t}"], got[f"{method}1"], err_msg=f"{method} threads={t}")
+            assert_array_equal(got[f"{method}{t}n"], got[f"{method}1n"], err_msg=f"{method} threads={t}")
+    for n, pose in enumerate(np.random.default_rng(3).uniform(-1.5, 1.5, (3, core.num_joints, 3))):
+        core.set_pose(pose)
+        assert_array_equal(got["lbs1"][n], core.skin("lbs"))
 
 
 _BUILD_PROBE = r"""
