@@ -40,6 +40,9 @@ from .gltf import load_gltf_model, read_gltf_kwargs
 
 __all__ = ["Model", "load_model", "load_arrays", "skin_batch", "save_obj", "model_paths", "METHODS"]
 
+# Pose arrays the core's set_pose takes as they are (native byte order; C-contiguous or not).
+_CORE_POSE_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
+
 
 class Model:
     """A skeleton, its bind-pose mesh and skinning weights, and a current pose.
@@ -253,8 +256,11 @@ class Model:
     def set_pose(self, rotations) -> None:
         """Set every joint's angles from a (J, 3) array of radians."""
         shape = (self.num_joints, 3)
-        try:  # the core refuses NaN and infinities itself, before changing anything
-            self._core.set_pose(real_array(rotations, shape, "pose", finite=False))
+        try:  # the core refuses NaN, infinities and shapes itself, before changing anything
+            if type(rotations) is np.ndarray and rotations.dtype in _CORE_POSE_DTYPES:
+                self._core.set_pose(rotations)  # float64 is rounded to float32 there, as the cast would
+            else:
+                self._core.set_pose(real_array(rotations, shape, "pose", finite=False))
         except ValueError:
             real_array(rotations, shape, "pose")  # raises the precise reason
             raise

@@ -3,6 +3,7 @@ alike (their checks are one module, pyskin._checks)."""
 import inspect
 
 import numpy as np
+from numpy.testing import assert_array_equal
 import pytest
 
 import pyskin
@@ -76,3 +77,24 @@ def test_both_backends_refuse_bad_input_with_the_same_message(tmp_path):
     assert _error(lambda: pyskin.save_obj(out, np.zeros((2, 3)), [[0, 1, 2]])) == _error(
         lambda: ref.save_obj(out, np.zeros((2, 3)), [[0, 1, 2]]))
     assert not out.exists()
+
+
+def test_a_float64_pose_gives_the_bits_of_its_float32_rounding():
+    """The core takes float64 poses itself (rounding them as numpy's cast does): the same
+    skin as the float32 pose, for C- and Fortran-ordered arrays; a value beyond float32 is
+    refused and leaves the pose as it was."""
+    core = pyskin.load_model("humanoid")
+    pose = np.random.default_rng(4).uniform(-3.0, 3.0, (core.num_joints, 3))
+    pose[0] = [1.0 + 2.0 ** -24, -(1.0 + 3 * 2.0 ** -24), 1.0 + 2.0 ** -25]  # two ties (to even), one below
+    core.set_pose(pose.astype(np.float32))
+    expected = core.skin()
+    for given in (pose, np.asfortranarray(pose)):
+        core.reset_pose()
+        core.set_pose(given)
+        assert_array_equal(core.pose, pose.astype(np.float32))
+        assert_array_equal(core.skin(), expected)
+    beyond = pose.copy()
+    beyond[2, 1] = np.nextafter(np.float64(np.finfo(np.float32).max), np.inf)
+    with pytest.raises(ValueError, match="too large for float32"):
+        core.set_pose(beyond)
+    assert_array_equal(core.skin(), expected)

@@ -5,9 +5,12 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -148,9 +151,25 @@ FloatArray weights_dense(const Model& model) {
     return out;
 }
 
-void set_pose(Model& model, const FloatArray& rotations) {
-    require_shape(rotations, {static_cast<py::ssize_t>(model.num_joints()), 3}, "pose");
-    model.set_pose(rotations.data());
+// (J, 3) Euler angles, float32 or float64. A float64 pose is rounded to float32 here, as numpy's
+// cast would, saving the caller that cast (with the overflow warning it must silence, a
+// microsecond of Model1's 30 us pose); a value beyond float32's range is refused as infinite.
+template <class T>
+void set_pose(Model& model, const py::array_t<T, py::array::c_style>& rotations) {
+    const auto J = static_cast<py::ssize_t>(model.num_joints());
+    require_shape(rotations, {J, 3}, "pose");
+    if constexpr (std::is_same_v<T, float>) {
+        model.set_pose(rotations.data());
+    } else {
+        std::vector<float> r(static_cast<std::size_t>(3 * J));
+        for (std::size_t i = 0; i < r.size(); ++i) {
+            const double x = rotations.data()[i];
+            if (!(std::fabs(x) <= std::numeric_limits<float>::max()))  // NaN too
+                throw py::value_error("pose: rotation angles must be finite float32 values");
+            r[i] = static_cast<float>(x);
+        }
+        model.set_pose(r.data());
+    }
 }
 
 void set_local_transforms(Model& model, const FloatArray& local) {
@@ -235,7 +254,8 @@ void bind_model(py::module_& m) {
         .def("pose", &pose)
         .def("root_translation", [](const Model& s) { return rows(&s.pose().root_translation.x, 1, 3); })
         .def("set_rotation", &Model::set_rotation, py::arg("j"), py::arg("rx"), py::arg("ry"), py::arg("rz"))
-        .def("set_pose", &set_pose, py::arg("rotations"))
+        .def("set_pose", &set_pose<float>, py::arg("rotations"))
+        .def("set_pose", &set_pose<double>, py::arg("rotations"))
         .def("set_root_translation", [](Model& s, float x, float y, float z) { s.set_root_translation({x, y, z}); })
         .def("reset_pose", &Model::reset_pose)
         .def("set_local_transforms", &set_local_transforms, py::arg("local"),
