@@ -21,6 +21,7 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
     out.offset.push_back(0);
     out.block.push_back(0);
     out.tile_offset.push_back(0);
+    out.tile_group.push_back(0);
     std::vector<std::vector<std::int32_t>> by_count;
     for (std::size_t b0 = 0; b0 < out.num_vertices; b0 += BlendLayout::kBlockVertices) {
         const std::size_t b1 = std::min(out.num_vertices, b0 + BlendLayout::kBlockVertices);
@@ -95,6 +96,7 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
             }
             out.tile_offset.push_back(static_cast<std::uint32_t>(out.tile_joint.size()));
         }
+        out.tile_group.push_back(static_cast<std::uint32_t>(out.tile_offset.size() - 1));
     }
     out.positions.assign(positions, positions + 3 * out.num_vertices);
     out.normals.assign(normals, normals + 3 * out.num_vertices);

@@ -36,16 +36,18 @@ struct BlendLayout {
     // set of joints so that a tile's union of joints is barely larger than one vertex's set.
     // Per tile and joint of the union, one weight per lane (0 where the lane's vertex lacks the
     // joint): each joint's matrix is broadcast once for the whole tile, and no lane gathers.
-    // The kernel writes each lane's 12 bytes in place, so tiles may be taken in any share by
-    // any thread. Model1, 16 lanes: groups of 512 vertices need 6,383 tile-joint entries, of
-    // 2,048 5,317, of 8,192 4,915 (the whole mesh: 4,803), and a group's outputs (96 KB of
-    // positions) stay in the L2 cache while its tiles write them in joint-set order.
-    static constexpr std::size_t kTileGroupVertices = 8192;
+    // The kernel writes each lane's 12 bytes in place, so a group's tiles write all over its
+    // range: groups are what threads take, and a group's 48 KB of positions is a whole number
+    // of cache lines. Model1, 16 lanes: groups of 512 vertices need 6,383 tile-joint entries,
+    // of 2,048 5,317, of 4,096 5,081 (the whole mesh: 4,803); one pose takes 22 us with groups
+    // of 4,096 or 8,192, 23 with 2,048, 25.5 with the 512-vertex blocks.
+    static constexpr std::size_t kTileGroupVertices = 4096;
     std::size_t tile = 8;
     std::vector<std::int32_t> tile_vertex;   // (T * tile) the vertex of each lane, or -1
     std::vector<std::uint32_t> tile_offset;  // (T+1) start of each tile's entries in tile_joint
     std::vector<std::int32_t> tile_joint;    // (E) ascending within a tile
     std::vector<float> tile_weight;          // (E * tile)
+    std::vector<std::uint32_t> tile_group;   // (G+1) the first tile of each group
     std::vector<float> tile_position;        // (T, 3, tile) the lanes' bind x, y, z (padding: vertex 0)
     std::vector<float> tile_normal;          // (T, 3, tile) the same for the bind normals
 

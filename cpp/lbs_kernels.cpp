@@ -34,12 +34,11 @@ PYSKIN_INLINE void scatter_eight(float* out, const std::int32_t* lane, const flo
 
 #ifdef PYSKIN_HAVE_AVX2_BUILD
 // The sixteen lanes of a tile (the AVX-512 build) the same way: a 4 x 4 transpose per 128-bit
-// chunk of the lanes gives each lane's (x, y, z, 0), which a 12-byte masked store (lanes 0-3)
-// or masked extract (the others) puts at its vertex. Written as assembly because the
-// templates that call it are compiled for no particular CPU (GCC refuses to inline AVX-512
-// intrinsics into them); only the AVX-512 build instantiates it. Model1, one pose: 2 to 4 us
-// faster than a per-block scratch of 16-byte slots packed into the output afterwards, and the
-// tiles need no longer stay inside a block.
+// chunk of the lanes gives each lane's (x, y, z, 0), which a 12-byte masked store puts at its
+// vertex. Written as assembly because the templates that call it are compiled for no
+// particular CPU (GCC refuses to inline AVX-512 intrinsics into them); only the AVX-512 build
+// instantiates it. As fast as the per-block scratch of 16-byte slots, packed into the output
+// afterwards, that it replaces, and it lets a tile hold vertices from anywhere.
 struct Vec3Bytes {
     float v[3];
 };
@@ -58,14 +57,23 @@ PYSKIN_INLINE void scatter_sixteen(float* out, const std::int32_t* lane, const l
                     __builtin_shufflevector(xy_hi, z_hi, 2, 3, 18, 19, 6, 7, 22, 23, 10, 11, 26, 27, 14, 15, 30, 31)};
     const unsigned short xyz = 7;  // the mask of the three floats a lane writes
     Vec3Bytes spare;               // where padding lanes (vertex -1) write
+#pragma GCC unroll 16
     for (std::size_t l = 0; l < 16; ++l) {
         Vec3Bytes* d = lane[l] < 0 ? &spare : reinterpret_cast<Vec3Bytes*>(out + 3 * static_cast<std::size_t>(lane[l]));
+        const V& r = q[l % 4];
         if (l < 4) {
-            const float4_t low = __builtin_shufflevector(q[l], q[l], 0, 1, 2, 3);
+            const float4_t low = __builtin_shufflevector(r, r, 0, 1, 2, 3);
             __asm__("vmovups %1, %0%{%2%}" : "=m"(*d) : "v"(low), "Yk"(xyz));
-        } else {
-            __asm__("vextractf32x4 %3, %1, %0%{%2%}" : "=m"(*d) : "v"(q[l % 4]), "Yk"(xyz), "i"(l / 4));
+            continue;
         }
+#ifdef __clang__  // refuses a 512-bit operand outside AVX-512 code: the chunk goes through a register
+        const float4_t quad = l < 8    ? __builtin_shufflevector(r, r, 4, 5, 6, 7)
+                              : l < 12 ? __builtin_shufflevector(r, r, 8, 9, 10, 11)
+                                       : __builtin_shufflevector(r, r, 12, 13, 14, 15);
+        __asm__("vmovups %1, %0%{%2%}" : "=m"(*d) : "v"(quad), "Yk"(xyz));
+#else  // a masked extract straight to memory (3% faster than through a register)
+        __asm__("vextractf32x4 %3, %1, %0%{%2%}" : "=m"(*d) : "v"(r), "Yk"(xyz), "i"(l / 4));
+#endif
     }
 }
 #endif

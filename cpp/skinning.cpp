@@ -63,14 +63,20 @@ int threads_for(Method method, std::size_t influences, int threads) {
     return std::min(resolve_threads(threads), 1 + idle_cores());
 }
 
-}  // namespace
+// One pose is cut into shares that any thread takes: for DQS the vertex blocks, for LBS the
+// groups of joint tiles (BlendLayout::kTileGroupVertices). Each share writes vertices no other
+// share writes, in cache lines of its own: a group's tiles write all over its range, so two
+// threads in one group would fight over its lines (Model1 cut into equal runs of tiles: two
+// threads 0.7x one).
+std::size_t num_shares(Method method, const BlendLayout& layout) {
+    return (method == Method::LBS ? layout.tile_group.size() : layout.block.size()) - 1;
+}
 
+// Shares [begin, end) of one pose into out_positions/out_normals (V, 3); out_normals may be null.
 void skin_shares(Method method, const BlendLayout& layout, const JointBlend& blend, std::size_t begin,
                  std::size_t end, float* out_positions, float* out_normals) {
-    if (method == Method::LBS) {
-        const std::size_t B = layout.block.size() - 1, T = layout.tile_offset.size() - 1;
-        return lbs_tiles(layout, blend, T * begin / B, T * end / B, out_positions, out_normals);
-    }
+    if (method == Method::LBS)
+        return lbs_tiles(layout, blend, layout.tile_group[begin], layout.tile_group[end], out_positions, out_normals);
     if (!blend.stretch.empty()) {  // lane 0 of the pose in all eight lanes (JointBlend::stretched_lanes)
         LaneOutputs out;
         out.lanes = 1;
@@ -82,11 +88,12 @@ void skin_shares(Method method, const BlendLayout& layout, const JointBlend& ble
     dqs_chunks(layout, blend, layout.block[begin], layout.block[end], out_positions, out_normals);
 }
 
+}  // namespace
+
 void skin(Method method, const BlendLayout& layout, const JointBlend& blend, float* out_positions, float* out_normals,
           int threads) {
-    // Items are the shares of skin_shares: vertex blocks (DQS), runs of joint tiles (LBS).
-    const std::size_t B = layout.block.size() - 1;
-    run_parallel(B, threads_for(method, layout.influences.size(), threads), [&](std::size_t b, int) {
+    const int t = threads_for(method, layout.influences.size(), threads);
+    run_parallel(num_shares(method, layout), t, [&](std::size_t b, int) {
         skin_shares(method, layout, blend, b, b + 1, out_positions, out_normals);
     });
 }
@@ -133,11 +140,12 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
     };
     // Pose by pose, each cut into shares (skin_shares): items are (pose, share) for the poses
     // first[0 .. count) (or 0 .. count when first is null).
+    const std::size_t S = num_shares(method, layout);
     auto pose_by_pose = [&](const std::size_t* first, std::size_t count) {
         for (std::size_t k = 0; k < static_cast<std::size_t>(t); ++k) scratch[k].prepared = kNone;
-        run_parallel(count * B, t, [&](std::size_t item, int slot) {
+        run_parallel(count * S, t, [&](std::size_t item, int slot) {
             Scratch& s = scratch[static_cast<std::size_t>(slot)];
-            const std::size_t n = first ? first[item / B] : item / B, b = item % B;
+            const std::size_t n = first ? first[item / S] : item / S, b = item % S;
             if (s.prepared != n) prepare(n, s, true), s.prepared = n;
             skin_shares(method, layout, s.blend, b, b + 1, out + n * V * 3,
                         out_normals ? out_normals + n * V * 3 : nullptr);

@@ -21,13 +21,6 @@
 
 namespace pyskin {
 
-// Skins shares [begin, end) of the B = layout.block.size() - 1 shares of one pose into
-// out_positions/out_normals (V, 3); out_normals may be null. Share b is vertex block b for
-// DQS and joint tiles [T b / B, T (b + 1) / B) for LBS (T tiles, which hold the vertices in
-// joint-set order): either way B shares write every vertex once.
-void skin_shares(Method method, const BlendLayout& layout, const JointBlend& blend, std::size_t begin,
-                 std::size_t end, float* out_positions, float* out_normals);
-
 // One pose, on up to `threads` threads (<= 0: one per core).
 void skin(Method method, const BlendLayout& layout, const JointBlend& blend, float* out_positions, float* out_normals,
           int threads);

@@ -12,9 +12,9 @@ import pyskin.reference
 
 from conftest import random_model_text, write_model
 
-# Sizes around the 8- and 16-vertex tiles, the 512-vertex blocks (DQS) and the 8192-vertex
+# Sizes around the 8- and 16-vertex tiles, the 512-vertex blocks (DQS) and the 4096-vertex
 # groups the LBS tiles are sorted in (BlendLayout::kTileGroupVertices).
-SIZES = (3, 7, 8, 9, 16, 17, 511, 512, 513, 1030, 8192, 8193)
+SIZES = (3, 7, 8, 9, 16, 17, 511, 512, 513, 1030, 4095, 4096, 4097, 8193)
 
 
 def models(tmp_path, num_vertices, seed, max_influences=8, num_joints=12):
@@ -131,8 +131,8 @@ np.savez(sys.argv[2], **out)
 
 
 def test_one_pose_shares_do_not_depend_on_the_thread_count(tmp_path):
-    """Below eight poses a pose is cut into shares (runs of joint tiles for LBS, whose vertices
-    lie anywhere in the output; vertex blocks for DQS) that any thread takes. With the cut-off
+    """Below eight poses a pose is cut into shares (groups of joint tiles for LBS, vertex
+    blocks for DQS) that any thread takes. With the cut-off
     for handing work to other threads lowered to 1 (in a process of its own: it is read once),
     1, 2 and 3 threads give the same bits."""
     import os
