@@ -124,6 +124,7 @@ PYSKIN_INLINE void lbs_tiles_kernel(const BlendLayout& L, const float* columns, 
         for (auto& e : a) e = V{};
         for (std::uint32_t e = L.tile_offset[t]; e < L.tile_offset[t + 1]; ++e) {
             const float* m = columns + 16 * static_cast<std::size_t>(L.tile_joint[e]);  // column c, row r at 4c + r
+            if constexpr (W == 16) own_register(m);
             V w;
             std::memcpy(&w, L.tile_weight.data() + e * W, sizeof w);
             for (int r = 0; r < 3; ++r)
@@ -159,6 +160,7 @@ PYSKIN_INLINE void lbs_pose_lanes_kernel(const BlendLayout& L, const lanes_t<W>*
         for (auto& v : a) v = V{};
         for (std::uint32_t k = L.vertex_offset[i]; k < L.vertex_offset[i + 1]; ++k) {
             const V* m = reinterpret_cast<const V*>(rows + (W / kPoseLanes) * static_cast<std::size_t>(inf[k].offset));
+            if constexpr (W == 8) own_register(m);
             const float w = inf[k].weight;
             for (int e = 0; e < 12; ++e) a[e] += w * m[e];
         }

@@ -119,4 +119,14 @@ PYSKIN_INLINE void transpose4(float4_t& a, float4_t& b, float4_t& c, float4_t& d
     d = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
 }
 
+// Hides where p points from the compiler, so that the loads through p use it as their only
+// register instead of base + index: Intel cores split a multiply-add whose memory operand is
+// indexed into two micro-ops before issue. It pays only where issue is the limit (kernels
+// use it where measured: Model1 one pose AVX-512 -4%, batches AVX2 +2-3%; elsewhere it
+// measured 1.5-4% slower).
+template <class T>
+PYSKIN_INLINE void own_register(const T*& p) {
+    __asm__("" : "+r"(p));
+}
+
 }  // namespace pyskin
