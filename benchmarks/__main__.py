@@ -146,7 +146,17 @@ def main(argv=None) -> int:
                     target("DQS throughput >= 60% of LBS (N=256 and 1024)", ratio >= 0.6, f"{ratio:.0%}")
                 if is_model1:
                     ms = res["one_pose_lbs_ms"]
-                    target("one pose (set_pose + skin, Python call included) <= 0.03 ms", ms <= 0.03, f"{ms:.3f} ms")
+                    floor = peak.one_pose_floor_ms(model, peak.build_lanes(build))
+                    floor8 = peak.one_pose_floor_ms(model, 8)
+                    note = ""
+                    if floor is not None and floor8 is not None:
+                        res["one_pose_floor_ms"] = floor
+                        lanes = peak.build_lanes(build)
+                        note = (f" (one core's multiply-add floor: {floor:.3f} ms with this build's {lanes}-wide "
+                                "ones" + (f", {floor8:.3f} 8-wide" if lanes != 8 else "")
+                                + ("; the target is below it: unreachable on one core" if floor > 0.03 else "") + ")")
+                    target("one pose (set_pose + skin, Python call included) <= 0.03 ms", ms <= 0.03,
+                           f"{ms:.3f} ms{note}")
                 f = skinning.reference_figure(stem, rng)
                 res.update(f)
                 print(f"   vs pyskin.reference (N={f['reference_N']}): {f['core_mvert']:.1f} vs "

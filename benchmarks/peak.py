@@ -50,6 +50,13 @@ def lbs_bound(model, threads: int, lanes: int = 8) -> Optional[float]:
     return threads * peak * lanes / (12.0 * mean_influences(model) + 12.0) / 1e6
 
 
+def one_pose_floor_ms(model, lanes: int = 8) -> Optional[float]:
+    """Milliseconds one LBS pose of ``model`` cannot beat on one core with ``lanes``-wide
+    multiply-adds (the calling thread alone: one pose runs inline)."""
+    bound = lbs_bound(model, 1, lanes)
+    return None if bound is None else model.num_vertices / (bound * 1e6) * 1e3
+
+
 def build_lanes(kernel_build: str) -> int:
     """Lanes of the multiply-adds the batch kernels of that build run (pyskin.kernel_build())."""
     return 16 if kernel_build == "avx512" else 8
