@@ -39,9 +39,7 @@ PYSKIN_INLINE void scatter_eight(float* out, const std::int32_t* lane, const flo
 // particular CPU (GCC refuses to inline AVX-512 intrinsics into them); only the AVX-512 build
 // instantiates it. As fast as the per-block scratch of 16-byte slots, packed into the output
 // afterwards, that it replaces, and it lets a tile hold vertices from anywhere.
-struct Vec3Bytes {
-    float v[3];
-};
+typedef float Vec3[3];  // what one lane's store writes (the asm's memory operand)
 PYSKIN_INLINE void scatter_sixteen(float* out, const std::int32_t* lane, const lanes_t<16>& x, const lanes_t<16>& y,
                                    const lanes_t<16>& z) {
     typedef lanes_t<16> V;
@@ -56,10 +54,10 @@ PYSKIN_INLINE void scatter_sixteen(float* out, const std::int32_t* lane, const l
                     __builtin_shufflevector(xy_hi, z_hi, 0, 1, 16, 17, 4, 5, 20, 21, 8, 9, 24, 25, 12, 13, 28, 29),
                     __builtin_shufflevector(xy_hi, z_hi, 2, 3, 18, 19, 6, 7, 22, 23, 10, 11, 26, 27, 14, 15, 30, 31)};
     const unsigned short xyz = 7;  // the mask of the three floats a lane writes
-    Vec3Bytes spare;               // where padding lanes (vertex -1) write
+    Vec3 spare;                    // where padding lanes (vertex -1) write
 #pragma GCC unroll 16
     for (std::size_t l = 0; l < 16; ++l) {
-        Vec3Bytes* d = lane[l] < 0 ? &spare : reinterpret_cast<Vec3Bytes*>(out + 3 * static_cast<std::size_t>(lane[l]));
+        Vec3* d = lane[l] < 0 ? &spare : reinterpret_cast<Vec3*>(out + 3 * static_cast<std::size_t>(lane[l]));
         const V& r = q[l % 4];
         if (l < 4) {
             const float4_t low = __builtin_shufflevector(r, r, 0, 1, 2, 3);
