@@ -135,6 +135,8 @@ PYSKIN_INLINE void lbs_tiles_kernel(const BlendLayout& L, const float* columns, 
 #ifdef PYSKIN_HAVE_AVX2_BUILD
             scatter_sixteen(outP, lane, X, Y, Z);
             if (kNormals) scatter_sixteen(outN, lane, n[0], n[1], n[2]);
+#else
+            static_assert(W != 16, "sixteen-lane tiles exist only in the AVX-512 build");
 #endif
         } else {
             scatter_eight(outP, lane, X, Y, Z);

@@ -5,10 +5,8 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
-#include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <limits>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -151,25 +149,14 @@ FloatArray weights_dense(const Model& model) {
     return out;
 }
 
-// (J, 3) Euler angles, float32 or float64. A float64 pose is rounded to float32 here, as numpy's
-// cast would, saving the caller that cast (with the overflow warning it must silence, a
+// (J, 3) Euler angles, float32 or float64. A float64 pose is rounded to float32 here
+// (to_float32), saving the caller numpy's cast and the overflow warning it must silence (a
 // microsecond of Model1's 30 us pose); a value beyond float32's range is refused as infinite.
 template <class T>
 void set_pose(Model& model, const py::array_t<T, py::array::c_style>& rotations) {
-    const auto J = static_cast<py::ssize_t>(model.num_joints());
-    require_shape(rotations, {J, 3}, "pose");
-    if constexpr (std::is_same_v<T, float>) {
-        model.set_pose(rotations.data());
-    } else {
-        std::vector<float> r(static_cast<std::size_t>(3 * J));
-        for (std::size_t i = 0; i < r.size(); ++i) {
-            const double x = rotations.data()[i];
-            if (!(std::fabs(x) <= std::numeric_limits<float>::max()))  // NaN too
-                throw py::value_error("pose: rotation angles must be finite float32 values");
-            r[i] = static_cast<float>(x);
-        }
-        model.set_pose(r.data());
-    }
+    require_shape(rotations, {static_cast<py::ssize_t>(model.num_joints()), 3}, "pose");
+    if constexpr (std::is_same_v<T, float>) model.set_pose(rotations.data());
+    else model.set_pose(to_float32(rotations, "pose").data());
 }
 
 void set_local_transforms(Model& model, const FloatArray& local) {

@@ -1,9 +1,11 @@
 // Type conversions between numpy arrays and the core's GLM types. The only place that knows
 // GLM is column-major while pyskin's arrays are row-major.
 #pragma once
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -37,6 +39,19 @@ inline bool optional_array(const py::object& obj, std::vector<py::ssize_t> shape
     keep = obj.cast<FloatArray>();
     require_shape(keep, std::move(shape), what);
     return true;
+}
+
+// A float64 array's values rounded to float32 (to nearest, ties to even, as numpy's cast), in
+// order; ValueError naming `what` for a value beyond float32's range, or NaN.
+inline std::vector<float> to_float32(const py::array_t<double, py::array::c_style>& a, const char* what) {
+    std::vector<float> out(static_cast<std::size_t>(a.size()));
+    const double* p = a.data();
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        if (!(std::fabs(p[i]) <= std::numeric_limits<float>::max()))
+            throw py::value_error(std::string(what) + " must hold finite float32 values");
+        out[i] = static_cast<float>(p[i]);
+    }
+    return out;
 }
 
 inline glm::mat4 to_mat4(const py::array_t<double, py::array::c_style>& a) {
