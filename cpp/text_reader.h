@@ -1,7 +1,9 @@
 // TextReader: reads a whole text file at once and walks it line by line, splitting each line
 // into whitespace-separated tokens. Shared by the .skel, .obj and .attach parsers.
 // Accepts CRLF, a UTF-8 BOM, tabs and '#' comments. Numbers are parsed with std::from_chars
-// and must be finite.
+// and must be finite. Only a regular file of at most kMaxFileBytes is read: a FIFO, device or
+// directory is refused before it is opened (opening a FIFO blocks), a larger file before a
+// byte is allocated (the Python readers share both rules, pyskin/_files.py).
 #pragma once
 #include <cstddef>
 #include <string>
@@ -12,9 +14,13 @@
 
 namespace pyskin {
 
+// The largest file a parser reads (pyskin._files.MAX_FILE_BYTES is the same number).
+inline constexpr std::size_t kMaxFileBytes = std::size_t{1} << 31;
+
 class TextReader {
 public:
-    // Reads the whole file; throws ParseError (line 0) when it cannot be read.
+    // Reads the whole file; throws ParseError (line 0) when it cannot be read, is not a
+    // regular file or is larger than kMaxFileBytes.
     explicit TextReader(std::string path);
 
     // Advances to the next line that has at least one token (after stripping comments).

@@ -362,7 +362,8 @@ def model_paths(path: PathLike) -> Dict[str, Path]:
             stem = stem[: -len(suffix)]
             break
     paths = {suffix[1:]: Path(stem + suffix) for suffix in MODEL_SUFFIXES}
-    missing = [p for p in paths.values() if not p.is_file()]
+    # exists(), not is_file(): a FIFO or a directory there is the reader's to refuse, by name.
+    missing = [p for p in paths.values() if not p.exists()]
     if not missing:
         return paths
     reason = "model file not found"

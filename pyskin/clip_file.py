@@ -24,13 +24,15 @@ JSON place (``keys[3].local[5]``) and the reason, and nothing is built from a ba
 from __future__ import annotations
 
 import json
-import math
 import os
+import sys
+from collections import Counter
 from pathlib import Path
 from typing import Any, List, Optional, Tuple, Union
 
 import numpy as np
 
+from ._files import read_regular_file
 from .clip import Clip, KeyframeTrack, _rest_of, decompose_trs_many, euler_from_local, euler_matrices
 from .errors import ParseError
 
@@ -117,8 +119,9 @@ def load_clip(path: PathLike, model) -> Clip:
     """The clip in a pose JSON file (version 2, or version 1 as a one-key clip at time 0) for
     ``model``; version 2 joints are matched by name. ParseError for a bad file."""
     p = os.fspath(path)
+    raw = read_regular_file(p)  # a FIFO or a device is refused before it could block
     try:
-        text = Path(p).read_text(encoding="utf-8")
+        text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
         raise ParseError(p, None, f"not UTF-8 text ({e.reason} at byte {e.start})") from None
     return clip_from_json(text, model, p)
@@ -155,6 +158,10 @@ def _document(text: str, path: str) -> dict:
         doc = json.loads(text)
     except json.JSONDecodeError as e:
         raise ParseError(path, e.lineno, f"not JSON: {e.msg} (column {e.colno})") from None
+    except RecursionError:
+        raise ParseError(path, None, "not a pose file: its JSON nests too deeply") from None
+    except ValueError as e:  # an integer of more digits than Python converts (4300)
+        raise ParseError(path, None, f"not JSON this reads: {str(e).split(';')[0][:100]}") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise ParseError(path, None, f'format: not a pyskin pose file (expected "format": "{FORMAT}")')
     version = doc.get("version")
@@ -180,11 +187,12 @@ def _v2(doc: dict, model, path: str) -> Clip:
     names = doc.get("joint_names")
     if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
         raise ParseError(path, None, "joint_names: must be a list of strings")
-    if len(set(names)) != len(names):
-        twice = sorted({n for n in names if names.count(n) > 1})
+    file_names, known = set(names), set(model_names)
+    if len(file_names) != len(names):
+        twice = sorted(n for n, c in Counter(names).items() if c > 1)
         raise ParseError(path, None, f"joint_names: names a joint twice ({_listing(twice)})")
-    missing = [n for n in model_names if n not in set(names)]
-    extra = [n for n in names if n not in set(model_names)]
+    missing = [n for n in model_names if n not in file_names]
+    extra = [n for n in names if n not in known]
     if missing or extra:
         parts = ([f"missing {_listing(missing)}"] if missing else []) + ([f"extra {_listing(extra)}"] if extra else [])
         raise ParseError(path, None, f"joint_names: the file's joints do not match {model.name}'s: "
@@ -198,8 +206,9 @@ def _v2(doc: dict, model, path: str) -> Clip:
     if interpolation not in ("STEP", "LINEAR"):
         raise ParseError(path, None, f"interpolation: must be STEP or LINEAR, not {str(interpolation)[:20]!r}")
     frame_time = doc.get("frame_time")
-    if frame_time is not None and not (_is_number(frame_time) and math.isfinite(frame_time) and frame_time > 0):
-        raise ParseError(path, None, f"frame_time: must be null or a positive number of seconds, not {frame_time!r}")
+    if frame_time is not None and not (_is_finite(frame_time) and frame_time > 0):
+        raise ParseError(path, None, f"frame_time: must be null or a positive number of seconds, "
+                                     f"not {_shown(frame_time)}")
     keys = doc.get("keys")
     if not isinstance(keys, list) or not keys:
         raise ParseError(path, None, "keys: must be a non-empty list")
@@ -207,15 +216,17 @@ def _v2(doc: dict, model, path: str) -> Clip:
     rest = _rest_of(model)
     file_rest = rest[np.argsort(order)]  # the rest of each joint in the file's order
     times = np.zeros(len(keys))
-    local = np.zeros((len(keys), num, 4, 4))
+    # Each key's matrices once its numbers are checked (not len(keys) x num up front: a small file
+    # of many empty keys must not allocate for all of them before key 0 is refused).
+    key_local: List[np.ndarray] = []
     euler: List[Optional[Tuple[np.ndarray, np.ndarray]]] = []
     for k, key in enumerate(keys):
         place = f"keys[{k}]"
         if not isinstance(key, dict):
             raise ParseError(path, None, f"{place}: must be an object")
         t: Any = key.get("time")
-        if not (_is_number(t) and math.isfinite(t)):
-            raise ParseError(path, None, f"{place}.time: must be a finite number, not {t!r}")
+        if not _is_finite(t):
+            raise ParseError(path, None, f"{place}.time: must be a finite number, not {_shown(t)}")
         if k and t <= times[k - 1]:
             raise ParseError(path, None, f"{place}.time: {t:g} is not after keys[{k - 1}].time ({times[k - 1]:g})")
         times[k] = t
@@ -228,14 +239,14 @@ def _v2(doc: dict, model, path: str) -> Clip:
             m = file_rest.copy()
             m[:, :3, :3] = file_rest[:, :3, :3] @ euler_matrices(angles)
             m[np.asarray(model.parents)[np.argsort(order)] < 0, :3, 3] += root
-            local[k] = m
+            key_local.append(m)
         else:
             if "root_translation" in key:
                 raise ParseError(path, None, f"{place}.root_translation: goes with rotations; local holds it")
             flat = _rows(key["local"], 16, f"{place}.local", path, count=num)
-            local[k] = flat.reshape(num, 4, 4)
+            key_local.append(flat.reshape(num, 4, 4))
             euler.append(None)
-    local = local[:, order]  # the model's joint order from here on
+    local = np.stack(key_local)[:, order]  # the model's joint order from here on
     try:
         pairs = [e for e in euler if e is not None]
         if len(pairs) == len(euler):
@@ -291,13 +302,24 @@ def _rows(value: Any, width: int, place: str, path: str, count: Optional[int] = 
         for x in row:
             if not _is_number(x):
                 raise ParseError(path, None, f"{where}: {str(x)[:20]!r} is not a number")
-            if not math.isfinite(x) or abs(x) > 3.4e38:
-                raise ParseError(path, None, f"{where}: {x!r} is not finite")
+            if not abs(x) <= 3.4e38:  # NaN, inf, and an integer of 400 digits (no float holds it)
+                raise ParseError(path, None, f"{where}: {_shown(x)} is not finite")
     return np.array(value, np.float64).reshape(len(value), width)
 
 
 def _is_number(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _is_finite(x: Any) -> bool:
+    """A number a float64 holds: not NaN or inf, nor a JSON integer too large for a float."""
+    return _is_number(x) and abs(x) <= sys.float_info.max
+
+
+def _shown(x: Any) -> str:
+    """x for a message, cut short (a JSON integer can have 4,000 digits)."""
+    text = repr(x)
+    return text if len(text) <= 24 else text[:21] + "..."
 
 
 def _joint_names(model) -> List[str]:

@@ -17,13 +17,13 @@ from __future__ import annotations
 import io
 import os
 import re
-import stat
 import warnings
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .._files import read_regular_file
 from ..clip import Clip, KeyframeTrack
 from ..errors import ParseError
 
@@ -151,6 +151,7 @@ def _hierarchy(tok: _Tokens) -> List[BvhJoint]:
         raise tok.error(f"a BVH file starts with HIERARCHY, not {_shown(' '.join(words))!r}")
     joints: List[BvhJoint] = []
     names: Dict[str, int] = {}
+    end_number: Dict[str, int] = {}  # "<joint>_end" -> the first number an End Site may try next
     stack: List[int] = []   # open joints; -1 for an open End Site
     expect_brace = False    # the line after ROOT/JOINT/End Site must be "{"
     while True:
@@ -192,10 +193,11 @@ def _hierarchy(tok: _Tokens) -> List[BvhJoint]:
                 raise tok.error("End Site outside a joint")
             parent = joints[stack[-1]]
             name = parent.name + "_end"
-            k = 1
-            while name in names:  # only a file's own joint can be called so: number the End Site
+            k = end_number.get(name, 1)  # a joint's next End Site number: never probe 1, 2, ... again
+            while name in names:  # taken by a file's own joint or an earlier End Site: number it
                 name = f"{parent.name}_end.{k}"
                 k += 1
+            end_number[parent.name + "_end"] = k
             names[name] = len(joints)
             joints.append(BvhJoint(name, stack[-1], tok.row, end_site=True))
             stack.append(-1 - (len(joints) - 1))  # negative: an End Site, which takes an OFFSET only
@@ -369,19 +371,7 @@ def _set_frame_time(clip: Clip, ft: float) -> None:
 
 
 def _read_bytes(path: str) -> bytes:
-    try:
-        with open(path, "rb") as f:
-            info = os.fstat(f.fileno())  # the size first: never read (or allocate) past the limit
-            if not stat.S_ISREG(info.st_mode):
-                raise ParseError(path, None, "is not a regular file")
-            if info.st_size > MAX_FILE_BYTES:
-                raise ParseError(path, None, f"file is larger than {MAX_FILE_BYTES >> 30} GiB")
-            raw = f.read(info.st_size + 1)
-    except IsADirectoryError:
-        raise ParseError(path, None, "is not a regular file") from None
-    if len(raw) > MAX_FILE_BYTES:  # grew while being read
-        raise ParseError(path, None, f"file is larger than {MAX_FILE_BYTES >> 30} GiB")
-    return raw
+    return read_regular_file(path, MAX_FILE_BYTES)  # a FIFO or a huge file: refused before a byte is read
 
 
 def parse_bvh(path: str, raw: bytes) -> Dict[str, Any]:

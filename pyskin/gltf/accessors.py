@@ -85,7 +85,7 @@ def read_accessor(doc: Document, index: Any, where: str, *, normalize: bool = Tr
     acc = doc.item("accessors", index, where)
     place = f"accessors[{index}]"
     ctype = acc.get("componentType")
-    if ctype not in COMPONENTS or isinstance(ctype, bool):
+    if isinstance(ctype, bool) or not isinstance(ctype, int) or ctype not in COMPONENTS:  # [5126] is unhashable
         raise doc.error(f"{place}.componentType", f"unknown componentType {str(ctype)[:20]}")
     kind = acc.get("type")
     if not isinstance(kind, str) or kind not in TYPES:
@@ -99,6 +99,7 @@ def read_accessor(doc: Document, index: Any, where: str, *, normalize: bool = Tr
     if count * ncomp > MAX_COMPONENTS:
         raise doc.error(f"{place}.count", f"count {count} is too large ({count * ncomp} components; "
                                           f"at most {MAX_COMPONENTS})")
+    doc.charge(count * ncomp, where, place)
     offset = get_int(doc, acc, "byteOffset", place, default=0)
     if "bufferView" in acc:
         data = _strided(doc, acc["bufferView"], offset, count, dtype, shape, place)
@@ -134,7 +135,7 @@ def _apply_sparse(doc: Document, sparse: Any, data: np.ndarray, count: int, dtyp
     if not isinstance(idx, dict) or not isinstance(val, dict):
         raise doc.error(place, "needs indices and values objects")
     ictype = idx.get("componentType")
-    if ictype not in (5121, 5123, 5125) or isinstance(ictype, bool):
+    if isinstance(ictype, bool) or not isinstance(ictype, int) or ictype not in (5121, 5123, 5125):
         raise doc.error(f"{place}.indices.componentType", f"must be an unsigned integer type, not {str(ictype)[:20]}")
     ioffset = get_int(doc, idx, "byteOffset", f"{place}.indices", default=0)
     indices = _strided(doc, idx.get("bufferView"), ioffset, n, COMPONENTS[ictype], (), f"{place}.indices",

@@ -11,12 +11,12 @@ import base64
 import binascii
 import json
 import os
-import stat
 import struct
 import urllib.parse
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
+from .._files import MAX_FILE_BYTES, read_regular_file
 from .errors import gltf_error
 
 __all__ = ["GLB_MAGIC", "Document", "read_document"]
@@ -29,7 +29,10 @@ IMAGE_MEDIA = ("image/png", "image/jpeg")
 # Extensions pyskin understands or may ignore safely; any other in extensionsRequired is refused.
 # (KHR_mesh_quantization: integer and normalized attributes are read like any accessor.)
 SUPPORTED_EXTENSIONS = frozenset({"KHR_materials_emissive_strength", "KHR_materials_unlit", "KHR_mesh_quantization"})
-MAX_FILE_BYTES = 1 << 31
+# The components (numbers) a whole file may make the reader read, over all its accessors and
+# every time one is read (primitives and meshes may name the same accessor again and again: a
+# 2 MB file could otherwise ask for gigabytes). Charged before each read allocates.
+MAX_TOTAL_COMPONENTS = 1 << 28
 
 
 class Document:
@@ -42,6 +45,16 @@ class Document:
         self.json = doc
         self.bin_chunk = bin_chunk
         self._buffers: Dict[int, bytes] = {}
+        self.components_read = 0  # charged by charge(), at most MAX_TOTAL_COMPONENTS
+
+    def charge(self, components: int, where: str, what: str) -> None:
+        """Count the components of what about to be read (or built) for where; a ParseError
+        naming where, what and the limit once the file's total would pass MAX_TOTAL_COMPONENTS."""
+        total = self.components_read + components
+        if total > MAX_TOTAL_COMPONENTS:
+            raise self.error(where, f"reading {what} ({components} numbers) brings the file's total to {total}, "
+                                    f"over the limit of {MAX_TOTAL_COMPONENTS} numbers read per file")
+        self.components_read = total
 
     def error(self, where: Optional[str], reason: str):
         return gltf_error(self.where, where, reason)
@@ -53,11 +66,14 @@ class Document:
             raise self.error(key, "must be an array")
         return value
 
+    def index(self, key: str, value: Any, where: str) -> int:
+        """value as an index into self.json[key] (see get_index)."""
+        return get_index(self, value, len(self.array(key)), key, where)
+
     def item(self, key: str, index: Any, where: str) -> Dict[str, Any]:
         """self.json[key][index] as an object; where names the reference for the error."""
         items = self.array(key)
-        if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < len(items):
-            raise self.error(where, f"refers to {key}[{index!r}], which does not exist ({len(items)} {key})")
+        index = get_index(self, index, len(items), key, where)
         obj = items[index]
         if not isinstance(obj, dict):
             raise self.error(f"{key}[{index}]", "must be an object")
@@ -117,12 +133,23 @@ class Document:
         except ValueError:
             raise self.error(where, f"URI {shown!r} leaves the model's folder; refused") from None
         try:
-            size = target.stat().st_size
-            if size > MAX_FILE_BYTES:
-                raise self.error(where, f"file {shown!r} is too large ({size} bytes)")
-            return target.read_bytes()
+            return read_regular_file(target, MAX_FILE_BYTES,
+                                     lambda reason: self.error(where, f"file {shown!r} {reason}"))
         except OSError as e:
             raise self.error(where, f"cannot read {shown!r}: {e.strerror or e}") from None
+
+
+def get_index(doc: Document, value: Any, count: int, target: str, where: str) -> int:
+    """value as an index into target (an array of count items): every glTF index field (a node,
+    accessor, material, sampler...) goes through here. Only a JSON integer is an index: not
+    true, not 1.0, not "0", not [0]; where names the field for the error."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        shown = json.dumps(value)[:30] if isinstance(value, (str, list, dict, bool, float)) else repr(value)[:30]
+        raise doc.error(where, f"must be an integer index into {target}, not {shown}")
+    if not 0 <= value < count:
+        shown = str(value) if abs(value) < 10 ** 30 else f"{str(value)[:12]}..."
+        raise doc.error(where, f"refers to {target}[{shown}], which does not exist ({count} {target.split('.')[-1]})")
+    return value
 
 
 def get_int(doc: Document, obj: Dict[str, Any], key: str, where: str, *, default: Optional[int] = None,
@@ -152,6 +179,8 @@ def _parse_json(where: str, raw: bytes) -> Dict[str, Any]:
         raise gltf_error(where, None, f"invalid JSON at character {e.pos}: {e.msg}") from None
     except RecursionError:
         raise gltf_error(where, None, "JSON nests too deeply") from None
+    except ValueError as e:  # an integer of more digits than Python converts (4300)
+        raise gltf_error(where, None, f"invalid JSON: {str(e).split(';')[0][:100]}") from None
     if not isinstance(doc, dict):
         raise gltf_error(where, None, "JSON top level must be an object")
     return doc
@@ -188,16 +217,7 @@ def read_document(path: Path) -> Document:
     """Read a .gltf or .glb file (by its first bytes: GLB starts with b'glTF') and check
     asset.version and extensionsRequired."""
     where = str(path)
-    with open(path, "rb") as f:
-        # The size first (reading up to a limit would allocate the whole limit before a byte).
-        info = os.fstat(f.fileno())
-        if not stat.S_ISREG(info.st_mode):
-            raise gltf_error(where, None, "is not a regular file")
-        if info.st_size > MAX_FILE_BYTES:
-            raise gltf_error(where, None, "file is larger than 2 GiB")
-        raw = f.read(info.st_size + 1)
-    if len(raw) > MAX_FILE_BYTES:  # grew while being read
-        raise gltf_error(where, None, "file is larger than 2 GiB")
+    raw = read_regular_file(path, MAX_FILE_BYTES, lambda reason: gltf_error(where, None, reason))
     if raw[:4] == GLB_MAGIC or path.suffix.lower() == ".glb":
         text, bin_chunk = _parse_glb(where, raw)
     else:
@@ -211,7 +231,10 @@ def read_document(path: Path) -> Document:
     required = doc.json.get("extensionsRequired", [])
     if not isinstance(required, list):
         raise doc.error("extensionsRequired", "must be an array")
-    missing = [str(e)[:40] for e in required if e not in SUPPORTED_EXTENSIONS]
+    for k, e in enumerate(required):
+        if not isinstance(e, str):
+            raise doc.error(f"extensionsRequired[{k}]", f"must be an extension's name (a string), not {str(e)[:30]}")
+    missing = [e[:40] for e in required if e not in SUPPORTED_EXTENSIONS]
     if missing:
         raise doc.error("extensionsRequired", f"needs {', '.join(missing)}, which pyskin does not support")
     return doc

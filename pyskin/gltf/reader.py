@@ -26,7 +26,7 @@ import numpy as np
 from .._checks import affine_array
 from ..clip import Clip, KeyframeTrack, trs_matrix
 from .accessors import read_accessor
-from .container import Document, get_int, read_document
+from .container import Document, get_index, get_int, read_document
 
 __all__ = ["FROM_ARRAYS_KEYS", "load_gltf_arrays"]
 
@@ -70,8 +70,7 @@ class _Nodes:
             if not isinstance(children, list):
                 raise doc.error(f"{place}.children", "must be an array")
             for k, c in enumerate(children):
-                if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c < n:
-                    raise doc.error(f"{place}.children[{k}]", f"refers to node {str(c)[:20]}, which does not exist")
+                c = get_index(doc, c, n, "nodes", f"{place}.children[{k}]")
                 if c == i:
                     raise doc.error(f"{place}.children[{k}]", "a node cannot be its own child (cycle)")
                 if self.parent[c] != -1:
@@ -93,8 +92,11 @@ class _Nodes:
                 r = r / norm
                 self.local[i] = trs_matrix(t, r, s)
                 self.trs.append((t, r, s))
-        # Cycles: walking up from any node must reach a root within n steps.
-        depth = np.full(n, -1, np.int64)
+        # Cycles: walking up from any node must reach a root within n steps. Each node is
+        # walked once (a walk stops at a node already placed), so this is O(n) for any tree.
+        parent = self.parent.tolist()
+        depth = [-1] * n
+        root = [-1] * n
         for i in range(n):
             chain = []
             k = i
@@ -102,30 +104,30 @@ class _Nodes:
                 chain.append(k)
                 if len(chain) > n:
                     raise doc.error(f"nodes[{i}]", "is part of a cycle of children")
-                k = int(self.parent[k])
-            base = -1 if k == -1 else int(depth[k])
+                k = parent[k]
+            base, top = (-1, chain[-1]) if k == -1 else (depth[k], root[k])
             for step, node_index in enumerate(reversed(chain)):
                 depth[node_index] = base + 1 + step
-        self.depth = depth
+                root[node_index] = top
+        self.depth = np.array(depth, np.int64)
+        self.root = root  # each node's root (the top of its tree)
+        self.order = sorted(range(n), key=depth.__getitem__)  # parents before their children
 
     def root_of(self, i: int) -> int:
-        while self.parent[i] != -1:
-            i = int(self.parent[i])
-        return i
+        return self.root[i]
 
 
 def _scene_roots(doc: Document, nodes: _Nodes) -> set:
     scenes = doc.array("scenes")
     if not scenes:
         return {i for i in range(nodes.count) if nodes.parent[i] == -1}
-    index = get_int(doc, doc.json, "scene", "scene", default=0)
+    index = doc.index("scenes", doc.json.get("scene", 0), "scene")
     scene = doc.item("scenes", index, "scene")
     roots = scene.get("nodes", [])
     if not isinstance(roots, list):
         raise doc.error(f"scenes[{index}].nodes", "must be an array")
     for k, r in enumerate(roots):
-        if isinstance(r, bool) or not isinstance(r, int) or not 0 <= r < nodes.count:
-            raise doc.error(f"scenes[{index}].nodes[{k}]", f"refers to node {str(r)[:20]}, which does not exist")
+        r = get_index(doc, r, nodes.count, "nodes", f"scenes[{index}].nodes[{k}]")
         if nodes.parent[r] != -1:
             raise doc.error(f"scenes[{index}].nodes[{k}]", f"node {r} is not a root (it has a parent)")
     return set(roots)
@@ -142,24 +144,30 @@ def _skeleton(doc: Document, nodes: _Nodes, skin_index: int):
     roots = _scene_roots(doc, nodes)
     slot: Dict[int, int] = {}
     for k, node in enumerate(joints):
-        if isinstance(node, bool) or not isinstance(node, int) or not 0 <= node < nodes.count:
-            raise doc.error(f"{place}.joints[{k}]", f"refers to node {str(node)[:20]}, which does not exist")
+        node = get_index(doc, node, nodes.count, "nodes", f"{place}.joints[{k}]")
         if node in slot:
             raise doc.error(f"{place}.joints[{k}]", f"node {node} is listed twice")
         if nodes.root_of(node) not in roots:
             raise doc.error(f"{place}.joints[{k}]", f"node {node} is not in the scene")
         slot[node] = k
-    # Each joint's nearest joint ancestor, and the non-joint nodes folded on the way.
-    joint_parent: Dict[int, int] = {}
+    # Each joint's nearest joint ancestor, and the non-joint nodes folded on the way: for every
+    # node, parents first, its nearest joint ancestor and the product of the non-joint locals
+    # between them (one product per node, however many joints sit below a non-joint node).
+    parent = nodes.parent.tolist()
+    above: List[int] = [-1] * nodes.count
+    fold: List[Optional[np.ndarray]] = [None] * nodes.count  # None: the identity
+    for x in nodes.order:
+        p = parent[x]
+        if p == -1 or p in slot:
+            above[x] = p
+        else:
+            above[x] = above[p]
+            fold[x] = nodes.local[p] if fold[p] is None else fold[p] @ nodes.local[p]
+    joint_parent: Dict[int, int] = {node: above[node] for node in slot}
     prefix: Dict[int, np.ndarray] = {}
-    for node in joints:
-        m = np.eye(4)
-        k = int(nodes.parent[node])
-        while k != -1 and k not in slot:
-            m = nodes.local[k] @ m
-            k = int(nodes.parent[k])
-        joint_parent[node] = k
-        prefix[node] = m
+    for node in slot:
+        folded = fold[node]
+        prefix[node] = np.eye(4) if folded is None else folded
     order: List[int] = []
     placed: Dict[int, int] = {}
 
@@ -366,12 +374,12 @@ def _image(doc: Document, texture_index: Any, where: str, notes: List[str]) -> O
     return rgba
 
 
-def _material(doc: Document, index: Any, where: str,
+def _material(doc: Document, index: Optional[int],
               notes: List[str]) -> Tuple[np.ndarray, Optional[np.ndarray], Optional[Dict[str, int]]]:
     """(base colour factor (4,), texture (H, W, 4) uint8 or None, its sampler or None)."""
     if index is None:
         return np.ones(4), None, None
-    mat = doc.item("materials", index, where)
+    mat = doc.item("materials", index, "materials")
     pbr = mat.get("pbrMetallicRoughness", {})
     if not isinstance(pbr, dict):
         raise doc.error(f"materials[{index}].pbrMetallicRoughness", "must be an object")
@@ -407,9 +415,9 @@ def _vertex_attribute(doc: Document, attrs: Dict[str, Any], name: str, kind: str
 def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, file_to_model: np.ndarray,
                 notes: List[str]):
     positions, normals, texcoords, faces, joints, weights = [], [], [], [], [], []
-    materials: List[Any] = []  # (material index or None, its JSON place) per primitive read
+    materials: List[Optional[int]] = []  # the material index (None: none) of each primitive read
     face_counts: List[int] = []  # triangles per primitive read
-    vertex_base: Dict[str, int] = {}  # a primitive's attributes (as JSON) -> its first vertex, per mesh node
+    vertex_base: Dict[str, Tuple[int, int]] = {}  # a primitive's attributes (as JSON) -> (first vertex, count)
     has_normals, has_uv = True, True
     base = 0
     users = []
@@ -420,7 +428,7 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
         if "skin" not in node:
             notes.append(f"nodes[{i}]: mesh without a skin skipped")
             continue
-        other = get_int(doc, node, "skin", f"nodes[{i}]")
+        other = doc.index("skins", node["skin"], f"nodes[{i}].skin")
         if other != skin_index:
             notes.append(f"nodes[{i}]: mesh of skins[{other}] skipped (reading skins[{skin_index}])")
             continue
@@ -448,12 +456,20 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
                 raise doc.error(f"{where}.attributes", "lacks POSITION")
             if "targets" in prim:
                 notes.append(f"{where}: morph targets ignored")
-            pos = read_accessor(doc, attrs["POSITION"], f"{where}.POSITION", expect_types=("VEC3",))
-            pos = pos.astype(np.float64)
-            count = len(pos)
-            if not np.all(np.isfinite(pos)) or np.abs(pos).max(initial=0) > 3.4e38:
-                v = int(np.argmax(~(np.isfinite(pos).all(1) & (np.abs(pos) <= 3.4e38).all(1))))
-                raise doc.error(f"{where}.POSITION", f"vertex {v} is not finite")
+            material = doc.index("materials", prim["material"], f"{where}.material") if "material" in prim else None
+            # A mesh's primitives that name the same vertex accessors share their vertices (an
+            # exporter splitting a mesh by material does this): read them once, so vertex i
+            # stays the file's vertex i.
+            shared = json.dumps(attrs, sort_keys=True, default=str)
+            if shared in vertex_base:
+                first, count = vertex_base[shared]
+            else:
+                pos = read_accessor(doc, attrs["POSITION"], f"{where}.POSITION", expect_types=("VEC3",))
+                pos = pos.astype(np.float64)
+                count = len(pos)
+                if not np.all(np.isfinite(pos)) or np.abs(pos).max(initial=0) > 3.4e38:
+                    v = int(np.argmax(~(np.isfinite(pos).all(1) & (np.abs(pos) <= 3.4e38).all(1))))
+                    raise doc.error(f"{where}.POSITION", f"vertex {v} is not finite")
             if "indices" in prim:
                 idx = read_accessor(doc, prim["indices"], f"{where}.indices", normalize=False,
                                     expect_types=("SCALAR",))
@@ -465,16 +481,12 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
             else:
                 idx = np.arange(count, dtype=np.int64)
             tris = _triangles(mode, idx)
-            # A mesh's primitives that name the same vertex accessors share their vertices (an
-            # exporter splitting a mesh by material does this): read them once, so vertex i
-            # stays the file's vertex i.
-            shared = json.dumps(attrs, sort_keys=True, default=str)
             if shared in vertex_base:
-                faces.append(tris + vertex_base[shared])
-                materials.append((prim.get("material"), f"{where}.material"))
+                faces.append(tris + first)
+                materials.append(material)
                 face_counts.append(len(tris))
                 continue
-            vertex_base[shared] = base
+            vertex_base[shared] = (base, count)
             j, w = _influences(doc, attrs, count, num_joints, file_to_model, f"{where}.attributes")
             width = max(width, j.shape[1])
             nrm = _vertex_attribute(doc, attrs, "NORMAL", "VEC3", count, where)
@@ -489,7 +501,7 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
             faces.append(tris + base)
             joints.append(j)
             weights.append(w)
-            materials.append((prim.get("material"), f"{where}.material"))
+            materials.append(material)
             face_counts.append(len(tris))
             base += count
     if not positions:
@@ -501,33 +513,26 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
             materials, face_counts)
 
 
-def _int_key(value: Any) -> Optional[int]:
-    """``value`` when it is a JSON integer index (not a bool), else None: a key for caching
-    what an index names (a bad one still gets its ParseError where it is read)."""
-    return value if isinstance(value, int) and not isinstance(value, bool) else None
-
-
-def _key_times(doc: Document, index: Any, where: str, cache: Dict[Any, np.ndarray]) -> np.ndarray:
+def _key_times(doc: Document, index: Any, where: str, cache: Dict[int, np.ndarray]) -> np.ndarray:
     """A sampler's input accessor as (K,) float64 key times, checked finite and increasing; read
-    once per accessor (the cache is keyed by the index as the file writes it)."""
-    key = _int_key(index)
-    if key is not None and key in cache:
+    once per accessor."""
+    key = doc.index("accessors", index, where)
+    if key in cache:
         return cache[key]
-    times = read_accessor(doc, index, where, expect_types=("SCALAR",))
+    times = read_accessor(doc, key, where, expect_types=("SCALAR",))
     if times.dtype.kind != "f":
         raise doc.error(where, "key times must be floats")
     times = times.reshape(-1)
     if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
         raise doc.error(where, "key times must be finite and increasing")
-    if key is not None:
-        cache[key] = times
+    cache[key] = times
     return times
 
 
 def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, prefix: np.ndarray, rest_trs,
            notes: List[str]) -> List[Clip]:
     joint_of = {int(nd): j for j, nd in enumerate(order)}
-    key_times: Dict[Any, np.ndarray] = {}  # exporters share one input accessor among a clip's samplers
+    key_times: Dict[int, np.ndarray] = {}  # exporters share one input accessor among a clip's samplers
     clips = []
     for a, anim in enumerate(doc.array("animations")):
         place = f"animations[{a}]"
@@ -554,12 +559,12 @@ def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, pr
                 continue
             if "node" not in target:
                 continue
-            node = get_int(doc, target, "node", f"{cplace}.target", maximum=nodes.count - 1)
+            node = get_index(doc, target["node"], nodes.count, "nodes", f"{cplace}.target.node")
             if node not in joint_of:
                 notes.append(f"{cplace}: node {node} is not a joint of the skin; ignored")
                 continue
-            s = get_int(doc, ch, "sampler", cplace, maximum=max(len(samplers) - 1, 0))
-            if s >= len(samplers) or not isinstance(samplers[s], dict):
+            s = get_index(doc, ch.get("sampler"), len(samplers), f"{place}.samplers", f"{cplace}.sampler")
+            if not isinstance(samplers[s], dict):
                 raise doc.error(f"{cplace}.sampler", f"sampler {s} does not exist")
             sampler = samplers[s]
             splace = f"{place}.samplers[{s}]"
@@ -635,18 +640,17 @@ def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
         doc, nodes, skin, num, file_to_model, notes)
     csr = _csr(joints, weights, num)
     # Each distinct material of the primitives read, in order of first use; faces say which.
-    used: Dict[Any, int] = {}
+    used: Dict[Optional[int], int] = {}
     looks: List[Dict[str, Any]] = []
     ids: List[int] = []   # each primitive's look
-    for index, where in materials:
-        key = _int_key(index)
-        if key not in used:
-            used[key] = len(looks)
-            factor, image, sampler = _material(doc, index, where, notes)
-            name = doc.json["materials"][index].get("name") if key is not None else None
+    for index in materials:
+        if index not in used:
+            used[index] = len(looks)
+            factor, image, sampler = _material(doc, index, notes)
+            name = doc.json["materials"][index].get("name") if index is not None else None
             looks.append({"name": name if isinstance(name, str) else f"material{len(looks)}",
                           "base_color_factor": factor, "base_color_texture": image, "base_color_sampler": sampler})
-        ids.append(used[key])
+        ids.append(used[index])
     face_materials = np.repeat(np.array(ids, np.int32), face_counts) if len(looks) > 1 else None
     first: Dict[str, Any] = looks[0]
     clips = _clips(doc, nodes, order, rest, prefix, rest_trs, notes)

@@ -17,6 +17,7 @@ from typing import Iterator, List, Tuple, Union
 import numpy as np
 
 from pyskin._checks import faces_array, real_array
+from pyskin._files import read_regular_file
 from pyskin.errors import ParseError
 
 __all__ = ["load_skel", "load_obj", "load_attach", "save_obj"]
@@ -57,8 +58,7 @@ def _read_lines(path: str) -> Iterator[Tuple[int, List[str]]]:
     Latin-1 exporter loads, while such a byte inside a number or keyword that is read makes
     that token invalid, with its line.
     """
-    with open(path, "rb") as f:
-        data = f.read()
+    data = read_regular_file(path)  # a FIFO, a device or a file over 2 GiB: refused before it is read
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
     lines = []
