@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any, Dict, Optional, Tuple, Union
 import numpy as np
 
 from pyskin._checks import check_method, check_threads
+from pyskin._files import check_regular_file
 
 if TYPE_CHECKING:  # the real imports are lazy (_require): this module must import without dask
     import dask.array
@@ -172,6 +173,7 @@ def open_poses(path: Union[str, Path], chunk: int = CHUNK) -> dask.array.Array:
     if not path.exists():
         raise FileNotFoundError(2, "no such file", str(path))
     if path.suffix == ".npy":
+        check_regular_file(path, limit=1 << 62)  # numpy opens it (a FIFO would block); any size: memory-mapped
         return as_poses(np.load(path, mmap_mode="r"), chunk)
     if path.suffix == ".zarr":
         return as_poses(da.from_zarr(str(path)), chunk)

@@ -36,6 +36,7 @@ import pyskin.data
 import pyskin.ik
 import pyskin.mirror
 from pyskin._checks import model_paths
+from pyskin._files import read_regular_file
 from pyskin.camera import Camera
 from pyskin.clip import euler_matrices
 from pyskin.ik import start_pose as ik_start
@@ -193,6 +194,10 @@ def pose_from_json(text: str, num_joints: int) -> Tuple[np.ndarray, np.ndarray]:
         doc = json.loads(text)
     except json.JSONDecodeError as e:
         raise PoseFileError(f"not a JSON file ({e.msg} at line {e.lineno})") from None
+    except RecursionError:
+        raise PoseFileError("not a pose file (its JSON nests too deeply)") from None
+    except ValueError as e:  # an integer of more digits than Python converts (4300)
+        raise PoseFileError(f"not JSON this reads ({str(e).split(';')[0][:100]})") from None
     if not isinstance(doc, dict) or doc.get("format") != POSE_FORMAT:
         raise PoseFileError(f"not a pyskin pose file (expected \"format\": \"{POSE_FORMAT}\")")
     if doc.get("version") != POSE_VERSION:
@@ -847,10 +852,13 @@ class AppState:
         Path(path).write_text(self.pose_json() + "\n")
 
     def load_pose(self, path: PathLike) -> None:
-        """Apply a pose file. Raises PoseFileError (or OSError); the pose is unchanged then."""
-        text = Path(path).read_text()
+        """Apply a pose file. Raises PoseFileError (ParseError for a FIFO, a device or a file over
+        2 GiB, OSError); the pose is unchanged then."""
+        raw = read_regular_file(path)  # the open dialog may name a FIFO: refused, never waited on
         try:
-            rotations, root = pose_from_json(text, self.model.num_joints)
+            rotations, root = pose_from_json(raw.decode("utf-8"), self.model.num_joints)
+        except UnicodeDecodeError as e:
+            raise PoseFileError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
         except PoseFileError as e:
             raise PoseFileError(f"{path}: {e}") from None
         self.pause()
