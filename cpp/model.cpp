@@ -51,6 +51,20 @@ Model::Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats)
                    bind_normals_.data());
     layout_ = make_blend_layout(weights_, reinterpret_cast<const float*>(mesh_.vertices.data()),
                                 reinterpret_cast<const float*>(bind_normals_.data()), widest_lanes());
+    Pose rest = skeleton_.rest_pose();
+    commit(rest);  // the rest pose must be one float32 holds (pyskin/_checks.py checks it first, naming the file)
+}
+
+void Model::commit(Pose& candidate) {
+    skeleton_.joint_to_world(candidate, next_j2w_);
+    skeleton_.skinning_matrices(next_j2w_, next_skinning_);
+    const RangeCheck c = skeleton_.check_range(candidate, next_j2w_, next_skinning_);
+    if (c.joint >= 0) throw RangeError(c);
+    std::swap(pose_, candidate);
+    j2w_.swap(next_j2w_);
+    skinning_.swap(next_skinning_);
+    blend_ready_[0] = blend_ready_[1] = false;
+    dirty_ = false;
 }
 
 static void check_angles(float rx, float ry, float rz) {
@@ -63,18 +77,21 @@ void Model::set_rotation(long long j, float rx, float ry, float rz) {
         throw std::out_of_range("joint index " + std::to_string(j) + " out of range for " + std::to_string(num_joints()) +
                                 " joints");
     check_angles(rx, ry, rz);
-    pose_.rotations[j] = glm::vec3(rx, ry, rz);
-    if (!pose_.use_local.empty()) pose_.use_local[j] = 0;
-    dirty_ = true;
+    next_pose_ = pose_;
+    next_pose_.rotations[j] = glm::vec3(rx, ry, rz);
+    if (!next_pose_.use_local.empty()) next_pose_.use_local[j] = 0;
+    commit(next_pose_);
 }
 
 void Model::set_pose(const float* r) {
     const std::size_t J = num_joints();
     for (std::size_t j = 0; j < J; ++j) check_angles(r[3 * j], r[3 * j + 1], r[3 * j + 2]);
-    for (std::size_t j = 0; j < J; ++j) pose_.rotations[j] = glm::vec3(r[3 * j], r[3 * j + 1], r[3 * j + 2]);
-    pose_.local.clear();
-    pose_.use_local.clear();
-    dirty_ = true;
+    next_pose_.rotations.resize(J);
+    for (std::size_t j = 0; j < J; ++j) next_pose_.rotations[j] = glm::vec3(r[3 * j], r[3 * j + 1], r[3 * j + 2]);
+    next_pose_.root_translation = pose_.root_translation;
+    next_pose_.local.clear();
+    next_pose_.use_local.clear();
+    commit(next_pose_);
 }
 
 void Model::set_local_transforms(const std::vector<glm::mat4>& local) {
@@ -85,10 +102,11 @@ void Model::set_local_transforms(const std::vector<glm::mat4>& local) {
             for (int r = 0; r < 4; ++r)
                 if (!std::isfinite(local[j][c][r]))
                     throw std::invalid_argument("local transform of joint " + std::to_string(j) + " must be finite");
-    pose_.local = local;
-    pose_.use_local.assign(J, 1);
-    std::fill(pose_.rotations.begin(), pose_.rotations.end(), glm::vec3(0.0f));
-    dirty_ = true;
+    next_pose_.local = local;
+    next_pose_.use_local.assign(J, 1);
+    next_pose_.rotations.assign(J, glm::vec3(0.0f));
+    next_pose_.root_translation = pose_.root_translation;
+    commit(next_pose_);
 }
 
 std::vector<glm::mat4> Model::local_transforms() const {
@@ -100,8 +118,9 @@ std::vector<glm::mat4> Model::local_transforms() const {
 void Model::set_root_translation(const glm::vec3& t) {
     if (!std::isfinite(t.x) || !std::isfinite(t.y) || !std::isfinite(t.z))
         throw std::invalid_argument("root translation must be finite");
-    pose_.root_translation = t;
-    dirty_ = true;
+    next_pose_ = pose_;
+    next_pose_.root_translation = t;
+    commit(next_pose_);
 }
 
 void Model::reset_pose() {

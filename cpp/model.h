@@ -31,7 +31,10 @@ public:
     std::size_t num_faces() const { return mesh_.faces.size(); }
 
     // Pose. Angles in radians; j out of range -> std::out_of_range, non-finite ->
-    // std::invalid_argument. A failed call leaves the pose unchanged.
+    // std::invalid_argument, a pose float32 cannot hold (Skeleton::check_range) -> RangeError.
+    // A failed call leaves the pose unchanged. Each setter computes the pose's transforms (the
+    // work skin() would do first) to check them; reset_pose needs no check (the constructor
+    // checked the rest pose).
     //   set_local_transforms: every joint's posed local transform (J matrices, finite; the root
     //     translation is still added to the roots), the Euler angles all zero;
     //   set_rotation(j, ...): joint j back to rest_local[j] * R, the others as they were;
@@ -53,6 +56,9 @@ public:
 
 private:
     void update() const;
+    // Poses the model by `candidate` (swapped in) after computing and checking its transforms;
+    // throws RangeError, leaving everything as it was, when float32 cannot hold them.
+    void commit(Pose& candidate);
 
     Skeleton skeleton_;
     Mesh mesh_;
@@ -67,6 +73,9 @@ private:
     mutable std::vector<glm::mat4> skinning_;
     mutable JointBlend blend_[2];
     mutable bool blend_ready_[2] = {false, false};
+    // commit's candidates, kept to save the allocations.
+    Pose next_pose_;
+    std::vector<glm::mat4> next_j2w_, next_skinning_;
 };
 
 

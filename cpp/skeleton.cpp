@@ -1,14 +1,37 @@
 #include "skeleton.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <utility>
 
 #include <glm/gtc/matrix_transform.hpp>
+#include <glm/mat3x3.hpp>
 
 #include "matrix_stack.h"
 #include "text_reader.h"
 
 namespace pyskin {
+
+namespace {
+
+glm::mat4 inverse_in_double(const glm::mat4& m) { return glm::mat4(glm::inverse(glm::dmat4(m))); }
+
+bool all_finite(const glm::mat4& m) {
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+            if (!std::isfinite(m[c][r])) return false;
+    return true;
+}
+
+double largest_entry(const glm::dmat4& m) {
+    double v = 0.0;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) v = std::max(v, std::abs(m[c][r]));
+    return v;
+}
+
+}  // namespace
 
 glm::mat4 euler_xyz(float rx, float ry, float rz) {
     const glm::mat4 I(1.0f);
@@ -35,12 +58,12 @@ Skeleton::Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local, 
     if (inverse_bind.empty()) {
         joint_to_world(rest_pose(), bind_j2w_);
         bind_w2j_.resize(J);
-        for (std::size_t j = 0; j < J; ++j) bind_w2j_[j] = glm::inverse(bind_j2w_[j]);
+        for (std::size_t j = 0; j < J; ++j) bind_w2j_[j] = inverse_in_double(bind_j2w_[j]);
     } else {
         explicit_inverse_bind_ = true;
         bind_w2j_ = std::move(inverse_bind);
         bind_j2w_.resize(J);
-        for (std::size_t j = 0; j < J; ++j) bind_j2w_[j] = glm::inverse(bind_w2j_[j]);
+        for (std::size_t j = 0; j < J; ++j) bind_j2w_[j] = inverse_in_double(bind_w2j_[j]);
     }
 }
 
@@ -91,6 +114,34 @@ void Skeleton::skinning_matrices(const std::vector<glm::mat4>& joint_to_world, s
         throw std::invalid_argument("Skeleton: need one joint-to-world transform per joint");
     out.resize(joint_to_world.size());  // a no-op when out is joint_to_world
     for (std::size_t j = 0; j < out.size(); ++j) out[j] = joint_to_world[j] * bind_w2j_[j];
+}
+
+RangeCheck Skeleton::check_range(const Pose& pose, const std::vector<glm::mat4>& T,
+                                 const std::vector<glm::mat4>& M) const {
+    RangeCheck out;
+    for (std::size_t j = 0; j < T.size(); ++j) {
+        const bool world = all_finite(T[j]);
+        if (world && all_finite(M[j])) {
+            const double det = glm::determinant(glm::dmat3(glm::mat3(M[j])));
+            if (det > 0.0) continue;  // the common case: two scans of 16 floats and a 3x3 determinant
+            out.problem = RangeProblem::SkinningSingular;
+            out.value = det;
+        } else {  // the value, again in double along the chain: what float32 could not hold
+            glm::dmat4 w(1.0);
+            std::vector<std::size_t> chain;
+            for (long long k = static_cast<long long>(j); k >= 0; k = parents_[k]) chain.push_back(static_cast<std::size_t>(k));
+            for (auto k = chain.rbegin(); k != chain.rend(); ++k) {
+                glm::dmat4 local(posed_local(pose, *k));
+                if (parents_[*k] == -1) local[3] += glm::dvec4(glm::dvec3(pose.root_translation), 0.0);
+                w = w * local;
+            }
+            out.problem = world ? RangeProblem::SkinningOverflow : RangeProblem::WorldOverflow;
+            out.value = largest_entry(world ? w * glm::dmat4(bind_w2j_[j]) : w);
+        }
+        out.joint = static_cast<long long>(j);
+        return out;
+    }
+    return out;
 }
 
 Skeleton load_skel(const std::string& path) {

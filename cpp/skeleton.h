@@ -7,6 +7,7 @@
 // of the rest pose's joint-to-world transforms unless they are given (glTF files give them).
 #pragma once
 #include <cstddef>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,28 @@ struct Pose {
     // joint is (the Euler pose), else J entries each.
     std::vector<glm::mat4> local;
     std::vector<unsigned char> use_local;
+};
+
+// What float32 cannot hold in a pose (docs/conventions.md, "What float32 holds"): the first
+// joint, in index order, whose joint-to-world transform T_j or skinning matrix M_j has an entry
+// that is not finite, or whose M_j has a 3x3 with det <= 0 (computed in double from its float32
+// entries: a scale that underflowed). value: the entry of largest magnitude, recomputed in
+// double along the joint's chain (for an overflow), or the determinant (for a singular M_j).
+enum class RangeProblem { None = 0, WorldOverflow = 1, SkinningOverflow = 2, SkinningSingular = 3 };
+struct RangeCheck {
+    long long joint = -1;
+    RangeProblem problem = RangeProblem::None;
+    double value = 0.0;
+    long long pose = -1;  // which pose of a batch (skin_batch), else -1
+};
+
+// Thrown for a pose (or a rest pose) float32 cannot hold; the bindings raise it as
+// pyskin._checks.RangeError (a ValueError), which names the joint.
+class RangeError : public std::invalid_argument {
+public:
+    explicit RangeError(const RangeCheck& c)
+        : std::invalid_argument("joint " + std::to_string(c.joint) + ": a transform float32 cannot hold"), check(c) {}
+    RangeCheck check;
 };
 
 // R = Rx(rx) * Ry(ry) * Rz(rz), as a 4x4 with zero translation.
@@ -46,7 +69,9 @@ public:
     // index order (the root translation added to each root's translation). out gets J entries.
     void joint_to_world(const Pose& pose, std::vector<glm::mat4>& out) const;
     // B_j = inverse(inverse_bind_j) and inverse_bind_j. Without given inverse bind matrices,
-    // B_j is the rest pose's joint-to-world (all rotations zero, no root translation).
+    // B_j is the rest pose's joint-to-world (all rotations zero, no root translation). The
+    // inverses are taken in double: in float32 the determinant of a 3x3 scaled by 1e-16
+    // underflows (1e-48) though its inverse (1e16) is a float32.
     const std::vector<glm::mat4>& bind_joint_to_world() const { return bind_j2w_; }
     const std::vector<glm::mat4>& bind_world_to_joint() const { return bind_w2j_; }
     // Whether the inverse bind matrices were given rather than computed from the rest pose.
@@ -56,6 +81,10 @@ public:
     // transforms T_j (J entries; out may be the same vector). out gets J entries.
     void skinning_matrices(const Pose& pose, std::vector<glm::mat4>& out) const;
     void skinning_matrices(const std::vector<glm::mat4>& joint_to_world, std::vector<glm::mat4>& out) const;
+
+    // The range check above for a pose and its transforms (joint_to_world, skinning_matrices).
+    RangeCheck check_range(const Pose& pose, const std::vector<glm::mat4>& joint_to_world,
+                           const std::vector<glm::mat4>& skinning) const;
 
     Pose rest_pose() const {
         Pose p;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 
 #include "cpu_features.h"
@@ -116,12 +117,15 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
     // What a thread keeps between its items: the pose (or block of poses) it last prepared.
     struct Scratch {
         Pose pose;
-        std::vector<glm::mat4> mats;
+        std::vector<glm::mat4> world, mats;
         JointBlend blend;
         PoseBlock block;
         std::size_t prepared = kNone;
+        bool ok = true;  // the prepared pose passed check_range
     };
     std::unique_ptr<Scratch[]> scratch(new Scratch[static_cast<std::size_t>(t)]);
+    RangeCheck failure;  // the first pose float32 cannot hold, if any
+    std::mutex failure_mutex;
     auto prepare = [&](std::size_t n, Scratch& s, bool with_lanes) {
         const float* p = poses + n * stride;
         s.pose.rotations.assign(J, glm::vec3(0.0f));
@@ -135,8 +139,20 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
                 for (int r = 0; r < 4; ++r)
                     for (int c = 0; c < 4; ++c) s.pose.local[j][c][r] = p[16 * j + 4 * r + c];
         }
-        skeleton.skinning_matrices(s.pose, s.mats);
+        skeleton.joint_to_world(s.pose, s.world);
+        skeleton.skinning_matrices(s.world, s.mats);
+        RangeCheck c = skeleton.check_range(s.pose, s.world, s.mats);
+        if (c.joint >= 0) {  // float32 cannot hold this pose: kept if it is the first such, and not skinned
+            c.pose = static_cast<long long>(n);
+            std::lock_guard<std::mutex> lock(failure_mutex);
+            if (failure.pose < 0 || c.pose < failure.pose) failure = c;
+            return false;
+        }
         prepare_blend(method, s.mats, s.blend, with_lanes);
+        return true;
+    };
+    auto rethrow = [&] {
+        if (failure.pose >= 0) throw RangeError(failure);
     };
     // Pose by pose, each cut into shares (skin_shares): items are (pose, share) for the poses
     // first[0 .. count) (or 0 .. count when first is null).
@@ -146,12 +162,20 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         run_parallel(count * S, t, [&](std::size_t item, int slot) {
             Scratch& s = scratch[static_cast<std::size_t>(slot)];
             const std::size_t n = first ? first[item / S] : item / S, b = item % S;
-            if (s.prepared != n) prepare(n, s, true), s.prepared = n;
+            if (s.prepared != n) s.ok = prepare(n, s, true), s.prepared = n;
+            if (!s.ok) return;
             skin_shares(method, layout, s.blend, b, b + 1, out + n * V * 3,
                         out_normals ? out_normals + n * V * 3 : nullptr);
         });
     };
-    if (num_poses < kMinPoseLanes) return pose_by_pose(nullptr, num_poses);
+    if (V == 0) {  // nothing to skin (a skeleton only), but the poses are checked all the same
+        for (std::size_t n = 0; n < num_poses; ++n) prepare(n, scratch[0], false);
+        return rethrow();
+    }
+    if (num_poses < kMinPoseLanes) {
+        pose_by_pose(nullptr, num_poses);
+        return rethrow();
+    }
     // Blocks of W poses in the lanes (8, or 16 with the AVX-512 build). Items are (pose block,
     // segment of vertex blocks): one segment per pose block when there are enough of those,
     // else as many as give every thread kItemsPerThread items.
@@ -176,17 +200,20 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         bool& stretched_block = stretched_lanes[static_cast<std::size_t>(slot)];
         if (s.prepared != nb) {
             skip_block = false;
-            for (std::size_t p = 0; p < W && !skip_block; ++p) {
-                prepare(first + std::min(p, lanes - 1), s, false);  // padding repeats a pose
+            bool ok = true;
+            for (std::size_t p = 0; p < W && !skip_block && ok; ++p) {
+                ok = prepare(first + std::min(p, lanes - 1), s, false);  // padding repeats a pose
+                if (!ok) break;
                 const bool lane_stretched = !s.blend.stretch.empty();
                 if (p == 0) stretched_block = lane_stretched;
                 skip_block = lane_stretched != stretched_block;
                 s.block.set_lane(method, p, s.blend);
             }
             s.prepared = nb;
-            if (skip_block) mixed[nb].store(1, std::memory_order_relaxed);
+            s.ok = ok;
+            if (skip_block && ok) mixed[nb].store(1, std::memory_order_relaxed);
         }
-        if (skip_block) return;
+        if (skip_block || !s.ok) return;
         LaneOutputs o;
         o.lanes = lanes;
         o.with_normals = out_normals != nullptr;
@@ -207,6 +234,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         if (mixed[nb].load(std::memory_order_relaxed))
             for (std::size_t n = nb * W; n < std::min(num_poses, (nb + 1) * W); ++n) rest.push_back(n);
     if (!rest.empty()) pose_by_pose(rest.data(), rest.size());
+    rethrow();
 }
 
 }  // namespace pyskin

@@ -33,7 +33,9 @@ enum class PoseKind { EulerAngles, LocalTransforms };
 // out_normals (N, V, 3) unless it is null. Below eight poses, pose by pose over joint tiles;
 // from eight, blocks of eight poses in the lanes (DQS: unless a pose's joint matrices are not
 // all rigid, then pose by pose). Memory: O(J) per thread besides the outputs. Throws
-// std::invalid_argument, before writing anything, if a value is NaN or infinite.
+// std::invalid_argument, before writing anything, if a value is NaN or infinite; RangeError
+// (skeleton.h) for the first pose float32 cannot hold (Skeleton::check_range), after the
+// others are written: checking every pose first would compute each one's transforms twice.
 void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
                 std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads,
                 PoseKind kind = PoseKind::EulerAngles);

@@ -24,7 +24,8 @@ from .errors import ParseError
 
 __all__ = ["check_shape", "real_array", "index_array", "faces_array", "out_array", "joint_index", "finite_scalar",
            "check_threads", "affine_array", "ModelArrays", "model_arrays", "check_skinnable", "METHODS", "check_method",
-           "MODEL_SUFFIXES", "model_paths", "GLTF_SUFFIXES", "BVH_SUFFIXES", "joint_bounds"]
+           "MODEL_SUFFIXES", "model_paths", "GLTF_SUFFIXES", "BVH_SUFFIXES", "joint_bounds", "RangeError",
+           "chain_products", "check_pose_range"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 METHODS = ("lbs", "dqs")
@@ -178,14 +179,40 @@ def _det3(a: np.ndarray) -> np.ndarray:
             + a[..., 0, 2] * (a[..., 1, 0] * a[..., 2, 1] - a[..., 1, 1] * a[..., 2, 0]))
 
 
+class AffineError(ValueError):
+    """affine_array's ValueError; ``index`` is the bad matrix's index in the array."""
+
+    def __init__(self, message: str, index: Tuple[int, ...]) -> None:
+        super().__init__(message)
+        self.index = index
+
+
+def _round_to_float32(x: np.ndarray) -> np.ndarray:
+    """x as the core stores it (float32), back in float64; beyond float32's range it is inf."""
+    with np.errstate(over="ignore"):
+        return x.astype(np.float32).astype(np.float64)
+
+
 def affine_array(value, shape: Sequence[Optional[int]], what: str) -> np.ndarray:
     """(..., 4, 4) affine transforms as float64: finite, last row (0, 0, 0, 1) within
     AFFINE_TOLERANCE, and a 3x3 that is invertible (SINGULAR_TOLERANCE) with a positive
-    determinant (rotation, translation, positive scale and shear; no mirroring).
-    ValueError names the array, the first bad matrix and the reason."""
+    determinant (rotation, translation, positive scale and shear; no mirroring), in float64
+    and once rounded to float32 (the core's precision: a scale of 1e-50 is 0 there).
+    ValueError (AffineError) names the array, the first bad matrix and the reason."""
     out = real_array(value, shape, what, dtype=np.float64)
     if out.size == 0:
         return out
+    try:  # one pass over the float32 values (within 6e-8 of the given ones but at the extremes)
+        _check_affine(_round_to_float32(out), what)
+    except AffineError:
+        _check_affine(out, what)  # the reason in float64, if it fails there too
+        _check_affine(_round_to_float32(out), what, out)
+        raise
+    return out
+
+
+def _check_affine(out: np.ndarray, what: str, given: Optional[np.ndarray] = None) -> None:
+    """affine_array's checks of ``out``; ``given``: out is it rounded to float32."""
     a = out[..., :3, :3]
     # Element by element: numpy's reductions over axes of length 3 or 4 cost more than the sums.
     off = np.abs(out[..., 3, 3] - 1.0)
@@ -206,8 +233,142 @@ def affine_array(value, shape: Sequence[Optional[int]], what: str) -> np.ndarray
             reason = f"its 3x3 is singular (det {det[k]:.3g})"
         else:
             reason = f"its 3x3 has a negative determinant ({det[k]:.3g}): mirroring (negative scale) is not supported"
-        raise ValueError(f"{what}{_index_str(k)} must be an affine transform with an invertible 3x3, but {reason}")
-    return out
+        if given is not None:
+            reason = (f"once rounded to float32 (the core's precision) {reason}: its 3x3's determinant "
+                      f"{_det3(given[k][:3, :3]):.3g} (smallest entry {_smallest_entry(given[k][:3, :3]):.3g}) "
+                      f"is too small for float32")
+        raise AffineError(f"{what}{_index_str(k)} must be an affine transform with an invertible 3x3, but {reason}", k)
+
+
+def _smallest_entry(a: np.ndarray) -> float:
+    nonzero = np.abs(a[a != 0.0])
+    return float(nonzero.min()) if nonzero.size else 0.0
+
+
+class RangeError(ValueError):
+    """A model or pose with a transform that float32, the core's precision, cannot hold
+    (docs/conventions.md, "What float32 holds"). Both backends raise it for the same input.
+
+    Attributes: joint (index), problem (one of PROBLEMS), value (the entry of largest
+    magnitude, or the determinant for "singular"), pose (the batch's pose, or -1), what (the
+    call: "pose", "root translation", ...), name (the joint's name, or None).
+    """
+
+    PROBLEMS = ("", "world", "skinning", "singular", "bind", "inverse bind", "bind singular")
+
+    def __init__(self, joint: int, problem: int, value: float, pose: int = -1, what: str = "pose",
+                 name: Optional[str] = None) -> None:
+        self.joint, self.problem, self.value, self.pose, self.what, self.name = \
+            int(joint), int(problem), float(value), int(pose), what, name
+        super().__init__(self._message())
+
+    def _message(self) -> str:
+        named = self.name and self.name != f"joint {self.joint}"
+        label = f"joint {self.joint}" + (f" ({self.name!r})" if named else "")
+        where = f"{self.what}[{self.pose}]" if self.pose >= 0 else self.what
+        v, limit = self.value, "beyond float32's range (3.4e38), the core's precision"
+        reason = {
+            1: f"its joint-to-world transform reaches {v:.3g}, {limit}",
+            2: f"its skinning matrix (joint-to-world times inverse bind) reaches {v:.3g}, {limit}",
+            3: f"its skinning matrix's 3x3 is singular in float32, the core's precision (det {v:.3g}): "
+               "its scale underflowed",
+            4: f"its bind-pose joint-to-world transform reaches {v:.3g}, {limit} (offsets and scales add "
+               "and multiply along the chain)",
+            5: f"its inverse bind matrix reaches {v:.3g}, {limit} (the scales along its chain multiply to "
+               "less than float32 can invert)",
+            6: f"its bind-pose joint-to-world transform's 3x3 is singular in float32, the core's precision "
+               f"(det {v:.3g}): the scales along its chain multiply to less than float32 holds",
+        }.get(self.problem, "a transform float32 cannot hold")
+        return f"{where}: {label}: {reason}"
+
+    def named(self, names: Sequence[str], what: Optional[str] = None) -> RangeError:
+        """The same error with the joint's name (and ``what``, the call) in its message."""
+        name = names[self.joint] if 0 <= self.joint < len(names) else None
+        return RangeError(self.joint, self.problem, self.value, self.pose, what or self.what, name)
+
+    def __reduce__(self):
+        return (type(self), (self.joint, self.problem, self.value, self.pose, self.what, self.name))
+
+
+def chain_products(parents: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """(J, 4, 4) float64 world[j] = world[parents[j]] @ local[j] (world = local at a root), by
+    pointer jumping: O(J log depth) in whole-array products, never a Python loop over joints."""
+    with np.errstate(all="ignore"):  # an overflow is for the caller to find (inf, NaN)
+        world = np.array(local, np.float64)
+        ancestor = np.asarray(parents, np.intp).copy()
+        todo = np.flatnonzero(ancestor >= 0)
+        while todo.size:
+            a = ancestor[todo]
+            world[todo] = world[a] @ world[todo]
+            ancestor[todo] = ancestor[a]
+            todo = todo[ancestor[todo] >= 0]
+    return world
+
+
+def _first_beyond(x: np.ndarray) -> Optional[Tuple[int, float]]:
+    """(joint, its entry of largest magnitude) of the first (4, 4) in x beyond float32's range."""
+    flat = np.abs(x.reshape(len(x), -1))
+    bad = ~(flat <= FLOAT32_MAX).all(axis=1)  # NaN too
+    if not bad.any():
+        return None
+    j = int(np.argmax(bad))
+    return j, float(np.nanmax(flat[j])) if not np.isnan(flat[j]).all() else float("nan")
+
+
+def _first_singular(x: np.ndarray) -> Optional[Tuple[int, float]]:
+    """(joint, det) of the first (4, 4) whose 3x3, rounded to float32, has det <= 0."""
+    det = _det3(_round_to_float32(x[:, :3, :3]))
+    bad = ~(det > 0.0)
+    if not bad.any():
+        return None
+    j = int(np.argmax(bad))
+    return j, float(det[j])
+
+
+def check_pose_range(world: np.ndarray, skinning: np.ndarray, what: str = "pose",
+                     names: Optional[Sequence[str]] = None, pose: int = -1) -> None:
+    """RangeError for the first joint whose float64 joint-to-world (J, 4, 4) or skinning matrix
+    float32 cannot hold: an entry beyond its range, or a skinning 3x3 singular once rounded to
+    it (the reference's form of the core's Skeleton::check_range, same joint and message)."""
+    found = []
+    w = _first_beyond(world)
+    if w is not None:
+        found.append((w[0], 1, w[1]))
+    m = _first_beyond(skinning)
+    if m is not None:
+        found.append((m[0], 2, m[1]))
+    s = _first_singular(np.where(np.isfinite(skinning), skinning, 1.0))
+    if s is not None:
+        found.append((s[0], 3, s[1]))
+    if found:
+        j, problem, value = min(found, key=lambda f: (f[0], f[1]))
+        err = RangeError(j, problem, value, pose, what)
+        raise err.named(names) if names is not None else err
+
+
+def _bind_range(parents: np.ndarray, rest_local: np.ndarray, inverse_bind: Optional[np.ndarray],
+                names: Sequence[str]) -> None:
+    """RangeError unless the bind pose's joint-to-world transforms B_j and their inverses hold
+    in float32 (each entry within its range, B_j's 3x3 not singular once rounded), computed in
+    float64 from the transforms as the core stores them (rounded to float32)."""
+    with np.errstate(all="ignore"):
+        if inverse_bind is None:
+            bind = chain_products(parents, _round_to_float32(rest_local))
+            inverse = None
+        else:
+            inverse = _round_to_float32(inverse_bind)
+            bind = np.linalg.inv(inverse)
+        found = _first_beyond(bind)
+        if found is not None:
+            raise RangeError(found[0], 4, found[1], what="rest pose", name=names[found[0]])
+        found = _first_singular(bind)
+        if found is not None:
+            raise RangeError(found[0], 6, found[1], what="rest pose", name=names[found[0]])
+        if inverse is None:
+            inverse = np.linalg.inv(bind)
+        found = _first_beyond(inverse)
+        if found is not None:
+            raise RangeError(found[0], 5, found[1], what="rest pose", name=names[found[0]])
 
 
 def _parents(value) -> np.ndarray:
@@ -306,18 +467,44 @@ def _weights_csr(value, num_vertices: int, num_joints: int) -> Tuple[np.ndarray,
     return offsets, np.ascontiguousarray(joints, np.int32), np.ascontiguousarray(weights, np.float32)
 
 
+SKELETON_FILES = ("skel", "gltf", "bvh")
+"""The keys of a model's ``paths`` that name the file its skeleton came from."""
+
+
 def model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind=None, joint_names=None,
-                 source_nodes=None) -> ModelArrays:
+                 source_nodes=None, paths: Optional[Dict[str, Path]] = None) -> ModelArrays:
     """Check and canonicalise the arguments of Model.from_arrays (see there); ValueError names
-    the array at fault and what is wrong with it."""
+    the array at fault and what is wrong with it.
+
+    A skeleton the core cannot hold in float32 (docs/conventions.md, "What float32 holds") is
+    refused here, once for both backends: rest_local and inverse_bind rounded to float32 must
+    still be affine and invertible, and the bind pose's joint-to-world transforms and their
+    inverses must be within float32's range. When ``paths`` names the skeleton's file, that is
+    a ParseError naming it and the joint (``nodes[i]`` for a glTF file).
+    """
     p = _parents(parents)
-    ibm = None if inverse_bind is None else affine_array(inverse_bind, (len(p), 4, 4), "inverse_bind")
     names = _joint_names(joint_names, len(p))
     nodes = _source_nodes(source_nodes, len(p))
+    try:
+        ibm = None if inverse_bind is None else affine_array(inverse_bind, (len(p), 4, 4), "inverse_bind")
+        rest = _rest_local(rest_local, len(p))
+        _bind_range(p, rest, ibm, names)
+    except (AffineError, RangeError) as e:
+        files = paths or {}
+        source = next((Path(files[k]) for k in SKELETON_FILES if k in files), None)
+        if source is None:
+            raise
+        if isinstance(e, RangeError):
+            reason = str(e) if nodes is None else f"nodes[{int(nodes[e.joint])}]: {e}"
+        else:
+            j = e.index[0] if e.index else 0
+            node = "" if nodes is None else f"nodes[{int(nodes[j])}], "
+            reason = f"{node}joint {j} ({names[j]!r}): {e}"
+        raise ParseError(str(source), None, reason) from None
     v = real_array(vertices, (None, 3), "vertices") if np.size(vertices) else np.zeros((0, 3), np.float32)
     if len(v) > np.iinfo(np.int32).max:
         raise ValueError(f"too many vertices for int32 face indices: {len(v)}")
-    return ModelArrays(p, _rest_local(rest_local, len(p)), v, faces_array(faces, len(v)),
+    return ModelArrays(p, rest, v, faces_array(faces, len(v)),
                        *_weights_csr(weights, len(v), len(p)), inverse_bind=ibm, joint_names=names,
                        source_nodes=nodes)
 

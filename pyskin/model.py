@@ -18,6 +18,7 @@ from ._checks import (
     GLTF_SUFFIXES,
     METHODS,
     PathLike,
+    RangeError,
     affine_array,
     check_method,
     check_shape,
@@ -104,14 +105,19 @@ class Model:
         normalize: divide each row by its sum; rows_renormalised and max_row_error describe
             the rows as given.
         name, paths: a label and the files the arrays came from (Model.name, Model.paths).
-        ValueError names the array at fault and what is wrong with it.
+        ValueError names the array at fault and what is wrong with it; a skeleton whose transforms
+        float32 cannot hold (docs/conventions.md) raises RangeError, or ParseError naming the
+        file when ``paths`` names the skeleton's.
         """
-        a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes)
+        a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes, paths)
         values, renormalised, row_error = _core.normalize_weights(a.weight_offsets, a.weight_joints, a.weights,
                                                                    bool(normalize))
         ibm = None if a.inverse_bind is None else a.inverse_bind.astype(np.float32)
-        core = _core.Model(a.parents, a.rest_local.astype(np.float32), a.vertices, a.faces, a.weight_offsets,
-                           a.weight_joints, values, renormalised, row_error, ibm)
+        try:
+            core = _core.Model(a.parents, a.rest_local.astype(np.float32), a.vertices, a.faces, a.weight_offsets,
+                               a.weight_joints, values, renormalised, row_error, ibm)
+        except RangeError as e:  # what model_arrays let through at the edge of float32's range
+            raise e.named(a.joint_names, "rest pose") from None
         return cls(core, str(name), paths, a.joint_names, a.source_nodes)
 
     def _const(self, key: str) -> np.ndarray:
@@ -248,27 +254,39 @@ class Model:
     def set_rotation(self, j: int, rx: float, ry: float, rz: float) -> None:
         """Set joint ``j``'s Euler angles in radians, R = Rx(rx) @ Ry(ry) @ Rz(rz).
 
-        IndexError if j is out of range (negatives too); ValueError if an angle is not finite.
+        IndexError if j is out of range (negatives too); ValueError if an angle is not finite,
+        RangeError (a ValueError) if float32 cannot hold the pose's transforms (docs/conventions.md).
         """
         j = joint_index(j, self.num_joints)
-        self._core.set_rotation(j, finite_scalar(rx, "rx"), finite_scalar(ry, "ry"), finite_scalar(rz, "rz"))
+        try:
+            self._core.set_rotation(j, finite_scalar(rx, "rx"), finite_scalar(ry, "ry"), finite_scalar(rz, "rz"))
+        except RangeError as e:
+            raise e.named(self._joint_names, "rotation") from None
 
     def set_pose(self, rotations) -> None:
-        """Set every joint's angles from a (J, 3) array of radians."""
+        """Set every joint's angles from a (J, 3) array of radians. ValueError for NaN, infinities
+        or a wrong shape; RangeError (a ValueError) when float32 cannot hold the pose's transforms
+        (docs/conventions.md, "What float32 holds"). A refused pose leaves the model as it was."""
         shape = (self.num_joints, 3)
-        try:  # the core refuses NaN, infinities and shapes itself, before changing anything
+        try:  # the core refuses NaN, infinities, shapes and transforms beyond float32, before changing anything
             if type(rotations) is np.ndarray and rotations.dtype in _CORE_POSE_DTYPES:
                 self._core.set_pose(rotations)  # float64 is rounded to float32 there, as the cast would
             else:
                 self._core.set_pose(real_array(rotations, shape, "pose", finite=False))
+        except RangeError as e:
+            raise e.named(self._joint_names) from None
         except ValueError:
             real_array(rotations, shape, "pose")  # raises the precise reason
             raise
 
     def set_root_translation(self, t) -> None:
-        """Set the (3,) translation added to the root's own."""
+        """Set the (3,) translation added to the root's own; RangeError (a ValueError) when a
+        joint's transforms then leave float32's range (3e38 on a root offset of 3e38)."""
         x, y, z = real_array(t, (3,), "root translation")
-        self._core.set_root_translation(float(x), float(y), float(z))
+        try:
+            self._core.set_root_translation(float(x), float(y), float(z))
+        except RangeError as e:
+            raise e.named(self._joint_names, "root translation") from None
 
     def reset_pose(self) -> None:
         """Zero every rotation and the root translation (the rest pose); every joint is posed by
@@ -284,7 +302,10 @@ class Model:
         each root's translation. ValueError names a bad matrix and why.
         """
         L = affine_array(local, (self.num_joints, 4, 4), "local transforms")
-        self._core.set_local_transforms(L.astype(np.float32))
+        try:
+            self._core.set_local_transforms(L.astype(np.float32))
+        except RangeError as e:
+            raise e.named(self._joint_names, "local transforms") from None
 
     def local_transforms(self) -> np.ndarray:
         """(J, 4, 4) float32: every joint's current posed local transform, without the root
@@ -471,6 +492,16 @@ def _available_memory() -> Optional[int]:
 _CHECKED_ALLOCATION = 64 << 20  # bytes
 
 
+def check_memory(nbytes: int, what: str, hint: str) -> None:
+    """MemoryError, before anything is allocated, when ``nbytes`` (what ``what`` needs) exceed
+    the memory available now (unknown: allowed); ``hint`` says what to do instead."""
+    # Reading /proc/meminfo costs tens of microseconds: only worth it for large outputs.
+    available = _available_memory() if nbytes >= _CHECKED_ALLOCATION else None
+    if available is not None and nbytes > available:
+        raise MemoryError(f"{what} needs {nbytes / 2**30:.3g} GiB, but only {available / 2**30:.1f} GiB is "
+                          f"available; {hint}")
+
+
 def _alloc(shape: Tuple[int, int, int], what: str) -> np.ndarray:
     """np.empty((N, V, 3), float32), refused up front when it cannot fit in memory.
 
@@ -478,11 +509,7 @@ def _alloc(shape: Tuple[int, int, int], what: str) -> np.ndarray:
     succeed and only fail (killing the process) when it is written.
     """
     nbytes = int(np.prod(shape, dtype=np.float64)) * 4
-    # Reading /proc/meminfo costs tens of microseconds: only worth it for large outputs.
-    available = _available_memory() if nbytes >= _CHECKED_ALLOCATION else None
-    if available is not None and nbytes > available:
-        raise MemoryError(f"skin_batch: {what} {shape} float32 needs {nbytes / 2**30:.1f} GiB, "
-                          f"but only {available / 2**30:.1f} GiB is available; pass fewer poses or an out= array")
+    check_memory(nbytes, f"skin_batch: {what} {shape} float32", "pass fewer poses or an out= array")
     try:
         return np.empty(shape, np.float32)
     except (MemoryError, ValueError) as e:
@@ -503,6 +530,9 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
     depend on the number of threads. out: optional (N, V, 3) float32 array to fill.
     normals: also return the skinned normals, as ``(positions, normals)``; out_normals is
     their optional (N, V, 3) float32 array. Memory: the outputs plus O(J) per thread.
+    ValueError for NaN or infinities (before anything is written); RangeError (a ValueError)
+    naming the first pose float32 cannot hold (docs/conventions.md; the outputs are then
+    partly written).
     """
     check_method(method)
     poses = np.asarray(poses)
@@ -523,6 +553,8 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
             out_array(out_normals, shape, "out_normals")
     try:  # the core refuses NaN and infinities itself, before writing anything
         _core.skin_batch(model._core, p, method, check_threads(threads), out, out_normals)
+    except RangeError as e:
+        raise e.named(model._joint_names, "poses") from None
     except ValueError:
         real_array(poses, pose_shape, "poses")  # raises the precise reason
         raise

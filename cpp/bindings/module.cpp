@@ -1,8 +1,9 @@
 // The pyskin._core extension: one bind_* function per concept, and the translation of the
-// core's ParseError into pyskin.ParseError.
+// core's ParseError into pyskin.ParseError and of its RangeError into pyskin._checks.RangeError.
 #include <pybind11/pybind11.h>
 
 #include "parse_error.h"
+#include "skeleton.h"
 
 namespace py = pybind11;
 
@@ -20,6 +21,11 @@ PYBIND11_MODULE(_core, m) {
             py::object cls = py::module_::import("pyskin.errors").attr("ParseError");
             py::object line = e.line() ? py::object(py::int_(e.line())) : py::object(py::none());
             py::object err = cls(e.path(), line, e.reason());
+            PyErr_SetObject(cls.ptr(), err.ptr());
+        } catch (const pyskin::RangeError& e) {  // named by pyskin.Model, which knows the joints' names
+            py::object cls = py::module_::import("pyskin._checks").attr("RangeError");
+            const auto& c = e.check;
+            py::object err = cls(c.joint, static_cast<int>(c.problem), c.value, c.pose);
             PyErr_SetObject(cls.ptr(), err.ptr());
         }
     });

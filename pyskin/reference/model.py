@@ -14,6 +14,7 @@ from pyskin._checks import (
     METHODS,
     affine_array,
     check_method,
+    check_pose_range,
     check_skinnable,
     check_threads,
     finite_scalar,
@@ -61,7 +62,7 @@ class Model:
     def __init__(self, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
                  joint_names: Optional[Sequence[str]] = None, source_nodes=None, normalize: bool = False,
                  name: str = "model", paths: Optional[Dict[str, Path]] = None) -> None:
-        a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes)
+        a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes, paths)
         num_joints, num_vertices = len(a.parents), len(a.vertices)
         counts = a.weight_offsets[1:].astype(np.int64) - a.weight_offsets[:-1]
         rows = np.repeat(np.arange(num_vertices), counts)
@@ -251,23 +252,35 @@ class Model:
         """(3,) float64 copy of the translation added to the root joint."""
         return self._root_translation.copy()
 
+    def _commit(self, what: str, pose: np.ndarray, root_translation: np.ndarray, local: np.ndarray,
+                use_local: np.ndarray) -> None:
+        """Take this pose, unless float32 (the core's precision) cannot hold its transforms:
+        RangeError then, as the core raises it (pyskin._checks.check_pose_range), and the model
+        keeps its pose."""
+        world = self._walk(pose, root_translation, local, use_local)
+        with np.errstate(all="ignore"):
+            skinning = world @ self._bind_inv
+        check_pose_range(world, skinning, what, self._joint_names)
+        self._pose, self._root_translation, self._local, self._use_local = pose, root_translation, local, use_local
+
     def set_rotation(self, j: int, rx: float, ry: float, rz: float) -> None:
         """Set joint j's rotation to ``Rx(rx) @ Ry(ry) @ Rz(rz)`` (radians)."""
         j = joint_index(j, self.num_joints)
-        self._pose[j] = (finite_scalar(rx, "rx"), finite_scalar(ry, "ry"), finite_scalar(rz, "rz"))
-        self._use_local[j] = False
+        pose, use_local = self._pose.copy(), self._use_local.copy()
+        pose[j] = (finite_scalar(rx, "rx"), finite_scalar(ry, "ry"), finite_scalar(rz, "rz"))
+        use_local[j] = False
+        self._commit("rotation", pose, self._root_translation, self._local, use_local)
 
     def set_pose(self, rotations) -> None:
         """Set every joint's rotation from a (J, 3) array of Euler angles in radians."""
-        self._pose = self._check_pose(rotations)
-        self._use_local[:] = False
+        self._commit("pose", self._check_pose(rotations), self._root_translation, self._local,
+                     np.zeros(self.num_joints, bool))
 
     def set_local_transforms(self, local) -> None:
         """Set every joint's posed local transform, (J, 4, 4) affine; ``pose`` then reports zeros
         (see pyskin.Model.set_local_transforms)."""
-        self._local = affine_array(local, (self.num_joints, 4, 4), "local transforms")
-        self._use_local[:] = True
-        self._pose = np.zeros((self.num_joints, 3))
+        self._commit("local transforms", np.zeros((self.num_joints, 3)), self._root_translation,
+                     affine_array(local, (self.num_joints, 4, 4), "local transforms"), np.ones(self.num_joints, bool))
 
     def local_transforms(self) -> np.ndarray:
         """(J, 4, 4) float64: every joint's posed local transform, without the root translation."""
@@ -279,7 +292,8 @@ class Model:
 
     def set_root_translation(self, t) -> None:
         """Set the (3,) translation added to the root joint's rest translation."""
-        self._root_translation = real_array(t, (3,), "root translation", dtype=np.float64)
+        self._commit("root translation", self._pose, real_array(t, (3,), "root translation", dtype=np.float64),
+                     self._local, self._use_local)
 
     def reset_pose(self) -> None:
         """All rotations zero and root translation zero (the bind pose)."""
@@ -425,9 +439,12 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
     zeros, every = np.zeros((model.num_joints, 3)), np.ones(model.num_joints, bool)
     for n, pose in enumerate(p):
         if local:
-            M = model._skinning_matrices(zeros, model._root_translation, pose, every)
+            world = model._walk(zeros, model._root_translation, pose, every)
         else:
-            M = model._skinning_matrices(pose, model._root_translation)
+            world = model._walk(pose, model._root_translation)
+        with np.errstate(all="ignore"):
+            M = world @ model._bind_inv
+        check_pose_range(world, M, "poses", model._joint_names, pose=n)
         if want_normals:
             out[n], out_normals[n] = skin(M, model._w64, model._p64, model._n64)
         else:
