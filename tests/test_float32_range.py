@@ -24,14 +24,14 @@ def chain(scales, offset=1.0):
         rest[j, 0, 3] = offset if j else 0.0
     weights = np.zeros((2, J))
     weights[:, -1] = 1.0
-    return dict(parents=np.arange(-1, J - 1), rest_local=rest, vertices=[[0.5, 0, 0], [1.5, 0.2, 0]],
-                faces=np.zeros((0, 3), int), weights=weights, joint_names=[f"j{k}" for k in range(J)])
+    return {"parents": np.arange(-1, J - 1), "rest_local": rest, "vertices": [[0.5, 0, 0], [1.5, 0.2, 0]],
+            "faces": np.zeros((0, 3), int), "weights": weights, "joint_names": [f"j{k}" for k in range(J)]}
 
 
 def skeleton(offsets):
     J = len(offsets)
-    return dict(parents=np.arange(-1, J - 1), rest_local=np.asarray(offsets, float), vertices=np.zeros((0, 3)),
-                faces=np.zeros((0, 3), int), weights=np.zeros((0, J)), joint_names=[f"j{k}" for k in range(J)])
+    return {"parents": np.arange(-1, J - 1), "rest_local": np.asarray(offsets, float), "vertices": np.zeros((0, 3)),
+            "faces": np.zeros((0, 3), int), "weights": np.zeros((0, J)), "joint_names": [f"j{k}" for k in range(J)]}
 
 
 def refusal(call):
