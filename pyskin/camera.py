@@ -35,6 +35,8 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     ux, uy, uz = (float(c) for c in np.asarray(up, np.float64).reshape(3))
     fx, fy, fz = tx - ex, ty - ey, tz - ez
     n = math.sqrt(fx * fx + fy * fy + fz * fz)
+    if not n > 0.0:  # also NaN
+        raise ValueError(f"look_at: the eye {(ex, ey, ez)} and the target {(tx, ty, tz)} coincide (in float64)")
     fx, fy, fz = fx / n, fy / n, fz / n
     rx, ry, rz = fy * uz - fz * uy, fz * ux - fx * uz, fx * uy - fy * ux  # f x up
     n = math.sqrt(rx * rx + ry * ry + rz * rz)
@@ -101,9 +103,14 @@ class Camera:
         return self.target + self.distance * offset
 
     def basis(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(right, up, forward) unit vectors in world space, each (3,) float64."""
-        v = self.view_matrix()
-        return v[0, :3].copy(), v[1, :3].copy(), -v[2, :3]
+        """(right, up, forward) unit vectors in world space, each (3,) float64: the view
+        matrix's rows, from yaw and pitch alone (eye - target would round to 0 for a target
+        far from the origin, such as 1e30, at a small distance; fit() asks before it backs off)."""
+        cp, sp, cy, sy = math.cos(self.pitch), math.sin(self.pitch), math.cos(self.yaw), math.sin(self.yaw)
+        forward = np.array([-cp * sy, -sp, -cp * cy])   # toward the target: -(eye - target) / distance
+        right = np.array([cy, 0.0, -sy])                # forward x world y, normalised (|pitch| < 90 degrees)
+        up = np.cross(right, forward)
+        return right, up, forward
 
     def view_matrix(self) -> np.ndarray:
         """(4, 4) float64 world-to-eye matrix: Rx(pitch) @ Ry(-yaw) @ T(-eye)."""

@@ -10,7 +10,9 @@ import argparse
 import importlib
 import importlib.util
 import math
+import os
 import sys
+import traceback
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
@@ -371,6 +373,8 @@ def _add_pose_arguments(p: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pyskin", description="Pose skeletons and skin meshes (MIT 6.837 SSD).")
+    parser.add_argument("--debug", action="store_true",
+                        help=f"print a failure's traceback (also {DEBUG_ENVIRONMENT}=1); before or after COMMAND")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("info", help="print counts, bounds, a weight report, clips and what was skipped")
@@ -447,16 +451,44 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the nearest visible bone (the paper, default) or Pinocchio's nearest bone if visible")
     p.add_argument("--threads", type=int, metavar="N", help="visibility threads (default: one per core)")
     p.set_defaults(func=_weights)
+    for command in sub.choices.values():  # SUPPRESS: the command's default must not undo "pyskin --debug COMMAND"
+        command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                             help=f"print a failure's traceback (also {DEBUG_ENVIRONMENT}=1)")
     return parser
 
 
+EXIT_FAILURE = 2
+"""The exit code of a command that failed (argparse's for a bad command line too)."""
+DEBUG_ENVIRONMENT = "PYSKIN_DEBUG"
+"""Set to 1 (as --debug does) to print a failure's traceback rather than its one line."""
+# The failures a user causes (a bad file or argument, a missing extra, too little memory, ^C):
+# their message is the whole story. Anything else is a bug in pyskin and says so.
+_USER_FAILURES = (OSError, ValueError, IndexError, ImportError, MemoryError, KeyboardInterrupt)
+
+
+def _debug(args: argparse.Namespace) -> bool:
+    return bool(getattr(args, "debug", False)) or os.environ.get(DEBUG_ENVIRONMENT, "") not in ("", "0")
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run one command; 0 on success. A failure is one line on stderr and exit code 2
+    (EXIT_FAILURE), or its traceback with --debug or PYSKIN_DEBUG=1."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (OSError, ValueError, IndexError, ImportError) as e:  # ParseError is a ValueError; an extra missing
-        print(f"pyskin {args.command}: error: {e}", file=sys.stderr)
-        return 1
+    except (Exception, KeyboardInterrupt) as e:  # ParseError is a ValueError
+        if _debug(args):
+            traceback.print_exc()
+        elif isinstance(e, KeyboardInterrupt):
+            print(f"pyskin {args.command}: interrupted", file=sys.stderr)
+        elif isinstance(e, MemoryError):
+            print(f"pyskin {args.command}: error: out of memory: {e or 'an allocation failed'}", file=sys.stderr)
+        elif isinstance(e, _USER_FAILURES):
+            print(f"pyskin {args.command}: error: {e}", file=sys.stderr)
+        else:
+            print(f"pyskin {args.command}: internal error: {type(e).__name__}: {e} (run with --debug, or "
+                  f"{DEBUG_ENVIRONMENT}=1, for the traceback)", file=sys.stderr)
+        return EXIT_FAILURE
 
 
 if __name__ == "__main__":

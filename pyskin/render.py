@@ -177,6 +177,8 @@ class Renderer:
 
 # -- model rendering ---------------------------------------------------------------------------
 
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
 def default_camera(model, aspect: float = 4.0 / 3.0) -> Camera:
     """A 3/4 front view (30 degrees to the model's left, 12 degrees above) framing the bind mesh,
     or, for a model without a mesh (V = 0, a BVH skeleton), its joints where the current pose
@@ -265,6 +267,10 @@ def render(model, width: int, height: int, camera: Optional[Camera] = None, *, m
     r = Renderer(w, h)
     r.clear()
     view, proj = cam.view_matrix(), cam.projection_matrix(w / h)
+    if not (np.abs(view) <= _FLOAT32_MAX).all() or not (np.abs(proj) <= _FLOAT32_MAX).all():
+        raise ValueError(f"the camera's view of {model.name} (its size {model.extent():.3g}, at "
+                         f"{np.array2string(cam.target, precision=3)}) is beyond float32's range (3.4e38), the "
+                         "rasterizer's precision; move the model nearer the origin or scale it down")
     if show_mesh and model.num_vertices:  # a model without a mesh draws only its skeleton
         positions, normals = model.skin_with_normals(method)
         settings = render_settings(shading, wireframe, colors is not None, is_closed_mesh(model.faces))

@@ -46,17 +46,17 @@ def test_bad_input_gives_one_line_and_nonzero_exit(tmp_path):
     (tmp_path / "bad.obj").write_text("v 0 0 0\n")
     (tmp_path / "bad.attach").write_text("1\n")
     r = run("info", tmp_path / "bad")
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0
     assert f"{tmp_path / 'bad.skel'}:2:" in r.stderr
     r = run("pose", DATA / "arm", "--rot", "9=0,0,1", "-o", tmp_path / "x.obj")
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "joint index 9" in r.stderr
     r = run("pose", DATA / "arm", "--rot", "2=oops", "-o", tmp_path / "x.obj")
     assert r.returncode == 2
     assert "J=rx,ry,rz" in r.stderr
     r = run("info", tmp_path / "missing")
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "not found" in r.stderr
 
 
@@ -71,7 +71,7 @@ def test_commands_take_bundled_names_from_any_folder(tmp_path):
     assert (tmp_path / "arm.obj").read_text().count("\nv ") == pyskin.load_model("arm").num_vertices - 1
     r = subprocess.run([sys.executable, "-m", "pyskin.cli", "info", "humanoidd"], capture_output=True, text=True,
                        cwd=tmp_path)
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "bundled: arm, humanoid" in r.stderr
 
 
@@ -125,10 +125,10 @@ def test_convert_writes_glb_that_skins_like_the_course_files(tmp_path):
 
 def test_convert_refuses_other_outputs_and_skin_applies_to_gltf_only(tmp_path):
     r = run("convert", DATA / "arm", tmp_path / "arm.obj")
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "convert writes .gltf or .glb files" in r.stderr
     r = run("info", DATA / "arm", "--skin", "1")
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "--skin applies to .gltf/.glb files only" in r.stderr
 
 
@@ -151,7 +151,7 @@ def test_info_pose_and_render_use_a_gltf_clip(tmp_path):
     assert_allclose(written, model.skin("lbs"), rtol=0, atol=1e-5 * model.extent())
     assert not np.allclose(written, model.bind_vertices, atol=1e-3)   # 1.25 s is not the rest pose
     r = run("render", SIMPLE_SKIN, "--clip", "nope", "-o", tmp_path / "x.png")
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "has no clip named 'nope'" in r.stderr
     r = run("render", SIMPLE_SKIN, "--time", 1.0, "--size", "64x48", "-o", tmp_path / "x.png")
     assert r.returncode == 0, r.stderr
@@ -180,10 +180,10 @@ def test_bake_writes_positions_times_and_faces(tmp_path):
         np.testing.assert_array_equal(npz["faces"], model.faces)
         assert_allclose(npz["positions"], pyskin.bake(model, pyskin.load_clip(path, model), 24, "dqs"), atol=0)
     r = run("bake", "humanoid", "-o", out)
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "has no clips" in r.stderr
     r = run("bake", "humanoid", "--clip-file", path, "-o", tmp_path / "x.npy")
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "writes an .npz file" in r.stderr
 
 
@@ -207,7 +207,7 @@ def test_render_writes_a_clip_as_frames_with_a_progress_bar(tmp_path):
     with Image.open(tmp_path / "wave.gif") as im:
         assert (im.n_frames, im.size) == (6, (64, 48))
     r = run("render", "humanoid", "--clip-file", path, "--time", 0.1, "-o", tmp_path / "x.mp4")
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "--time applies to single images" in r.stderr
     r = run("render", "humanoid", "--clip-file", path, "--time", 0.25, "--size", "64x48", "-o", tmp_path / "one.png")
     assert r.returncode == 0, r.stderr  # a single PNG of the clip at a time, as before
@@ -254,7 +254,7 @@ def test_render_colour_distortion_paints_the_collapse_blue(tmp_path):
     blue = (img[..., 2] > img[..., 0] + 80) & (img[..., 2] > 150)
     assert blue.sum() > 200   # the collapsed elbow
     r = run("render", DATA / "arm", "--colour", "distortion", "--weights", "1", "-o", out)
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "give one" in r.stderr
 
 
@@ -268,3 +268,71 @@ def test_info_weights_prints_the_influence_histogram():
         n = int((counts == k).sum())
         assert f"{k}: {n} (" in line
     assert "vertices only the root moves (no bone reaches them): 0" in r.stdout
+
+
+# --- failures: one line and exit code 2, the traceback with --debug or PYSKIN_DEBUG=1 (in-process) ---
+
+def _big_vertex_model(tmp_path, coordinate):
+    from conftest import write_model
+
+    return write_model(tmp_path, "big", "0 0 0 -1\n0 1 0 0\n", f"v 0 0 0\nv 1 0 0\nv {coordinate}\nf 1 2 3\n",
+                       "1\n1\n1\n")
+
+
+def test_a_failure_is_one_line_and_exit_code_2(tmp_path, capsys):
+    from pyskin.cli import main
+
+    assert main(["info", str(tmp_path / "missing")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pyskin info: error:") and err.count("\n") == 1
+
+
+def test_debug_and_the_environment_variable_show_the_traceback(tmp_path, capsys, monkeypatch):
+    from pyskin.cli import main
+
+    for argv in (["--debug", "info", str(tmp_path / "missing")], ["info", str(tmp_path / "missing"), "--debug"]):
+        assert main(argv) == 2
+        assert "Traceback" in capsys.readouterr().err
+    monkeypatch.setenv("PYSKIN_DEBUG", "1")
+    assert main(["info", str(tmp_path / "missing")]) == 2
+    assert "Traceback" in capsys.readouterr().err
+
+
+def test_memory_errors_interrupts_and_bugs_are_one_line_too(capsys, monkeypatch):
+    import pyskin.cli as cli
+
+    for exc, word in ((MemoryError("no room"), "out of memory: no room"), (KeyboardInterrupt(), "interrupted"),
+                      (ZeroDivisionError("oops"), "internal error: ZeroDivisionError: oops")):
+        def fail(args, exc=exc):
+            raise exc
+        monkeypatch.setattr(cli, "_info", fail)
+        assert cli.main(["info", "humanoid"]) == 2
+        err = capsys.readouterr().err
+        assert word in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_render_frames_a_mesh_with_a_vertex_at_1e30(tmp_path, capsys):
+    from pyskin.cli import main
+
+    stem = _big_vertex_model(tmp_path, "1e30 1e30 1e30")  # the camera's basis came from eye - target = 0
+    assert main(["render", str(stem), "-o", str(tmp_path / "big.png"), "--size", "64x48"]) == 0, capsys.readouterr()
+    assert (tmp_path / "big.png").is_file()
+
+
+def test_render_refuses_a_mesh_float32_cannot_frame(tmp_path, capsys):
+    from pyskin.cli import main
+
+    stem = _big_vertex_model(tmp_path, "3e38 3e38 3e38")
+    assert main(["render", str(stem), "-o", str(tmp_path / "big.png"), "--size", "64x48"]) == 2
+    assert "beyond float32's range" in capsys.readouterr().err
+
+
+def test_bake_refuses_a_clip_too_long_for_memory_before_allocating(tmp_path, capsys):
+    from pyskin.cli import main
+
+    m = pyskin.load_model("humanoid")
+    clip = pyskin.Clip.from_poses(m, [0.0, 1e9], np.zeros((2, m.num_joints, 3)), "long")
+    pyskin.save_clip(tmp_path / "long.json", m, clip)
+    assert main(["bake", "humanoid", "--clip-file", str(tmp_path / "long.json"), "-o", str(tmp_path / "o.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "30000000001 frames" in err and "available" in err and not (tmp_path / "o.npz").exists()

@@ -35,7 +35,7 @@ def test_weights_of_a_glb_to_glb(tmp_path):
 
 
 def test_weights_refuses_bad_arguments(tmp_path, capsys):
-    assert main(["weights", "a.obj", "b.obj", "c.skel", "-o", str(tmp_path / "x.attach")]) == 1
+    assert main(["weights", "a.obj", "b.obj", "c.skel", "-o", str(tmp_path / "x.attach")]) == 2
     assert "MESH.obj SKELETON.skel" in capsys.readouterr().err
-    assert main(["weights", "humanoid", "-o", str(tmp_path / "x.png")]) == 1
+    assert main(["weights", "humanoid", "-o", str(tmp_path / "x.png")]) == 2
     assert "output" in capsys.readouterr().err
