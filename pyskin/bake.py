@@ -20,7 +20,7 @@ import numpy as np
 
 from ._checks import check_method, out_array
 from .clip import Clip
-from .model import Model, skin_batch
+from .model import Model, check_memory, skin_batch
 
 __all__ = ["bake", "bake_chunks", "CHUNK_FRAMES"]
 
@@ -37,19 +37,30 @@ def bake(model: Model, clip: Clip, fps: float = 30, method: str = "lbs", threads
     (to the float32 rounding of the sampled transforms; skin_batch is bit for bit that).
     method: "lbs" or "dqs". threads: skin_batch's (None: one per core). out: optional
     (N, V, 3) float32 C-contiguous array to fill. ValueError when the clip has another
-    number of joints than the model.
+    number of joints than the model; MemoryError, before allocating, when the frames need more
+    memory than is available (a clip of 1e9 s at 30 fps is 3e10 frames).
     """
     check_method(method)
     _check_clip(model, clip)
-    times = clip.frame_times(fps)
-    shape = (len(times), model.num_vertices, 3)
-    if out is None:
-        out = np.empty(shape, np.float32)
+    shape = (clip.num_frames(fps), model.num_vertices, 3)
+    if out is None:  # refused before the frame times (8 bytes a frame) or the output are made
+        check_memory(shape[0] * (8 + 12 * shape[1]), f"bake: {shape[0]} frames ({clip.duration:g} s at {fps:g} fps) "
+                     f"of {shape[1]} vertices", "bake a shorter clip, or at a lower fps")
+        times = clip.frame_times(fps)
+        out = _empty(shape)
     else:
         out_array(out, shape)
+        times = clip.frame_times(fps)
     for start, local in bake_chunks(clip, times):
         skin_batch(model, local, method=method, threads=threads, out=out[start:start + len(local)])
     return out
+
+
+def _empty(shape) -> np.ndarray:
+    try:
+        return np.empty(shape, np.float32)
+    except (MemoryError, ValueError) as e:  # ValueError: beyond what numpy can address
+        raise MemoryError(f"bake: cannot allocate {shape[0]} frames of {shape[1]} vertices as float32") from e
 
 
 def bake_chunks(clip: Clip, times: np.ndarray, chunk: Optional[int] = None):

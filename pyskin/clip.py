@@ -554,14 +554,17 @@ class Clip:
         """(K,) the sorted union of every track's key times."""
         return np.unique(np.concatenate([tr.times for tr in self.tracks]))
 
+    def num_frames(self, fps: float) -> int:
+        """len(frame_times(fps)), without making the array: N = ceil(duration * fps - 1e-6) + 1."""
+        return max(math.ceil(self.duration * _positive(fps, "fps") - 1e-6) + 1, 1)
+
     def frame_times(self, fps: float) -> np.ndarray:
         """(N,) float64 frame times start + i / fps for i = 0 .. N-1, where N is the fewest frames
         that cover [start, end] inclusive: N = ceil(duration * fps - 1e-6) + 1. So the last frame
         is at end when the duration is a whole number of frames (a BVH clip at 1 / frame_time
         fps gives its own frames), else up to one frame after it (sampled, it is the end pose)."""
         fps = _positive(fps, "fps")
-        n = math.ceil(self.duration * fps - 1e-6) + 1
-        return self.start + np.arange(max(n, 1)) / fps
+        return self.start + np.arange(self.num_frames(fps)) / fps
 
     def resample(self, fps: float) -> Clip:
         """A new clip keyed at every frame: frame_times(fps), the last clamped to end so the

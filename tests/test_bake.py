@@ -69,3 +69,15 @@ def test_bake_refuses_a_clip_of_another_skeleton(humanoid):
         bake(humanoid, wave(humanoid), fps=-1)
     with pytest.raises(ValueError, match="shape"):
         bake(humanoid, wave(humanoid), out=np.zeros((2, 3, 3), np.float32))
+
+
+def test_a_clip_too_long_for_memory_is_refused_before_anything_is_allocated():
+    import time
+
+    m = pyskin.load_model("humanoid")
+    clip = pyskin.Clip.from_poses(m, [0.0, 1e9], np.zeros((2, m.num_joints, 3)), "long")
+    assert clip.num_frames(30) == 30_000_000_001
+    start = time.perf_counter()
+    with pytest.raises(MemoryError, match=r"30000000001 frames .* GiB, but only .* available"):
+        pyskin.bake(m, clip, fps=30)   # 224 GiB of times alone, 4.8e6 GiB of positions
+    assert time.perf_counter() - start < 5.0
