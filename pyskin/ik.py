@@ -168,13 +168,19 @@ def solve(model, joint: int, target: Sequence[float], chain: Optional[int] = Non
     angles = (start_pose(model) if start is None else np.asarray(start, np.float64)).copy()
     if angles.shape != (J, 3):
         raise ValueError(f"start must be ({J}, 3), got {angles.shape}")
+    if not np.all(np.isfinite(angles)):
+        j = int(np.argwhere(~np.isfinite(angles))[0, 0])
+        raise ValueError(f"start must be finite, got {angles[j]} for joint {j}")
     limits = _limits(model, J)
 
     world, _ = forward(rest, parents, angles, root_t)
     effectors: Dict[int, np.ndarray] = {joint: goal}
     if isinstance(pins, Mapping):
         for p, where in pins.items():
-            effectors[int(p)] = np.asarray(where, np.float64).reshape(3)
+            point = np.asarray(where, np.float64).reshape(3)
+            if not np.all(np.isfinite(point)):
+                raise ValueError(f"pins[{p}] must be a finite point, got {point}")
+            effectors[int(p)] = point
     else:
         for p in pins:
             effectors.setdefault(int(p), world[int(p), :3, 3].copy())

@@ -188,3 +188,14 @@ def test_joint_limits_travel_with_copies_and_pickles(humanoid):
         pose = ik.solve(other, L_WRIST, other.joint_to_world()[L_WRIST, :3, 3] + [-0.1, -0.2, 0.0])
         assert pose.min() >= 0.0
         assert pose.max() <= 0.5
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf])
+def test_start_and_pins_must_be_finite(humanoid, value):
+    target = humanoid.joint_to_world()[L_WRIST, :3, 3] + 0.05
+    start = np.zeros((humanoid.num_joints, 3))
+    start[L_ELBOW, 1] = value
+    with pytest.raises(ValueError, match=f"start must be finite.*joint {L_ELBOW}"):
+        ik.solve(humanoid, L_WRIST, target, start=start)
+    with pytest.raises(ValueError, match=rf"pins\[{R_WRIST}\] must be a finite point"):
+        ik.solve(humanoid, L_WRIST, target, pins={R_WRIST: (0.0, value, 0.0)})
