@@ -448,3 +448,25 @@ def test_a_file_without_channels_has_no_clip(tmp_path, backend):
     path.write_text("HIERARCHY\nROOT r\n{\nOFFSET 1 2 3\nCHANNELS 0\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0\n")
     with pytest.raises(pyskin.ParseError, match=r"still.bvh:10: a frame value, but no joint has channels"):
         backend.load_model(path)
+
+
+def end_sites(n: int) -> bytes:
+    """A root with n End Sites: Hips_end, Hips_end.1, Hips_end.2, ..."""
+    lines = ["HIERARCHY", "ROOT Hips", "{", "OFFSET 0 0 0", "CHANNELS 3 Xrotation Yrotation Zrotation"]
+    lines += ["End Site", "{", "OFFSET 0 1 0", "}"] * n
+    lines += ["}", "MOTION", "Frames: 1", "Frame Time: 0.04", "0 0 0"]
+    return "\n".join(lines).encode()
+
+
+def test_many_end_sites_are_named_in_linear_time(tmp_path, backend):
+    # Each End Site's name probed Hips_end.1, .2, ... from 1: 28 s for 10^4 End Sites.
+    from timing import growth
+
+    def run(n):
+        path = tmp_path / f"ends{n}.bvh"
+        path.write_bytes(end_sites(n))
+        return lambda: backend.load_model(path)
+
+    names = run(3)().joint_names
+    assert names == ["Hips", "Hips_end", "Hips_end.1", "Hips_end.2"]
+    assert growth(run, 2500) < 8  # linear: about 4; quadratic: 16

@@ -174,3 +174,38 @@ def test_a_bvh_clip_round_trips_through_a_clip_file(tmp_path):
     # every track is LINEAR on the clip's frames: the two clips agree between the keys too
     times = np.linspace(clip.start, clip.end, 301)
     assert_allclose(back.sample_many(times), clip.sample_many(times), rtol=0, atol=1e-9)
+
+
+def test_a_long_name_list_with_a_repeat_is_refused_in_linear_time(humanoid):
+    # list.count per name: 60-90 s for 40,000 names; and the model's names against a set rebuilt each time.
+    from timing import growth
+
+    def run(n):
+        names = [f"n{i}" for i in range(n)] + ["n0"]
+        text = json.dumps({"format": "pyskin-pose", "version": 2, "joint_names": names, "keys": []})
+        def refuse():
+            with pytest.raises(ParseError, match=r"names a joint twice \('n0'\)"):
+                clip_from_json(text, humanoid)
+        return refuse
+
+    run(5)()
+    assert growth(run, 10_000) < 8
+
+
+def test_deep_nesting_and_huge_integers_are_parse_errors(humanoid, tmp_path):
+    path = tmp_path / "deep.json"
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(ParseError, match="nests too deeply") as info:
+        load_clip(path, humanoid)
+    assert info.value.path == str(path)
+    path.write_text('{"format": "pyskin-pose", "version": ' + "1" * 5000 + "}")
+    with pytest.raises(ParseError, match="4300 digits"):
+        load_clip(path, humanoid)
+    doc = json.loads(clip_to_json(humanoid, euler_clip(humanoid)))
+    doc["keys"][0]["time"] = 10 ** 400  # no float holds it: math.isfinite raised OverflowError
+    with pytest.raises(ParseError, match=r"keys\[0\]\.time"):
+        clip_from_json(json.dumps(doc), humanoid)
+    doc = json.loads(clip_to_json(humanoid, euler_clip(humanoid)))
+    doc["keys"][0]["rotations"][0][0] = 10 ** 400
+    with pytest.raises(ParseError, match=r"keys\[0\]\.rotations\[0\]"):
+        clip_from_json(json.dumps(doc), humanoid)

@@ -4,6 +4,7 @@ skinned v = sum_i w_i (jointWorld_i @ inverseBind_i) v."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import struct
 from pathlib import Path
@@ -512,3 +513,97 @@ def test_a_bad_sampler_value_is_a_parse_error_at_its_place(tmp_path, key, value)
     with pytest.raises(pyskin.ParseError, match=key) as e:
         load_gltf_arrays(_textured(tmp_path, {key: value}))
     assert e.value.line == f"samplers[0].{key}"
+
+
+# -- cost grows linearly with the file (tests/timing.py: a ratio of two sizes, not a time) ------
+
+def joint_chain(n: int, prims: int = 1) -> Builder:
+    """A chain of n joints (each the child of the one before, as a spine or a rope) and one
+    triangle bound to the first; prims primitives of that mesh name the same accessors."""
+    b = Builder()
+    b.node(name="mesh", mesh=0, skin=0)
+    for i in range(n):
+        b.node(name=f"j{i}", translation=[0.0, 0.01, 0.0], **({"children": [i + 2]} if i + 1 < n else {}))
+    b.json["scenes"][0]["nodes"] = [0, 1]
+    attrs = {"POSITION": b.accessor(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)),
+             "JOINTS_0": b.accessor(np.zeros((3, 4), np.uint16), "uint16"),
+             "WEIGHTS_0": b.accessor(np.tile([1.0, 0, 0, 0], (3, 1)), "float32")}
+    b.json["meshes"].append({"primitives": [{"attributes": attrs} for _ in range(prims)]})
+    b.json["skins"].append({"joints": list(range(1, n + 1))})
+    return b
+
+
+def test_a_long_joint_chain_loads_in_linear_time(tmp_path):
+    # Each joint's root and nearest joint ancestor were found by walking up: 40 s for 10^4 joints.
+    from timing import growth
+
+    def run(n):
+        path = joint_chain(n).write(tmp_path / f"chain{n}.gltf")
+        return lambda: load_gltf_arrays(path)
+
+    d = load_gltf_arrays(joint_chain(300).write(tmp_path / "c.gltf"))
+    assert_array_equal(d["parents"], np.arange(-1, 299))
+    assert_allclose(world(d["parents"], d["rest_local"])[-1][:3, 3], [0, 3.0, 0], atol=1e-9)
+    assert growth(run, 2500) < 8  # linear: about 4; quadratic: 16
+
+
+def test_many_primitives_and_non_joint_ancestors_load_in_linear_time(tmp_path):
+    from timing import growth
+
+    def run(n):
+        b = joint_chain(2, prims=n)
+        for k in range(n):  # n non-joint nodes above the skeleton: one product each, not one per joint
+            b.node(name=f"armature{k}", children=[len(b.json["nodes"]) + 1 if k + 1 < n else 1])
+        b.json["scenes"][0]["nodes"] = [0, 3]
+        path = b.write(tmp_path / f"prims{n}.gltf")
+        return lambda: load_gltf_arrays(path)
+
+    assert len(run(10)()["faces"]) == 10
+    assert growth(run, 2500) < 8
+
+
+@pytest.mark.parametrize(("value", "word"), [("0", "integer index"), (0.0, "integer index"), (True, "integer index"),
+                                         ([0], "integer index"), (3, "does not exist")])
+def test_every_index_field_takes_only_a_json_integer(tmp_path, value, word):
+    """A material "0" was read as no material when a primitive before had none; one helper
+    (container.get_index) now checks every index field."""
+    b = two_bone()
+    b.add("materials", {"name": "red", "pbrMetallicRoughness": {"baseColorFactor": [1, 0, 0, 1]}})
+    prim = b.json["meshes"][0]["primitives"][0]
+    b.json["meshes"][0]["primitives"] = [dict(prim), dict(prim, material=value)]
+    path = b.write(tmp_path / "m.gltf")
+    with pytest.raises(pyskin.ParseError, match=word) as info:
+        load_gltf_arrays(path)
+    assert info.value.line == "meshes[0].primitives[1].material"
+    for field in ("skin", "mesh"):  # and the others, e.g. a node's skin and mesh
+        b2 = two_bone()
+        b2.json["nodes"][0][field] = float(b2.json["nodes"][0][field])
+        with pytest.raises(pyskin.ParseError, match="integer index") as info:
+            load_gltf_arrays(b2.write(tmp_path / f"{field}.gltf"))
+        assert info.value.line == f"nodes[0].{field}"
+
+
+def test_reading_the_same_accessors_again_and_again_is_capped_in_total(tmp_path):
+    """2,000 primitives naming one 100,000-vertex accessor set in a 2 MB .glb asked for more than
+    4 GB: the total read over the file is charged before each read allocates."""
+    from pyskin.gltf.container import MAX_TOTAL_COMPONENTS
+
+    n = 100_000
+    b = Builder()
+    b.node(name="mesh", mesh=0, skin=0)
+    b.node(name="root")
+    b.json["scenes"][0]["nodes"] = [0, 1]
+    attrs = {"POSITION": b.accessor(np.zeros((n, 3), np.float32)),
+             "JOINTS_0": b.accessor(np.zeros((n, 4), np.uint8), "uint8"),
+             "WEIGHTS_0": b.accessor(np.tile(np.array([255, 0, 0, 0], np.uint8), (n, 1)), "uint8", normalized=True)}
+    indices = b.accessor(np.zeros(3 * n, np.uint16), "uint16")
+    b.json["meshes"].append({"primitives": [{"attributes": attrs, "indices": indices} for _ in range(2000)]})
+    b.json["skins"].append({"joints": [1]})
+    path = b.write(tmp_path / "m.glb")
+    assert path.stat().st_size < 3 << 20
+    with pytest.raises(pyskin.ParseError, match=str(MAX_TOTAL_COMPONENTS)) as info:
+        load_gltf_arrays(path)
+    err = info.value
+    assert err.path == str(path)
+    assert re.fullmatch(r"meshes\[0\]\.primitives\[\d+\]\.indices", err.line), err.line
+    assert "accessors[3]" in err.reason

@@ -37,16 +37,22 @@ TRIANGLES, STRIP, FAN = 4, 5, 6
 MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP"}
 
 
+def _numbers(doc: Document, value: Any, n: int, where: str) -> List[float]:
+    """value as a list of n numbers within the float32 range (no NaN, inf or 400-digit integer)."""
+    if not isinstance(value, list) or len(value) != n or not all(type(x) in (int, float) for x in value):
+        raise doc.error(where, f"must be an array of {n} numbers")  # type(): true is no number
+    if not all(abs(x) <= 3.4e38 for x in value):
+        raise doc.error(where, "holds a non-finite number")
+    return value
+
+
 def _floats(doc: Document, value: Any, n: int, where: str, default: Optional[List[float]] = None) -> np.ndarray:
     if value is None and default is not None:
         return np.array(default, np.float64)
-    if not isinstance(value, list) or len(value) != n or not all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
-        raise doc.error(where, f"must be an array of {n} numbers")
-    arr = np.array(value, np.float64)
-    if not np.all(np.isfinite(arr)) or np.abs(arr).max(initial=0) > 3.4e38:
-        raise doc.error(where, "holds a non-finite number")
-    return arr
+    return np.array(_numbers(doc, value, n, where), np.float64)
+
+
+_TRS_DEFAULTS = (("translation", [0.0, 0.0, 0.0]), ("rotation", [0.0, 0.0, 0.0, 1.0]), ("scale", [1.0, 1.0, 1.0]))
 
 
 class _Nodes:
@@ -57,10 +63,14 @@ class _Nodes:
         nodes = doc.array("nodes")
         n = len(nodes)
         self.count = n
-        self.parent = np.full(n, -1, np.int64)
+        parent = [-1] * n
         self.names: List[str] = []
-        self.local = np.zeros((n, 4, 4))
-        self.trs: List[Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]]] = []
+        # Each node's numbers are checked one by one in Python, then converted all at once (a
+        # numpy call per node would cost more than the rest of the reading for 10^5 nodes).
+        trs_nodes: List[int] = []
+        trs_values: Tuple[List[List[float]], List[List[float]], List[List[float]]] = ([], [], [])
+        matrix_nodes: List[int] = []
+        matrices: List[List[float]] = []
         for i in range(n):
             node = doc.item("nodes", i, "nodes")
             place = f"nodes[{i}]"
@@ -73,28 +83,43 @@ class _Nodes:
                 c = get_index(doc, c, n, "nodes", f"{place}.children[{k}]")
                 if c == i:
                     raise doc.error(f"{place}.children[{k}]", "a node cannot be its own child (cycle)")
-                if self.parent[c] != -1:
-                    raise doc.error(f"nodes[{c}]", f"has two parents (nodes {self.parent[c]} and {i})")
-                self.parent[c] = i
+                if parent[c] != -1:
+                    raise doc.error(f"nodes[{c}]", f"has two parents (nodes {parent[c]} and {i})")
+                parent[c] = i
             if "matrix" in node:
-                m = _floats(doc, node["matrix"], 16, f"{place}.matrix").reshape(4, 4).T  # column-major in glTF
-                if np.abs(m[3] - [0, 0, 0, 1]).max() > 1e-6:
-                    raise doc.error(f"{place}.matrix", "last row must be 0 0 0 1 (an affine transform)")
-                self.local[i] = m
-                self.trs.append(None)
+                matrix_nodes.append(i)
+                matrices.append(_numbers(doc, node["matrix"], 16, f"{place}.matrix"))
             else:
-                t = _floats(doc, node.get("translation"), 3, f"{place}.translation", [0, 0, 0])
-                r = _floats(doc, node.get("rotation"), 4, f"{place}.rotation", [0, 0, 0, 1])
-                s = _floats(doc, node.get("scale"), 3, f"{place}.scale", [1, 1, 1])
-                norm = np.linalg.norm(r)
-                if not norm > 1e-6:
-                    raise doc.error(f"{place}.rotation", "is not a unit quaternion (its length is 0)")
-                r = r / norm
-                self.local[i] = trs_matrix(t, r, s)
-                self.trs.append((t, r, s))
+                trs_nodes.append(i)
+                for values, (key, default) in zip(trs_values, _TRS_DEFAULTS):
+                    value = node.get(key)
+                    values.append(default if value is None else _numbers(doc, value, len(default), f"{place}.{key}"))
+        self.parent = np.array(parent, np.int64)
+        self.local = np.zeros((n, 4, 4))
+        # Each node's TRS (translation (n, 3), unit quaternion (n, 4), scale (n, 3)); a node given
+        # by a matrix has has_trs False and the identity's TRS.
+        self.has_trs = np.zeros(n, bool)
+        self.t, self.r, self.s = np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), np.ones((n, 3))
+        if matrix_nodes:
+            m = np.array(matrices, np.float64).reshape(-1, 4, 4).transpose(0, 2, 1)  # column-major in glTF
+            bad = np.abs(m[:, 3] - [0, 0, 0, 1]).max(axis=1) > 1e-6
+            if bad.any():
+                raise doc.error(f"nodes[{matrix_nodes[int(np.argmax(bad))]}].matrix",
+                                "last row must be 0 0 0 1 (an affine transform)")
+            self.local[matrix_nodes] = m
+        if trs_nodes:
+            t, r, sc = (np.array(values, np.float64).reshape(len(trs_nodes), -1) for values in trs_values)
+            norm = np.linalg.norm(r, axis=1)
+            bad = ~(norm > 1e-6)
+            if bad.any():
+                raise doc.error(f"nodes[{trs_nodes[int(np.argmax(bad))]}].rotation",
+                                "is not a unit quaternion (its length is 0)")
+            r = r / norm[:, None]
+            self.local[trs_nodes] = trs_matrix(t, r, sc)
+            self.has_trs[trs_nodes] = True
+            self.t[trs_nodes], self.r[trs_nodes], self.s[trs_nodes] = t, r, sc
         # Cycles: walking up from any node must reach a root within n steps. Each node is
         # walked once (a walk stops at a node already placed), so this is O(n) for any tree.
-        parent = self.parent.tolist()
         depth = [-1] * n
         root = [-1] * n
         for i in range(n):
@@ -164,10 +189,6 @@ def _skeleton(doc: Document, nodes: _Nodes, skin_index: int):
             above[x] = above[p]
             fold[x] = nodes.local[p] if fold[p] is None else fold[p] @ nodes.local[p]
     joint_parent: Dict[int, int] = {node: above[node] for node in slot}
-    prefix: Dict[int, np.ndarray] = {}
-    for node in slot:
-        folded = fold[node]
-        prefix[node] = np.eye(4) if folded is None else folded
     order: List[int] = []
     placed: Dict[int, int] = {}
 
@@ -184,13 +205,13 @@ def _skeleton(doc: Document, nodes: _Nodes, skin_index: int):
         place_joint(node)
     num = len(order)
     parents = np.array([placed[joint_parent[nd]] if joint_parent[nd] != -1 else -1 for nd in order], np.int32)
-    pre = np.stack([prefix[nd] for nd in order])
-    rest = np.stack([prefix[nd] @ nodes.local[nd] for nd in order])
-    rest_trs = (np.zeros((num, 3)), np.tile([0.0, 0, 0, 1], (num, 1)), np.ones((num, 3)))
+    pre = np.broadcast_to(np.eye(4), (num, 4, 4)).copy()
     for j, nd in enumerate(order):
-        trs = nodes.trs[nd]
-        if trs is not None:
-            rest_trs[0][j], rest_trs[1][j], rest_trs[2][j] = trs
+        folded = fold[nd]
+        if folded is not None:
+            pre[j] = folded
+    rest = pre @ nodes.local[order]
+    rest_trs = (nodes.t[order], nodes.r[order], nodes.s[order])
     names: List[str] = []
     seen: Dict[str, int] = {}
     taken = {nodes.names[nd] for nd in order}
@@ -545,6 +566,7 @@ def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, pr
         if not isinstance(samplers, list) or not isinstance(channels, list):
             raise doc.error(place, "samplers and channels must be arrays")
         tracks = []
+        animated: Dict[Tuple[int, str], int] = {}  # (node, path) -> the channel that animates it
         for c, ch in enumerate(channels):
             cplace = f"{place}.channels[{c}]"
             if not isinstance(ch, dict) or not isinstance(ch.get("target"), dict):
@@ -563,6 +585,10 @@ def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, pr
             if node not in joint_of:
                 notes.append(f"{cplace}: node {node} is not a joint of the skin; ignored")
                 continue
+            if (node, path) in animated:  # the specification: each target at most once per animation
+                raise doc.error(f"{cplace}.target", f"animates the {path} of node {node} again "
+                                                    f"(channels[{animated[node, path]}] does already)")
+            animated[node, path] = c
             s = get_index(doc, ch.get("sampler"), len(samplers), f"{place}.samplers", f"{cplace}.sampler")
             if not isinstance(samplers[s], dict):
                 raise doc.error(f"{cplace}.sampler", f"sampler {s} does not exist")
@@ -590,7 +616,7 @@ def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, pr
                 if not (np.linalg.norm(keys, axis=-1) > 1e-6).all():
                     raise doc.error(f"{splace}.output", "holds a zero rotation quaternion")
             j = joint_of[node]
-            if nodes.trs[node] is None:
+            if not nodes.has_trs[node]:
                 notes.append(f"{cplace}: node {node} has a matrix; its channels apply to identity TRS")
             tracks.append(KeyframeTrack(j, path, times, values, interp))
         if tracks:
