@@ -288,3 +288,22 @@ def test_bvh_failed_load_leaves_nothing_behind(backend, tmp_path):
         backend.load_model(path)
     path.write_bytes((BVH_DIR / "frames_huge.bvh").read_bytes().replace(b"Frames: 1000000000000", b"Frames: 2"))
     assert len(backend.load_model(path).clips[0].times()) == 2
+
+
+# --- Generated bad inputs (catalogue key "generated"): each made by the test it names ------------
+
+GENERATED = CATALOGUE.get("generated", {}).get("cases", [])
+
+
+@pytest.mark.parametrize("entry", GENERATED, ids=[e["test"].split("::")[1] + "/" + e["format"] for e in GENERATED])
+def test_generated_case_has_its_test(entry):
+    """FIFOs, sparse GiB files and 10^5-element files are made in tmp_path by the test named."""
+    module, function = entry["test"].split("::")
+    source = (Path(__file__).resolve().parent / module).read_text()
+    assert f"\ndef {function}(" in source, entry
+    assert len(entry["case"]) >= 10
+
+
+def test_generated_catalogue_covers_every_kind_of_path():
+    formats = {e["format"] for e in GENERATED}
+    assert {"gltf", "bvh", "skel/obj/attach", "clip", "pose", "cli"} <= formats

@@ -219,7 +219,31 @@ def cases():
         "skins[0].joints[2]", "does not exist", "a skin joint that is no node")
     add("animation_output_count.gltf", edit(lambda b: _bad_animation(b)), "animations[0].samplers[0].output",
         "values for", "a sampler with fewer values than key times")
+    # Index fields take a JSON integer only (not "0", 0.0, true or [0]): one helper checks them all.
+    add("index_material_string.gltf",
+        edit(lambda b: (b.add("materials", {}), b.json["meshes"][0]["primitives"].append(
+            dict(b.json["meshes"][0]["primitives"][0], material="0")))),
+        "meshes[0].primitives[1].material", "integer index", 'a material index given as the string "0"')
+    add("index_skin_float.gltf", edit(lambda b: b.json["nodes"][0].update(skin=0.0)), "nodes[0].skin",
+        "integer index", "a node's skin given as 0.0")
+    add("index_joint_bool.gltf", edit(lambda b: b.json["skins"][0]["joints"].__setitem__(0, True)),
+        "skins[0].joints[0]", "integer index", "a skin joint given as true")
+    add("component_type_array.gltf", edit(lambda b: b.json["accessors"][0].update(componentType=[5126])),
+        "accessors[0].componentType", "componentType", "componentType [5126] (was an unhashable TypeError)")
+    add("extensions_required_object.gltf", edit(lambda b: b.json.update(extensionsRequired=[{}])),
+        "extensionsRequired[0]", "string", "extensionsRequired [{}] (was an unhashable TypeError)")
+    huge = json.dumps(edit(lambda b: None)).replace('"count": 6', '"count": ' + "9" * 5000, 1).encode()
+    add("integer_5000_digits.gltf", huge, None, "4300 digits", "an integer of 5,000 digits (Python's limit is 4,300)")
+    add("animation_target_twice.gltf", edit(lambda b: _twice_animated(b)), "animations[0].channels[1].target",
+        "again", "two channels of one animation animate the same node's rotation")
     return out
+
+
+def _twice_animated(b):
+    t = b.accessor(np.array([0.0, 1.0], np.float32))
+    v = b.accessor(np.tile([0.0, 0, 0, 1], (2, 1)))
+    channel = {"sampler": 0, "target": {"node": 2, "path": "rotation"}}
+    b.json["animations"] = [{"samplers": [{"input": t, "output": v}], "channels": [channel, dict(channel)]}]
 
 
 def _bad_animation(b):
