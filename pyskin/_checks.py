@@ -350,7 +350,8 @@ def _bind_range(parents: np.ndarray, rest_local: np.ndarray, inverse_bind: Optio
                 names: Sequence[str]) -> None:
     """RangeError unless the bind pose's joint-to-world transforms B_j and their inverses hold
     in float32 (each entry within its range, B_j's 3x3 not singular once rounded), computed in
-    float64 from the transforms as the core stores them (rounded to float32)."""
+    float64 from the transforms as the core stores them (rounded to float32); and the rest pose
+    as check_pose_range checks a pose (the core checks it when it builds the model)."""
     with np.errstate(all="ignore"):
         if inverse_bind is None:
             bind = chain_products(parents, _round_to_float32(rest_local))
@@ -369,6 +370,10 @@ def _bind_range(parents: np.ndarray, rest_local: np.ndarray, inverse_bind: Optio
         found = _first_beyond(inverse)
         if found is not None:
             raise RangeError(found[0], 5, found[1], what="rest pose", name=names[found[0]])
+        # The rest pose as the core poses it: with inverse binds given, the chain of rest_local
+        # is not the bind, and a chain of scales of 1e-20 underflows there alone.
+        world = bind if inverse_bind is None else chain_products(parents, _round_to_float32(rest_local))
+        check_pose_range(world, world @ inverse, "rest pose", names)
 
 
 def _parents(value) -> np.ndarray:
@@ -494,13 +499,11 @@ def model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind=Non
         source = next((Path(files[k]) for k in SKELETON_FILES if k in files), None)
         if source is None:
             raise
-        if isinstance(e, RangeError):
-            reason = str(e) if nodes is None else f"nodes[{int(nodes[e.joint])}]: {e}"
-        else:
-            j = e.index[0] if e.index else 0
-            node = "" if nodes is None else f"nodes[{int(nodes[j])}], "
-            reason = f"{node}joint {j} ({names[j]!r}): {e}"
-        raise ParseError(str(source), None, reason) from None
+        j = e.joint if isinstance(e, RangeError) else (e.index[0] if e.index else 0)
+        reason = str(e) if isinstance(e, RangeError) else f"joint {j} ({names[j]!r}): {e}"
+        # A glTF joint's place is its node (the JSON path, as the glTF reader names places).
+        place = f"nodes[{int(nodes[j])}]" if nodes is not None and "gltf" in files else None
+        raise ParseError(str(source), place, reason) from None
     v = real_array(vertices, (None, 3), "vertices") if np.size(vertices) else np.zeros((0, 3), np.float32)
     if len(v) > np.iinfo(np.int32).max:
         raise ValueError(f"too many vertices for int32 face indices: {len(v)}")

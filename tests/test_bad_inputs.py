@@ -11,10 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import DATA
 from numpy.testing import assert_allclose, assert_array_equal
 
 import pyskin
-from conftest import DATA
+import pyskin.reference
 
 CATALOGUE_DIR = Path(__file__).resolve().parent / "bad_inputs"
 CATALOGUE = json.loads((CATALOGUE_DIR / "catalogue.json").read_text())
@@ -207,9 +208,12 @@ def test_malformed_gltf(tmp_path, entry):
 
     path = tmp_path / ("m" + Path(entry["file"]).suffix)
     shutil.copyfile(GLTF_DIR / entry["file"], path)
-    with pytest.raises(pyskin.ParseError) as info:
-        load_gltf_arrays(path)
-    check_parse_error(info.value, path, entry["place"], entry["word"])
+    # "load": "model": refused when the model is built (what float32 cannot hold), by both backends.
+    loads = [load_gltf_arrays] if entry.get("load") != "model" else [pyskin.load_model, pyskin.reference.load_model]
+    for load in loads:
+        with pytest.raises(pyskin.ParseError) as info:
+            load(path)
+        check_parse_error(info.value, path, entry["place"], entry["word"])
 
 
 # --- BVH: malformed files in bvh/ (catalogue key "bvh"), each naming its line ------------------

@@ -142,3 +142,10 @@ def test_a_skel_file_with_offsets_that_add_beyond_float32_is_a_parse_error(backe
 def test_the_rest_pose_of_every_loaded_model_is_finite(backend):
     m = backend.load_model("humanoid")
     assert np.isfinite(m.skin("dqs")).all()
+
+
+def test_a_rest_pose_that_underflows_is_refused_even_with_inverse_binds_given():
+    # The bind comes from inverse_bind, but the core still poses the chain of rest_local (1e-60).
+    arrays = chain([1e-20, 1e-20, 1e-20])
+    kind, message = both(lambda b: b.Model.from_arrays(**arrays, inverse_bind=np.tile(np.eye(4), (3, 1, 1))))
+    assert kind is RangeError and "rest pose: joint 2 ('j2')" in message and "underflowed" in message

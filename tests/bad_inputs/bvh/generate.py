@@ -132,6 +132,11 @@ def cases():
     add("unknown_statement.bvh", replace(6, "\tJOINTS Spine"), 6, "unknown statement", "JOINTS for JOINT")
     add("motion_without_root.bvh", text(BASE_LINES[:1] + BASE_LINES[15:18]), 2, "ROOT", "MOTION with no joints")
     add("motion_not_alone.bvh", replace(16, "MOTION 2"), 16, "alone", "MOTION 2")
+    # Each OFFSET within float32's range, their sum (Spine at 6e38) not: refused when the model is
+    # built (docs/conventions.md, "What float32 holds"), naming the joint; it gave NaN before.
+    far = replace(4, "\tOFFSET 3e38 0 0").replace(b"\t\tOFFSET 0 1 0", b"\t\tOFFSET 3e38 0 0")
+    add("offsets_sum_beyond_float32.bvh", far, None, "('Spine'): its bind-pose joint-to-world transform reaches 6e+38",
+        "OFFSETs 3e38 + 3e38 down the chain")
     return out
 
 

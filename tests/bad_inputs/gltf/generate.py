@@ -236,7 +236,25 @@ def cases():
     add("integer_5000_digits.gltf", huge, None, "4300 digits", "an integer of 5,000 digits (Python's limit is 4,300)")
     add("animation_target_twice.gltf", edit(lambda b: _twice_animated(b)), "animations[0].channels[1].target",
         "again", "two channels of one animation animate the same node's rotation")
+    # What float32 cannot hold (docs/conventions.md): refused when the model is built, so these
+    # entries go through load_model in both backends ("load": "model"), not load_gltf_arrays only.
+    add("node_scale_zero_in_float32.gltf", edit(lambda b: b.json["nodes"][2].update(scale=[1e-50] * 3)),
+        "nodes[2]", "float32", "a joint scaled by 1e-50: valid in float64, 0 in float32 (DQS gave NaN)")
+    add("node_scales_underflow_in_float32.gltf", _small_scale_chain(), "nodes[3]", ["float32", "underflow"],
+        "three nodes scaled by 1e-20 each (each a normal float32; the tip's 1e-60 is 0 there)")
     return out
+
+
+MODEL_LOAD = {"node_scale_zero_in_float32.gltf", "node_scales_underflow_in_float32.gltf"}
+"""Entries whose error comes when the model is built: tests load them with load_model."""
+
+
+def _small_scale_chain():
+    b = two_bone(armature=True)
+    for n in (1, 2, 3):  # the Armature, root and tip nodes
+        b.json["nodes"][n]["scale"] = [1e-20] * 3
+    b.json["skins"][0].pop("inverseBindMatrices")  # identity: the rest pose alone must fail
+    return data_doc(b)
 
 
 def _twice_animated(b):
@@ -260,13 +278,14 @@ def main() -> None:
     entries = []
     for name, raw, place, word, case in cases():
         (HERE / name).write_bytes(raw)
-        entries.append({"file": name, "place": place, "word": word, "case": case})
+        entries.append({"file": name, "place": place, "word": word, "case": case,
+                        **({"load": "model"} if name in MODEL_LOAD else {})})
     catalogue_path = HERE.parent / "catalogue.json"
     catalogue = json.loads(catalogue_path.read_text())
     catalogue["gltf"] = {
-        "about": "Malformed glTF files in gltf/ (made by gltf/generate.py), read by pyskin.gltf.load_gltf_arrays: "
-                 "each error's .line must be the JSON place given (null: the whole file) and its reason must "
-                 "contain the word.",
+        "about": "Malformed glTF files in gltf/ (made by gltf/generate.py), read by pyskin.gltf.load_gltf_arrays "
+                 "('load': 'model': by load_model, in both backends): each error's .line must be the JSON place "
+                 "given (null: the whole file) and its reason must contain the word.",
         "malformed": entries,
     }
     catalogue_path.write_text(json.dumps(catalogue, indent=1, ensure_ascii=False) + "\n")
