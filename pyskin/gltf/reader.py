@@ -404,13 +404,20 @@ def _material(doc: Document, index: Optional[int],
     pbr = mat.get("pbrMetallicRoughness", {})
     if not isinstance(pbr, dict):
         raise doc.error(f"materials[{index}].pbrMetallicRoughness", "must be an object")
-    factor = _floats(doc, pbr.get("baseColorFactor"), 4, f"materials[{index}].baseColorFactor", [1, 1, 1, 1])
+    place = f"materials[{index}].pbrMetallicRoughness"
+    factor = _floats(doc, pbr.get("baseColorFactor"), 4, f"{place}.baseColorFactor", [1, 1, 1, 1])
+    if not ((factor >= 0.0) & (factor <= 1.0)).all():  # the specification's range: a colour, linear
+        raise doc.error(f"{place}.baseColorFactor", f"must be 4 numbers in [0, 1], got {factor.tolist()}"[:120])
     tex = pbr.get("baseColorTexture")
     image, sampler = None, None
     if tex is not None:
         if not isinstance(tex, dict):
-            raise doc.error(f"materials[{index}].baseColorTexture", "must be an object")
-        if get_int(doc, tex, "texCoord", f"materials[{index}].baseColorTexture", default=0) != 0:
+            raise doc.error(f"{place}.baseColorTexture", "must be an object")
+        tex_coord = tex.get("texCoord", 0)  # a set index (TEXCOORD_n): a JSON integer, as every index
+        if isinstance(tex_coord, bool) or not isinstance(tex_coord, int) or tex_coord < 0:
+            shown = json.dumps(tex_coord)[:30]
+            raise doc.error(f"{place}.baseColorTexture.texCoord", f"must be an integer set index >= 0, not {shown}")
+        if tex_coord != 0:
             notes.append(f"materials[{index}]: baseColorTexture uses a texCoord other than 0; not read")
         else:
             image = _image(doc, tex.get("index"), f"materials[{index}].baseColorTexture.index", notes)

@@ -236,6 +236,17 @@ def cases():
     add("integer_5000_digits.gltf", huge, None, "4300 digits", "an integer of 5,000 digits (Python's limit is 4,300)")
     add("animation_target_twice.gltf", edit(lambda b: _twice_animated(b)), "animations[0].channels[1].target",
         "again", "two channels of one animation animate the same node's rotation")
+    def material(pbr):
+        def fn(b):
+            b.add("materials", {"pbrMetallicRoughness": pbr})
+            b.json["meshes"][0]["primitives"][0]["material"] = 0
+        return fn
+    add("texcoord_float.gltf", edit(material({"baseColorTexture": {"index": 0, "texCoord": 1.0}})),
+        "materials[0].pbrMetallicRoughness.baseColorTexture.texCoord", "integer set index",
+        "texCoord given as 1.0 (was read as set 1; a set index is a JSON integer)")
+    add("base_color_factor_negative.gltf", edit(material({"baseColorFactor": [1, -1, 1, 1]})),
+        "materials[0].pbrMetallicRoughness.baseColorFactor", "[0, 1]",
+        "a base colour of -1 (was kept; the specification's range is [0, 1])")
     # What float32 cannot hold (docs/conventions.md): refused when the model is built, so these
     # entries go through load_model in both backends ("load": "model"), not load_gltf_arrays only.
     add("node_scale_zero_in_float32.gltf", edit(lambda b: b.json["nodes"][2].update(scale=[1e-50] * 3)),
