@@ -37,8 +37,14 @@ endif()
 
 option(PYSKIN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(PYSKIN_SANITIZE)
-  target_compile_options(pyskin_core PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -O1 comes after the -O3 above (the last -O wins): the level ASan documents, with every check
+  # kept, and a compile many times shorter than -O3's (UBSan's checks multiply what -O3 inlines).
+  # -g1: line tables, enough for the reports' stack traces.
+  target_compile_options(pyskin_core PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer -O1 -g1)
   target_link_options(pyskin_core PUBLIC -fsanitize=address,undefined)
+  # No link-time optimisation either (pybind11 adds it unless this is defined): it redoes the
+  # whole compile at link time for nothing a sanitizer needs.
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 endif()
 
 # The extension: bindings that only convert types.
