@@ -1,6 +1,7 @@
 """Shared fixtures: the two backends, model writers, and the bundled/course data paths."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,33 @@ DATA = ROOT / "data"
 SHARED = ROOT.parent / "shared" / "data" / "mit6837"
 
 BACKENDS = {"core": pyskin, "reference": pyskin.reference}
+
+# PYSKIN_CORE_TESTS=1 (set by .ci/sanitize for its ASan/UBSan run) keeps only the tests that
+# drive compiled code: the whole suite has already passed against the normal build, and a
+# sanitizer finds bugs in the C++ core alone. Deselected: the pure-Python reference's half of
+# every backend-parametrised test, and the files whose own subject is not the core (Blender,
+# Dask clusters, video encoding, the GUI, the CLI's argument handling, the package's metadata).
+# Every other file runs, new ones included.
+NOT_CORE_TESTS = ("interop/", "gui_scenarios/", "test_dask.py", "test_video.py", "test_gui_",
+                  "test_cli.py", "test_cli_weights.py", "test_package.py")
+
+
+def _drives_only_python(item) -> bool:
+    path = item.path.relative_to(ROOT / "tests").as_posix()
+    if any(path.startswith(p) for p in NOT_CORE_TESTS):
+        return True
+    callspec = getattr(item, "callspec", None)
+    return callspec is not None and callspec.params.get("backend") == "reference"
+
+
+def pytest_collection_modifyitems(config, items):
+    if os.environ.get("PYSKIN_CORE_TESTS") != "1":
+        return
+    dropped = [item for item in items if _drives_only_python(item)]
+    if dropped:
+        config.hook.pytest_deselected(items=dropped)
+        kept = set(map(id, dropped))
+        items[:] = [item for item in items if id(item) not in kept]
 
 
 @pytest.fixture(params=sorted(BACKENDS), ids=sorted(BACKENDS))
