@@ -607,3 +607,22 @@ def test_reading_the_same_accessors_again_and_again_is_capped_in_total(tmp_path)
     assert err.path == str(path)
     assert re.fullmatch(r"meshes\[0\]\.primitives\[\d+\]\.indices", err.line), err.line
     assert "accessors[3]" in err.reason
+
+
+def test_many_animations_each_with_its_own_accessors_load_in_linear_time(tmp_path):
+    """10^5 animations (or channels), each with its own key times and values, cost linear time
+    (about 0.25 ms each: ~25 s for 10^5, constant work per clip, not a search per channel)."""
+    from timing import growth
+
+    def run(n):
+        b = two_bone()
+        b.json["animations"] = [
+            {"samplers": [{"input": b.accessor(np.array([0.0, 1.0 + k], np.float32)),
+                           "output": b.accessor(np.tile([0.0, 0, 0, 1], (2, 1)))}],
+             "channels": [{"sampler": 0, "target": {"node": 2, "path": "rotation"}}]} for k in range(n)]
+        path = b.write(tmp_path / f"anims{n}.gltf")
+        return lambda: load_gltf_arrays(path)
+
+    clips = run(3)()["clips"]
+    assert [c.duration for c in clips] == [1.0, 2.0, 3.0]
+    assert growth(run, 500) < 8  # linear: about 4; quadratic: 16

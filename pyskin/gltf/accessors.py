@@ -61,9 +61,12 @@ def _strided(doc: Document, view_index: Any, offset: int, count: int, dtype: np.
         raise doc.error(where, f"{count} elements of stride {stride} from byte {offset} need {needed} bytes; "
                                f"the bufferView has {view_length}")
     start = view_offset + offset
+    packed, padded = _element_layout(dtype, shape)
+    if stride == element == packed:  # tightly packed (most files): one copy, no strided view
+        return np.frombuffer(buffer, dtype, count=count * (packed // dtype.itemsize), offset=start) \
+            .reshape((count, *shape)).copy()
     raw = np.frombuffer(buffer, np.uint8, count=stride * (count - 1) + element, offset=start)
     rows = np.lib.stride_tricks.as_strided(raw, shape=(count, element), strides=(stride, 1))
-    packed, padded = _element_layout(dtype, shape)
     if packed != padded:  # small-component matrices: drop the column padding
         rows_, cols = shape
         col_bytes = padded // cols

@@ -551,7 +551,8 @@ def _key_times(doc: Document, index: Any, where: str, cache: Dict[int, np.ndarra
     if times.dtype.kind != "f":
         raise doc.error(where, "key times must be floats")
     times = times.reshape(-1)
-    if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
+    # Array methods, not np.all/np.diff: their wrappers cost more than the check on short inputs.
+    if not np.isfinite(times).all() or (len(times) > 1 and (times[1:] < times[:-1]).any()):
         raise doc.error(where, "key times must be finite and increasing")
     cache[key] = times
     return times
