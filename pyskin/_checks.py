@@ -16,7 +16,7 @@ from __future__ import annotations
 import errno
 import os
 from pathlib import Path
-from typing import Dict, NamedTuple, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, NamedTuple, Optional, Sequence, Tuple, Union, cast
 
 import numpy as np
 
@@ -503,7 +503,7 @@ def model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind=Non
         reason = str(e) if isinstance(e, RangeError) else f"joint {j} ({names[j]!r}): {e}"
         # A glTF joint's place is its node (the JSON path, as the glTF reader names places).
         place = f"nodes[{int(nodes[j])}]" if nodes is not None and "gltf" in files else None
-        raise ParseError(str(source), place, reason) from None
+        raise ParseError(str(source), cast(Any, place), reason) from None  # .line: a JSON place, as gltf_error
     v = real_array(vertices, (None, 3), "vertices") if np.size(vertices) else np.zeros((0, 3), np.float32)
     if len(v) > np.iinfo(np.int32).max:
         raise ValueError(f"too many vertices for int32 face indices: {len(v)}")
