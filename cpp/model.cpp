@@ -18,13 +18,13 @@ namespace {
 // The checks that keep the normals and the blend layout inside their arrays (pyskin/_checks.py
 // checks the same before anything reaches C++, with messages that name the array).
 void check_parts(const Skeleton& skeleton, const Mesh& mesh, const Weights& w) {
-    const std::size_t V = mesh.vertices.size(), J = skeleton.num_joints();
+    const std::size_t V = mesh.vertices.size(), J = skeleton.num_columns();  // weights index columns
     // V == 0 is a skeleton-only model (a BVH file): posing works, skinning gives (N, 0, 3).
     if (V > static_cast<std::size_t>(INT32_MAX)) invalid("too many vertices for int32 face indices");
     for (const Triangle& t : mesh.faces)
         for (std::int32_t v : t.v)
             if (v < 0 || static_cast<std::size_t>(v) >= V) invalid("face index " + std::to_string(v) + " out of range");
-    if (w.num_joints != J) invalid("the weights are for " + std::to_string(w.num_joints) + " joints, not " + std::to_string(J));
+    if (w.num_joints != J) invalid("the weights are for " + std::to_string(w.num_joints) + " columns, not " + std::to_string(J));
     if (w.offsets.empty() || w.num_vertices() != V) invalid("the weights need one row per vertex");
     if (w.offsets.front() != 0 || w.offsets.back() != w.joints.size() || w.weights.size() != w.joints.size())
         invalid("the weight offsets do not span the joints and weights");

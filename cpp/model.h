@@ -15,7 +15,7 @@ namespace pyskin {
 class Model {
 public:
     // Throws std::invalid_argument unless the parts fit (V = 0 is a skeleton without a mesh): face indices in
-    // [0, V), one weight row per vertex over the skeleton's joints (offsets from 0 to nnz,
+    // [0, V), one weight row per vertex over the skeleton's weight columns (one per joint by default) (offsets from 0 to nnz,
     // joints ascending within a row), weights finite and >= 0. The weights are used as given;
     // stats describes the rows they came from (normalize_weights).
     Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats = {});

@@ -39,12 +39,25 @@ glm::mat4 euler_xyz(float rx, float ry, float rz) {
            glm::rotate(I, rz, glm::vec3(0, 0, 1));
 }
 
-Skeleton::Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local, std::vector<glm::mat4> inverse_bind)
-    : parents_(std::move(parents)), rest_local_(std::move(rest_local)) {
+Skeleton::Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local, std::vector<glm::mat4> inverse_bind,
+                   std::vector<int> columns)
+    : parents_(std::move(parents)), rest_local_(std::move(rest_local)), columns_(std::move(columns)) {
     const std::size_t J = parents_.size();
     if (J == 0 || rest_local_.size() != J) throw std::invalid_argument("Skeleton: need one rest transform per joint");
-    if (!inverse_bind.empty() && inverse_bind.size() != J)
-        throw std::invalid_argument("Skeleton: need one inverse bind matrix per joint");
+    const bool own_columns = !columns_.empty();
+    if (!own_columns)
+        for (std::size_t j = 0; j < J; ++j) columns_.push_back(static_cast<int>(j));
+    const std::size_t C = columns_.size();
+    if (!inverse_bind.empty() && inverse_bind.size() != C)
+        throw std::invalid_argument("Skeleton: need one inverse bind matrix per column");
+    joint_columns_.assign(J, {});
+    for (std::size_t c = 0; c < C; ++c) {
+        if (columns_[c] < 0 || static_cast<std::size_t>(columns_[c]) >= J)
+            throw std::invalid_argument("Skeleton: column " + std::to_string(c) + "'s joint is out of range");
+        joint_columns_[columns_[c]].push_back(static_cast<int>(c));
+        identity_columns_ = identity_columns_ && columns_[c] == static_cast<int>(c);
+    }
+    identity_columns_ = identity_columns_ && C == J;
     children_.assign(J, {});
     for (std::size_t j = 0; j < J; ++j) {
         if (parents_[j] == -1) {
@@ -59,11 +72,27 @@ Skeleton::Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local, 
         joint_to_world(rest_pose(), bind_j2w_);
         bind_w2j_.resize(J);
         for (std::size_t j = 0; j < J; ++j) bind_w2j_[j] = inverse_in_double(bind_j2w_[j]);
-    } else {
+        column_w2j_.resize(C);
+        for (std::size_t c = 0; c < C; ++c) column_w2j_[c] = bind_w2j_[columns_[c]];
+    } else if (identity_columns_) {
         explicit_inverse_bind_ = true;
         bind_w2j_ = std::move(inverse_bind);
         bind_j2w_.resize(J);
         for (std::size_t j = 0; j < J; ++j) bind_j2w_[j] = inverse_in_double(bind_w2j_[j]);
+        column_w2j_ = bind_w2j_;
+    } else {  // each joint's bind: its first column's, else the rest pose's
+        explicit_inverse_bind_ = true;
+        column_w2j_ = std::move(inverse_bind);
+        joint_to_world(rest_pose(), bind_j2w_);
+        bind_w2j_.resize(J);
+        for (std::size_t j = 0; j < J; ++j) {
+            if (joint_columns_[j].empty()) {
+                bind_w2j_[j] = inverse_in_double(bind_j2w_[j]);
+            } else {
+                bind_w2j_[j] = column_w2j_[joint_columns_[j].front()];
+                bind_j2w_[j] = inverse_in_double(bind_w2j_[j]);
+            }
+        }
     }
 }
 
@@ -105,41 +134,66 @@ void Skeleton::joint_to_world(const Pose& pose, std::vector<glm::mat4>& out) con
 }
 
 void Skeleton::skinning_matrices(const Pose& pose, std::vector<glm::mat4>& out) const {
-    joint_to_world(pose, out);
-    skinning_matrices(out, out);
+    if (identity_columns_) {
+        joint_to_world(pose, out);
+        return skinning_matrices(out, out);
+    }
+    std::vector<glm::mat4> world;
+    joint_to_world(pose, world);
+    skinning_matrices(world, out);
 }
 
 void Skeleton::skinning_matrices(const std::vector<glm::mat4>& joint_to_world, std::vector<glm::mat4>& out) const {
     if (joint_to_world.size() != num_joints())
         throw std::invalid_argument("Skeleton: need one joint-to-world transform per joint");
-    out.resize(joint_to_world.size());  // a no-op when out is joint_to_world
-    for (std::size_t j = 0; j < out.size(); ++j) out[j] = joint_to_world[j] * bind_w2j_[j];
+    if (identity_columns_) {
+        out.resize(joint_to_world.size());  // a no-op when out is joint_to_world
+        for (std::size_t j = 0; j < out.size(); ++j) out[j] = joint_to_world[j] * column_w2j_[j];
+        return;
+    }
+    if (&out == &joint_to_world) {  // the columns read the joints in any order: not in place
+        const std::vector<glm::mat4> world = joint_to_world;
+        return skinning_matrices(world, out);
+    }
+    out.resize(columns_.size());
+    for (std::size_t c = 0; c < out.size(); ++c) out[c] = joint_to_world[columns_[c]] * column_w2j_[c];
 }
 
 RangeCheck Skeleton::check_range(const Pose& pose, const std::vector<glm::mat4>& T,
                                  const std::vector<glm::mat4>& M) const {
     RangeCheck out;
-    for (std::size_t j = 0; j < T.size(); ++j) {
-        const bool world = all_finite(T[j]);
-        if (world && all_finite(M[j])) {
-            const double det = glm::determinant(glm::dmat3(glm::mat3(M[j])));
-            if (det > 0.0) continue;  // the common case: two scans of 16 floats and a 3x3 determinant
-            out.problem = RangeProblem::SkinningSingular;
-            out.value = det;
-        } else {  // the value, again in double along the chain: what float32 could not hold
-            glm::dmat4 w(1.0);
-            std::vector<std::size_t> chain;
-            for (long long k = static_cast<long long>(j); k >= 0; k = parents_[k]) chain.push_back(static_cast<std::size_t>(k));
-            for (auto k = chain.rbegin(); k != chain.rend(); ++k) {
-                glm::dmat4 local(posed_local(pose, *k));
-                if (parents_[*k] == -1) local[3] += glm::dvec4(glm::dvec3(pose.root_translation), 0.0);
-                w = w * local;
-            }
-            out.problem = world ? RangeProblem::SkinningOverflow : RangeProblem::WorldOverflow;
-            out.value = largest_entry(world ? w * glm::dmat4(bind_w2j_[j]) : w);
+    // The value, again in double along the joint's chain: what float32 could not hold.
+    auto chain_world = [&](std::size_t j) {
+        glm::dmat4 w(1.0);
+        std::vector<std::size_t> chain;
+        for (long long k = static_cast<long long>(j); k >= 0; k = parents_[k]) chain.push_back(static_cast<std::size_t>(k));
+        for (auto k = chain.rbegin(); k != chain.rend(); ++k) {
+            glm::dmat4 local(posed_local(pose, *k));
+            if (parents_[*k] == -1) local[3] += glm::dvec4(glm::dvec3(pose.root_translation), 0.0);
+            w = w * local;
         }
-        out.joint = static_cast<long long>(j);
-        return out;
+        return w;
+    };
+    for (std::size_t j = 0; j < T.size(); ++j) {
+        if (!all_finite(T[j])) {
+            out.problem = RangeProblem::WorldOverflow;
+            out.value = largest_entry(chain_world(j));
+            out.joint = static_cast<long long>(j);
+            return out;
+        }
+        for (int c : joint_columns_[j]) {
+            if (all_finite(M[c])) {
+                const double det = glm::determinant(glm::dmat3(glm::mat3(M[c])));
+                if (det > 0.0) continue;  // the common case: two scans of 16 floats and a 3x3 determinant
+                out.problem = RangeProblem::SkinningSingular;
+                out.value = det;
+            } else {
+                out.problem = RangeProblem::SkinningOverflow;
+                out.value = largest_entry(chain_world(j) * glm::dmat4(column_w2j_[c]));
+            }
+            out.joint = static_cast<long long>(j);
+            return out;
+        }
     }
     return out;
 }

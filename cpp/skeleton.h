@@ -5,6 +5,12 @@
 // R = Rx*Ry*Rz: posed local = rest * R, translation kept) or its posed local transform
 // directly, and a translation added to every root. The inverse bind matrices are the inverse
 // of the rest pose's joint-to-world transforms unless they are given (glTF files give them).
+//
+// Weight columns: skinning blends per column, not per joint. Column c is (joint(c), its
+// inverse bind matrix IBM_c) and its skinning matrix is M_c = T_joint(c) * IBM_c, so two glTF
+// skins may bind one joint with different matrices, and a mesh that follows a node rigidly is
+// weight 1 on a column (that node, the inverse of its rest world transform). By default there
+// is one column per joint, column j = (j, inverse(B_j)): what every model had before columns.
 #pragma once
 #include <cstddef>
 #include <stdexcept>
@@ -54,11 +60,20 @@ glm::mat4 euler_xyz(float rx, float ry, float rz);
 class Skeleton {
 public:
     // parents[j] == -1 (a root) or 0 <= parents[j] < j; rest_local[j] affine with an
-    // invertible 3x3 (pyskin/_checks.py checks it). inverse_bind: J world-to-joint bind
-    // transforms, or empty to take the inverse of the rest pose's joint-to-world.
-    Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local, std::vector<glm::mat4> inverse_bind = {});
+    // invertible 3x3 (pyskin/_checks.py checks it). columns: each weight column's joint, or
+    // empty for one column per joint (0 .. J-1). inverse_bind: one world-to-joint bind
+    // transform per column, or empty to take the inverse of the rest pose's joint-to-world of
+    // each column's joint.
+    Skeleton(std::vector<int> parents, std::vector<glm::mat4> rest_local, std::vector<glm::mat4> inverse_bind = {},
+             std::vector<int> columns = {});
 
     std::size_t num_joints() const { return parents_.size(); }
+    // C, the number of weight columns, each column's joint and its inverse bind matrix.
+    std::size_t num_columns() const { return columns_.size(); }
+    const std::vector<int>& columns() const { return columns_; }
+    const std::vector<glm::mat4>& column_inverse_bind() const { return column_w2j_; }
+    // Whether column j is joint j's for every joint (the default).
+    bool one_column_per_joint() const { return identity_columns_; }
     const std::vector<int>& parents() const { return parents_; }
     const std::vector<glm::mat4>& rest_local() const { return rest_local_; }
 
@@ -68,8 +83,10 @@ public:
     // Joint-to-world for a pose, by a depth-first walk with a MatrixStack from each root in
     // index order (the root translation added to each root's translation). out gets J entries.
     void joint_to_world(const Pose& pose, std::vector<glm::mat4>& out) const;
-    // B_j = inverse(inverse_bind_j) and inverse_bind_j. Without given inverse bind matrices,
-    // B_j is the rest pose's joint-to-world (all rotations zero, no root translation). The
+    // B_j = inverse(inverse_bind_j) and inverse_bind_j, per joint (J entries). Without given
+    // inverse bind matrices, B_j is the rest pose's joint-to-world (all rotations zero, no root
+    // translation); with columns, it is the inverse of the first column of joint j, or the rest
+    // pose's joint-to-world for a joint without a column. The
     // inverses are taken in double: in float32 the determinant of a 3x3 scaled by 1e-16
     // underflows (1e-48) though its inverse (1e16) is a float32.
     const std::vector<glm::mat4>& bind_joint_to_world() const { return bind_j2w_; }
@@ -77,12 +94,13 @@ public:
     // Whether the inverse bind matrices were given rather than computed from the rest pose.
     bool explicit_inverse_bind() const { return explicit_inverse_bind_; }
 
-    // Skinning matrices M_j = T_j * inverse(B_j), from a pose or from its joint-to-world
-    // transforms T_j (J entries; out may be the same vector). out gets J entries.
+    // Skinning matrices M_c = T_joint(c) * IBM_c, one per column, from a pose or from its
+    // joint-to-world transforms T_j (J entries; out may be the same vector). out gets C entries.
     void skinning_matrices(const Pose& pose, std::vector<glm::mat4>& out) const;
     void skinning_matrices(const std::vector<glm::mat4>& joint_to_world, std::vector<glm::mat4>& out) const;
 
-    // The range check above for a pose and its transforms (joint_to_world, skinning_matrices).
+    // The range check above for a pose and its transforms (joint_to_world, skinning_matrices):
+    // joints in index order, each T_j and then the M_c of its columns; .joint is the joint.
     RangeCheck check_range(const Pose& pose, const std::vector<glm::mat4>& joint_to_world,
                            const std::vector<glm::mat4>& skinning) const;
 
@@ -99,6 +117,10 @@ private:
     std::vector<glm::mat4> bind_j2w_;
     std::vector<glm::mat4> bind_w2j_;
     std::vector<int> roots_;
+    std::vector<int> columns_;                    // (C) each column's joint
+    std::vector<glm::mat4> column_w2j_;           // (C) each column's inverse bind matrix
+    std::vector<std::vector<int>> joint_columns_;  // (J) the columns of each joint, ascending
+    bool identity_columns_ = true;
     bool explicit_inverse_bind_ = false;
 };
 

@@ -195,7 +195,7 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         const std::size_t nb = item / segments, seg = item % segments;
         const std::size_t first = nb * W;
         const std::size_t lanes = std::min(W, num_poses - first);
-        if (s.prepared == kNone) s.block.resize(method, J, W);
+        if (s.prepared == kNone) s.block.resize(method, skeleton.num_columns(), W);
         bool& skip_block = skip[static_cast<std::size_t>(slot)];
         bool& stretched_block = stretched_lanes[static_cast<std::size_t>(slot)];
         if (s.prepared != nb) {

@@ -158,6 +158,7 @@ class ModelArrays(NamedTuple):
     inverse_bind: Optional[np.ndarray] = None  # (J, 4, 4) float64 like rest_local, or None (computed)
     joint_names: Tuple[str, ...] = ()          # (J) unique
     source_nodes: Optional[np.ndarray] = None  # (J,) int32, unique and >= 0
+    columns: Optional[np.ndarray] = None       # (C,) int32 joints of the weight columns; None: one per joint
 
 
 AFFINE_TOLERANCE = 1e-5
@@ -325,21 +326,44 @@ def _first_singular(x: np.ndarray) -> Optional[Tuple[int, float]]:
     return j, float(det[j])
 
 
+def _first_bad_column(skinning: np.ndarray, columns: np.ndarray) -> Optional[Tuple[int, int, float]]:
+    """(column, problem, value) of the first column, in (joint, column) order, whose skinning
+    matrix float32 cannot hold: 2 (an entry beyond its range, the value its largest magnitude)
+    or 3 (its 3x3 singular once rounded, the value its determinant)."""
+    flat = np.abs(skinning.reshape(len(skinning), -1))
+    beyond = ~(flat <= FLOAT32_MAX).all(axis=1)  # NaN too
+    det = _det3(_round_to_float32(np.where(np.isfinite(skinning), skinning, 1.0)[:, :3, :3]))
+    bad = np.flatnonzero(beyond | ~(det > 0.0))
+    if not bad.size:
+        return None
+    c = int(bad[np.lexsort((bad, columns[bad]))[0]])
+    if beyond[c]:
+        return c, 2, float(np.nanmax(flat[c])) if not np.isnan(flat[c]).all() else float("nan")
+    return c, 3, float(det[c])
+
+
 def check_pose_range(world: np.ndarray, skinning: np.ndarray, what: str = "pose",
-                     names: Optional[Sequence[str]] = None, pose: int = -1) -> None:
+                     names: Optional[Sequence[str]] = None, pose: int = -1,
+                     columns: Optional[np.ndarray] = None) -> None:
     """RangeError for the first joint whose float64 joint-to-world (J, 4, 4) or skinning matrix
     float32 cannot hold: an entry beyond its range, or a skinning 3x3 singular once rounded to
-    it (the reference's form of the core's Skeleton::check_range, same joint and message)."""
+    it (the reference's form of the core's Skeleton::check_range, same joint and message).
+    columns: (C,) the joint of each skinning matrix (C of them), None for one per joint."""
     found = []
     w = _first_beyond(world)
     if w is not None:
         found.append((w[0], 1, w[1]))
-    m = _first_beyond(skinning)
-    if m is not None:
-        found.append((m[0], 2, m[1]))
-    s = _first_singular(np.where(np.isfinite(skinning), skinning, 1.0))
-    if s is not None:
-        found.append((s[0], 3, s[1]))
+    if columns is None:
+        m = _first_beyond(skinning)
+        if m is not None:
+            found.append((m[0], 2, m[1]))
+        s = _first_singular(np.where(np.isfinite(skinning), skinning, 1.0))
+        if s is not None:
+            found.append((s[0], 3, s[1]))
+    else:
+        col = _first_bad_column(skinning, columns)
+        if col is not None:
+            found.append((int(columns[col[0]]), col[1], col[2]))
     if found:
         j, problem, value = min(found, key=lambda f: (f[0], f[1]))
         err = RangeError(j, problem, value, pose, what)
@@ -347,11 +371,13 @@ def check_pose_range(world: np.ndarray, skinning: np.ndarray, what: str = "pose"
 
 
 def _bind_range(parents: np.ndarray, rest_local: np.ndarray, inverse_bind: Optional[np.ndarray],
-                names: Sequence[str]) -> None:
+                names: Sequence[str], columns: Optional[np.ndarray] = None) -> None:
     """RangeError unless the bind pose's joint-to-world transforms B_j and their inverses hold
     in float32 (each entry within its range, B_j's 3x3 not singular once rounded), computed in
     float64 from the transforms as the core stores them (rounded to float32); and the rest pose
-    as check_pose_range checks a pose (the core checks it when it builds the model)."""
+    as check_pose_range checks a pose (the core checks it when it builds the model). With
+    columns, the given inverse binds are one per column (their joint is named)."""
+    joint_of = (lambda k: k) if columns is None or inverse_bind is None else (lambda k: int(columns[k]))
     with np.errstate(all="ignore"):
         if inverse_bind is None:
             bind = chain_products(parents, _round_to_float32(rest_local))
@@ -361,19 +387,23 @@ def _bind_range(parents: np.ndarray, rest_local: np.ndarray, inverse_bind: Optio
             bind = np.linalg.inv(inverse)
         found = _first_beyond(bind)
         if found is not None:
-            raise RangeError(found[0], 4, found[1], what="rest pose", name=names[found[0]])
+            raise RangeError(joint_of(found[0]), 4, found[1], what="rest pose", name=names[joint_of(found[0])])
         found = _first_singular(bind)
         if found is not None:
-            raise RangeError(found[0], 6, found[1], what="rest pose", name=names[found[0]])
+            raise RangeError(joint_of(found[0]), 6, found[1], what="rest pose", name=names[joint_of(found[0])])
         if inverse is None:
             inverse = np.linalg.inv(bind)
         found = _first_beyond(inverse)
         if found is not None:
-            raise RangeError(found[0], 5, found[1], what="rest pose", name=names[found[0]])
+            raise RangeError(joint_of(found[0]), 5, found[1], what="rest pose", name=names[joint_of(found[0])])
         # The rest pose as the core poses it: with inverse binds given, the chain of rest_local
         # is not the bind, and a chain of scales of 1e-20 underflows there alone.
         world = bind if inverse_bind is None else chain_products(parents, _round_to_float32(rest_local))
-        check_pose_range(world, world @ inverse, "rest pose", names)
+        if columns is None:
+            check_pose_range(world, world @ inverse, "rest pose", names)
+        else:
+            column_inverse = inverse if inverse_bind is not None else inverse[columns]
+            check_pose_range(world, world[columns] @ column_inverse, "rest pose", names, columns=columns)
 
 
 def _parents(value) -> np.ndarray:
@@ -429,6 +459,19 @@ def _source_nodes(value, num_joints: int) -> Optional[np.ndarray]:
     return nodes
 
 
+def _columns(value, num_joints: int) -> Optional[np.ndarray]:
+    """(C,) int32 joints of the weight columns, each in [0, J); None (and the columns 0 .. J-1,
+    the default) for one column per joint."""
+    if value is None:
+        return None
+    c = index_array(value, (None,), "columns")
+    if c.size and (c.min() < 0 or c.max() >= num_joints):
+        raise ValueError(f"columns must name joints in [0, {num_joints}), got values in [{c.min()}, {c.max()}]")
+    if len(c) == num_joints and np.array_equal(c, np.arange(num_joints)):
+        return None
+    return c
+
+
 def _weights_csr(value, num_vertices: int, num_joints: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Dense (V, J) weights or a CSR (offsets, joints, weights) tuple, as checked CSR with the
     zeros dropped and each row's joints ascending."""
@@ -477,7 +520,7 @@ SKELETON_FILES = ("skel", "gltf", "bvh")
 
 
 def model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind=None, joint_names=None,
-                 source_nodes=None, paths: Optional[Dict[str, Path]] = None) -> ModelArrays:
+                 source_nodes=None, paths: Optional[Dict[str, Path]] = None, columns=None) -> ModelArrays:
     """Check and canonicalise the arguments of Model.from_arrays (see there); ValueError names
     the array at fault and what is wrong with it.
 
@@ -486,20 +529,26 @@ def model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind=Non
     still be affine and invertible, and the bind pose's joint-to-world transforms and their
     inverses must be within float32's range. When ``paths`` names the skeleton's file, that is
     a ParseError naming it and the joint (``nodes[i]`` for a glTF file).
+    columns: (C,) the joint of each weight column (weights are then (V, C) and inverse_bind
+    (C, 4, 4)), or None for one column per joint.
     """
     p = _parents(parents)
     names = _joint_names(joint_names, len(p))
     nodes = _source_nodes(source_nodes, len(p))
+    cols = _columns(columns, len(p))
+    num_columns = len(p) if cols is None else len(cols)
     try:
-        ibm = None if inverse_bind is None else affine_array(inverse_bind, (len(p), 4, 4), "inverse_bind")
+        ibm = None if inverse_bind is None else affine_array(inverse_bind, (num_columns, 4, 4), "inverse_bind")
         rest = _rest_local(rest_local, len(p))
-        _bind_range(p, rest, ibm, names)
+        _bind_range(p, rest, ibm, names, cols)
     except (AffineError, RangeError) as e:
         files = paths or {}
         source = next((Path(files[k]) for k in SKELETON_FILES if k in files), None)
         if source is None:
             raise
         j = e.joint if isinstance(e, RangeError) else (e.index[0] if e.index else 0)
+        if isinstance(e, AffineError) and cols is not None and str(e).startswith("inverse_bind"):
+            j = int(cols[j])  # the bad column's joint
         reason = str(e) if isinstance(e, RangeError) else f"joint {j} ({names[j]!r}): {e}"
         # A glTF joint's place is its node (the JSON path, as the glTF reader names places).
         place = f"nodes[{int(nodes[j])}]" if nodes is not None and "gltf" in files else None
@@ -508,8 +557,8 @@ def model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind=Non
     if len(v) > np.iinfo(np.int32).max:
         raise ValueError(f"too many vertices for int32 face indices: {len(v)}")
     return ModelArrays(p, rest, v, faces_array(faces, len(v)),
-                       *_weights_csr(weights, len(v), len(p)), inverse_bind=ibm, joint_names=names,
-                       source_nodes=nodes)
+                       *_weights_csr(weights, len(v), num_columns), inverse_bind=ibm, joint_names=names,
+                       source_nodes=nodes, columns=cols)
 
 
 def joint_bounds(world: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:

@@ -80,7 +80,7 @@ class Model:
     @classmethod
     def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
                     joint_names: Optional[Sequence[str]] = None, source_nodes=None, normalize: bool = False,
-                    name: str = "model", paths: Optional[Dict[str, Path]] = None) -> Model:
+                    name: str = "model", paths: Optional[Dict[str, Path]] = None, columns=None) -> Model:
         """A model built from arrays; every reader (load_model) ends here.
 
         parents: (J,) int, each -1 (a root; several roots make a forest) or ``0 <= parents[j] < j``
@@ -105,17 +105,21 @@ class Model:
         normalize: divide each row by its sum; rows_renormalised and max_row_error describe
             the rows as given.
         name, paths: a label and the files the arrays came from (Model.name, Model.paths).
+        columns: (C,) int, the joint of each weight column (docs/conventions.md, "Weight
+            columns"): weights are then (V, C) and inverse_bind (C, 4, 4), one per column, so
+            two skins may bind one joint differently; None (default): one column per joint.
         ValueError names the array at fault and what is wrong with it; a skeleton whose transforms
         float32 cannot hold (docs/conventions.md) raises RangeError, or ParseError naming the
         file when ``paths`` names the skeleton's.
         """
-        a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes, paths)
+        a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes, paths,
+                         columns)
         values, renormalised, row_error = _core.normalize_weights(a.weight_offsets, a.weight_joints, a.weights,
                                                                    bool(normalize))
         ibm = None if a.inverse_bind is None else a.inverse_bind.astype(np.float32)
         try:
             core = _core.Model(a.parents, a.rest_local.astype(np.float32), a.vertices, a.faces, a.weight_offsets,
-                               a.weight_joints, values, renormalised, row_error, ibm)
+                               a.weight_joints, values, renormalised, row_error, ibm, a.columns)
         except RangeError as e:  # what model_arrays let through at the edge of float32's range
             raise e.named(a.joint_names, "rest pose") from None
         return cls(core, str(name), paths, a.joint_names, a.source_nodes)
@@ -164,6 +168,21 @@ class Model:
         return self._source_nodes
 
     @property
+    def num_columns(self) -> int:
+        """C, the number of weight columns (J unless from_arrays was given columns)."""
+        return self._core.num_columns()
+
+    @property
+    def columns(self) -> np.ndarray:
+        """(C,) int32 (read-only): the joint of each weight column (0 .. J-1 by default)."""
+        return self._const("columns")
+
+    def column_inverse_bind(self) -> np.ndarray:
+        """(C, 4, 4) float32: each weight column's inverse bind matrix IBM_c; its skinning
+        matrix is joint_to_world()[columns[c]] @ IBM_c (bind_world_to_joint() by default)."""
+        return self._core.column_inverse_bind()
+
+    @property
     def explicit_inverse_bind(self) -> bool:
         """True if from_arrays was given inverse_bind (bind_world_to_joint returns it as given)."""
         return bool(self._core.explicit_inverse_bind())
@@ -194,7 +213,8 @@ class Model:
         return self._const("faces")
 
     def weights_dense(self) -> np.ndarray:
-        """(V, J) float32 weights, the root column (always 0) included."""
+        """(V, C) float32 weights, one column per weight column (per joint, C = J, by default;
+        the root column included)."""
         return self._core.weights_dense()
 
     def weights_sparse(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -371,9 +391,9 @@ class Model:
         weights: (V, J) dense or the CSR tuple weights_sparse() gives, checked as from_arrays
         checks them (pyskin.auto_weights gives such rows). The new model is in its rest pose."""
         other = Model.from_arrays(self.parents, self.rest_local, self.bind_vertices, self.faces, weights,
-                                  inverse_bind=self.bind_world_to_joint() if self.explicit_inverse_bind else None,
+                                  inverse_bind=self.column_inverse_bind() if self.explicit_inverse_bind else None,
                                   joint_names=self.joint_names, source_nodes=self.source_nodes,
-                                  normalize=normalize, name=self.name, paths=self.paths)
+                                  normalize=normalize, name=self.name, paths=self.paths, columns=self.columns)
         set_extras(other, extras_of(self))
         return other
 
@@ -396,7 +416,9 @@ class Model:
                  "faces": c.faces(), "weights": c.weights_sparse(), "rows_renormalised": c.rows_renormalised(),
                  "max_row_error": c.max_row_error(), "pose": c.pose(), "root_translation": c.root_translation(),
                  "name": self.name, "paths": self.paths,
-                 "inverse_bind": c.bind_world_to_joint() if c.explicit_inverse_bind() else None,
+                 "inverse_bind": c.column_inverse_bind() if c.explicit_inverse_bind() else None,
+                 "columns": None if c.num_columns() == c.num_joints and np.array_equal(c.columns(), np.arange(
+                     c.num_joints)) else c.columns(),
                  "local_mask": c.local_mask(), "local_transforms": c.local_transforms(),
                  "joint_names": self._joint_names, "source_nodes": self._source_nodes,
                  "extras": extras_of(self)}
@@ -408,7 +430,8 @@ def _unpickle_model(state: Dict[str, Any]) -> Model:
     beyond the C++ constructor's, and the stored weights are used as they are."""
     offsets, joints, weights = state["weights"]
     core = _core.Model(state["parents"], state["rest_local"], state["vertices"], state["faces"], offsets, joints,
-                       weights, state["rows_renormalised"], state["max_row_error"], state.get("inverse_bind"))
+                       weights, state["rows_renormalised"], state["max_row_error"], state.get("inverse_bind"),
+                       state.get("columns"))
     mask = state.get("local_mask")
     if mask is not None and mask.any():  # joints posed by local transforms, the others by angles
         core.set_local_transforms(state["local_transforms"])

@@ -84,13 +84,20 @@ pyskin::Weights to_weights(const UIntArray& offsets, const IntArray& joints, con
 Model make_model(const IntArray& parents, const FloatArray& rest_local, const FloatArray& vertices,
                  const IntArray& faces, const UIntArray& weight_offsets, const IntArray& weight_joints,
                  const FloatArray& weights, std::size_t rows_renormalised, double max_row_error,
-                 const py::object& inverse_bind) {
+                 const py::object& inverse_bind, const py::object& columns) {
     require_shape(parents, {-1}, "parents");
     const py::ssize_t J = parents.shape(0);
     require_shape(rest_local, {J, 4, 4}, "rest_local");
+    std::vector<int> column_joints;
+    if (!columns.is_none()) {
+        const IntArray c = columns.cast<IntArray>();
+        require_shape(c, {-1}, "columns");
+        column_joints.assign(c.data(), c.data() + c.shape(0));
+    }
+    const py::ssize_t C = columns.is_none() ? J : static_cast<py::ssize_t>(column_joints.size());
     FloatArray ibm;
     std::vector<glm::mat4> inverse_bind_matrices;
-    if (optional_array(inverse_bind, {J, 4, 4}, "inverse_bind", ibm)) inverse_bind_matrices = to_mat4s(ibm);
+    if (optional_array(inverse_bind, {C, 4, 4}, "inverse_bind", ibm)) inverse_bind_matrices = to_mat4s(ibm);
     require_shape(vertices, {-1, 3}, "vertices");
     require_shape(faces, {-1, 3}, "faces");
     pyskin::Mesh mesh;
@@ -98,11 +105,13 @@ Model make_model(const IntArray& parents, const FloatArray& rest_local, const Fl
     mesh.vertices.assign(v, v + vertices.shape(0));
     const auto* f = reinterpret_cast<const pyskin::Triangle*>(faces.data());
     mesh.faces.assign(f, f + faces.shape(0));
-    pyskin::Weights w = to_weights(weight_offsets, weight_joints, weights, static_cast<std::size_t>(J));
+    pyskin::Weights w = to_weights(weight_offsets, weight_joints, weights, static_cast<std::size_t>(C));
     std::vector<int> par(parents.data(), parents.data() + J);
     std::vector<glm::mat4> rest = to_mat4s(rest_local);
     py::gil_scoped_release release;
-    return Model(pyskin::Skeleton(std::move(par), std::move(rest), std::move(inverse_bind_matrices)), std::move(mesh),
+    return Model(pyskin::Skeleton(std::move(par), std::move(rest), std::move(inverse_bind_matrices),
+                                  std::move(column_joints)),
+                 std::move(mesh),
                  std::move(w),
                  pyskin::WeightStats{rows_renormalised, max_row_error});
 }
@@ -144,7 +153,7 @@ FloatArray pose(const Model& model) {
 }
 
 FloatArray weights_dense(const Model& model) {
-    FloatArray out({static_cast<py::ssize_t>(model.num_vertices()), static_cast<py::ssize_t>(model.num_joints())});
+    FloatArray out({static_cast<py::ssize_t>(model.num_vertices()), static_cast<py::ssize_t>(model.weights().num_joints)});
     model.weights().to_dense(out.mutable_data());
     return out;
 }
@@ -218,11 +227,12 @@ void bind_model(py::module_& m) {
     py::class_<Model>(m, "Model", "Skeleton + bind mesh + weights + current pose (use pyskin.Model).")
         .def(py::init(&make_model), py::arg("parents"), py::arg("rest_local"), py::arg("vertices"), py::arg("faces"),
              py::arg("weight_offsets"), py::arg("weight_joints"), py::arg("weights"), py::arg("rows_renormalised"),
-             py::arg("max_row_error"), py::arg("inverse_bind") = py::none(),
+             py::arg("max_row_error"), py::arg("inverse_bind") = py::none(), py::arg("columns") = py::none(),
              "parents (J,) int32, rest_local (J, 4, 4) float32 row-major, vertices (V, 3) float32, faces (F, 3) "
              "int32, weights as CSR (offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32), used as "
              "given; rows_renormalised and max_row_error describe them (normalize_weights); inverse_bind "
-             "(J, 4, 4) float32 or None (the inverse of the rest pose's joint-to-world).")
+             "(C, 4, 4) float32 or None (the inverse of the rest pose's joint-to-world); columns (C,) int32, each "
+             "weight column's joint, or None (one column per joint, C = J).")
         .def_property_readonly("num_joints", &Model::num_joints)
         .def_property_readonly("num_vertices", &Model::num_vertices)
         .def_property_readonly("num_faces", &Model::num_faces)
@@ -249,6 +259,11 @@ void bind_model(py::module_& m) {
              "(J, 4, 4) float32 row-major: every joint's posed local transform; Euler angles become 0.")
         .def("local_transforms", [](const Model& s) { return from_mat4s(s.local_transforms()); })
         .def("local_mask", &local_mask, "(J,) int32: 1 where the joint's posed local transform was given directly")
+        .def("num_columns", [](const Model& s) { return s.skeleton().num_columns(); })
+        .def("columns", [](const Model& s) { return vector_array(s.skeleton().columns()); },
+             "(C,) int32: each weight column's joint")
+        .def("column_inverse_bind", [](const Model& s) { return from_mat4s(s.skeleton().column_inverse_bind()); },
+             "(C, 4, 4) float32: each weight column's inverse bind matrix")
         .def("explicit_inverse_bind", [](const Model& s) { return s.skeleton().explicit_inverse_bind(); })
         .def("joint_to_world", [](const Model& s) { return from_mat4s(s.joint_to_world()); })
         .def("bind_joint_to_world", [](const Model& s) { return from_mat4s(s.skeleton().bind_joint_to_world()); })

@@ -61,12 +61,16 @@ class Model:
 
     def __init__(self, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
                  joint_names: Optional[Sequence[str]] = None, source_nodes=None, normalize: bool = False,
-                 name: str = "model", paths: Optional[Dict[str, Path]] = None) -> None:
-        a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes, paths)
+                 name: str = "model", paths: Optional[Dict[str, Path]] = None, columns=None) -> None:
+        a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes, paths,
+                         columns)
         num_joints, num_vertices = len(a.parents), len(a.vertices)
+        # Weight column c is (joint columns[c], inverse bind matrix _column_inv[c]); one per joint by default.
+        self._columns = np.arange(num_joints, dtype=np.int32) if a.columns is None else a.columns.copy()
+        self._columns.setflags(write=False)
         counts = a.weight_offsets[1:].astype(np.int64) - a.weight_offsets[:-1]
         rows = np.repeat(np.arange(num_vertices), counts)
-        dense = np.zeros((num_vertices, num_joints))
+        dense = np.zeros((num_vertices, len(self._columns)))
         dense[rows, a.weight_joints] = a.weights
         sums = dense.sum(axis=1)
         errors = np.abs(sums - 1.0)
@@ -108,14 +112,26 @@ class Model:
             bind = self._walk(np.zeros((num_joints, 3)), np.zeros(3))
             self._bind = bind
             self._bind_inv = np.linalg.inv(bind)
-        else:
+            self._column_inv = self._bind_inv[self._columns]
+        elif a.columns is None:
             self._bind_inv = a.inverse_bind
             self._bind = np.linalg.inv(a.inverse_bind)
+            self._column_inv = self._bind_inv
+        else:  # a joint's bind: the inverse of its first column's inverse bind, else its rest pose's
+            self._column_inv = a.inverse_bind
+            self._bind = self._walk(np.zeros((num_joints, 3)), np.zeros(3))
+            first = np.full(num_joints, -1)
+            for c in range(len(self._columns) - 1, -1, -1):
+                first[self._columns[c]] = c
+            has = first >= 0
+            self._bind[has] = np.linalg.inv(a.inverse_bind[first[has]])
+            self._bind_inv = np.linalg.inv(self._bind)
+            self._bind_inv[has] = a.inverse_bind[first[has]]
 
     @classmethod
     def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
                     joint_names: Optional[Sequence[str]] = None, source_nodes=None, normalize: bool = False,
-                    name: str = "model", paths: Optional[Dict[str, Path]] = None) -> Model:
+                    name: str = "model", paths: Optional[Dict[str, Path]] = None, columns=None) -> Model:
         """A model built from arrays; every reader (load_model) ends here.
 
         parents: (J,) int, each -1 (a root; several make a forest) or ``0 <= parents[j] < j``.
@@ -135,10 +151,12 @@ class Model:
         normalize: divide each row by its sum; rows_renormalised and max_row_error describe
             the rows as given.
         name, paths: a label and the files the arrays came from.
+        columns: (C,) the joint of each weight column (weights (V, C), inverse_bind (C, 4, 4)),
+            or None: one column per joint.
         ValueError names the array at fault and what is wrong with it.
         """
         return cls(parents, rest_local, vertices, faces, weights, inverse_bind=inverse_bind, joint_names=joint_names,
-                   source_nodes=source_nodes, normalize=normalize, name=name, paths=paths)
+                   source_nodes=source_nodes, normalize=normalize, name=name, paths=paths, columns=columns)
 
     # ---- read-only data (copies, so the model cannot be changed by accident) ----
     @property
@@ -174,6 +192,20 @@ class Model:
         return self._explicit_inverse_bind
 
     @property
+    def num_columns(self) -> int:
+        """C, the number of weight columns (J unless from_arrays was given columns)."""
+        return len(self._columns)
+
+    @property
+    def columns(self) -> np.ndarray:
+        """(C,) int32 (read-only): the joint of each weight column."""
+        return self._columns
+
+    def column_inverse_bind(self) -> np.ndarray:
+        """(C, 4, 4) float64: each weight column's inverse bind matrix."""
+        return self._column_inv.copy()
+
+    @property
     def offsets(self) -> np.ndarray:
         """(J, 3) float64 rest translations relative to the parent."""
         return self._rest_local[:, :3, 3].copy()
@@ -199,7 +231,7 @@ class Model:
         return self._normals.copy()
 
     def weights_dense(self) -> np.ndarray:
-        """(V, J) float32 weights, root column (all zeros for loaded models) included."""
+        """(V, C) float32 weights, one per weight column (per joint by default, the root's included)."""
         return self._weights.copy()
 
     def weights_sparse(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -259,8 +291,8 @@ class Model:
         keeps its pose."""
         world = self._walk(pose, root_translation, local, use_local)
         with np.errstate(all="ignore"):
-            skinning = world @ self._bind_inv
-        check_pose_range(world, skinning, what, self._joint_names)
+            skinning = world[self._columns] @ self._column_inv
+        check_pose_range(world, skinning, what, self._joint_names, columns=self._column_list())
         self._pose, self._root_translation, self._local, self._use_local = pose, root_translation, local, use_local
 
     def set_rotation(self, j: int, rx: float, ry: float, rz: float) -> None:
@@ -351,7 +383,13 @@ class Model:
         return self._bind_inv.copy()
 
     def _skinning_matrices(self, pose, root_translation, given=None, use_given=None) -> np.ndarray:
-        return self._walk(pose, root_translation, given, use_given) @ self._bind_inv
+        """(C, 4, 4): M_c = T_joint(c) @ IBM_c, one per weight column."""
+        return self._walk(pose, root_translation, given, use_given)[self._columns] @ self._column_inv
+
+    def _column_list(self) -> Optional[np.ndarray]:
+        """The columns for check_pose_range: None when there is one per joint."""
+        J = self.num_joints
+        return None if len(self._columns) == J and np.array_equal(self._columns, np.arange(J)) else self._columns
 
     # ---- skinning ----
     def skin(self, method: str = "lbs", out: Optional[np.ndarray] = None) -> np.ndarray:
@@ -397,9 +435,9 @@ class Model:
         weights: (V, J) dense or the CSR tuple weights_sparse() gives, checked as from_arrays
         checks them (pyskin.auto_weights gives such rows). The new model is in its rest pose."""
         other = Model.from_arrays(self.parents, self.rest_local, self.bind_vertices, self.faces, weights,
-                                  inverse_bind=self.bind_world_to_joint() if self.explicit_inverse_bind else None,
+                                  inverse_bind=self.column_inverse_bind() if self.explicit_inverse_bind else None,
                                   joint_names=self.joint_names, source_nodes=self.source_nodes,
-                                  normalize=normalize, name=self.name, paths=self.paths)
+                                  normalize=normalize, name=self.name, paths=self.paths, columns=self.columns)
         set_extras(other, extras_of(self))
         return other
 
@@ -443,8 +481,8 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
         else:
             world = model._walk(pose, model._root_translation)
         with np.errstate(all="ignore"):
-            M = world @ model._bind_inv
-        check_pose_range(world, M, "poses", model._joint_names, pose=n)
+            M = world[model._columns] @ model._column_inv
+        check_pose_range(world, M, "poses", model._joint_names, pose=n, columns=model._column_list())
         if want_normals:
             out[n], out_normals[n] = skin(M, model._w64, model._p64, model._n64)
         else:
