@@ -23,6 +23,7 @@ from .clip import Clip, euler_from_local
 from .clip_file import load_clip, save_clip
 from .errors import ParseError
 from .gltf import save_gltf
+from .part import Part
 from .retarget import retarget
 
 _core_error: Optional[ImportError] = None
@@ -46,6 +47,7 @@ __all__ = [
     "MatrixStack",
     "Model",
     "ParseError",
+    "Part",
     "Renderer",
     "auto_weights",
     "bake",

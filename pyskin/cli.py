@@ -86,7 +86,7 @@ def weight_report(model: Model) -> List[str]:
     offsets, joints, _ = model.weights_sparse()
     counts = np.diff(offsets.astype(np.int64))
     used = np.zeros(model.num_joints, bool)
-    used[joints] = True
+    used[model.columns[joints]] = True  # weights index columns, each of one joint
     unused = [j for j in range(model.num_joints) if not used[j]]
     return [
         f"rows renormalised: {model.rows_renormalised} of {model.num_vertices} "
@@ -98,10 +98,10 @@ def weight_report(model: Model) -> List[str]:
 
 def _load(args: argparse.Namespace) -> Model:
     """The MODEL argument, with --skin for glTF files."""
-    skin = getattr(args, "skin", 0)
+    skin = getattr(args, "skin", None)
     if Path(args.model).suffix in GLTF_SUFFIXES:
         return load_model(args.model, skin=skin)
-    if skin:
+    if skin is not None:
         raise ValueError(f"--skin applies to .gltf/.glb files only, not {args.model}")
     return load_model(args.model)
 
@@ -144,7 +144,9 @@ def _info(args: argparse.Namespace) -> int:
     print(f"model: {model.name}" + (f" ({source})" if source is not None else ""))
     if "gltf" in model.paths:
         skins = read_document(Path(model.paths["gltf"])).json.get("skins", [])
-        print(f"skins: {len(skins)} (showing skins[{getattr(args, 'skin', 0)}])")
+        skin = getattr(args, "skin", None)
+        print(f"skins: {len(skins)} (" + ("the whole default scene" if skin is None else f"showing skins[{skin}]")
+              + ")")
     roots = [j for j, p in enumerate(model.parents) if p < 0]
     print(f"joints: {model.num_joints} ({len(roots)} root{'s' if len(roots) != 1 else ''}), "
           f"vertices: {model.num_vertices}, triangles: {model.num_faces}")
@@ -161,6 +163,12 @@ def _info(args: argparse.Namespace) -> int:
     for clip in model.clips:
         frames = f", {1 / clip.frame_time:.4g} fps (frame time {clip.frame_time:g} s)" if clip.frame_time else ""
         print(f"clip: {clip.name!r} from {clip.start:g} s to {clip.end:g} s, {len(clip.keys)} keys{frames}")
+    for k, part in enumerate(model.parts or []):
+        how = (f"skins[{part.skin}]" if part.skin is not None or part.node is None
+               else f"follows joint {part.node} ({model.joint_names[part.node]!r})")
+        print(f"part {k}: {part.name!r}, {how}, vertices {part.vertices[0]}..{part.vertices[1]}, "
+              f"faces {part.faces[0]}..{part.faces[1]}"
+              + (f", material {part.material}" if part.material is not None else ""))
     for note in model.notes:
         print(f"skipped: {note}")
     return 0
@@ -357,7 +365,8 @@ def _weights(args: argparse.Namespace) -> int:
 
 def _add_model_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument("model", help=model_help())
-    p.add_argument("--skin", type=int, default=0, metavar="N", help="which skin of a glTF file (default 0)")
+    p.add_argument("--skin", type=int, default=None, metavar="N",
+                   help="only the meshes of this skin of a glTF file (default: the whole default scene)")
 
 
 def _add_pose_arguments(p: argparse.ArgumentParser) -> None:

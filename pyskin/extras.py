@@ -2,6 +2,8 @@
 backends (empty for formats that have none, such as the course's .skel/.obj/.attach):
 
 * ``clips``: list of pyskin.Clip (glTF animations);
+* ``parts``: list of pyskin.Part, the pieces of the mesh (a glTF scene's mesh primitives), or
+  None for a model made from arrays (one mesh);
 * ``notes``: list of str, what a reader skipped or could not use (e.g. meshes of another skin);
 * ``texcoords``: (V, 2) float32 TEXCOORD_0 or None; ``base_color_factor``: (4,) float32 or
   None; ``base_color_texture``: (H, W, 4) uint8 or None (the glTF material's base colour);
@@ -25,13 +27,13 @@ from typing import Any, Dict
 
 __all__ = ["EXTRA_ATTRIBUTES", "extras_of", "set_extras"]
 
-EXTRA_ATTRIBUTES = ("clips", "notes", "texcoords", "base_color_factor", "base_color_texture", "base_color_sampler",
-                    "file_normals", "materials", "face_materials", "joint_limits")
+EXTRA_ATTRIBUTES = ("clips", "parts", "notes", "texcoords", "base_color_factor", "base_color_texture",
+                    "base_color_sampler", "file_normals", "materials", "face_materials", "joint_limits")
 
 
 def _defaults() -> Dict[str, Any]:
-    return {"clips": [], "notes": [], "texcoords": None, "base_color_factor": None, "base_color_texture": None,
-            "base_color_sampler": None,
+    return {"clips": [], "parts": None, "notes": [], "texcoords": None, "base_color_factor": None,
+            "base_color_texture": None, "base_color_sampler": None,
             "file_normals": None, "materials": None, "face_materials": None, "joint_limits": None}
 
 

@@ -38,6 +38,7 @@ from .clip import Clip
 from .data import triple_kwargs
 from .extras import extras_of, set_extras
 from .gltf import load_gltf_model, read_gltf_kwargs
+from .part import Part
 
 __all__ = ["Model", "load_model", "load_arrays", "skin_batch", "save_obj", "model_paths", "METHODS"]
 
@@ -56,6 +57,7 @@ class Model:
 
     # What the file carried beyond the model (pyskin.extras), set on every model.
     clips: List[Clip]
+    parts: Optional[List[Part]]
     notes: List[str]
     texcoords: Optional[np.ndarray]
     base_color_factor: Optional[np.ndarray]
@@ -477,8 +479,9 @@ def load_arrays(path: PathLike) -> Dict[str, Any]:
     return _READERS.get(Path(os.fspath(path)).suffix, _read_skel_obj_attach)(path)
 
 
-def load_model(path: PathLike, normalize: bool = True, skin: int = 0) -> Model:
-    """Load a model: a .gltf / .glb file (its skins[skin], with the file's clips, material and
+def load_model(path: PathLike, normalize: bool = True, skin: Optional[int] = None) -> Model:
+    """Load a model: a .gltf / .glb file (its default scene, every mesh a part of the model
+    (model.parts); with ``skin=N`` only the meshes of skins[N]; with the file's clips, material and
     notes on the model, pyskin.extras), a .bvh file (joints and no mesh, V = 0, with the file's
     motion as model.clips[0]; pyskin.bvh), or .skel, .obj and .attach files.
 

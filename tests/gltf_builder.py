@@ -195,3 +195,45 @@ def two_bone_world(armature: bool = False, matrix_node: bool = False) -> List[np
     root = trs((0, 0.25, 0), s=(1, 2, 1)) if matrix_node else trs((0, 0.25, 0))
     tip = trs((0, 1, 0), quat([0, 0, 1], 0.3), (1, 1.5, 1))
     return [arm @ root, arm @ root @ tip]
+
+
+def add_mesh(b: Builder, positions, triangles, joints=None, weights=None, name: Optional[str] = None,
+             normals=None) -> int:
+    """A mesh of one indexed triangle primitive: positions (V, 3), triangles (F, 3), and for a
+    skinned mesh JOINTS_0 (V, 4) / WEIGHTS_0 (V, 4); returns its index in meshes."""
+    pos = np.asarray(positions, np.float32)
+    attrs: Dict[str, Any] = {"POSITION": b.accessor(pos, min=pos.min(0).tolist(), max=pos.max(0).tolist())}
+    if joints is not None:
+        attrs["JOINTS_0"] = b.accessor(np.asarray(joints, np.uint16), "uint16")
+        attrs["WEIGHTS_0"] = b.accessor(np.asarray(weights, np.float32))
+    if normals is not None:
+        attrs["NORMAL"] = b.accessor(np.asarray(normals, np.float32))
+    prim = {"attributes": attrs, "indices": b.accessor(np.asarray(triangles, np.uint16).reshape(-1), "uint16")}
+    mesh: Dict[str, Any] = {"primitives": [prim]}
+    if name:
+        mesh["name"] = name
+    return b.add("meshes", mesh)
+
+
+def node_worlds(nodes: List[Dict[str, Any]], posed: Optional[Dict[int, np.ndarray]] = None) -> List[np.ndarray]:
+    """Every node's world transform by the specification (world = parent world @ local, local
+    from matrix or T @ R @ S), each node's local times posed[node] where given."""
+    parent = {c: i for i, n in enumerate(nodes) for c in n.get("children", [])}
+    posed = posed or {}
+
+    def local(i: int) -> np.ndarray:
+        n = nodes[i]
+        if "matrix" in n:
+            m = np.array(n["matrix"], float).reshape(4, 4).T
+        else:
+            m = trs(n.get("translation", (0, 0, 0)), n.get("rotation", (0, 0, 0, 1)), n.get("scale", (1, 1, 1)))
+        return m @ posed[i] if i in posed else m
+
+    out: List[Optional[np.ndarray]] = [None] * len(nodes)
+
+    def world(i: int) -> np.ndarray:
+        if out[i] is None:
+            out[i] = local(i) if i not in parent else world(parent[i]) @ local(i)
+        return out[i]  # type: ignore[return-value]
+
+    return [world(i) for i in range(len(nodes))]

@@ -119,7 +119,8 @@ def test_convert_writes_glb_that_skins_like_the_course_files(tmp_path):
     assert_allclose(back.skin("lbs"), arm.skin("lbs"), rtol=0, atol=1e-6 * arm.extent())
     r = run("info", out)
     assert r.returncode == 0, r.stderr
-    assert "skins: 1 (showing skins[0])" in r.stdout
+    assert "skins: 1 (the whole default scene)" in r.stdout  # every mesh by default; --skin N for one skin's
+    assert "part 0: 'arm', skins[0], vertices 0..986" in r.stdout
     assert f"vertices: {arm.num_vertices}" in r.stdout
 
 

@@ -37,7 +37,7 @@ def fox():
 
 
 def test_load_model_reads_a_glb_with_its_clip_on_both_backends(backend, fox):
-    model = backend.load_model(fox)
+    model = backend.load_model(fox, skin=0)  # skins[0]'s mesh only (the whole scene: tests/test_gltf_scene.py)
     assert model.num_joints == 23 and model.num_vertices == 1728
     assert len(model.clips) == 1 and model.clips[0].end > 15.0
     assert any("without a skin" in note for note in model.notes)   # Fox's base meshes

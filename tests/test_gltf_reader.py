@@ -296,7 +296,7 @@ def test_simple_skin():
 
 def test_fox_against_an_independent_node_walk():
     path = shared("Fox.glb")
-    d = load_gltf_arrays(path)
+    d = load_gltf_arrays(path, skin=0)  # skins[0]'s mesh only (the whole scene: tests/test_gltf_scene.py)
     assert len(d["parents"]) == 23 and d["vertices"].shape == (1728, 3) and d["faces"].shape == (576, 3)
     assert d["joint_names"][0] == "b_Root"
     assert sum("mesh without a skin skipped" in n for n in d["notes"]) == 4  # the display base

@@ -6,7 +6,7 @@ save_gltf writes a model and its clips.
 """
 from __future__ import annotations
 
-from typing import Any, Dict, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 from .reader import FROM_ARRAYS_KEYS, load_gltf_arrays
 from .writer import save_gltf
@@ -14,7 +14,7 @@ from .writer import save_gltf
 __all__ = ["EXTRA_KEYS", "FROM_ARRAYS_KEYS", "load_gltf_arrays", "load_gltf_model", "read_gltf_kwargs", "save_gltf",
            "split_arrays"]
 
-EXTRA_KEYS = ("clips", "normals", "texcoords", "base_color_factor", "base_color_texture", "base_color_sampler",
+EXTRA_KEYS = ("clips", "parts", "normals", "texcoords", "base_color_factor", "base_color_texture", "base_color_sampler",
               "notes", "materials", "face_materials")
 
 
@@ -23,14 +23,16 @@ def split_arrays(arrays: Dict[str, Any]) -> Tuple[Dict[str, Any], Dict[str, Any]
     return ({k: arrays[k] for k in FROM_ARRAYS_KEYS}, {k: arrays[k] for k in EXTRA_KEYS})
 
 
-def read_gltf_kwargs(path, skin: int = 0) -> Dict[str, Any]:
-    """Only Model.from_arrays' keyword arguments of skins[skin] (the load_arrays reader)."""
+def read_gltf_kwargs(path, skin: Optional[int] = None) -> Dict[str, Any]:
+    """Only Model.from_arrays' keyword arguments of the default scene, or of skins[skin]'s
+    meshes (the load_arrays reader)."""
     return split_arrays(load_gltf_arrays(path, skin=skin))[0]
 
 
-def load_gltf_model(path, skin: int = 0, normalize: bool = True, model_class: Any = None):
-    """skins[skin] of a .gltf / .glb as model_class.from_arrays(...) (pyskin.Model by default,
-    or pyskin.reference.Model), with the extras attached: model.clips, model.texcoords,
+def load_gltf_model(path, skin: Optional[int] = None, normalize: bool = True, model_class: Any = None):
+    """The default scene of a .gltf / .glb (every mesh, model.parts), or with ``skin=N`` only
+    skins[N]'s meshes, as model_class.from_arrays(...) (pyskin.Model by default, or
+    pyskin.reference.Model), with the extras attached: model.clips, model.parts, model.texcoords,
     model.base_color_factor, model.base_color_texture, model.base_color_sampler, model.file_normals, model.notes,
     model.materials, model.face_materials."""
     if model_class is None:
@@ -38,6 +40,7 @@ def load_gltf_model(path, skin: int = 0, normalize: bool = True, model_class: An
     kwargs, extras = split_arrays(load_gltf_arrays(path, skin=skin))
     model = model_class.from_arrays(**kwargs, normalize=normalize)
     model.clips = extras["clips"]
+    model.parts = extras["parts"]
     model.texcoords = extras["texcoords"]
     model.base_color_factor = extras["base_color_factor"]
     model.base_color_texture = extras["base_color_texture"]

@@ -1,16 +1,20 @@
-"""Read a skinned glTF 2.0 model into the keyword arguments of Model.from_arrays, plus its
-clips, normals and base colour (trimesh's load_kwargs style: reading and building are apart).
+"""Read a glTF 2.0 scene into the keyword arguments of Model.from_arrays, plus its clips,
+parts, normals and base colour (trimesh's load_kwargs style: reading and building are apart).
 
-What is read (the glTF 2.0 specification, not one exporter's habits):
-- skins[skin]: its joints in any order are reordered parents first (JOINTS_n remapped); several
-  root joints make a forest; non-joint nodes above a joint (an "Armature") or between two
-  joints fold into the joint's rest transform. inverseBindMatrices or identity.
-- Every node that has a mesh and this skin, in node order; each TRIANGLES / TRIANGLE_STRIP /
-  TRIANGLE_FAN primitive in order, concatenated without welding; other modes are skipped and
-  reported. The mesh node's own transform is ignored (the specification says so).
+What is read (the glTF 2.0 specification, not one exporter's habits; docs/conventions.md,
+"glTF scenes and parts"):
+- The default scene, every mesh node of it in node order (or, with skin=N, every node that
+  uses skins[N]); each TRIANGLES / TRIANGLE_STRIP / TRIANGLE_FAN primitive in order,
+  concatenated without welding; other modes are skipped and reported.
+- A skinned mesh weighs its skin's weight columns (each skin keeps its inverseBindMatrices, or
+  identity); its node's own transform is ignored (the specification says so). A mesh without a
+  skin follows its node: its vertices in the node's rest world space, weight 1 on its column.
+- The skeleton: every skin's joints, in any order, reordered parents first (JOINTS_n
+  remapped), and every node a mesh follows with its ancestors; several roots make a forest;
+  other nodes above or between joints (an "Armature") fold into the joint's rest transform.
 - JOINTS_n / WEIGHTS_n for every n; the same joint twice in a row is summed.
 - animations: translation / rotation / scale channels of joints become pyskin.Clip tracks;
-  morph-target weights and channels of non-joint nodes are skipped and reported.
+  morph-target weights and channels of other nodes are skipped and reported.
 """
 from __future__ import annotations
 
@@ -19,20 +23,21 @@ import json
 import os
 import re
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from .._checks import affine_array
+from .._checks import affine_array, chain_products
 from ..clip import Clip, KeyframeTrack, trs_matrix
+from ..part import Part
 from .accessors import read_accessor
 from .container import Document, get_index, get_int, read_document
 
 __all__ = ["FROM_ARRAYS_KEYS", "load_gltf_arrays"]
 
 # The keys of load_gltf_arrays' dict that Model.from_arrays takes; the others are extras.
-FROM_ARRAYS_KEYS = ("parents", "rest_local", "vertices", "faces", "weights", "inverse_bind", "joint_names",
-                    "source_nodes", "name", "paths")
+FROM_ARRAYS_KEYS = ("parents", "rest_local", "vertices", "faces", "weights", "inverse_bind", "columns",
+                    "joint_names", "source_nodes", "name", "paths")
 TRIANGLES, STRIP, FAN = 4, 5, 6
 MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP"}
 
@@ -158,37 +163,70 @@ def _scene_roots(doc: Document, nodes: _Nodes) -> set:
     return set(roots)
 
 
-def _skeleton(doc: Document, nodes: _Nodes, skin_index: int):
-    """Joints parents first: (order: file joint k -> model index, source nodes, parents, rest_local,
-    prefix, rest TRS, names)."""
+def _skin_joints(doc: Document, nodes: _Nodes, skin_index: int, roots: set) -> List[int]:
+    """skins[skin_index].joints, checked: node indices of the scene, each once."""
     skin = doc.item("skins", skin_index, "skins")
     place = f"skins[{skin_index}]"
     joints = skin.get("joints")
     if not isinstance(joints, list) or not joints:
         raise doc.error(f"{place}.joints", "must be a non-empty array of node indices")
-    roots = _scene_roots(doc, nodes)
-    slot: Dict[int, int] = {}
+    seen: set = set()
+    out: List[int] = []
     for k, node in enumerate(joints):
         node = get_index(doc, node, nodes.count, "nodes", f"{place}.joints[{k}]")
-        if node in slot:
+        if node in seen:
             raise doc.error(f"{place}.joints[{k}]", f"node {node} is listed twice")
         if nodes.root_of(node) not in roots:
             raise doc.error(f"{place}.joints[{k}]", f"node {node} is not in the scene")
-        slot[node] = k
-    # Each joint's nearest joint ancestor, and the non-joint nodes folded on the way: for every
-    # node, parents first, its nearest joint ancestor and the product of the non-joint locals
-    # between them (one product per node, however many joints sit below a non-joint node).
+        seen.add(node)
+        out.append(node)
+    return out
+
+
+def _skin_inverse_binds(doc: Document, skin_index: int, count: int) -> np.ndarray:
+    """(count, 4, 4) float64: skins[skin_index]'s inverse bind matrices in its joints' order
+    (identity without the accessor), finite and usable (affine, invertible, det > 0)."""
+    skin = doc.item("skins", skin_index, "skins")
+    place = f"skins[{skin_index}]"
+    if "inverseBindMatrices" not in skin:
+        return np.broadcast_to(np.eye(4), (count, 4, 4)).copy()
+    where = f"{place}.inverseBindMatrices"
+    raw = read_accessor(doc, skin["inverseBindMatrices"], where, expect_types=("MAT4",))
+    if raw.dtype.kind != "f" or len(raw) < count:
+        raise doc.error(where, f"must be {count} float MAT4 (one per joint), has {len(raw)}")
+    mats = np.transpose(raw[:count], (0, 2, 1)).astype(np.float64)  # column-major in glTF
+    bad = ~np.isfinite(mats).all(axis=(1, 2)) | (np.abs(mats).max(axis=(1, 2)) > 3.4e38)
+    if bad.any():
+        raise doc.error(where, f"matrix {int(np.argmax(bad))} is not finite")
+    return mats
+
+
+def _skeleton(doc: Document, nodes: _Nodes, joint_lists: List[List[int]], carriers: List[int]):
+    """The model's joints, parents first: every node of joint_lists (the skins' joints, placed
+    skin by skin in each skin's order) and every node of carriers (nodes whose meshes follow
+    them) with all its ancestors. Other nodes above or between them fold into the next joint's
+    rest transform. Returns (placed: node -> model index, order (J,) nodes, parents, rest_local,
+    prefix, rest TRS, names)."""
+    keep = {nd for joints in joint_lists for nd in joints}
     parent = nodes.parent.tolist()
+    walked: set = set()  # carriers and their ancestors (each walked once: linear time)
+    for nd in carriers:
+        while nd != -1 and nd not in walked:
+            walked.add(nd)
+            nd = parent[nd]
+    keep |= walked
+    # Each kept node's nearest kept ancestor, and the other nodes folded on the way: for every
+    # node, parents first, its nearest kept ancestor and the product of the locals between them
+    # (one product per node, however many joints sit below a folded node).
     above: List[int] = [-1] * nodes.count
     fold: List[Optional[np.ndarray]] = [None] * nodes.count  # None: the identity
     for x in nodes.order:
         p = parent[x]
-        if p == -1 or p in slot:
+        if p == -1 or p in keep:
             above[x] = p
         else:
             above[x] = above[p]
             fold[x] = nodes.local[p] if fold[p] is None else fold[p] @ nodes.local[p]
-    joint_parent: Dict[int, int] = {node: above[node] for node in slot}
     order: List[int] = []
     placed: Dict[int, int] = {}
 
@@ -196,15 +234,18 @@ def _skeleton(doc: Document, nodes: _Nodes, skin_index: int):
         chain = []
         while node not in placed and node != -1:
             chain.append(node)
-            node = joint_parent[node]
+            node = above[node]
         for nd in reversed(chain):
             placed[nd] = len(order)
             order.append(nd)
 
-    for node in joints:
+    for joints in joint_lists:
+        for node in joints:
+            place_joint(node)
+    for node in carriers:
         place_joint(node)
     num = len(order)
-    parents = np.array([placed[joint_parent[nd]] if joint_parent[nd] != -1 else -1 for nd in order], np.int32)
+    parents = np.array([placed[above[nd]] if above[nd] != -1 else -1 for nd in order], np.int32)
     pre = np.broadcast_to(np.eye(4), (num, 4, 4)).copy()
     for j, nd in enumerate(order):
         folded = fold[nd]
@@ -227,27 +268,18 @@ def _skeleton(doc: Document, nodes: _Nodes, skin_index: int):
         else:
             seen[base] = 1
             names.append(base)
-    file_to_model = np.array([placed[nd] for nd in joints], np.int64)
-    ibm = np.broadcast_to(np.eye(4), (num, 4, 4)).copy()
-    if "inverseBindMatrices" in skin:
-        where = f"{place}.inverseBindMatrices"
-        raw = read_accessor(doc, skin["inverseBindMatrices"], where, expect_types=("MAT4",))
-        if raw.dtype.kind != "f" or len(raw) < len(joints):
-            raise doc.error(where, f"must be {len(joints)} float MAT4 (one per joint), has {len(raw)}")
-        mats = np.transpose(raw[: len(joints)], (0, 2, 1))  # column-major in glTF
-        bad = ~np.isfinite(mats).all(axis=(1, 2)) | (np.abs(mats).max(axis=(1, 2)) > 3.4e38)
-        if bad.any():
-            raise doc.error(f"{place}.inverseBindMatrices", f"matrix {int(np.argmax(bad))} is not finite")
-        ibm[file_to_model] = mats
     # Model.from_arrays refuses singular and mirroring transforms; say so here, at the file's place.
-    # One batched check of each set; the matrices one by one only to name the first bad one.
+    # One batched check of the set; the matrices one by one only to name the first bad one.
     if not _all_affine(rest):
         for j, nd in enumerate(order):
             _check_affine(doc, rest[j], f"nodes[{nd}]", "its rest transform (ancestors folded in)")
-    if not _all_affine(ibm):
-        for k in range(len(joints)):
-            _check_affine(doc, ibm[file_to_model[k]], f"{place}.inverseBindMatrices", f"matrix {k}")
-    return (file_to_model, np.array(order, np.int64), parents, rest, pre, rest_trs, names, ibm)
+    return placed, np.array(order, np.int64), parents, rest, pre, rest_trs, names
+
+
+def _check_inverse_binds(doc: Document, skin_index: int, mats: np.ndarray) -> None:
+    if not _all_affine(mats):
+        for k in range(len(mats)):
+            _check_affine(doc, mats[k], f"skins[{skin_index}].inverseBindMatrices", f"matrix {k}")
 
 
 def _all_affine(mats: np.ndarray) -> bool:
@@ -440,36 +472,48 @@ def _vertex_attribute(doc: Document, attrs: Dict[str, Any], name: str, kind: str
     return values
 
 
-def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, file_to_model: np.ndarray,
-                notes: List[str]):
+class _Binding(NamedTuple):
+    """How a mesh node's vertices are weighted: by its skin (skin index, the skin's joint count
+    and each file joint's weight column) or, for a mesh that follows its node, weight 1 on one
+    column with the vertices moved to the node's rest world space."""
+
+    skin: Optional[int]
+    num_joints: int = 0
+    to_column: Optional[np.ndarray] = None
+    column: int = 0
+    world: Optional[np.ndarray] = None
+
+
+def _rigid_normals(world: np.ndarray, nrm: np.ndarray) -> np.ndarray:
+    """Normals carried by an affine world transform: cof(A) n normalised (zero stays zero)."""
+    a = world[:3, :3]
+    cof = np.stack([np.cross(a[:, 1], a[:, 2]), np.cross(a[:, 2], a[:, 0]), np.cross(a[:, 0], a[:, 1])], axis=1)
+    out = nrm.astype(np.float64) @ cof.T
+    length = np.linalg.norm(out, axis=1, keepdims=True)
+    return np.divide(out, length, out=np.zeros_like(out), where=length > 0)
+
+
+def _mesh_parts(doc: Document, users: List[Tuple[int, _Binding]], joint_of: Dict[int, int], notes: List[str],
+                where_none: str):
+    """The mesh of each (node, binding) in order, each primitive in order: arrays concatenated
+    without welding, and one Part per primitive read."""
     positions, normals, texcoords, faces, joints, weights = [], [], [], [], [], []
     materials: List[Optional[int]] = []  # the material index (None: none) of each primitive read
     face_counts: List[int] = []  # triangles per primitive read
+    parts: List[Part] = []
     vertex_base: Dict[str, Tuple[int, int]] = {}  # a primitive's attributes (as JSON) -> (first vertex, count)
     has_normals, has_uv = True, True
     base = 0
-    users = []
-    for i in range(nodes.count):
-        node = doc.json["nodes"][i]
-        if "mesh" not in node:
-            continue
-        if "skin" not in node:
-            notes.append(f"nodes[{i}]: mesh without a skin skipped")
-            continue
-        other = doc.index("skins", node["skin"], f"nodes[{i}].skin")
-        if other != skin_index:
-            notes.append(f"nodes[{i}]: mesh of skins[{other}] skipped (reading skins[{skin_index}])")
-            continue
-        users.append(i)
-    if not users:
-        raise doc.error(f"skins[{skin_index}]", "no node uses this skin with a mesh")
+    face_base = 0
     width = 0
-    for i in users:
+    for i, binding in users:
         mesh_index = doc.json["nodes"][i]["mesh"]
         mesh = doc.item("meshes", mesh_index, f"nodes[{i}].mesh")
         prims = mesh.get("primitives")
         if not isinstance(prims, list) or not prims:
             raise doc.error(f"meshes[{mesh_index}].primitives", "must be a non-empty array")
+        mesh_name = mesh.get("name")
+        mesh_name = mesh_name if isinstance(mesh_name, str) and mesh_name else f"mesh{mesh_index}"
         vertex_base.clear()  # another mesh node is another copy of its vertices, even of the same mesh
         for p, prim in enumerate(prims):
             where = f"meshes[{mesh_index}].primitives[{p}]"
@@ -509,15 +553,27 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
             else:
                 idx = np.arange(count, dtype=np.int64)
             tris = _triangles(mode, idx)
+            name = mesh_name if p == 0 else f"{mesh_name}/{p}"
             if shared in vertex_base:
                 faces.append(tris + first)
                 materials.append(material)
                 face_counts.append(len(tris))
+                parts.append(Part(name, joint_of.get(i), binding.skin, (first, first + count),
+                                  (face_base, face_base + len(tris)), material))
+                face_base += len(tris)
                 continue
             vertex_base[shared] = (base, count)
-            j, w = _influences(doc, attrs, count, num_joints, file_to_model, f"{where}.attributes")
-            width = max(width, j.shape[1])
             nrm = _vertex_attribute(doc, attrs, "NORMAL", "VEC3", count, where)
+            if binding.to_column is not None:
+                j, w = _influences(doc, attrs, count, binding.num_joints, binding.to_column, f"{where}.attributes")
+            else:  # follows its node: weight 1 on the node's column, at the node's rest place
+                assert binding.world is not None
+                j, w = np.full((count, 1), binding.column, np.int64), np.ones((count, 1))
+                world = binding.world
+                pos = pos @ world[:3, :3].T + world[:3, 3]
+                if nrm is not None:
+                    nrm = _rigid_normals(world, nrm)
+            width = max(width, j.shape[1])
             uv = _vertex_attribute(doc, attrs, "TEXCOORD_0", "VEC2", count, where)
             if uv is not None:
                 uv = uv.astype(np.float64)  # integer texcoords: KHR_mesh_quantization
@@ -531,14 +587,17 @@ def _mesh_parts(doc: Document, nodes: _Nodes, skin_index: int, num_joints: int, 
             weights.append(w)
             materials.append(material)
             face_counts.append(len(tris))
+            parts.append(Part(name, joint_of.get(i), binding.skin, (base, base + count),
+                              (face_base, face_base + len(tris)), material))
+            face_base += len(tris)
             base += count
     if not positions:
-        raise doc.error(f"skins[{skin_index}]", "its meshes have no triangle primitives")
+        raise doc.error(where_none, "its meshes have no triangle primitives")
     pad = [np.pad(a, ((0, 0), (0, width - a.shape[1]))) for a in joints]
     wpad = [np.pad(a, ((0, 0), (0, width - a.shape[1]))) for a in weights]
     return (np.concatenate(positions), np.concatenate(faces), np.concatenate(pad), np.concatenate(wpad),
             np.concatenate(normals) if has_normals else None, np.concatenate(texcoords) if has_uv else None,
-            materials, face_counts)
+            materials, face_counts, parts)
 
 
 def _key_times(doc: Document, index: Any, where: str, cache: Dict[int, np.ndarray]) -> np.ndarray:
@@ -634,16 +693,20 @@ def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, pr
     return clips
 
 
-def load_gltf_arrays(path, skin: int = 0) -> Dict[str, Any]:
-    """Read skins[skin] of a .gltf / .glb file.
+def load_gltf_arrays(path, skin: Optional[int] = None) -> Dict[str, Any]:
+    """Read the default scene of a .gltf / .glb file (every mesh, as parts), or with ``skin=N``
+    only the meshes of skins[N] (any node that uses it, as before scenes were read whole).
 
     Returns a dict with Model.from_arrays' keyword arguments (FROM_ARRAYS_KEYS):
         parents (J,) int32 (-1 for each root, parents first), rest_local (J, 4, 4) float64
         affine, vertices (V, 3) float32, faces (F, 3) int32, weights CSR (offsets (V+1,),
-        joints (nnz,) int32, weights (nnz,) float64) as the file has them, inverse_bind
-        (J, 4, 4) float64, joint_names [str] (unique), source_nodes (J,) int64 (glTF node of
-        each joint), name (the file's stem), paths {"gltf": Path}
-    and extras: clips [pyskin.Clip], normals (V, 3) float32 or None, texcoords (V, 2) float32
+        joints (nnz,) weight columns int32, weights (nnz,) float64) as the file has them,
+        inverse_bind (J, 4, 4) float64, or (C, 4, 4) with columns, columns (C,) int32 (the
+        joint of each weight column) or None for one per joint, joint_names [str] (unique),
+        source_nodes (J,) int64 (glTF node of each joint), name (the file's stem), paths
+        {"gltf": Path}
+    and extras: clips [pyskin.Clip], parts [pyskin.Part] (one per primitive read, in order),
+    normals (V, 3) float32 or None, texcoords (V, 2) float32
     or None, base_color_factor (4,) float64, base_color_texture (H, W, 4) uint8 or None and
     base_color_sampler ({wrapS, wrapT, magFilter}, the keys the file gives, or None) (the
     first material's), notes [str] (what was skipped or ignored, and why), and for primitives
@@ -657,10 +720,11 @@ def load_gltf_arrays(path, skin: int = 0) -> Dict[str, Any]:
     # A file's NaNs and huge values are refused by explicit checks (a ParseError naming the
     # place); numpy's warnings on the way (a NaN cast to float64, an overflow) would only repeat it.
     with np.errstate(all="ignore"):
-        return _read(p, doc, skin)
+        return _read_scene(p, doc) if skin is None else _read(p, doc, skin)
 
 
 def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
+    """skins[skin]'s meshes only: every node that uses it, in node order."""
     skins = doc.array("skins")
     if not skins:
         raise doc.error("skins", "the file has no skin (pyskin reads skinned meshes)")
@@ -668,11 +732,100 @@ def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
         raise doc.error("skins", f"skin {skin!r} does not exist (the file has {len(skins)})")
     notes: List[str] = []
     nodes = _Nodes(doc)
-    file_to_model, order, parents, rest, prefix, rest_trs, names, ibm = _skeleton(doc, nodes, skin)
-    num = len(order)
-    pos, faces, joints, weights, normals, uv, materials, face_counts = _mesh_parts(
-        doc, nodes, skin, num, file_to_model, notes)
-    csr = _csr(joints, weights, num)
+    joints = _skin_joints(doc, nodes, skin, _scene_roots(doc, nodes))
+    placed, order, parents, rest, prefix, rest_trs, names = _skeleton(doc, nodes, [joints], [])
+    mats = _skin_inverse_binds(doc, skin, len(joints))
+    file_to_model = np.array([placed[nd] for nd in joints], np.int64)
+    ibm = np.broadcast_to(np.eye(4), (len(order), 4, 4)).copy()
+    ibm[file_to_model] = mats
+    _check_inverse_binds(doc, skin, mats)
+    users = []
+    for i in range(nodes.count):
+        node = doc.json["nodes"][i]
+        if "mesh" not in node:
+            continue
+        if "skin" not in node:
+            notes.append(f"nodes[{i}]: mesh without a skin skipped")
+            continue
+        other = doc.index("skins", node["skin"], f"nodes[{i}].skin")
+        if other != skin:
+            notes.append(f"nodes[{i}]: mesh of skins[{other}] skipped (reading skins[{skin}])")
+            continue
+        users.append((i, _Binding(skin, len(order), file_to_model)))
+    if not users:
+        raise doc.error(f"skins[{skin}]", "no node uses this skin with a mesh")
+    mesh = _mesh_parts(doc, users, placed, notes, f"skins[{skin}]")
+    return _result(p, doc, nodes, order, parents, rest, prefix, rest_trs, names, ibm, None, mesh, notes)
+
+
+def _read_scene(p: Path, doc: Document) -> Dict[str, Any]:
+    """Every mesh of the default scene, in node order: skinned meshes of any skin (each skin's
+    joints with its own inverse binds, as weight columns), and meshes that follow their node
+    (on a joint, under one, or anywhere: weight 1 on that node's column)."""
+    notes: List[str] = []
+    nodes = _Nodes(doc)
+    roots = _scene_roots(doc, nodes)
+    skins = doc.array("skins")
+    mesh_nodes: List[Tuple[int, Optional[int]]] = []
+    for i in range(nodes.count):
+        node = doc.json["nodes"][i]
+        if "mesh" not in node:
+            continue
+        if nodes.root_of(i) not in roots:
+            notes.append(f"nodes[{i}]: mesh not in the default scene; skipped")
+            continue
+        k = None
+        if "skin" in node:
+            if not skins:
+                raise doc.error("skins", f"the file has no skin, but nodes[{i}] names one")
+            k = doc.index("skins", node["skin"], f"nodes[{i}].skin")
+        mesh_nodes.append((i, k))
+    if not mesh_nodes:
+        raise doc.error("nodes", "no node of the default scene has a mesh")
+    used = sorted({k for _, k in mesh_nodes if k is not None})
+    for k in range(len(skins)):
+        if k not in used:
+            notes.append(f"skins[{k}]: no mesh of the default scene uses it; its joints are not read")
+    joint_lists = [_skin_joints(doc, nodes, k, roots) for k in used]
+    carriers = [i for i, k in mesh_nodes if k is None]
+    placed, order, parents, rest, prefix, rest_trs, names = _skeleton(doc, nodes, joint_lists, carriers)
+    # Weight columns: each used skin's joints (ascending model index) with its own inverse
+    # binds, then one column per node that meshes follow (the inverse of its rest world).
+    column_joints: List[int] = []
+    column_ibm: List[np.ndarray] = []
+    bindings: Dict[int, _Binding] = {}
+    for k, joints in zip(used, joint_lists):
+        mats = _skin_inverse_binds(doc, k, len(joints))
+        _check_inverse_binds(doc, k, mats)
+        model_index = np.array([placed[nd] for nd in joints], np.int64)
+        slots = np.argsort(model_index, kind="stable")
+        to_column = np.empty(len(joints), np.int64)
+        to_column[slots] = len(column_joints) + np.arange(len(joints))
+        column_joints.extend(model_index[slots].tolist())
+        column_ibm.append(mats[slots])
+        bindings[k] = _Binding(k, len(joints), to_column)
+    rest_world = chain_products(parents, rest)
+    node_column: Dict[int, int] = {}
+    for i in carriers:
+        j = placed[i]
+        if j not in node_column:
+            node_column[j] = len(column_joints)
+            column_joints.append(j)
+            column_ibm.append(np.linalg.inv(rest_world[j])[None])
+    users = [(i, bindings[k] if k is not None else
+              _Binding(None, column=node_column[placed[i]], world=rest_world[placed[i]])) for i, k in mesh_nodes]
+    mesh = _mesh_parts(doc, users, placed, notes, "nodes")
+    ibm = np.concatenate(column_ibm)
+    columns: Optional[np.ndarray] = np.array(column_joints, np.int32)
+    if len(column_joints) == len(order) and column_joints == list(range(len(order))):
+        columns = None  # one column per joint: a one-skin file reads as it always did
+    return _result(p, doc, nodes, order, parents, rest, prefix, rest_trs, names, ibm, columns, mesh, notes)
+
+
+def _result(p: Path, doc: Document, nodes: _Nodes, order, parents, rest, prefix, rest_trs, names, ibm, columns,
+            mesh, notes: List[str]) -> Dict[str, Any]:
+    pos, faces, joints, weights, normals, uv, materials, face_counts, parts = mesh
+    csr = _csr(joints, weights, len(ibm))
     # Each distinct material of the primitives read, in order of first use; faces say which.
     used: Dict[Optional[int], int] = {}
     looks: List[Dict[str, Any]] = []
@@ -690,9 +843,9 @@ def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
     clips = _clips(doc, nodes, order, rest, prefix, rest_trs, notes)
     return {
         "parents": parents, "rest_local": rest, "vertices": pos.astype(np.float32),
-        "faces": faces.astype(np.int32), "weights": csr, "inverse_bind": ibm, "joint_names": names,
-        "source_nodes": order, "name": p.stem, "paths": {"gltf": p},
-        "clips": clips, "normals": None if normals is None else normals.astype(np.float32),
+        "faces": faces.astype(np.int32), "weights": csr, "inverse_bind": ibm, "columns": columns,
+        "joint_names": names, "source_nodes": order, "name": p.stem, "paths": {"gltf": p},
+        "clips": clips, "parts": parts, "normals": None if normals is None else normals.astype(np.float32),
         "texcoords": None if uv is None else uv.astype(np.float32),
         "base_color_factor": first["base_color_factor"], "base_color_texture": first["base_color_texture"],
         "base_color_sampler": first["base_color_sampler"], "notes": notes,

@@ -254,6 +254,13 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
     if not model.num_vertices:  # a BVH skeleton: pyskin's glTF files are skins, and a skin needs a mesh
         raise ValueError("save_gltf writes skinned meshes, and this model has no mesh (V = 0, a skeleton such as "
                          "a BVH file gives); write its motion with pyskin.save_bvh")
+    columns = np.asarray(getattr(model, "columns", np.arange(len(model.parents))))
+    if len(columns) != len(model.parents) or not np.array_equal(columns, np.arange(len(columns))):
+        # Several skins, or meshes that follow nodes: one skin of one column per joint cannot say it.
+        raise ValueError(f"save_gltf writes one skin with one weight column per joint; this model has "
+                         f"{len(columns)} weight columns over {len(model.parents)} joints (a scene of several "
+                         f"skins or of meshes that follow nodes: model.parts), which it cannot write yet; load "
+                         f"the file with skin=N to write one skin's meshes")
     rest_fn = getattr(model, "rest_local_transforms", None)
     rest = np.asarray(rest_fn() if callable(rest_fn) else model.rest_local, np.float64)
     parents = np.asarray(model.parents, np.int64)

@@ -4,6 +4,7 @@ It implements docs/conventions.md directly and never uses the C++ core, so the t
 backends can be checked against each other. The names and signatures match ``pyskin``.
 """
 from pyskin.errors import ParseError
+from pyskin.part import Part
 
 from .matrix_stack import MatrixStack
 from .model import METHODS, Model, load_arrays, load_model, model_paths, skin_batch
@@ -15,6 +16,7 @@ __all__ = [
     "MatrixStack",
     "Model",
     "ParseError",
+    "Part",
     "load_arrays",
     "load_attach",
     "load_model",

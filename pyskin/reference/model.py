@@ -521,14 +521,15 @@ def load_arrays(path: PathLike) -> Dict[str, Any]:
     return _READERS.get(Path(os.fspath(path)).suffix, _read_skel_obj_attach)(path)
 
 
-def load_model(path: PathLike, normalize: bool = True, skin: int = 0) -> Model:
+def load_model(path: PathLike, normalize: bool = True, skin: Optional[int] = None) -> Model:
     """Load ``stem.skel``, ``stem.obj`` and ``stem.attach`` into a :class:`Model`.
 
     ``path`` is the common stem (``models/foo``), any one of the three files, or a bundled
     model's name (``"humanoid"``; a path that exists wins, see model_paths). A missing
     file raises FileNotFoundError naming it; a bad file raises ParseError. ``normalize``
     divides each weight row by its sum; False keeps the raw weights. A .gltf / .glb file gives
-    its skins[skin], with the file's clips, material and notes (pyskin.extras); a .bvh file a
+    its default scene (every mesh, model.parts; ``skin=N``: skins[N]'s meshes only), with the file's
+    clips, material and notes (pyskin.extras); a .bvh file a
     skeleton without a mesh and the file's motion as model.clips[0].
     """
     if Path(os.fspath(path)).suffix in GLTF_SUFFIXES:

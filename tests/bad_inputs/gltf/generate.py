@@ -211,6 +211,13 @@ def cases():
     add("node_cycle.gltf", edit(lambda b: (b.json["nodes"][2].update(children=[1]),
                                            b.json["scenes"][0].update(nodes=[0]))),
         "nodes[1]", "cycle", "root joint and tip are each other's child")
+    # The whole scene is read (issue #29): a cycle through a mesh node is refused like any other.
+    add("mesh_node_cycle.gltf", edit(lambda b: (b.json["nodes"][2].update(children=[0]),
+                                                b.json["nodes"][0].update(children=[1]),
+                                                b.json["scenes"][0].update(nodes=[]))),
+        "nodes[0]", "cycle", "the mesh node, root joint and tip form a cycle of children")
+    add("scene_without_mesh.gltf", edit(lambda b: b.json["scenes"][0].update(nodes=[1])),
+        "nodes", "has a mesh", "the only mesh node is not in the default scene")
     add("node_child_missing.gltf", edit(lambda b: b.json["nodes"][2].update(children=[17])),
         "nodes[2].children[0]", "does not exist", "a child index past the nodes")
     add("skin_joint_outside_scene.gltf", edit(lambda b: b.json["scenes"][0].update(nodes=[0])),
