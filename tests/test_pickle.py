@@ -74,7 +74,8 @@ def test_deepcopy_and_copy_are_independent(backend):
 def test_a_model_crosses_processes_with_spawn(backend):
     model = posed(backend)
     with multiprocessing.get_context("spawn").Pool(1) as pool:
-        skinned = pool.apply(operator.methodcaller("skin", "dqs"), (model,))
-        back = pool.apply(copy.copy, (model,))
+        # get(timeout): a worker that dies takes its task with it and apply() would wait forever.
+        skinned = pool.apply_async(operator.methodcaller("skin", "dqs"), (model,)).get(timeout=300)
+        back = pool.apply_async(copy.copy, (model,)).get(timeout=300)
     assert_array_equal(skinned, model.skin("dqs"))
     assert_same(model, back)
