@@ -5,6 +5,7 @@
 #   bash tests/fuzz/run.sh --seconds 20 obj attach   # 20 s for each parser named
 #   bash tests/fuzz/run.sh --runs 200000 --differential skel   # also compare with pyskin.reference
 #   bash tests/fuzz/run.sh --runs 200000 bvh                   # the BVH reader and writer
+#   bash tests/fuzz/run.sh --rebuild --build-only              # only (re)build, fuzz nothing
 #
 # Parsers default to: skel obj attach gltf bvh (one after the other; gltf is the .gltf/.glb
 # reader, tests/fuzz/fuzz_gltf.py, bvh the BVH reader and writer, tests/fuzz/fuzz_bvh.py, the
@@ -20,19 +21,20 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
 DIR="${PYSKIN_FUZZ_DIR:-$ROOT/.fuzz}"
-mode=() parsers=() extra=() rebuild=0
+mode=() parsers=() extra=() rebuild=0 build_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --runs) mode=(-runs="$2"); shift 2 ;;
     --seconds) mode=(-max_total_time="$2"); shift 2 ;;
     --differential) extra+=(--differential); shift ;;
     --rebuild) rebuild=1; shift ;;
+    --build-only) build_only=1; shift ;;
     skel|obj|attach|gltf|bvh) parsers+=("$1"); shift ;;
     -*) extra+=("$1"); shift ;;  # passed on to libFuzzer, e.g. -jobs=1 -max_len=4096
     *) echo "run.sh: unknown argument $1 (parsers are skel, obj, attach, gltf, bvh)" >&2; exit 2 ;;
   esac
 done
-[ ${#mode[@]} -gt 0 ] || { echo "usage: run.sh (--runs N | --seconds S) [--differential] [--rebuild] [skel] [obj] [attach] [gltf] [bvh]" >&2; exit 2; }
+[ ${#mode[@]} -gt 0 ] || [ "$build_only" = 1 ] || { echo "usage: run.sh (--runs N | --seconds S) [--differential] [--rebuild] [skel] [obj] [attach] [gltf] [bvh]" >&2; exit 2; }
 [ ${#parsers[@]} -gt 0 ] || parsers=(skel obj attach gltf bvh)
 command -v clang++ >/dev/null || { echo "run.sh: needs clang (apt-get install clang)" >&2; exit 1; }
 
@@ -58,6 +60,7 @@ if [ "$rebuild" = 1 ] || ! "$DIR/venv/bin/python" -c "import pyskin._core" 2>/de
     -C build-dir="$DIR/build" -C cmake.build-type=RelWithDebInfo \
     -C cmake.define.PYSKIN_SANITIZE=ON -C cmake.define.CMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link)
 fi
+[ "$build_only" = 1 ] && exit 0
 
 export LD_PRELOAD="$DIR/asan_with_fuzzer.so"
 export ASAN_OPTIONS="detect_leaks=0:abort_on_error=0:allocator_may_return_null=1"
