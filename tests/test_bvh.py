@@ -460,7 +460,7 @@ def end_sites(n: int) -> bytes:
 
 def test_many_end_sites_are_named_in_linear_time(tmp_path, backend):
     # Each End Site's name probed Hips_end.1, .2, ... from 1: 28 s for 10^4 End Sites.
-    from timing import growth
+    from timing import SUBQUADRATIC, growth
 
     def run(n):
         path = tmp_path / f"ends{n}.bvh"
@@ -469,4 +469,4 @@ def test_many_end_sites_are_named_in_linear_time(tmp_path, backend):
 
     names = run(3)().joint_names
     assert names == ["Hips", "Hips_end", "Hips_end.1", "Hips_end.2"]
-    assert growth(run, 2500) < 8  # linear: about 4; quadratic: 16
+    assert growth(run, 2500) < SUBQUADRATIC

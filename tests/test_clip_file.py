@@ -178,7 +178,7 @@ def test_a_bvh_clip_round_trips_through_a_clip_file(tmp_path):
 
 def test_a_long_name_list_with_a_repeat_is_refused_in_linear_time(humanoid):
     # list.count per name: 60-90 s for 40,000 names; and the model's names against a set rebuilt each time.
-    from timing import growth
+    from timing import SUBQUADRATIC, growth
 
     def run(n):
         names = [f"n{i}" for i in range(n)] + ["n0"]
@@ -189,7 +189,7 @@ def test_a_long_name_list_with_a_repeat_is_refused_in_linear_time(humanoid):
         return refuse
 
     run(5)()
-    assert growth(run, 10_000) < 8
+    assert growth(run, 10_000) < SUBQUADRATIC
 
 
 def test_deep_nesting_and_huge_integers_are_parse_errors(humanoid, tmp_path):

@@ -347,7 +347,7 @@ def test_cli_batch_refuses_bad_input_in_one_line(tmp_path):
              (("bad.npy", "--chunk", "0"), "chunk must be a positive integer")]
     for args, message in cases:
         done = _cli("batch", "humanoid", *args, "-o", "x.zarr", cwd=tmp_path)
-        assert done.returncode == 1
+        assert done.returncode == 2  # every CLI failure: one line and exit code 2
         assert done.stderr.startswith("pyskin batch: error:")
         assert message in done.stderr
 

@@ -535,7 +535,7 @@ def joint_chain(n: int, prims: int = 1) -> Builder:
 
 def test_a_long_joint_chain_loads_in_linear_time(tmp_path):
     # Each joint's root and nearest joint ancestor were found by walking up: 40 s for 10^4 joints.
-    from timing import growth
+    from timing import SUBQUADRATIC, growth
 
     def run(n):
         path = joint_chain(n).write(tmp_path / f"chain{n}.gltf")
@@ -544,11 +544,11 @@ def test_a_long_joint_chain_loads_in_linear_time(tmp_path):
     d = load_gltf_arrays(joint_chain(300).write(tmp_path / "c.gltf"))
     assert_array_equal(d["parents"], np.arange(-1, 299))
     assert_allclose(world(d["parents"], d["rest_local"])[-1][:3, 3], [0, 3.0, 0], atol=1e-9)
-    assert growth(run, 2500) < 8  # linear: about 4; quadratic: 16
+    assert growth(run, 2500) < SUBQUADRATIC
 
 
 def test_many_primitives_and_non_joint_ancestors_load_in_linear_time(tmp_path):
-    from timing import growth
+    from timing import SUBQUADRATIC, growth
 
     def run(n):
         b = joint_chain(2, prims=n)
@@ -559,7 +559,7 @@ def test_many_primitives_and_non_joint_ancestors_load_in_linear_time(tmp_path):
         return lambda: load_gltf_arrays(path)
 
     assert len(run(10)()["faces"]) == 10
-    assert growth(run, 2500) < 8
+    assert growth(run, 2500) < SUBQUADRATIC
 
 
 @pytest.mark.parametrize(("value", "word"), [("0", "integer index"), (0.0, "integer index"), (True, "integer index"),
@@ -612,7 +612,7 @@ def test_reading_the_same_accessors_again_and_again_is_capped_in_total(tmp_path)
 def test_many_animations_each_with_its_own_accessors_load_in_linear_time(tmp_path):
     """10^5 animations (or channels), each with its own key times and values, cost linear time
     (about 0.25 ms each: ~25 s for 10^5, constant work per clip, not a search per channel)."""
-    from timing import growth
+    from timing import SUBQUADRATIC, growth
 
     def run(n):
         b = two_bone()
@@ -625,4 +625,4 @@ def test_many_animations_each_with_its_own_accessors_load_in_linear_time(tmp_pat
 
     clips = run(3)()["clips"]
     assert [c.duration for c in clips] == [1.0, 2.0, 3.0]
-    assert growth(run, 500) < 8  # linear: about 4; quadratic: 16
+    assert growth(run, 500) < SUBQUADRATIC

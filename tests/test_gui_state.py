@@ -510,7 +510,9 @@ def test_fox_opens_with_its_names_and_clip(tmp_path):
         pytest.skip(f"{FOX} not found")
     s = AppState(ModelLibrary(DATA), clock=FakeClock())
     s.open_model(FOX)
-    assert s.model.num_joints == 23 and s.joint_names == list(s.model.joint_names)
+    # The whole scene: the fox's 23 joints and the four nodes its display base's meshes hang on.
+    assert s.model.num_joints == 27 and s.joint_names == list(s.model.joint_names)
+    assert s.model.num_vertices == 6433 and len(s.model.parts) == 5
     assert len(s.clips) == 1 and s.clips[0].end - s.clips[0].start == pytest.approx(16, abs=0.5)
     assert set(s.filtered_joints(s.model.joint_names[5])) >= {0, 5}
 

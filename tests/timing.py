@@ -6,6 +6,12 @@ import time
 from typing import Callable
 
 
+# growth() bound for factor 4: linear work gives about 4 (n log n 4.5-5), quadratic 16. The
+# geometric mean, 8, is too tight on a loaded machine: with CI's compiles beside the suite a
+# linear reader measured 8.2. 11 still fails anything quadratic by a third.
+SUBQUADRATIC = 11
+
+
 def best_time(action: Callable[[], object], repeats: int = 3) -> float:
     """The shortest of repeats runs (the least disturbed by other work on the machine)."""
     best = float("inf")
@@ -21,4 +27,4 @@ def growth(run: Callable[[int], Callable[[], object]], n: int, factor: int = 4) 
     Linear work gives about factor, quadratic factor ** 2."""
     small, large = run(n), run(factor * n)
     small()  # warm up: imports and caches are not the reader's work
-    return best_time(large, 2) / best_time(small)
+    return best_time(large, 3) / best_time(small)

@@ -3,8 +3,9 @@
     blender -b --factory-startup --python blender_eval.py -- \
         --input model.glb --times 0.5,1.25 --out verts.npy [--export blender.glb] [--info info.json]
 
-Imports a glTF into an empty scene with Blender's own importer, evaluates every skinned mesh
-(a mesh object with an Armature modifier) at each clip time t (frame t * fps, hit exactly with
+Imports a glTF into an empty scene with Blender's own importer, evaluates every mesh object
+(skinned by an Armature modifier, parented to a bone or an empty, or static: the whole scene,
+as pyskin's load_model reads it) at each clip time t (frame t * fps, hit exactly with
 a subframe) and saves the deformed vertices of all of them, in world space converted back to
 glTF's Y-up axes, as one (T, N, 3) float64 array. With --export, the scene as imported is
 written again by Blender's glTF exporter (GLB, animations sampled at every frame, every
@@ -33,9 +34,8 @@ def parse_args():
     return p.parse_args(argv)
 
 
-def skinned_objects(scene):
-    return sorted((o for o in scene.objects
-                   if o.type == "MESH" and any(m.type == "ARMATURE" for m in o.modifiers)), key=lambda o: o.name)
+def mesh_objects(scene):
+    return sorted((o for o in scene.objects if o.type == "MESH"), key=lambda o: o.name)
 
 
 def evaluated_vertices(obj, depsgraph):
@@ -60,9 +60,9 @@ def main():
     scene = bpy.context.scene
     fps = scene.render.fps / scene.render.fps_base  # the importer puts time t at frame t * fps
     bpy.ops.import_scene.gltf(filepath=args.input)
-    objs = skinned_objects(scene)
+    objs = mesh_objects(scene)
     if not objs:
-        raise SystemExit(f"blender_eval: no skinned mesh in {args.input}")
+        raise SystemExit(f"blender_eval: no mesh in {args.input}")
     frames, out = [], []
     for t in times:
         f = t * fps
