@@ -41,11 +41,14 @@ void check_parts(const Skeleton& skeleton, const Mesh& mesh, const Weights& w) {
 }  // namespace
 
 
-Model::Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats)
+Model::Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats, MorphTargets morphs)
     : skeleton_(std::move(skeleton)), mesh_(std::move(mesh)), weights_(std::move(weights)),
-      stats_(stats),
+      stats_(stats), morphs_(std::move(morphs)),
       pose_(skeleton_.rest_pose()) {
     check_parts(skeleton_, mesh_, weights_);
+    if (morphs_.num_targets() == 0) morphs_.num_vertices = mesh_.vertices.size();
+    check_morph_targets(morphs_, mesh_.vertices.size());
+    morph_weights_.assign(morphs_.num_targets(), 0.0f);
     bind_normals_.resize(mesh_.vertices.size());
     vertex_normals(mesh_.vertices.data(), mesh_.vertices.size(), mesh_.faces.data(), mesh_.faces.size(),
                    bind_normals_.data());
@@ -141,6 +144,23 @@ const std::vector<glm::mat4>& Model::joint_to_world() const {
     return j2w_;
 }
 
+void Model::set_morph_weights(const float* w) {
+    const std::size_t K = morphs_.num_targets();
+    for (std::size_t k = 0; k < K; ++k)
+        if (!std::isfinite(w[k])) throw std::invalid_argument("morph weight " + std::to_string(k) + " must be finite");
+    morph_weights_.assign(w, w + K);
+    morph_active_ = any_weight(w, K);
+    if (!morph_active_) return;  // morphed_ stays as it is, for the next weights to start from
+    if (!morphed_made_) {
+        morphed_ = layout_;
+        morph_layout(layout_, morphs_, nullptr, w, morphed_);
+        morphed_made_ = true;
+    } else {
+        morph_layout(layout_, morphs_, morphed_for_.data(), w, morphed_);
+    }
+    morphed_for_ = morph_weights_;
+}
+
 void Model::skin(Method method, float* out_positions, float* out_normals, int threads) const {
     update();
     const int m = static_cast<int>(method);
@@ -148,7 +168,7 @@ void Model::skin(Method method, float* out_positions, float* out_normals, int th
         prepare_blend(method, skinning_, blend_[m]);
         blend_ready_[m] = true;
     }
-    pyskin::skin(method, layout_, blend_[m], out_positions, out_normals, threads);
+    pyskin::skin(method, morph_active_ ? morphed_ : layout_, blend_[m], out_positions, out_normals, threads);
 }
 
 }  // namespace pyskin

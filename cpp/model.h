@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "mesh.h"
+#include "morph.h"
 #include "skeleton.h"
 #include "skinning.h"
 #include "weights.h"
@@ -18,7 +19,9 @@ public:
     // [0, V), one weight row per vertex over the skeleton's weight columns (one per joint by default) (offsets from 0 to nnz,
     // joints ascending within a row), weights finite and >= 0. The weights are used as given;
     // stats describes the rows they came from (normalize_weights).
-    Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats = {});
+    // morphs: the mesh's morph targets (morph.h; none by default), checked against the mesh; their
+    // weights start at zero (set_morph_weights).
+    Model(Skeleton skeleton, Mesh mesh, Weights weights, WeightStats stats = {}, MorphTargets morphs = {});
 
     const Skeleton& skeleton() const { return skeleton_; }
     const Mesh& mesh() const { return mesh_; }
@@ -51,7 +54,15 @@ public:
     // Joint-to-world for the current pose.
     const std::vector<glm::mat4>& joint_to_world() const;
 
-    // Skins the current pose: out_positions (V, 3), out_normals (V, 3) or null.
+    // Morph target weights (K, finite, else std::invalid_argument and nothing changes). All zero:
+    // skin() reads the bind layout itself (the same bits as a model without targets); else a
+    // morphed copy of it, rebuilt here from the entries of the targets active before or now.
+    const MorphTargets& morph_targets() const { return morphs_; }
+    const std::vector<float>& morph_weights() const { return morph_weights_; }
+    void set_morph_weights(const float* weights);  // (K)
+
+    // Skins the current pose (morphed first, when a morph weight is not zero): out_positions
+    // (V, 3), out_normals (V, 3) or null.
     void skin(Method method, float* out_positions, float* out_normals, int threads = 0) const;
 
 private:
@@ -66,6 +77,12 @@ private:
     BlendLayout layout_;
     WeightStats stats_;
     std::vector<glm::vec3> bind_normals_;
+    MorphTargets morphs_;
+    std::vector<float> morph_weights_;  // (K)
+    bool morph_active_ = false;         // a weight is not zero: the kernels read morphed_
+    bool morphed_made_ = false;         // morphed_ is a layout for morph_weights_ of some earlier call
+    std::vector<float> morphed_for_;    // the weights morphed_ was made for
+    BlendLayout morphed_;
     Pose pose_;
     // Derived from the pose, refreshed lazily.
     mutable bool dirty_ = true;

@@ -99,9 +99,11 @@ void skin(Method method, const BlendLayout& layout, const JointBlend& blend, flo
     });
 }
 
-void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
-                std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads,
-                PoseKind kind) {
+namespace {
+
+void skin_batch_of(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
+                   std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals,
+                   int threads, PoseKind kind) {
     const std::size_t J = skeleton.num_joints();
     const std::size_t V = layout.num_vertices;
     const std::size_t B = layout.block.size() - 1;
@@ -235,6 +237,56 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
             for (std::size_t n = nb * W; n < std::min(num_poses, (nb + 1) * W); ++n) rest.push_back(n);
     if (!rest.empty()) pose_by_pose(rest.data(), rest.size());
     rethrow();
+}
+
+}  // namespace
+
+void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
+                std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads,
+                PoseKind kind, const MorphTargets* morphs, const float* morph_weights) {
+    const std::size_t K = morphs ? morphs->num_targets() : 0;
+    bool morphed = false;
+    if (morph_weights)
+        for (std::size_t i = 0; i < num_poses * K; ++i) {
+            if (!std::isfinite(morph_weights[i]))
+                throw std::invalid_argument("pose " + std::to_string(i / K) + ": morph weight " +
+                                            std::to_string(i % K) + " must be finite");
+            morphed = morphed || morph_weights[i] != 0.0f;
+        }
+    if (!morphed)
+        return skin_batch_of(method, skeleton, layout, poses, num_poses, root_translation, out, out_normals, threads,
+                             kind);
+    const std::size_t J = skeleton.num_joints(), V = layout.num_vertices;
+    const std::size_t stride = kind == PoseKind::EulerAngles ? J * 3 : J * 16;
+    for (std::size_t i = 0; i < num_poses * stride; ++i)  // every pose checked before anything is written
+        if (!std::isfinite(poses[i]))
+            throw std::invalid_argument("pose " + std::to_string(i / stride) + ", joint " +
+                                        std::to_string(i % stride / (stride / J)) +
+                                        (kind == PoseKind::EulerAngles ? ": rotation angles must be finite"
+                                                                       : ": local transforms must be finite"));
+    // Pose by pose: a pose's result does not depend on the path taken (skinning.h), so this
+    // gives the bits of the batch paths. The morphed copy is made once and then only the
+    // entries of the targets active in the last row or this one are written again.
+    BlendLayout work;
+    const float* last = nullptr;
+    RangeCheck failure;
+    for (std::size_t n = 0; n < num_poses; ++n) {
+        const float* row = morph_weights + n * K;
+        const BlendLayout* L = &layout;
+        if (any_weight(row, K)) {
+            if (!last) work = layout;
+            morph_layout(layout, *morphs, last, row, work);
+            last = row;
+            L = &work;
+        }
+        try {
+            skin_batch_of(method, skeleton, *L, poses + n * stride, 1, root_translation, out + n * V * 3,
+                          out_normals ? out_normals + n * V * 3 : nullptr, threads, kind);
+        } catch (const RangeError& e) {  // kept if it is the first, as the batch paths keep it
+            if (failure.pose < 0) failure = e.check, failure.pose = static_cast<long long>(n);
+        }
+    }
+    if (failure.pose >= 0) throw RangeError(failure);
 }
 
 }  // namespace pyskin

@@ -17,6 +17,7 @@
 #include "blend_layout.h"
 #include "joint_blend.h"
 #include "method.h"
+#include "morph.h"
 #include "skeleton.h"
 
 namespace pyskin {
@@ -36,8 +37,13 @@ enum class PoseKind { EulerAngles, LocalTransforms };
 // std::invalid_argument, before writing anything, if a value is NaN or infinite; RangeError
 // (skeleton.h) for the first pose float32 cannot hold (Skeleton::check_range), after the
 // others are written: checking every pose first would compute each one's transforms twice.
+// morph_weights (N, K) for `morphs` (K targets), or null: each pose's bind pose is then morphed
+// by its row first (morph.h). Poses whose row is all zero read `layout` itself; the others are
+// skinned one by one, each from a copy of the layout morphed by its row (the same bits as
+// Model::set_morph_weights then Model::skin).
 void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layout, const float* poses,
                 std::size_t num_poses, const glm::vec3& root_translation, float* out, float* out_normals, int threads,
-                PoseKind kind = PoseKind::EulerAngles);
+                PoseKind kind = PoseKind::EulerAngles, const MorphTargets* morphs = nullptr,
+                const float* morph_weights = nullptr);
 
 }  // namespace pyskin

@@ -21,6 +21,7 @@ import numpy as np
 from ._checks import check_method, out_array
 from .clip import Clip
 from .model import Model, check_memory, skin_batch
+from .morph import clip_morph_weights
 
 __all__ = ["bake", "bake_chunks", "CHUNK_FRAMES"]
 
@@ -33,7 +34,9 @@ def bake(model: Model, clip: Clip, fps: float = 30, method: str = "lbs", threads
          out: Optional[np.ndarray] = None) -> np.ndarray:
     """(N, V, 3) float32 skinned positions of ``clip`` at ``clip.frame_times(fps)``.
 
-    Frame n equals ``model.set_local_transforms(clip.sample(t[n]))`` then ``model.skin(method)``
+    Frame n equals ``model.set_local_transforms(clip.sample(t[n]))`` and
+    ``model.set_morph_weights(clip.sample_morph_weights(t[n]))`` (when the clip is for the model's
+    morph targets; else the model's current weights) then ``model.skin(method)``
     (to the float32 rounding of the sampled transforms; skin_batch is bit for bit that).
     method: "lbs" or "dqs". threads: skin_batch's (None: one per core). out: optional
     (N, V, 3) float32 C-contiguous array to fill. ValueError when the clip has another
@@ -52,7 +55,8 @@ def bake(model: Model, clip: Clip, fps: float = 30, method: str = "lbs", threads
         out_array(out, shape)
         times = clip.frame_times(fps)
     for start, local in bake_chunks(clip, times):
-        skin_batch(model, local, method=method, threads=threads, out=out[start:start + len(local)])
+        skin_batch(model, local, method=method, threads=threads, out=out[start:start + len(local)],
+                   morph_weights=clip_morph_weights(model, clip, times[start:start + len(local)]))
     return out
 
 

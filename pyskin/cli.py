@@ -129,7 +129,10 @@ def apply_clip(model: Model, name: Optional[str], time: Optional[float], clip_fi
     if name is None and time is None and clip_file is None:
         return
     clip = find_clip(model, name, clip_file)
-    model.set_local_transforms(clip.sample(clip.start if time is None else time))
+    t = clip.start if time is None else time
+    model.set_local_transforms(clip.sample(t))
+    if clip.num_morph_targets and clip.num_morph_targets == model.num_morph_targets:
+        model.set_morph_weights(clip.sample_morph_weights(t))
 
 
 def is_animation(output: str) -> bool:

@@ -8,6 +8,10 @@ shortest-path slerp, CUBICSPLINE rotations are normalised after the Hermite step
 clamped to each track's range. A joint's sampled local transform is prefix_j @ T @ R @ S, where
 prefix_j holds what a reader folded into the joint's rest transform (identity by default).
 
+Morph-target weights (glTF "weights" channels) are WeightsTracks of a run of the model's
+targets; Clip.sample_morph_weights(t) gives the (K,) weights, the model's defaults where no
+track sets one (docs/conventions.md, "Morph targets").
+
 Clips are also keyed by hand (docs/motion.md): Clip.from_poses builds one from Euler poses
 (R = Rx @ Ry @ Rz, posed local = rest_local @ R, interpolated as quaternions), set_key and
 remove_key edit keys, sample_many samples many times at once, and euler_from_local turns
@@ -21,7 +25,8 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-__all__ = ["INTERPOLATIONS", "KEY_TOLERANCE", "REST_TOLERANCE", "PATHS", "Clip", "KeyframeTrack", "decompose_trs",
+__all__ = ["INTERPOLATIONS", "KEY_TOLERANCE", "REST_TOLERANCE", "PATHS", "Clip", "KeyframeTrack", "WeightsTrack",
+           "decompose_trs",
            "decompose_trs_many", "euler_from_local", "euler_quaternions", "euler_matrices", "matrix_to_quat_many",
            "quat_to_matrix", "root_translation_from_local", "trs_matrix"]
 
@@ -361,6 +366,61 @@ class KeyframeTrack:
         return v
 
 
+class WeightsTrack:
+    """The morph weights of targets first .. first + W over time (a glTF weights channel).
+
+    times: (Kt,) seconds, increasing; values (Kt, W), or (Kt, 3, W) for CUBICSPLINE (in-tangent,
+    value, out-tangent per key); interpolation STEP, LINEAR or CUBICSPLINE as for KeyframeTrack
+    (times clamped to the track's range).
+    """
+
+    def __init__(self, first: int, times, values, interpolation: str = "LINEAR") -> None:
+        if interpolation not in INTERPOLATIONS:
+            raise ValueError(f"interpolation must be one of {', '.join(INTERPOLATIONS)}, not {interpolation!r}")
+        times = np.asarray(times, np.float64).reshape(-1)
+        values = np.asarray(values, np.float64)
+        cubic = interpolation == "CUBICSPLINE"
+        if values.ndim != (3 if cubic else 2) or values.shape[0] != len(times) or (cubic and values.shape[1] != 3):
+            raise ValueError(f"weights values must have shape ({len(times)}, {'3, ' if cubic else ''}W), "
+                             f"not {values.shape}")
+        if len(times) == 0 or not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
+            raise ValueError("times must be finite, increasing and not empty")
+        if not np.all(np.isfinite(values)):
+            raise ValueError("weights values must be finite")
+        if int(first) < 0:
+            raise ValueError(f"first must be >= 0, not {first}")
+        self.first = int(first)
+        self.times = times
+        self.values = values
+        self.interpolation = interpolation
+
+    @property
+    def width(self) -> int:
+        """W, the number of targets the track sets."""
+        return self.values.shape[-1]
+
+    def __repr__(self) -> str:
+        return (f"<WeightsTrack targets {self.first}..{self.first + self.width - 1} {self.interpolation}: "
+                f"{len(self.times)} keys>")
+
+    def sample(self, t: float) -> np.ndarray:
+        """(W,) float64 weights at time t (clamped to the track's range)."""
+        times = self.times
+        cubic = self.interpolation == "CUBICSPLINE"
+        keys = self.values[:, 1] if cubic else self.values
+        t = min(max(float(t), times[0]), times[-1])
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        if k >= len(times) - 1 or self.interpolation == "STEP":
+            return keys[min(k, len(times) - 1)].copy()
+        dt = times[k + 1] - times[k]
+        u = (t - times[k]) / dt if dt > 0 else 0.0
+        if not cubic:
+            return keys[k] + u * (keys[k + 1] - keys[k])
+        u2, u3 = u * u, u * u * u
+        return ((2 * u3 - 3 * u2 + 1) * keys[k] + (u3 - 2 * u2 + u) * dt * self.values[k, 2]
+                + (-2 * u3 + 3 * u2) * keys[k + 1] + (u3 - u2) * dt * self.values[k + 1, 0])
+
+
 class Clip:
     """A named animation: tracks sampled into (J, 4, 4) local transforms.
 
@@ -396,14 +456,18 @@ class Clip:
 
     @classmethod
     def from_tracks(cls, name: str, rest_local, tracks: Sequence[KeyframeTrack], rest_trs=None,
-                    prefix=None, *, frame_time: Optional[float] = None) -> Clip:
+                    prefix=None, *, frame_time: Optional[float] = None,
+                    weight_tracks: Sequence[WeightsTrack] = (), morph_defaults=None) -> Clip:
         """A clip of tracks over a skeleton whose rest local transforms are rest_local (J, 4, 4).
 
         rest_trs: (translations (J, 3), rotations (J, 4) xyzw, scales (J, 3)), the TRS of each
             joint's own node, used for the paths a joint has no track for (decomposed from
             rest_local when None). prefix: (J, 4, 4) folded before each joint's TRS (identity when None).
+        weight_tracks: WeightsTracks of the model's morph targets; morph_defaults: (K,) the
+            weights where no track sets one (None: K = 0, or zeros up to the tracks' last target).
         """
         self = cls.__new__(cls)
+        self._set_morphs(weight_tracks, morph_defaults)
         self._setup(name, rest_local, list(tracks), rest_trs, prefix)
         self.frame_time = frame_time
         return self
@@ -443,14 +507,44 @@ class Clip:
                 x = np.linalg.solve(rest[r, :3, :3], rt.T).T  # rest @ T(x): translation t_r + A_r x = t_r + rt
                 tracks.append(KeyframeTrack(int(r), "translation", times, x, interpolation))
         rest_trs = (np.zeros((num, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (num, 1)), np.ones((num, 3)))
-        return cls.from_tracks(name, rest, tracks, rest_trs, prefix=rest, frame_time=frame_time)
+        return cls.from_tracks(name, rest, tracks, rest_trs, prefix=rest, frame_time=frame_time,
+                               morph_defaults=getattr(model, "morph_weights", None))
+
+    def _set_morphs(self, weight_tracks: Sequence[WeightsTrack], defaults) -> None:
+        tracks = list(weight_tracks)
+        end = max((tr.first + tr.width for tr in tracks), default=0)
+        d = np.zeros(end) if defaults is None else np.array(defaults, np.float64).reshape(-1)
+        if len(d) < end:
+            raise ValueError(f"a weights track sets target {end - 1}, but morph_defaults has {len(d)} targets")
+        if not np.all(np.isfinite(d)):
+            raise ValueError("morph_defaults must be finite")
+        self.weight_tracks = tracks
+        self.morph_defaults = d
+
+    @property
+    def num_morph_targets(self) -> int:
+        """K, the length of sample_morph_weights(t)."""
+        return len(getattr(self, "morph_defaults", ()))
+
+    def sample_morph_weights(self, t: float) -> np.ndarray:
+        """(K,) float64 morph weights at time t in seconds: the weights tracks' values, the
+        model's default weights (morph_defaults) where no track sets one; later tracks win."""
+        t = float(t)
+        if not np.isfinite(t):
+            raise ValueError(f"t must be finite, not {t}")
+        out = np.array(getattr(self, "morph_defaults", np.zeros(0)), np.float64)
+        for tr in getattr(self, "weight_tracks", ()):
+            out[tr.first: tr.first + tr.width] = tr.sample(t)
+        return out
 
     def _setup(self, name, rest_local, tracks, rest_trs, prefix=None) -> None:
         rest = np.asarray(rest_local, np.float64)
         if rest.ndim != 3 or rest.shape[1:] != (4, 4):
             raise ValueError(f"rest_local must have shape (J, 4, 4), not {rest.shape}")
         num = rest.shape[0]
-        if not tracks:
+        if not hasattr(self, "weight_tracks"):
+            self._set_morphs((), None)
+        if not tracks and not self.weight_tracks:
             raise ValueError("a clip needs at least one track")
         for tr in tracks:
             if not 0 <= tr.joint < num:
@@ -476,8 +570,9 @@ class Clip:
             groups.setdefault((tr.path, tr.interpolation, tr.times.tobytes()), []).append(i)
         self._groups = [_TrackGroup([tracks[i] for i in g], np.array([row_of[tracks[i].joint] for i in g], np.int64), g)
                         for g in groups.values()]
-        self.start = float(min(tr.times[0] for tr in tracks))
-        self.end = float(max(tr.times[-1] for tr in tracks))
+        every = [*tracks, *self.weight_tracks]
+        self.start = float(min(tr.times[0] for tr in every))
+        self.end = float(max(tr.times[-1] for tr in every))
 
     @property
     def num_joints(self) -> int:
@@ -552,7 +647,7 @@ class Clip:
 
     def times(self) -> np.ndarray:
         """(K,) the sorted union of every track's key times."""
-        return np.unique(np.concatenate([tr.times for tr in self.tracks]))
+        return np.unique(np.concatenate([tr.times for tr in [*self.tracks, *self.weight_tracks]]))
 
     def num_frames(self, fps: float) -> int:
         """len(frame_times(fps)), without making the array: N = ceil(duration * fps - 1e-6) + 1."""
@@ -581,8 +676,11 @@ class Clip:
                 values[i] = sampled[:, g]
         tracks = [KeyframeTrack(tr.joint, tr.path, ts, v, "STEP" if tr.interpolation == "STEP" else "LINEAR")
                   for tr, v in zip(self.tracks, values)]
+        weights = [WeightsTrack(tr.first, ts, np.array([tr.sample(t) for t in ts]),
+                                "STEP" if tr.interpolation == "STEP" else "LINEAR") for tr in self.weight_tracks]
         return Clip.from_tracks(self.name, self.rest_local, tracks, self.rest_trs, self.prefix,
-                                frame_time=1.0 / _positive(fps, "fps"))
+                                frame_time=1.0 / _positive(fps, "fps"), weight_tracks=weights,
+                                morph_defaults=self.morph_defaults)
 
     # -- key editing -----------------------------------------------------------------------------
 

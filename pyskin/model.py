@@ -38,6 +38,7 @@ from .clip import Clip
 from .data import triple_kwargs
 from .extras import extras_of, set_extras
 from .gltf import load_gltf_model, read_gltf_kwargs
+from .morph import morph_arrays, morph_weights_array
 from .part import Part
 
 __all__ = ["Model", "load_model", "load_arrays", "skin_batch", "save_obj", "model_paths", "METHODS"]
@@ -65,9 +66,13 @@ class Model:
     file_normals: Optional[np.ndarray]
 
     def __init__(self, core: _core.Model, name: str = "model", paths: Optional[Dict[str, Path]] = None,
-                 joint_names: Optional[Sequence[str]] = None, source_nodes: Optional[np.ndarray] = None):
+                 joint_names: Optional[Sequence[str]] = None, source_nodes: Optional[np.ndarray] = None,
+                 morph_names: Optional[Sequence[str]] = None):
         """Wraps a core model; use Model.from_arrays or load_model."""
         self._core = core
+        K = core.num_morph_targets()
+        self._morph_names: Tuple[str, ...] = (tuple(morph_names) if morph_names is not None
+                                              else tuple(f"target {k}" for k in range(K)))
         self.name = name
         self.paths = dict(paths or {})
         J = core.num_joints
@@ -82,7 +87,8 @@ class Model:
     @classmethod
     def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
                     joint_names: Optional[Sequence[str]] = None, source_nodes=None, normalize: bool = False,
-                    name: str = "model", paths: Optional[Dict[str, Path]] = None, columns=None) -> Model:
+                    name: str = "model", paths: Optional[Dict[str, Path]] = None, columns=None,
+                    morph_targets=None, morph_names: Optional[Sequence[str]] = None, morph_weights=None) -> Model:
         """A model built from arrays; every reader (load_model) ends here.
 
         parents: (J,) int, each -1 (a root; several roots make a forest) or ``0 <= parents[j] < j``
@@ -110,21 +116,30 @@ class Model:
         columns: (C,) int, the joint of each weight column (docs/conventions.md, "Weight
             columns"): weights are then (V, C) and inverse_bind (C, 4, 4), one per column, so
             two skins may bind one joint differently; None (default): one column per joint.
+        morph_targets: None, (K, V, 3) position deltas, a (dpositions, dnormals) pair of (K, V, 3),
+            or the sparse (offsets (K+1,), vertices (nnz,), dpositions (nnz, 3), dnormals (nnz, 3))
+            that morph_targets() returns; added to the bind pose before skinning,
+            v = v_bind + sum_k w_k d_k (docs/conventions.md, "Morph targets").
+            morph_names: K labels (default "target k"); morph_weights: (K,) the starting weights
+            (default zeros).
         ValueError names the array at fault and what is wrong with it; a skeleton whose transforms
         float32 cannot hold (docs/conventions.md) raises RangeError, or ParseError naming the
         file when ``paths`` names the skeleton's.
         """
         a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes, paths,
                          columns)
+        m = morph_arrays(morph_targets, morph_names, morph_weights, len(a.vertices))
         values, renormalised, row_error = _core.normalize_weights(a.weight_offsets, a.weight_joints, a.weights,
                                                                    bool(normalize))
         ibm = None if a.inverse_bind is None else a.inverse_bind.astype(np.float32)
         try:
             core = _core.Model(a.parents, a.rest_local.astype(np.float32), a.vertices, a.faces, a.weight_offsets,
-                               a.weight_joints, values, renormalised, row_error, ibm, a.columns)
+                               a.weight_joints, values, renormalised, row_error, ibm, a.columns, m.sparse())
         except RangeError as e:  # what model_arrays let through at the edge of float32's range
             raise e.named(a.joint_names, "rest pose") from None
-        return cls(core, str(name), paths, a.joint_names, a.source_nodes)
+        if m.num_targets:
+            core.set_morph_weights(m.weights)
+        return cls(core, str(name), paths, a.joint_names, a.source_nodes, m.names)
 
     def _const(self, key: str) -> np.ndarray:
         arr = self._cache.get(key)
@@ -178,6 +193,33 @@ class Model:
     def columns(self) -> np.ndarray:
         """(C,) int32 (read-only): the joint of each weight column (0 .. J-1 by default)."""
         return self._const("columns")
+
+    # -- morph targets ----------------------------------------------------------------------
+    @property
+    def num_morph_targets(self) -> int:
+        """K, the number of morph targets (0 without)."""
+        return self._core.num_morph_targets()
+
+    @property
+    def morph_names(self) -> Tuple[str, ...]:
+        """(K,) each target's label (a glTF file's: "mesh name/target name")."""
+        return self._morph_names
+
+    @property
+    def morph_weights(self) -> np.ndarray:
+        """(K,) float32, a new array: the current morph weights."""
+        return self._core.morph_weights()
+
+    def set_morph_weights(self, weights) -> None:
+        """Set the (K,) morph weights (finite; ValueError otherwise, and nothing changes). The
+        next skin() adds sum_k w_k d_k to the bind pose first; all zero is the bind pose itself."""
+        self._core.set_morph_weights(morph_weights_array(weights, self.num_morph_targets))
+
+    def morph_targets(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The targets as the core stores them: (offsets (K+1,) uint32, vertices (nnz,) int32,
+        dpositions (nnz, 3) float32, dnormals (nnz, 3) float32), target k's entries being
+        offsets[k]..offsets[k+1] (the vertices a target moves, ascending)."""
+        return self._core.morph_targets()
 
     def column_inverse_bind(self) -> np.ndarray:
         """(C, 4, 4) float32: each weight column's inverse bind matrix IBM_c; its skinning
@@ -395,13 +437,16 @@ class Model:
         other = Model.from_arrays(self.parents, self.rest_local, self.bind_vertices, self.faces, weights,
                                   inverse_bind=self.column_inverse_bind() if self.explicit_inverse_bind else None,
                                   joint_names=self.joint_names, source_nodes=self.source_nodes,
-                                  normalize=normalize, name=self.name, paths=self.paths, columns=self.columns)
+                                  normalize=normalize, name=self.name, paths=self.paths, columns=self.columns,
+                                  morph_targets=self.morph_targets() if self.num_morph_targets else None,
+                                  morph_names=self.morph_names, morph_weights=self.morph_weights)
         set_extras(other, extras_of(self))
         return other
 
     def copy(self) -> Model:
-        """An independent copy (pose included)."""
-        other = Model(self._core.copy(), self.name, self.paths, self._joint_names, self._source_nodes)
+        """An independent copy (pose and morph weights included)."""
+        other = Model(self._core.copy(), self.name, self.paths, self._joint_names, self._source_nodes,
+                      self._morph_names)
         set_extras(other, extras_of(self))
         return other
 
@@ -423,6 +468,8 @@ class Model:
                      c.num_joints)) else c.columns(),
                  "local_mask": c.local_mask(), "local_transforms": c.local_transforms(),
                  "joint_names": self._joint_names, "source_nodes": self._source_nodes,
+                 "morph_targets": c.morph_targets() if c.num_morph_targets() else None,
+                 "morph_names": self._morph_names, "morph_weights": c.morph_weights(),
                  "extras": extras_of(self)}
         return (_unpickle_model, (state,))
 
@@ -433,7 +480,9 @@ def _unpickle_model(state: Dict[str, Any]) -> Model:
     offsets, joints, weights = state["weights"]
     core = _core.Model(state["parents"], state["rest_local"], state["vertices"], state["faces"], offsets, joints,
                        weights, state["rows_renormalised"], state["max_row_error"], state.get("inverse_bind"),
-                       state.get("columns"))
+                       state.get("columns"), state.get("morph_targets"))
+    if state.get("morph_targets") is not None:
+        core.set_morph_weights(state["morph_weights"])
     mask = state.get("local_mask")
     if mask is not None and mask.any():  # joints posed by local transforms, the others by angles
         core.set_local_transforms(state["local_transforms"])
@@ -442,7 +491,8 @@ def _unpickle_model(state: Dict[str, Any]) -> Model:
     else:
         core.set_pose(state["pose"])
     core.set_root_translation(*(float(t) for t in state["root_translation"].reshape(3)))
-    model = Model(core, state["name"], state["paths"], state.get("joint_names"), state.get("source_nodes"))
+    model = Model(core, state["name"], state["paths"], state.get("joint_names"), state.get("source_nodes"),
+                  state.get("morph_names"))
     set_extras(model, state.get("extras"))
     return model
 
@@ -544,7 +594,7 @@ def _alloc(shape: Tuple[int, int, int], what: str) -> np.ndarray:
 
 def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] = None,
                out: Optional[np.ndarray] = None, normals: bool = False,
-               out_normals: Optional[np.ndarray] = None):
+               out_normals: Optional[np.ndarray] = None, morph_weights=None):
     """Skin N poses at once: poses (N, J, 3) radians or (N, J, 4, 4) local transforms -> (N, V, 3)
     float32 positions.
 
@@ -556,6 +606,8 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
     depend on the number of threads. out: optional (N, V, 3) float32 array to fill.
     normals: also return the skinned normals, as ``(positions, normals)``; out_normals is
     their optional (N, V, 3) float32 array. Memory: the outputs plus O(J) per thread.
+    morph_weights: (N, K) finite, each pose's morph weights (Model.set_morph_weights), or None
+    (default): every pose with the model's current morph weights.
     ValueError for NaN or infinities (before anything is written); RangeError (a ValueError)
     naming the first pose float32 cannot hold (docs/conventions.md; the outputs are then
     partly written).
@@ -577,8 +629,15 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads: Optional[int] 
             out_normals = _alloc(shape, "the normals")
         else:
             out_array(out_normals, shape, "out_normals")
+    K = model.num_morph_targets
+    if morph_weights is not None:
+        mw = morph_weights_array(morph_weights, K, "morph_weights", leading=(shape[0],))
+    elif K and model.morph_weights.any():
+        mw = np.ascontiguousarray(np.broadcast_to(model.morph_weights, (shape[0], K)))
+    else:
+        mw = None
     try:  # the core refuses NaN and infinities itself, before writing anything
-        _core.skin_batch(model._core, p, method, check_threads(threads), out, out_normals)
+        _core.skin_batch(model._core, p, method, check_threads(threads), out, out_normals, mw)
     except RangeError as e:
         raise e.named(model._joint_names, "poses") from None
     except ValueError:

@@ -36,6 +36,7 @@ from .bake import _check_clip, bake_chunks
 from .camera import Camera
 from .clip import Clip
 from .model import Model, skin_batch
+from .morph import clip_morph_weights
 from .render import Renderer, default_camera, is_closed_mesh, material_groups, render_settings, skeleton_style
 
 __all__ = ["ExportCancelled", "VIDEO_FORMATS", "export_video", "video_format", "quantize", "require"]
@@ -154,11 +155,13 @@ def export_video(model: Model, clip: Clip, path: PathLike, width: int = 640, hei
     done = 0
     cancelled = False
     try:
-        for _, local in bake_chunks(clip, times, _CHUNK):
+        for start, local in bake_chunks(clip, times, _CHUNK):
             positions: Any = None
             normals: Any = None
-            if draw_mesh:
-                positions, normals = skin_batch(work, local, method, threads=threads, normals=True)
+            if draw_mesh:  # the clip's morph weights too (bake's frames)
+                positions, normals = skin_batch(work, local, method, threads=threads, normals=True,
+                                                morph_weights=clip_morph_weights(work, clip,
+                                                                                 times[start:start + len(local)]))
             for n in range(len(local)):
                 if should_stop():
                     cancelled = True

@@ -104,6 +104,8 @@ def test_gltf_clip_with_an_armature_prefix(tmp_path):
     move = b.accessor(np.array([[0, 0.25, 0], [0, 0.5, 0]], np.float32))
     move_t = b.accessor(np.array([0.5, 1.5], np.float32))
     morph = b.accessor(np.array([[0.0], [1.0]], np.float32))
+    lift = b.accessor(np.tile([0.0, 0.0, 1.0], (6, 1)).astype(np.float32))
+    b.json["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": lift}]  # the weights channel's target
     b.json["animations"] = [{"name": "bend", "samplers": [
         {"input": times, "output": rot, "interpolation": "LINEAR"},
         {"input": move_t, "output": move, "interpolation": "STEP"},
@@ -115,7 +117,7 @@ def test_gltf_clip_with_an_armature_prefix(tmp_path):
     d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
     (clip,) = d["clips"]
     assert (clip.name, clip.start, clip.end) == ("bend", 0.0, 2.0)
-    assert any("weights" in n for n in d["notes"])
+    assert_allclose(clip.sample_morph_weights(1.0), [0.5])  # the morph weights channel, LINEAR
     assert any("not a joint" in n for n in d["notes"])
     arm = trs((0, 0, 1), quat([1, 0, 0], np.pi / 2), (0.5, 0.5, 0.5))
     local = clip.sample(1.0)

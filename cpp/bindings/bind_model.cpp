@@ -80,11 +80,47 @@ pyskin::Weights to_weights(const UIntArray& offsets, const IntArray& joints, con
     return w;
 }
 
+// (offsets (K+1,) uint32, vertices (nnz,) int32, dpositions (nnz, 3), dnormals (nnz, 3) float32) or
+// None -> MorphTargets for num_vertices vertices.
+pyskin::MorphTargets to_morph_targets(const py::object& value, std::size_t num_vertices) {
+    pyskin::MorphTargets t;
+    t.num_vertices = num_vertices;
+    if (value.is_none()) return t;
+    const py::tuple parts = value.cast<py::tuple>();
+    if (parts.size() != 4) throw py::value_error("morph_targets: need (offsets, vertices, dpositions, dnormals)");
+    const UIntArray offsets = parts[0].cast<UIntArray>();
+    const IntArray vertex = parts[1].cast<IntArray>();
+    const FloatArray dp = parts[2].cast<FloatArray>(), dn = parts[3].cast<FloatArray>();
+    require_shape(offsets, {-1}, "morph offsets");
+    require_shape(vertex, {-1}, "morph vertices");
+    require_shape(dp, {vertex.shape(0), 3}, "morph dpositions");
+    require_shape(dn, {vertex.shape(0), 3}, "morph dnormals");
+    t.offsets.assign(offsets.data(), offsets.data() + offsets.shape(0));
+    t.vertex.assign(vertex.data(), vertex.data() + vertex.shape(0));
+    const auto* p = reinterpret_cast<const glm::vec3*>(dp.data());
+    const auto* n = reinterpret_cast<const glm::vec3*>(dn.data());
+    t.dposition.assign(p, p + vertex.shape(0));
+    t.dnormal.assign(n, n + vertex.shape(0));
+    return t;
+}
+
+py::tuple morph_targets(const Model& model) {
+    const pyskin::MorphTargets& t = model.morph_targets();
+    return py::make_tuple(vector_array(t.offsets), vector_array(t.vertex),
+                          rows(reinterpret_cast<const float*>(t.dposition.data()), t.dposition.size(), 3),
+                          rows(reinterpret_cast<const float*>(t.dnormal.data()), t.dnormal.size(), 3));
+}
+
+void set_morph_weights(Model& model, const FloatArray& weights) {
+    require_shape(weights, {static_cast<py::ssize_t>(model.morph_targets().num_targets())}, "morph weights");
+    model.set_morph_weights(weights.data());
+}
+
 // The constructor behind Model.from_arrays: arrays in, checked again in C++ (Model's constructor).
 Model make_model(const IntArray& parents, const FloatArray& rest_local, const FloatArray& vertices,
                  const IntArray& faces, const UIntArray& weight_offsets, const IntArray& weight_joints,
                  const FloatArray& weights, std::size_t rows_renormalised, double max_row_error,
-                 const py::object& inverse_bind, const py::object& columns) {
+                 const py::object& inverse_bind, const py::object& columns, const py::object& morph_targets) {
     require_shape(parents, {-1}, "parents");
     const py::ssize_t J = parents.shape(0);
     require_shape(rest_local, {J, 4, 4}, "rest_local");
@@ -106,6 +142,7 @@ Model make_model(const IntArray& parents, const FloatArray& rest_local, const Fl
     const auto* f = reinterpret_cast<const pyskin::Triangle*>(faces.data());
     mesh.faces.assign(f, f + faces.shape(0));
     pyskin::Weights w = to_weights(weight_offsets, weight_joints, weights, static_cast<std::size_t>(C));
+    pyskin::MorphTargets morphs = to_morph_targets(morph_targets, static_cast<std::size_t>(vertices.shape(0)));
     std::vector<int> par(parents.data(), parents.data() + J);
     std::vector<glm::mat4> rest = to_mat4s(rest_local);
     py::gil_scoped_release release;
@@ -113,7 +150,7 @@ Model make_model(const IntArray& parents, const FloatArray& rest_local, const Fl
                                   std::move(column_joints)),
                  std::move(mesh),
                  std::move(w),
-                 pyskin::WeightStats{rows_renormalised, max_row_error});
+                 pyskin::WeightStats{rows_renormalised, max_row_error}, std::move(morphs));
 }
 
 py::tuple normalize_weights(const UIntArray& offsets, const IntArray& joints, const FloatArray& weights,
@@ -190,7 +227,7 @@ void skin(const Model& model, const std::string& method, FloatArray out_position
 }
 
 void skin_batch(const Model& model, const FloatArray& poses, const std::string& method, int threads, FloatArray out,
-                py::object out_normals) {
+                py::object out_normals, py::object morph_weights) {
     const auto J = static_cast<py::ssize_t>(model.num_joints());
     const auto V = static_cast<py::ssize_t>(model.num_vertices());
     const bool local = poses.ndim() == 4;
@@ -202,13 +239,18 @@ void skin_batch(const Model& model, const FloatArray& poses, const std::string& 
     require_shape(out, {N, V, 3}, "out");
     FloatArray n;
     float* normals = optional_array(out_normals, {N, V, 3}, "out_normals", n) ? n.mutable_data() : nullptr;
+    FloatArray mw;
+    const bool morphed = optional_array(morph_weights,
+                                        {N, static_cast<py::ssize_t>(model.morph_targets().num_targets())},
+                                        "morph_weights", mw);
     const pyskin::Method m = pyskin::parse_method(method);
     const glm::vec3 root = model.pose().root_translation;
     const float* p = poses.data();
     float* o = out.mutable_data();
     py::gil_scoped_release release;
     pyskin::skin_batch(m, model.skeleton(), model.blend_layout(), p, static_cast<std::size_t>(N), root, o, normals,
-                       threads, local ? pyskin::PoseKind::LocalTransforms : pyskin::PoseKind::EulerAngles);
+                       threads, local ? pyskin::PoseKind::LocalTransforms : pyskin::PoseKind::EulerAngles,
+                       &model.morph_targets(), morphed ? mw.data() : nullptr);
 }
 
 void save_obj(const std::string& path, const FloatArray& vertices, const IntArray& faces) {
@@ -228,11 +270,13 @@ void bind_model(py::module_& m) {
         .def(py::init(&make_model), py::arg("parents"), py::arg("rest_local"), py::arg("vertices"), py::arg("faces"),
              py::arg("weight_offsets"), py::arg("weight_joints"), py::arg("weights"), py::arg("rows_renormalised"),
              py::arg("max_row_error"), py::arg("inverse_bind") = py::none(), py::arg("columns") = py::none(),
+             py::arg("morph_targets") = py::none(),
              "parents (J,) int32, rest_local (J, 4, 4) float32 row-major, vertices (V, 3) float32, faces (F, 3) "
              "int32, weights as CSR (offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32), used as "
              "given; rows_renormalised and max_row_error describe them (normalize_weights); inverse_bind "
              "(C, 4, 4) float32 or None (the inverse of the rest pose's joint-to-world); columns (C,) int32, each "
-             "weight column's joint, or None (one column per joint, C = J).")
+             "weight column's joint, or None (one column per joint, C = J); morph_targets (offsets (K+1,) uint32, "
+             "vertices (nnz,) int32, dpositions (nnz, 3), dnormals (nnz, 3) float32) or None.")
         .def_property_readonly("num_joints", &Model::num_joints)
         .def_property_readonly("num_vertices", &Model::num_vertices)
         .def_property_readonly("num_faces", &Model::num_faces)
@@ -268,6 +312,10 @@ void bind_model(py::module_& m) {
         .def("joint_to_world", [](const Model& s) { return from_mat4s(s.joint_to_world()); })
         .def("bind_joint_to_world", [](const Model& s) { return from_mat4s(s.skeleton().bind_joint_to_world()); })
         .def("bind_world_to_joint", [](const Model& s) { return from_mat4s(s.skeleton().bind_world_to_joint()); })
+        .def("num_morph_targets", [](const Model& s) { return s.morph_targets().num_targets(); })
+        .def("morph_targets", &morph_targets, "(offsets (K+1,) uint32, vertices (nnz,) int32, dpositions, dnormals)")
+        .def("morph_weights", [](const Model& s) { return vector_array(s.morph_weights()); })
+        .def("set_morph_weights", &set_morph_weights, py::arg("weights"), "(K,) float32, finite")
         .def("skin", &skin, py::arg("method"), py::arg("out_positions"), py::arg("out_normals"), py::arg("threads"))
         .def("copy", [](const Model& s) { return Model(s); });
     m.def("normalize_weights", &normalize_weights, py::arg("offsets"), py::arg("joints"), py::arg("weights"),
@@ -279,8 +327,8 @@ void bind_model(py::module_& m) {
     m.def("load_attach", &load_attach, py::arg("path"), py::arg("num_joints"), py::arg("num_vertices"),
           "The raw rows as CSR: (offsets (V+1,) uint32, joints (nnz,) int32, weights (nnz,) float32).");
     m.def("skin_batch", &skin_batch, py::arg("model"), py::arg("poses"), py::arg("method"), py::arg("threads"),
-          py::arg("out"), py::arg("out_normals"),
-          "poses (N, J, 3) float32 Euler angles or (N, J, 4, 4) float32 row-major local transforms.");
+          py::arg("out"), py::arg("out_normals"), py::arg("morph_weights") = py::none(),
+          "morph_weights (N, K) float32 or None; poses (N, J, 3) float32 Euler angles or (N, J, 4, 4) float32 row-major local transforms.");
     m.def("save_obj", &save_obj, py::arg("path"), py::arg("vertices"), py::arg("faces"));
     m.def("kernel_build", &pyskin::kernel_build,
           "The widest SIMD build of the skinning kernels this process runs: 'avx512' (batches, 16 poses a "

@@ -699,6 +699,8 @@ class AppState:
 
     def _show_clip_at(self, clip, t: float) -> None:
         self.model.set_local_transforms(clip.sample(t))
+        if clip.num_morph_targets and clip.num_morph_targets == self.model.num_morph_targets:
+            self.model.set_morph_weights(clip.sample_morph_weights(t))  # a clip that animates the face
         self.touch()
 
     # -- keys (the clip shown is edited; each edit can be undone) ---------------------------

@@ -13,8 +13,12 @@ What is read (the glTF 2.0 specification, not one exporter's habits; docs/conven
   remapped), and every node a mesh follows with its ancestors; several roots make a forest;
   other nodes above or between joints (an "Armature") fold into the joint's rest transform.
 - JOINTS_n / WEIGHTS_n for every n; the same joint twice in a row is summed.
-- animations: translation / rotation / scale channels of joints become pyskin.Clip tracks;
-  morph-target weights and channels of other nodes are skipped and reported.
+- Morph targets (sec. 3.7.2.2): POSITION and NORMAL deltas of every primitive (TANGENT is not
+  read), K_mesh targets per mesh node read, concatenated in node order; default weights from
+  node.weights, else mesh.weights, else zeros; names "mesh/target" (mesh.extras.targetNames).
+- animations: translation / rotation / scale channels of joints become pyskin.Clip tracks,
+  weights channels of mesh nodes its morph-weight tracks; channels of other nodes are skipped
+  and reported.
 """
 from __future__ import annotations
 
@@ -28,7 +32,7 @@ from typing import Any, Dict, List, NamedTuple, Optional, Tuple
 import numpy as np
 
 from .._checks import affine_array, chain_products
-from ..clip import Clip, KeyframeTrack, trs_matrix
+from ..clip import Clip, KeyframeTrack, WeightsTrack, trs_matrix
 from ..part import Part
 from .accessors import read_accessor
 from .container import Document, get_index, get_int, read_document
@@ -37,7 +41,7 @@ __all__ = ["FROM_ARRAYS_KEYS", "load_gltf_arrays"]
 
 # The keys of load_gltf_arrays' dict that Model.from_arrays takes; the others are extras.
 FROM_ARRAYS_KEYS = ("parents", "rest_local", "vertices", "faces", "weights", "inverse_bind", "columns",
-                    "joint_names", "source_nodes", "name", "paths")
+                    "joint_names", "source_nodes", "name", "paths", "morph_targets", "morph_names", "morph_weights")
 TRIANGLES, STRIP, FAN = 4, 5, 6
 MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP"}
 
@@ -493,10 +497,121 @@ def _rigid_normals(world: np.ndarray, nrm: np.ndarray) -> np.ndarray:
     return np.divide(out, length, out=np.zeros_like(out), where=length > 0)
 
 
+class _Morphs:
+    """The morph targets of the mesh nodes read: each node's first target and count, and each
+    target's deltas per primitive read (first vertex, (count, 3) dpositions, dnormals)."""
+
+    def __init__(self) -> None:
+        self.node_targets: Dict[int, Tuple[int, int]] = {}  # mesh node -> (first target, K_mesh)
+        self.names: List[str] = []
+        self.defaults: List[float] = []
+        self.deltas: List[List[Tuple[int, np.ndarray, np.ndarray]]] = []
+
+    def add_node(self, doc: Document, i: int, mesh_index: int, mesh: Dict[str, Any], mesh_name: str,
+                 prims: List[Any]) -> int:
+        """Register node i's targets (checked: the same count in every primitive, weights of that
+        length); returns K_mesh."""
+        count = None
+        for p, prim in enumerate(prims):
+            targets = prim.get("targets", []) if isinstance(prim, dict) else []
+            where = f"meshes[{mesh_index}].primitives[{p}].targets"
+            if not isinstance(targets, list) or not all(isinstance(t, dict) for t in targets):
+                raise doc.error(where, "must be an array of objects")
+            if count is None:
+                count = len(targets)
+            elif len(targets) != count:
+                raise doc.error(where, f"has {len(targets)} targets, primitives[0] has {count} "
+                                       "(every primitive of a mesh has the same targets)")
+        k_mesh = count or 0
+        node = doc.json["nodes"][i]
+        if "weights" in node:
+            defaults = self._weights(doc, node["weights"], k_mesh, f"nodes[{i}].weights")
+        elif "weights" in mesh:
+            defaults = self._weights(doc, mesh["weights"], k_mesh, f"meshes[{mesh_index}].weights")
+        else:
+            defaults = [0.0] * k_mesh
+        if not k_mesh:
+            return 0
+        extras = mesh.get("extras")
+        given = extras.get("targetNames") if isinstance(extras, dict) else None
+        if not (isinstance(given, list) and len(given) == k_mesh and all(isinstance(n, str) for n in given)):
+            given = [str(k) for k in range(k_mesh)]
+        self.node_targets[i] = (len(self.names), k_mesh)
+        self.names.extend(f"{mesh_name}/{n}" for n in given)
+        self.defaults.extend(defaults)
+        self.deltas.extend([] for _ in range(k_mesh))
+        return k_mesh
+
+    @staticmethod
+    def _weights(doc: Document, value: Any, k_mesh: int, where: str) -> List[float]:
+        if not isinstance(value, list) or len(value) != k_mesh:
+            n = len(value) if isinstance(value, list) else "no array of"
+            raise doc.error(where, f"has {n} weights for {k_mesh} morph targets (one per target)")
+        return [float(x) for x in _numbers(doc, value, k_mesh, where)]
+
+    def read_primitive(self, doc: Document, i: int, prim: Dict[str, Any], where: str, base: int, count: int,
+                       world: Optional[np.ndarray]) -> None:
+        """The deltas of node i's primitive ``prim`` (vertices base .. base + count), moved by the
+        3x3 of ``world`` for a mesh that follows its node (normals by its cofactor over
+        |det|^(2/3): a rotation times a uniform scale turns them as it turns the normals)."""
+        if i not in self.node_targets:
+            return
+        first = self.node_targets[i][0]
+        for t, target in enumerate(prim.get("targets", [])):
+            tplace = f"{where}.targets[{t}]"
+            dp = _target_attribute(doc, target, "POSITION", count, tplace)
+            dn = _target_attribute(doc, target, "NORMAL", count, tplace)
+            if world is not None:
+                a = world[:3, :3]
+                dp = dp @ a.T
+                cof = np.stack([np.cross(a[:, 1], a[:, 2]), np.cross(a[:, 2], a[:, 0]), np.cross(a[:, 0], a[:, 1])],
+                               axis=1)
+                dn = dn @ cof.T / abs(np.linalg.det(a)) ** (2.0 / 3.0)
+            self.deltas[first + t].append((base, dp, dn))
+
+    def arrays(self, num_vertices: int):
+        """(sparse targets or None, names, default weights (K,) float64)."""
+        K = len(self.names)
+        if not K:
+            return None, [], np.zeros(0)
+        offsets = [0]
+        verts, dps, dns = [], [], []
+        for runs in self.deltas:
+            n = 0
+            for base, dp, dn in runs:
+                dp32, dn32 = dp.astype(np.float32), dn.astype(np.float32)
+                keep = np.flatnonzero((dp32 != 0).any(axis=1) | (dn32 != 0).any(axis=1))
+                verts.append(base + keep)
+                dps.append(dp32[keep])
+                dns.append(dn32[keep])
+                n += len(keep)
+            offsets.append(offsets[-1] + n)
+        if not verts:
+            verts, dps, dns = [np.zeros(0, np.int64)], [np.zeros((0, 3), np.float32)], [np.zeros((0, 3), np.float32)]
+        sparse = (np.array(offsets, np.uint32), np.concatenate(verts).astype(np.int32), np.concatenate(dps),
+                  np.concatenate(dns))
+        return sparse, list(self.names), np.array(self.defaults, np.float64)
+
+
+def _target_attribute(doc: Document, target: Dict[str, Any], name: str, count: int, where: str) -> np.ndarray:
+    """A morph target's (count, 3) float64 deltas of ``name`` (zeros without the attribute)."""
+    if name not in target:
+        return np.zeros((count, 3))
+    place = f"{where}.{name}"
+    values = read_accessor(doc, target[name], place, expect_types=("VEC3",))
+    if values.dtype.kind != "f":
+        raise doc.error(place, "must be float or normalized integers")
+    if len(values) != count:
+        raise doc.error(place, f"has {len(values)} deltas, the primitive has {count} vertices")
+    if not (np.abs(values) <= 3.4e38).all():
+        raise doc.error(place, f"delta {int(np.argmax(~(np.abs(values) <= 3.4e38).all(1)))} is not finite")
+    return values.astype(np.float64)
+
+
 def _mesh_parts(doc: Document, users: List[Tuple[int, _Binding]], joint_of: Dict[int, int], notes: List[str],
-                where_none: str):
+                where_none: str, morphs: _Morphs):
     """The mesh of each (node, binding) in order, each primitive in order: arrays concatenated
-    without welding, and one Part per primitive read."""
+    without welding, and one Part per primitive read; the morph targets go to ``morphs``."""
     positions, normals, texcoords, faces, joints, weights = [], [], [], [], [], []
     materials: List[Optional[int]] = []  # the material index (None: none) of each primitive read
     face_counts: List[int] = []  # triangles per primitive read
@@ -514,6 +629,7 @@ def _mesh_parts(doc: Document, users: List[Tuple[int, _Binding]], joint_of: Dict
             raise doc.error(f"meshes[{mesh_index}].primitives", "must be a non-empty array")
         mesh_name = mesh.get("name")
         mesh_name = mesh_name if isinstance(mesh_name, str) and mesh_name else f"mesh{mesh_index}"
+        morphs.add_node(doc, i, mesh_index, mesh, mesh_name, prims)
         vertex_base.clear()  # another mesh node is another copy of its vertices, even of the same mesh
         for p, prim in enumerate(prims):
             where = f"meshes[{mesh_index}].primitives[{p}]"
@@ -526,8 +642,6 @@ def _mesh_parts(doc: Document, users: List[Tuple[int, _Binding]], joint_of: Dict
             attrs = prim.get("attributes")
             if not isinstance(attrs, dict) or "POSITION" not in attrs:
                 raise doc.error(f"{where}.attributes", "lacks POSITION")
-            if "targets" in prim:
-                notes.append(f"{where}: morph targets ignored")
             material = doc.index("materials", prim["material"], f"{where}.material") if "material" in prim else None
             # A mesh's primitives that name the same vertex accessors share their vertices (an
             # exporter splitting a mesh by material does this): read them once, so vertex i
@@ -563,6 +677,7 @@ def _mesh_parts(doc: Document, users: List[Tuple[int, _Binding]], joint_of: Dict
                 face_base += len(tris)
                 continue
             vertex_base[shared] = (base, count)
+            morphs.read_primitive(doc, i, prim, where, base, count, binding.world)
             nrm = _vertex_attribute(doc, attrs, "NORMAL", "VEC3", count, where)
             if binding.to_column is not None:
                 j, w = _influences(doc, attrs, count, binding.num_joints, binding.to_column, f"{where}.attributes")
@@ -618,7 +733,7 @@ def _key_times(doc: Document, index: Any, where: str, cache: Dict[int, np.ndarra
 
 
 def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, prefix: np.ndarray, rest_trs,
-           notes: List[str]) -> List[Clip]:
+           morphs: _Morphs, morph_defaults: np.ndarray, notes: List[str]) -> List[Clip]:
     joint_of = {int(nd): j for j, nd in enumerate(order)}
     key_times: Dict[int, np.ndarray] = {}  # exporters share one input accessor among a clip's samplers
     clips = []
@@ -633,6 +748,7 @@ def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, pr
         if not isinstance(samplers, list) or not isinstance(channels, list):
             raise doc.error(place, "samplers and channels must be arrays")
         tracks = []
+        weight_tracks = []
         animated: Dict[Tuple[int, str], int] = {}  # (node, path) -> the channel that animates it
         for c, ch in enumerate(channels):
             cplace = f"{place}.channels[{c}]"
@@ -640,16 +756,23 @@ def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, pr
                 raise doc.error(cplace, "needs a target object")
             target = ch["target"]
             path = target.get("path")
-            if path == "weights":
-                notes.append(f"{cplace}: morph-target weights ignored")
-                continue
-            if path not in ("translation", "rotation", "scale"):
+            if path not in ("translation", "rotation", "scale", "weights"):
                 notes.append(f"{cplace}: path {str(path)[:30]!r} ignored")
                 continue
             if "node" not in target:
                 continue
             node = get_index(doc, target["node"], nodes.count, "nodes", f"{cplace}.target.node")
-            if node not in joint_of:
+            if path == "weights":
+                if "mesh" not in doc.json["nodes"][node]:
+                    raise doc.error(f"{cplace}.target.node", f"a weights channel needs a node with a mesh; node "
+                                                             f"{node} has none")
+                if node not in morphs.node_targets:
+                    if not _has_targets(doc, node):
+                        raise doc.error(f"{cplace}.target.node", f"a weights channel needs morph targets; the mesh "
+                                                                 f"of node {node} has none")
+                    notes.append(f"{cplace}: node {node}'s mesh is not read; its weights ignored")
+                    continue
+            elif node not in joint_of:
                 notes.append(f"{cplace}: node {node} is not a joint of the skin; ignored")
                 continue
             if (node, path) in animated:  # the specification: each target at most once per animation
@@ -665,6 +788,9 @@ def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, pr
             if interp not in ("STEP", "LINEAR", "CUBICSPLINE"):
                 raise doc.error(f"{splace}.interpolation", f"unknown interpolation {str(interp)[:20]!r}")
             times = _key_times(doc, sampler.get("input"), f"{splace}.input", key_times)
+            if path == "weights":
+                weight_tracks.append(_weights_track(doc, sampler, splace, times, interp, morphs.node_targets[node]))
+                continue
             width = 4 if path == "rotation" else 3
             values = read_accessor(doc, sampler.get("output"), f"{splace}.output",
                                    expect_types=("VEC4",) if width == 4 else ("VEC3",))
@@ -686,11 +812,37 @@ def _clips(doc: Document, nodes: _Nodes, order: np.ndarray, rest: np.ndarray, pr
             if not nodes.has_trs[node]:
                 notes.append(f"{cplace}: node {node} has a matrix; its channels apply to identity TRS")
             tracks.append(KeyframeTrack(j, path, times, values, interp))
-        if tracks:
-            clips.append(Clip.from_tracks(name, rest, tracks, rest_trs, prefix))
+        if tracks or weight_tracks:
+            clips.append(Clip.from_tracks(name, rest, tracks, rest_trs, prefix, weight_tracks=weight_tracks,
+                                          morph_defaults=morph_defaults))
         else:
             notes.append(f"{place}: no channel moves a joint of the skin; no clip")
     return clips
+
+
+def _has_targets(doc: Document, node: int) -> bool:
+    mesh = doc.item("meshes", doc.json["nodes"][node]["mesh"], f"nodes[{node}].mesh")
+    prims = mesh.get("primitives")
+    return isinstance(prims, list) and any(isinstance(p, dict) and p.get("targets") for p in prims)
+
+
+def _weights_track(doc: Document, sampler: Dict[str, Any], splace: str, times: np.ndarray, interp: str,
+                   targets: Tuple[int, int]) -> WeightsTrack:
+    """A weights sampler's output (K_mesh scalars per key; in-tangent, value, out-tangent per key
+    for CUBICSPLINE) as a WeightsTrack of the model's targets first .. first + K_mesh."""
+    first, k_mesh = targets
+    values = read_accessor(doc, sampler.get("output"), f"{splace}.output", expect_types=("SCALAR",))
+    if values.dtype.kind != "f":
+        raise doc.error(f"{splace}.output", "must be float or normalized integers")
+    per_key = 3 if interp == "CUBICSPLINE" else 1
+    values = values.reshape(-1)
+    if len(values) != per_key * len(times) * k_mesh:
+        raise doc.error(f"{splace}.output", f"has {len(values)} values for {len(times)} key times of "
+                                            f"{k_mesh} morph targets ({per_key * k_mesh} per key for {interp})")
+    if not np.isfinite(values).all() or not (np.abs(values) <= 3.4e38).all():
+        raise doc.error(f"{splace}.output", "holds a non-finite value")
+    shape = (len(times), 3, k_mesh) if per_key == 3 else (len(times), k_mesh)
+    return WeightsTrack(first, times, values.reshape(shape), interp)
 
 
 def load_gltf_arrays(path, skin: Optional[int] = None) -> Dict[str, Any]:
@@ -754,8 +906,9 @@ def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
         users.append((i, _Binding(skin, len(order), file_to_model)))
     if not users:
         raise doc.error(f"skins[{skin}]", "no node uses this skin with a mesh")
-    mesh = _mesh_parts(doc, users, placed, notes, f"skins[{skin}]")
-    return _result(p, doc, nodes, order, parents, rest, prefix, rest_trs, names, ibm, None, mesh, notes)
+    morphs = _Morphs()
+    mesh = _mesh_parts(doc, users, placed, notes, f"skins[{skin}]", morphs)
+    return _result(p, doc, nodes, order, parents, rest, prefix, rest_trs, names, ibm, None, mesh, morphs, notes)
 
 
 def _read_scene(p: Path, doc: Document) -> Dict[str, Any]:
@@ -814,17 +967,19 @@ def _read_scene(p: Path, doc: Document) -> Dict[str, Any]:
             column_ibm.append(np.linalg.inv(rest_world[j])[None])
     users = [(i, bindings[k] if k is not None else
               _Binding(None, column=node_column[placed[i]], world=rest_world[placed[i]])) for i, k in mesh_nodes]
-    mesh = _mesh_parts(doc, users, placed, notes, "nodes")
+    morphs = _Morphs()
+    mesh = _mesh_parts(doc, users, placed, notes, "nodes", morphs)
     ibm = np.concatenate(column_ibm)
     columns: Optional[np.ndarray] = np.array(column_joints, np.int32)
     if len(column_joints) == len(order) and column_joints == list(range(len(order))):
         columns = None  # one column per joint: a one-skin file reads as it always did
-    return _result(p, doc, nodes, order, parents, rest, prefix, rest_trs, names, ibm, columns, mesh, notes)
+    return _result(p, doc, nodes, order, parents, rest, prefix, rest_trs, names, ibm, columns, mesh, morphs, notes)
 
 
 def _result(p: Path, doc: Document, nodes: _Nodes, order, parents, rest, prefix, rest_trs, names, ibm, columns,
-            mesh, notes: List[str]) -> Dict[str, Any]:
+            mesh, morphs: _Morphs, notes: List[str]) -> Dict[str, Any]:
     pos, faces, joints, weights, normals, uv, materials, face_counts, parts = mesh
+    morph_targets, morph_names, morph_weights = morphs.arrays(len(pos))
     csr = _csr(joints, weights, len(ibm))
     # Each distinct material of the primitives read, in order of first use; faces say which.
     used: Dict[Optional[int], int] = {}
@@ -840,11 +995,13 @@ def _result(p: Path, doc: Document, nodes: _Nodes, order, parents, rest, prefix,
         ids.append(used[index])
     face_materials = np.repeat(np.array(ids, np.int32), face_counts) if len(looks) > 1 else None
     first: Dict[str, Any] = looks[0]
-    clips = _clips(doc, nodes, order, rest, prefix, rest_trs, notes)
+    clips = _clips(doc, nodes, order, rest, prefix, rest_trs, morphs, morph_weights, notes)
     return {
         "parents": parents, "rest_local": rest, "vertices": pos.astype(np.float32),
         "faces": faces.astype(np.int32), "weights": csr, "inverse_bind": ibm, "columns": columns,
         "joint_names": names, "source_nodes": order, "name": p.stem, "paths": {"gltf": p},
+        "morph_targets": morph_targets, "morph_names": morph_names or None,
+        "morph_weights": morph_weights if len(morph_weights) else None,
         "clips": clips, "parts": parts, "normals": None if normals is None else normals.astype(np.float32),
         "texcoords": None if uv is None else uv.astype(np.float32),
         "base_color_factor": first["base_color_factor"], "base_color_texture": first["base_color_texture"],

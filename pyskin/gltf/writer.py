@@ -261,6 +261,10 @@ def save_gltf(path, model, clips: Optional[Sequence[Clip]] = None, max_influence
                          f"{len(columns)} weight columns over {len(model.parents)} joints (a scene of several "
                          f"skins or of meshes that follow nodes: model.parts), which it cannot write yet; load "
                          f"the file with skin=N to write one skin's meshes")
+    if getattr(model, "num_morph_targets", 0):  # refused rather than written without them
+        raise ValueError(f"save_gltf cannot write morph targets yet, and this model has "
+                         f"{model.num_morph_targets} ({', '.join(model.morph_names[:3])}"
+                         f"{', ...' if model.num_morph_targets > 3 else ''})")
     rest_fn = getattr(model, "rest_local_transforms", None)
     rest = np.asarray(rest_fn() if callable(rest_fn) else model.rest_local, np.float64)
     parents = np.asarray(model.parents, np.int64)

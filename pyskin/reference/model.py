@@ -29,6 +29,7 @@ from pyskin.bvh import load_bvh_model, read_bvh_kwargs
 from pyskin.data import triple_kwargs
 from pyskin.extras import extras_of, set_extras
 from pyskin.gltf import load_gltf_model, read_gltf_kwargs
+from pyskin.morph import dense_targets, morph_arrays, morph_weights_array
 
 from .matrix_stack import MatrixStack
 from .parsers import PathLike, load_attach, load_obj, load_skel
@@ -61,9 +62,16 @@ class Model:
 
     def __init__(self, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
                  joint_names: Optional[Sequence[str]] = None, source_nodes=None, normalize: bool = False,
-                 name: str = "model", paths: Optional[Dict[str, Path]] = None, columns=None) -> None:
+                 name: str = "model", paths: Optional[Dict[str, Path]] = None, columns=None,
+                 morph_targets=None, morph_names: Optional[Sequence[str]] = None, morph_weights=None) -> None:
         a = model_arrays(parents, rest_local, vertices, faces, weights, inverse_bind, joint_names, source_nodes, paths,
                          columns)
+        m = morph_arrays(morph_targets, morph_names, morph_weights, len(a.vertices))
+        self._morph = m
+        # Dense (K, V, 3) deltas: v = v_bind + sum_k w_k d_k, n = n_bind + sum_k w_k dn_k.
+        self._morph_dp, self._morph_dn = dense_targets(m, len(a.vertices))
+        self._morph_names = m.names
+        self._morph_weights = m.weights.copy()
         num_joints, num_vertices = len(a.parents), len(a.vertices)
         # Weight column c is (joint columns[c], inverse bind matrix _column_inv[c]); one per joint by default.
         self._columns = np.arange(num_joints, dtype=np.int32) if a.columns is None else a.columns.copy()
@@ -131,7 +139,8 @@ class Model:
     @classmethod
     def from_arrays(cls, parents, rest_local, vertices, faces, weights, *, inverse_bind=None,
                     joint_names: Optional[Sequence[str]] = None, source_nodes=None, normalize: bool = False,
-                    name: str = "model", paths: Optional[Dict[str, Path]] = None, columns=None) -> Model:
+                    name: str = "model", paths: Optional[Dict[str, Path]] = None, columns=None,
+                    morph_targets=None, morph_names: Optional[Sequence[str]] = None, morph_weights=None) -> Model:
         """A model built from arrays; every reader (load_model) ends here.
 
         parents: (J,) int, each -1 (a root; several make a forest) or ``0 <= parents[j] < j``.
@@ -153,10 +162,47 @@ class Model:
         name, paths: a label and the files the arrays came from.
         columns: (C,) the joint of each weight column (weights (V, C), inverse_bind (C, 4, 4)),
             or None: one column per joint.
+        morph_targets, morph_names, morph_weights: the morph targets (pyskin.morph.morph_arrays:
+            (K, V, 3) position deltas, a (dpositions, dnormals) pair or the sparse tuple
+            morph_targets() returns), their K labels and (K,) starting weights.
         ValueError names the array at fault and what is wrong with it.
         """
         return cls(parents, rest_local, vertices, faces, weights, inverse_bind=inverse_bind, joint_names=joint_names,
-                   source_nodes=source_nodes, normalize=normalize, name=name, paths=paths, columns=columns)
+                   source_nodes=source_nodes, normalize=normalize, name=name, paths=paths, columns=columns,
+                   morph_targets=morph_targets, morph_names=morph_names, morph_weights=morph_weights)
+
+    # ---- morph targets ----
+    @property
+    def num_morph_targets(self) -> int:
+        """K, the number of morph targets."""
+        return self._morph.num_targets
+
+    @property
+    def morph_names(self) -> Tuple[str, ...]:
+        """(K,) each target's label."""
+        return self._morph_names
+
+    @property
+    def morph_weights(self) -> np.ndarray:
+        """(K,) float32, a new array: the current morph weights."""
+        return self._morph_weights.copy()
+
+    def set_morph_weights(self, weights) -> None:
+        """Set the (K,) finite morph weights (ValueError otherwise, and nothing changes)."""
+        self._morph_weights = morph_weights_array(weights, self.num_morph_targets).copy()
+
+    def morph_targets(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(offsets (K+1,) uint32, vertices (nnz,) int32, dpositions (nnz, 3), dnormals (nnz, 3) float32)."""
+        m = self._morph
+        return m.offsets.copy(), m.vertices.copy(), m.dpositions.copy(), m.dnormals.copy()
+
+    def _morphed(self, weights: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """(V, 3) float64 bind positions and normals morphed by (K,) weights."""
+        if not weights.any():
+            return self._p64, self._n64
+        w = weights.astype(np.float64)
+        return (self._p64 + np.einsum("k,kvc->vc", w, self._morph_dp),
+                self._n64 + np.einsum("k,kvc->vc", w, self._morph_dn))
 
     # ---- read-only data (copies, so the model cannot be changed by accident) ----
     @property
@@ -401,7 +447,7 @@ class Model:
         if out is not None:
             out_array(out, (self.num_vertices, 3))
         M = self._skinning_matrices(self._pose, self._root_translation, self._local, self._use_local)
-        positions = (lbs if method == "lbs" else dqs)(M, self._w64, self._p64)
+        positions = (lbs if method == "lbs" else dqs)(M, self._w64, self._morphed(self._morph_weights)[0])
         if out is None:
             return np.ascontiguousarray(positions, dtype=np.float32)
         out[...] = positions
@@ -427,7 +473,8 @@ class Model:
         else:
             out_array(out_normals, shape, "out_normals")
         M = self._skinning_matrices(self._pose, self._root_translation, self._local, self._use_local)
-        out[...], out_normals[...] = (lbs if method == "lbs" else dqs)(M, self._w64, self._p64, self._n64)
+        bind_p, bind_n = self._morphed(self._morph_weights)
+        out[...], out_normals[...] = (lbs if method == "lbs" else dqs)(M, self._w64, bind_p, bind_n)
         return out, out_normals
 
     def with_weights(self, weights, normalize: bool = False) -> Model:
@@ -437,7 +484,9 @@ class Model:
         other = Model.from_arrays(self.parents, self.rest_local, self.bind_vertices, self.faces, weights,
                                   inverse_bind=self.column_inverse_bind() if self.explicit_inverse_bind else None,
                                   joint_names=self.joint_names, source_nodes=self.source_nodes,
-                                  normalize=normalize, name=self.name, paths=self.paths, columns=self.columns)
+                                  normalize=normalize, name=self.name, paths=self.paths, columns=self.columns,
+                                  morph_targets=self.morph_targets() if self.num_morph_targets else None,
+                                  morph_names=self.morph_names, morph_weights=self.morph_weights)
         set_extras(other, extras_of(self))
         return other
 
@@ -451,7 +500,7 @@ class Model:
 
 
 def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None, normals: bool = False,
-               out_normals=None):
+               out_normals=None, morph_weights=None):
     """Skin many poses at once: (N, J, 3) radians or (N, J, 4, 4) local transforms (as
     Model.set_local_transforms takes them) -> (N, V, 3) float32 positions.
 
@@ -459,6 +508,7 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
     (None or a positive int) is checked like the C++ backend's and otherwise ignored. ``out``, if given, must be a
     float32 (N, V, 3) C-contiguous array; it is filled and returned. With ``normals`` (or an
     ``out_normals`` array) the skinned normals are returned too, as ``(positions, normals)``.
+    morph_weights: (N, K) each pose's morph weights, or None: the model's current ones.
     """
     method = check_method(method)
     check_threads(threads)
@@ -468,6 +518,9 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
     else:
         p = real_array(poses, (None, model.num_joints, 3), "poses", dtype=np.float64)
     result_shape = (len(p), model.num_vertices, 3)
+    K = model.num_morph_targets
+    mw = (np.broadcast_to(model._morph_weights, (len(p), K)) if morph_weights is None
+          else morph_weights_array(morph_weights, K, "morph_weights", leading=(len(p),)))
     out = np.empty(result_shape, dtype=np.float32) if out is None else out_array(out, result_shape)
     want_normals = normals or out_normals is not None
     if want_normals:
@@ -483,10 +536,11 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
         with np.errstate(all="ignore"):
             M = world[model._columns] @ model._column_inv
         check_pose_range(world, M, "poses", model._joint_names, pose=n, columns=model._column_list())
+        bind_p, bind_n = model._morphed(mw[n])
         if want_normals:
-            out[n], out_normals[n] = skin(M, model._w64, model._p64, model._n64)
+            out[n], out_normals[n] = skin(M, model._w64, bind_p, bind_n)
         else:
-            out[n] = skin(M, model._w64, model._p64)
+            out[n] = skin(M, model._w64, bind_p)
     return (out, out_normals) if want_normals else out
 
 

@@ -256,6 +256,21 @@ def cases():
         "a base colour of -1 (was kept; the specification's range is [0, 1])")
     # What float32 cannot hold (docs/conventions.md): refused when the model is built, so these
     # entries go through load_model in both backends ("load": "model"), not load_gltf_arrays only.
+    # Morph targets (issue #29, sec. 3.7.2.2): counts, weights and channels that do not fit.
+    add("morph_target_counts_differ.gltf", edit(lambda b: _morph(b, second_primitive_targets=0)),
+        "meshes[0].primitives[1].targets", "targets", "two primitives of one mesh with 1 and 0 morph targets")
+    add("morph_mesh_weights_too_long.gltf", edit(lambda b: _morph(b, mesh_weights=[0.5, 0.5])),
+        "meshes[0].weights", "weights", "mesh.weights of 2 for 1 morph target")
+    add("morph_node_weights_too_short.gltf", edit(lambda b: _morph(b, node_weights=[])),
+        "nodes[0].weights", "weights", "node.weights of 0 for 1 morph target")
+    add("morph_target_count_not_vertices.gltf", edit(lambda b: _morph(b, delta_rows=5)),
+        "meshes[0].primitives[0].targets[0].POSITION", "vertices", "a target of 5 deltas for 6 vertices")
+    add("morph_channel_node_without_mesh.gltf", edit(lambda b: _morph(b, channel_node=2)),
+        "animations[0].channels[0].target.node", "mesh", "a weights channel on a joint node without a mesh")
+    add("morph_channel_mesh_without_targets.gltf", edit(lambda b: _morph(b, targets=False)),
+        "animations[0].channels[0].target.node", "morph targets", "a weights channel on a mesh without targets")
+    add("morph_channel_output_count.gltf", edit(lambda b: _morph(b, channel_values=3)),
+        "animations[0].samplers[0].output", "values for", "a weights channel of 3 values for 2 keys of 1 target")
     add("node_scale_zero_in_float32.gltf", edit(lambda b: b.json["nodes"][2].update(scale=[1e-50] * 3)),
         "nodes[2]", "float32", "a joint scaled by 1e-50: valid in float64, 0 in float32 (DQS gave NaN)")
     add("node_scales_underflow_in_float32.gltf", _small_scale_chain(), "nodes[3]", ["float32", "underflow"],
@@ -273,6 +288,27 @@ def _small_scale_chain():
         b.json["nodes"][n]["scale"] = [1e-20] * 3
     b.json["skins"][0].pop("inverseBindMatrices")  # identity: the rest pose alone must fail
     return data_doc(b)
+
+
+def _morph(b, targets=True, second_primitive_targets=None, mesh_weights=None, node_weights=None, delta_rows=6,
+           channel_node=None, channel_values=None):
+    """two_bone with one morph target (+z on every vertex), broken as the arguments say."""
+    prim = b.json["meshes"][0]["primitives"][0]
+    if targets:
+        prim["targets"] = [{"POSITION": b.accessor(np.tile([0.0, 0.0, 1.0], (delta_rows, 1)))}]
+    if second_primitive_targets is not None:
+        second = {k: v for k, v in prim.items() if k != "targets"}
+        second["targets"] = [dict(prim["targets"][0])] * second_primitive_targets
+        b.json["meshes"][0]["primitives"].append(second)
+    if mesh_weights is not None:
+        b.json["meshes"][0]["weights"] = mesh_weights
+    if node_weights is not None:
+        b.json["nodes"][0]["weights"] = node_weights
+    if channel_node is not None or channel_values is not None or not targets:
+        t = b.accessor(np.array([0.0, 1.0], np.float32))
+        v = b.accessor(np.linspace(0, 1, channel_values or 2).astype(np.float32))
+        b.json["animations"] = [{"samplers": [{"input": t, "output": v}], "channels": [
+            {"sampler": 0, "target": {"node": 0 if channel_node is None else channel_node, "path": "weights"}}]}]
 
 
 def _twice_animated(b):
