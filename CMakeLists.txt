@@ -40,7 +40,8 @@ if(PYSKIN_SANITIZE)
   # -O1 comes after the -O3 above (the last -O wins): the level ASan documents, with every check
   # kept, and a compile many times shorter than -O3's (UBSan's checks multiply what -O3 inlines).
   # -g1: line tables, enough for the reports' stack traces.
-  target_compile_options(pyskin_core PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer -O1 -g1)
+  target_compile_options(pyskin_core PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer -g1)
+  target_compile_options(pyskin_core PRIVATE -O1)
   target_link_options(pyskin_core PUBLIC -fsanitize=address,undefined)
   # No link-time optimisation either (pybind11 adds it unless this is defined): it redoes the
   # whole compile at link time for nothing a sanitizer needs.
@@ -54,5 +55,11 @@ if(SKBUILD)
   file(GLOB PYSKIN_BINDING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/bindings/*.cpp)
   pybind11_add_module(_core ${PYSKIN_BINDING_SOURCES})
   target_link_libraries(_core PRIVATE pyskin_core)
+  if(PYSKIN_SANITIZE)
+    # The bindings at -O0, every check still in: pybind11's templates under ASan + UBSan took
+    # over half the sanitized build at -O1, and -O0 halves that; they only convert types, so
+    # the tests hardly run slower (the core's kernels stay at -O1).
+    target_compile_options(_core PRIVATE -O0)
+  endif()
   install(TARGETS _core DESTINATION pyskin)
 endif()
