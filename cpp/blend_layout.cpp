@@ -110,7 +110,7 @@ BlendLayout make_blend_layout(const Weights& w, const float* positions, const fl
         for (std::size_t t = 0; t < tiles; ++t)
             for (std::size_t l = 0; l < T; ++l) {
                 const std::size_t i = static_cast<std::size_t>(std::max(out.tile_vertex[t * T + l], 0));
-                if (out.tile_vertex[t * T + l] >= 0) out.tile_slot[i] = static_cast<std::uint32_t>(t * T + l);
+                if (out.tile_vertex[t * T + l] >= 0) out.tile_slot[i] = static_cast<std::uint32_t>(t * 3 * T + l);
                 for (std::size_t c = 0; c < 3; ++c) {
                     out.tile_position[(t * 3 + c) * T + l] = positions[3 * i + c];
                     out.tile_normal[(t * 3 + c) * T + l] = normals[3 * i + c];

@@ -50,7 +50,7 @@ struct BlendLayout {
     std::vector<std::uint32_t> tile_group;   // (G+1) the first tile of each group
     std::vector<float> tile_position;        // (T, 3, tile) the lanes' bind x, y, z (padding: vertex 0)
     std::vector<float> tile_normal;          // (T, 3, tile) the same for the bind normals
-    std::vector<std::uint32_t> tile_slot;    // (V) where each vertex is in the tiles: tile * tile + lane
+    std::vector<std::uint32_t> tile_slot;    // (V) each vertex's x in tile_position (y, z: + tile, + 2 tile)
 
     // The bind pose the layout was made for, (V, 3) each: the kernels read it from here.
     std::vector<float> positions;

@@ -69,10 +69,10 @@ void morph_layout(const BlendLayout& bind, const MorphTargets& t, const float* p
         if (!(previous && previous[k] != 0.0f) && weights[k] == 0.0f) continue;
         for (std::uint32_t e = t.offsets[k]; e < t.offsets[k + 1]; ++e) {
             const std::size_t i = static_cast<std::size_t>(t.vertex[e]);
-            const std::size_t slot = morphed.tile_slot[i], tile = slot / T, lane = slot % T;
+            const std::size_t slot = morphed.tile_slot[i];
             for (std::size_t c = 0; c < 3; ++c) {
-                morphed.tile_position[(tile * 3 + c) * T + lane] = P[3 * i + c];
-                morphed.tile_normal[(tile * 3 + c) * T + lane] = N[3 * i + c];
+                morphed.tile_position[slot + c * T] = P[3 * i + c];
+                morphed.tile_normal[slot + c * T] = N[3 * i + c];
             }
         }
     }
