@@ -172,6 +172,9 @@ def _info(args: argparse.Namespace) -> int:
         print(f"part {k}: {part.name!r}, {how}, vertices {part.vertices[0]}..{part.vertices[1]}, "
               f"faces {part.faces[0]}..{part.faces[1]}"
               + (f", material {part.material}" if part.material is not None else ""))
+    weights = model.morph_weights
+    for k, name in enumerate(model.morph_names):
+        print(f"morph target {k}: {name!r}, default weight {float(weights[k]):g}")
     for note in model.notes:
         print(f"skipped: {note}")
     return 0

@@ -343,3 +343,17 @@ def test_the_app_follows_a_clip_that_animates_morph_weights(tmp_path):
     s.set_clip_time(0.5)
     assert_allclose(s.model.morph_weights, [0.5, 0.5], atol=1e-6)
     assert_allclose(s.model.skin()[2], [0.5, 1.5, 0], atol=1e-6)
+
+
+def test_cli_info_and_pose_use_the_morph_targets(tmp_path, capsys):
+    from pyskin.cli import main
+
+    path = _animated(tmp_path, "LINEAR")
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "morph target 0: 'M/0', default weight 0" in out
+    assert "morph target 1: 'M/1', default weight 0" in out
+    obj = tmp_path / "posed.obj"
+    assert main(["pose", str(path), "--time", "0.5", "-o", str(obj)]) == 0  # the clip's weights at 0.5 s: 0.5, 0.5
+    lines = [ln.split() for ln in obj.read_text().splitlines() if ln.startswith("v ")]
+    assert_allclose([float(x) for x in lines[2][1:]], [0.5, 1.5, 0], atol=1e-5)
