@@ -148,16 +148,22 @@ void Model::set_morph_weights(const float* w) {
     const std::size_t K = morphs_.num_targets();
     for (std::size_t k = 0; k < K; ++k)
         if (!std::isfinite(w[k])) throw std::invalid_argument("morph weight " + std::to_string(k) + " must be finite");
-    morph_weights_.assign(w, w + K);
-    morph_active_ = any_weight(w, K);
-    if (!morph_active_) return;  // morphed_ stays as it is, for the next weights to start from
+    if (!any_weight(w, K)) {  // morphed_ stays as it is, for the next weights to start from
+        morph_weights_.assign(w, w + K);
+        morph_active_ = false;
+        return;
+    }
     if (!morphed_made_) {
         morphed_ = layout_;
-        morph_layout(layout_, morphs_, nullptr, w, morphed_);
+        morphed_for_.assign(K, 0.0f);
         morphed_made_ = true;
-    } else {
-        morph_layout(layout_, morphs_, morphed_for_.data(), w, morphed_);
     }
+    if (!morph_layout(layout_, morphs_, morphed_for_.data(), w, morphed_)) {
+        morph_layout(layout_, morphs_, w, morphed_for_.data(), morphed_);  // back as it was (finite then)
+        throw std::invalid_argument("morph weights: a morphed vertex or normal is beyond float32's range");
+    }
+    morph_weights_.assign(w, w + K);
+    morph_active_ = true;
     morphed_for_ = morph_weights_;
 }
 

@@ -54,7 +54,8 @@ public:
     // Joint-to-world for the current pose.
     const std::vector<glm::mat4>& joint_to_world() const;
 
-    // Morph target weights (K, finite, else std::invalid_argument and nothing changes). All zero:
+    // Morph target weights (K, finite, and the morphed bind pose within float32's range, else
+    // std::invalid_argument and nothing changes). All zero:
     // skin() reads the bind layout itself (the same bits as a model without targets); else a
     // morphed copy of it, rebuilt here from the entries of the targets active before or now.
     const MorphTargets& morph_targets() const { return morphs_; }

@@ -37,7 +37,7 @@ bool any_weight(const float* weights, std::size_t K) {
     return false;
 }
 
-void morph_layout(const BlendLayout& bind, const MorphTargets& t, const float* previous, const float* weights,
+bool morph_layout(const BlendLayout& bind, const MorphTargets& t, const float* previous, const float* weights,
                   BlendLayout& morphed) {
     const std::size_t K = t.num_targets();
     float* P = morphed.positions.data();
@@ -65,6 +65,7 @@ void morph_layout(const BlendLayout& bind, const MorphTargets& t, const float* p
     }
     // The LBS tiles' copies of the same vertices (structure of arrays, BlendLayout::tile_slot).
     const std::size_t T = morphed.tile;
+    bool finite = true;
     for (std::size_t k = 0; k < K; ++k) {
         if (!(previous && previous[k] != 0.0f) && weights[k] == 0.0f) continue;
         for (std::uint32_t e = t.offsets[k]; e < t.offsets[k + 1]; ++e) {
@@ -73,9 +74,11 @@ void morph_layout(const BlendLayout& bind, const MorphTargets& t, const float* p
             for (std::size_t c = 0; c < 3; ++c) {
                 morphed.tile_position[slot + c * T] = P[3 * i + c];
                 morphed.tile_normal[slot + c * T] = N[3 * i + c];
+                finite = finite && std::isfinite(P[3 * i + c]) && std::isfinite(N[3 * i + c]);
             }
         }
     }
+    return finite;
 }
 
 }  // namespace pyskin

@@ -39,8 +39,9 @@ bool any_weight(const float* weights, std::size_t K);
 // of every target active in `previous` or `weights` are set again from `bind` plus, target by
 // target in ascending order, w_k * d_k. A vertex's result depends only on `weights`, never on
 // `previous`; the work is the entries of the targets active in either. previous may be null
-// (morphed is then a plain copy of bind).
-void morph_layout(const BlendLayout& bind, const MorphTargets& targets, const float* previous, const float* weights,
+// (morphed is then a plain copy of bind). Returns false when a morphed position or normal is not
+// finite (float32 cannot hold it; morphed then holds it: morph again with other weights).
+bool morph_layout(const BlendLayout& bind, const MorphTargets& targets, const float* previous, const float* weights,
                   BlendLayout& morphed);
 
 }  // namespace pyskin

@@ -275,7 +275,9 @@ void skin_batch(Method method, const Skeleton& skeleton, const BlendLayout& layo
         const BlendLayout* L = &layout;
         if (any_weight(row, K)) {
             if (!last) work = layout;
-            morph_layout(layout, *morphs, last, row, work);
+            if (!morph_layout(layout, *morphs, last, row, work))  // the poses before are written
+                throw std::invalid_argument("pose " + std::to_string(n) +
+                                            ": the morph weights move a vertex or normal beyond float32's range");
             last = row;
             L = &work;
         }

@@ -357,3 +357,18 @@ def test_cli_info_and_pose_use_the_morph_targets(tmp_path, capsys):
     assert main(["pose", str(path), "--time", "0.5", "-o", str(obj)]) == 0  # the clip's weights at 0.5 s: 0.5, 0.5
     lines = [ln.split() for ln in obj.read_text().splitlines() if ln.startswith("v ")]
     assert_allclose([float(x) for x in lines[2][1:]], [0.5, 1.5, 0], atol=1e-5)
+
+
+@pytest.mark.parametrize("B", BACKENDS)
+def test_weights_that_overflow_float32_are_refused(B, tmp_path):
+    """A finite weight times a finite delta can leave float32's range: refused, the model unchanged."""
+    m = B.load_model(_skinned_with_target(two_bone()).write(tmp_path / "m.gltf"))
+    m.set_morph_weights([0.25])
+    before = m.skin_with_normals()
+    with pytest.raises(ValueError, match="float32"):
+        m.set_morph_weights([3e38])
+    assert_array_equal(m.morph_weights, np.float32([0.25]))
+    assert_array_equal(m.skin_with_normals()[0], before[0])
+    assert_array_equal(m.skin_with_normals()[1], before[1])
+    with pytest.raises(ValueError, match="pose 1"):
+        B.skin_batch(m, np.zeros((2, m.num_joints, 3)), morph_weights=[[1.0], [3e38]])

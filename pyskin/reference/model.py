@@ -10,6 +10,7 @@ import numpy as np
 
 from pyskin._checks import (
     BVH_SUFFIXES,
+    FLOAT32_MAX,
     GLTF_SUFFIXES,
     METHODS,
     affine_array,
@@ -188,8 +189,16 @@ class Model:
         return self._morph_weights.copy()
 
     def set_morph_weights(self, weights) -> None:
-        """Set the (K,) finite morph weights (ValueError otherwise, and nothing changes)."""
-        self._morph_weights = morph_weights_array(weights, self.num_morph_targets).copy()
+        """Set the (K,) finite morph weights (ValueError otherwise, or when a morphed vertex or
+        normal is beyond float32's range, and nothing changes)."""
+        w = morph_weights_array(weights, self.num_morph_targets).copy()
+        self._check_morphed(w, "morph weights")
+        self._morph_weights = w
+
+    def _check_morphed(self, weights: np.ndarray, what: str) -> None:
+        p, n = self._morphed(weights)
+        if not ((np.abs(p) <= FLOAT32_MAX).all() and (np.abs(n) <= FLOAT32_MAX).all()):
+            raise ValueError(f"{what}: a morphed vertex or normal is beyond float32's range")
 
     def morph_targets(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(offsets (K+1,) uint32, vertices (nnz,) int32, dpositions (nnz, 3), dnormals (nnz, 3) float32)."""
@@ -536,6 +545,7 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
         with np.errstate(all="ignore"):
             M = world[model._columns] @ model._column_inv
         check_pose_range(world, M, "poses", model._joint_names, pose=n, columns=model._column_list())
+        model._check_morphed(mw[n], f"pose {n}: the morph weights")
         bind_p, bind_n = model._morphed(mw[n])
         if want_normals:
             out[n], out_normals[n] = skin(M, model._w64, bind_p, bind_n)
