@@ -19,8 +19,9 @@ BACKENDS = {"core": pyskin, "reference": pyskin.reference}
 # PYSKIN_CORE_TESTS=1 (set by .ci/sanitize for its ASan/UBSan run) keeps only the tests that
 # drive compiled code: the whole suite has already passed against the normal build, and a
 # sanitizer finds bugs in the C++ core alone. Deselected: the pure-Python reference's half of
-# every backend-parametrised test, and the files whose own subject is not the core (Blender,
-# Dask clusters, video encoding, the GUI, the CLI's argument handling, the package's metadata).
+# every backend-parametrised test, the growth-ratio timings (pytest.mark.growth), and the files
+# whose own subject is not the core (Blender, Dask clusters, video encoding, the GUI, the CLI's
+# argument handling, the package's metadata).
 # Every other file runs, new ones included.
 NOT_CORE_TESTS = ("interop/", "gui_scenarios/", "test_dask.py", "test_video.py", "test_gui_",
                   "test_cli.py", "test_cli_weights.py", "test_package.py")
@@ -29,6 +30,8 @@ NOT_CORE_TESTS = ("interop/", "gui_scenarios/", "test_dask.py", "test_video.py",
 def _drives_only_python(item) -> bool:
     path = item.path.relative_to(ROOT / "tests").as_posix()
     if any(path.startswith(p) for p in NOT_CORE_TESTS):
+        return True
+    if item.get_closest_marker("growth"):  # a timing of Python readers: meaningless under ASan
         return True
     callspec = getattr(item, "callspec", None)
     return callspec is not None and callspec.params.get("backend") == "reference"

@@ -458,6 +458,7 @@ def end_sites(n: int) -> bytes:
     return "\n".join(lines).encode()
 
 
+@pytest.mark.growth
 def test_many_end_sites_are_named_in_linear_time(tmp_path, backend):
     # Each End Site's name probed Hips_end.1, .2, ... from 1: 28 s for 10^4 End Sites.
     from timing import SUBQUADRATIC, growth

@@ -176,6 +176,7 @@ def test_a_bvh_clip_round_trips_through_a_clip_file(tmp_path):
     assert_allclose(back.sample_many(times), clip.sample_many(times), rtol=0, atol=1e-9)
 
 
+@pytest.mark.growth
 def test_a_long_name_list_with_a_repeat_is_refused_in_linear_time(humanoid):
     # list.count per name: 60-90 s for 40,000 names; and the model's names against a set rebuilt each time.
     from timing import SUBQUADRATIC, growth

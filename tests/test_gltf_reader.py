@@ -533,6 +533,7 @@ def joint_chain(n: int, prims: int = 1) -> Builder:
     return b
 
 
+@pytest.mark.growth
 def test_a_long_joint_chain_loads_in_linear_time(tmp_path):
     # Each joint's root and nearest joint ancestor were found by walking up: 40 s for 10^4 joints.
     from timing import SUBQUADRATIC, growth
@@ -547,6 +548,7 @@ def test_a_long_joint_chain_loads_in_linear_time(tmp_path):
     assert growth(run, 2500) < SUBQUADRATIC
 
 
+@pytest.mark.growth
 def test_many_primitives_and_non_joint_ancestors_load_in_linear_time(tmp_path):
     from timing import SUBQUADRATIC, growth
 
@@ -609,6 +611,7 @@ def test_reading_the_same_accessors_again_and_again_is_capped_in_total(tmp_path)
     assert "accessors[3]" in err.reason
 
 
+@pytest.mark.growth
 def test_many_animations_each_with_its_own_accessors_load_in_linear_time(tmp_path):
     """10^5 animations (or channels), each with its own key times and values, cost linear time
     (about 0.25 ms each: ~25 s for 10^5, constant work per clip, not a search per channel)."""
