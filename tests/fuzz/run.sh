@@ -11,11 +11,8 @@
 # reader, tests/fuzz/fuzz_gltf.py, bvh the BVH reader and writer, tests/fuzz/fuzz_bvh.py, the
 # others tests/fuzz/fuzz_parsers.py). The first run builds, in
 # $PYSKIN_FUZZ_DIR (default: .fuzz in the repository; ignored by git):
-#   venv/               a venv with atheris and pyskin built by clang with
-#                       -fsanitize=fuzzer-no-link (coverage) and PYSKIN_SANITIZE=ON (ASan+UBSan),
-#                       installed editable with the test extras, so that `.ci/sanitize --fuzz-build`
-#                       runs the core's tests against this same build (CI builds it once)
-#   build/              its build tree (only what changed is rebuilt)
+#   venv/               a venv with atheris, numpy and pyskin built by clang with
+#                       -fsanitize=fuzzer-no-link (coverage) and PYSKIN_SANITIZE=ON (ASan+UBSan)
 #   asan_with_fuzzer.so the ASan runtime merged with libFuzzer, preloaded into python
 #   corpus/<parser>/    the corpus libFuzzer grows (seeds come from tests/fuzz/corpus/<parser>)
 #   artifacts/          inputs that crashed, and a log per parser
@@ -59,8 +56,7 @@ if [ ! -x "$DIR/venv/bin/python" ]; then
   rebuild=1
 fi
 if [ "$rebuild" = 1 ] || ! "$DIR/venv/bin/python" -c "import pyskin._core" 2>/dev/null; then
-  (cd "$ROOT" && CC=clang CXX=clang++ nice -n 10 "$DIR/venv/bin/pip" install -q --no-build-isolation \
-    -e ".[gui,test,video,weights]" \
+  (cd "$ROOT" && CC=clang CXX=clang++ nice -n 10 "$DIR/venv/bin/pip" install -q --no-build-isolation . \
     -C build-dir="$DIR/build" -C cmake.build-type=RelWithDebInfo \
     -C cmake.define.PYSKIN_SANITIZE=ON -C cmake.define.CMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link)
 fi
