@@ -20,9 +20,16 @@ L_WRIST, L_ELBOW, L_SHOULDER, L_CLAVICLE, SPINE = 7, 6, 5, 4, 1
 R_WRIST, L_ANKLE, R_ANKLE = 11, 14, 17
 
 
-@pytest.fixture(params=[pyskin, pyskin.reference], ids=["core", "reference"])
-def humanoid(request):
+@pytest.fixture(scope="module", params=[pyskin, pyskin.reference], ids=["core", "reference"])
+def loaded_humanoid(request):
+    """Loaded once per backend: the reference's pure-Python load takes 1.4 s."""
     return request.param.load_model(DATA / "humanoid")
+
+
+@pytest.fixture
+def humanoid(loaded_humanoid):
+    """A fresh rest-pose humanoid for each test (copy() is independent: tests/test_pickle.py)."""
+    return loaded_humanoid.copy()
 
 
 def test_forward_is_the_models_kinematics(humanoid):
