@@ -169,6 +169,15 @@ def decompose_trs_many(m, tol: float = 1e-5) -> Tuple[np.ndarray, np.ndarray, np
     return m[..., :3, 3].copy(), q, scale, ok
 
 
+def _hermite(p0, m0, p1, m1, u, dt):
+    """The glTF CUBICSPLINE step (glTF 2.0, Appendix C) between keys p0 and p1 with out-tangent
+    m0 and in-tangent m1, at u in [0, 1] of a key interval dt seconds long; arrays broadcast
+    (every sampler here, one formula)."""
+    u2, u3 = u * u, u * u * u
+    return ((2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * dt * m0
+            + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * dt * m1)
+
+
 def _slerp(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:
     d = float(np.dot(q0, q1))
     if d < 0.0:  # shortest path: q and -q are the same rotation
@@ -231,9 +240,7 @@ class _TrackGroup:
             if rotation:
                 return _slerp_rows(_unit_rows(keys[:, k]), _unit_rows(keys[:, k + 1]), u)
             return keys[:, k] + u * (keys[:, k + 1] - keys[:, k])
-        u2, u3 = u * u, u * u * u
-        v = ((2 * u3 - 3 * u2 + 1) * keys[:, k] + (u3 - 2 * u2 + u) * dt * self.values[:, k, 2]
-             + (-2 * u3 + 3 * u2) * keys[:, k + 1] + (u3 - u2) * dt * self.values[:, k + 1, 0])
+        v = _hermite(keys[:, k], self.values[:, k, 2], keys[:, k + 1], self.values[:, k + 1, 0], u, dt)
         return _unit_rows(v) if rotation else v
 
 
@@ -266,11 +273,7 @@ class _TrackGroup:
             in_tangent = self.values[:, k0 + 1, 0].swapaxes(0, 1)
             if rotation:  # the Hermite step runs on the keys as stored, as sample() does
                 a, b = self.values[:, k0, 1].swapaxes(0, 1), self.values[:, k0 + 1, 1].swapaxes(0, 1)
-            u = u[..., None]
-            u2, u3 = u * u, u * u * u
-            d = dt[:, None, None]
-            v = ((2 * u3 - 3 * u2 + 1) * a + (u3 - 2 * u2 + u) * d * out_tangent
-                 + (-2 * u3 + 3 * u2) * b + (u3 - u2) * d * in_tangent)
+            v = _hermite(a, out_tangent, b, in_tangent, u[..., None], dt[:, None, None])
             if rotation:
                 v = _unit_nd(v)
         end = np.flatnonzero(k >= last)  # at or past the last key: that key, as sample() returns it
@@ -352,12 +355,7 @@ class KeyframeTrack:
             if self.path == "rotation":
                 return _slerp(keys[k] / np.linalg.norm(keys[k]), keys[k + 1] / np.linalg.norm(keys[k + 1]), u)
             return keys[k] + u * (keys[k + 1] - keys[k])
-        u2, u3 = u * u, u * u * u
-        out_tangent = self.values[k, 2]
-        in_tangent = self.values[k + 1, 0]
-        v = ((2 * u3 - 3 * u2 + 1) * keys[k] + (u3 - 2 * u2 + u) * dt * out_tangent
-             + (-2 * u3 + 3 * u2) * keys[k + 1] + (u3 - u2) * dt * in_tangent)
-        return self._finish(v)
+        return self._finish(_hermite(keys[k], self.values[k, 2], keys[k + 1], self.values[k + 1, 0], u, dt))
 
     def _finish(self, v: np.ndarray) -> np.ndarray:
         if self.path == "rotation":
@@ -416,9 +414,7 @@ class WeightsTrack:
         u = (t - times[k]) / dt if dt > 0 else 0.0
         if not cubic:
             return keys[k] + u * (keys[k + 1] - keys[k])
-        u2, u3 = u * u, u * u * u
-        return ((2 * u3 - 3 * u2 + 1) * keys[k] + (u3 - 2 * u2 + u) * dt * self.values[k, 2]
-                + (-2 * u3 + 3 * u2) * keys[k + 1] + (u3 - u2) * dt * self.values[k + 1, 0])
+        return _hermite(keys[k], self.values[k, 2], keys[k + 1], self.values[k + 1, 0], u, dt)
 
 
 class Clip:
