@@ -680,7 +680,7 @@ class Clip:
 
     # -- key editing -----------------------------------------------------------------------------
 
-    def set_key(self, t: float, value, model=None, *, root_translation=None) -> None:
+    def set_key(self, t: float, value, model=None, *, root_translation=None, morph_weights=None) -> None:
         """Key the pose ``value`` at time t (seconds); a key within KEY_TOLERANCE of t is replaced.
 
         value: (J, 4, 4) local transforms (as Model.local_transforms() gives them), or a (J, 3)
@@ -699,11 +699,17 @@ class Clip:
         unchanged there. ValueError (the clip unchanged) for a bad shape, a non-finite value, or
         a local transform that is not translation @ rotation @ positive scale after the prefix.
         "Differs" is beyond REST_TOLERANCE (float32 precision).
+
+        morph_weights: (K,) the model's morph weights at t, keyed the same way into the weights
+        tracks (a target without a track whose weight differs from morph_defaults gets a new
+        LINEAR track over every key time, morph_defaults at the others). A clip without morph
+        targets (K = 0) gains K targets with default weight 0; another K is a ValueError.
         """
         t = float(t)
         if not math.isfinite(t):
             raise ValueError(f"t must be finite, not {t}")
         local = self._local_of(value, model, root_translation)
+        weights = None if morph_weights is None else self._morph_key_of(morph_weights)
         num = self.num_joints
         old_keys = self.keys
         near = old_keys[np.abs(old_keys - t) <= KEY_TOLERANCE]
@@ -746,6 +752,9 @@ class Clip:
                 vals = np.repeat(r[None], len(times), axis=0)
                 vals[int(np.searchsorted(times, t))] = v if path != "rotation" or np.dot(v, r) >= 0 else -v
                 tracks.append(KeyframeTrack(j, path, times, vals, "LINEAR"))
+        if weights is not None:
+            self._set_morphs(_weights_with_key(self.weight_tracks, self.morph_defaults, weights, t, old_keys),
+                             self.morph_defaults if len(self.morph_defaults) else np.zeros(len(weights)))
         self._setup(self.name, self.rest_local, tracks, tuple(rest_trs), self.prefix)
 
     def remove_key(self, t: float) -> None:
@@ -764,11 +773,30 @@ class Clip:
             if hit.all():
                 continue
             tracks.append(KeyframeTrack(tr.joint, tr.path, tr.times[~hit], tr.values[~hit], tr.interpolation))
+        weight_tracks = []
+        for wt in self.weight_tracks:  # the morph weights keyed there go too, by the same rule
+            hit = np.abs(wt.times - t) <= KEY_TOLERANCE
+            found |= bool(hit.any())
+            if not hit.all():
+                weight_tracks.append(wt if not hit.any() else
+                                     WeightsTrack(wt.first, wt.times[~hit], wt.values[~hit], wt.interpolation))
         if not found:
             raise ValueError(f"the clip has no key at {t:g} s (keys: {', '.join(f'{k:g}' for k in self.keys)})")
-        if not tracks:
+        if not tracks and not weight_tracks:
             raise ValueError(f"{t:g} s is the clip's only key; a clip needs at least one")
+        self._set_morphs(weight_tracks, self.morph_defaults)
         self._setup(self.name, self.rest_local, tracks, self.rest_trs, self.prefix)
+
+    def _morph_key_of(self, morph_weights) -> np.ndarray:
+        """set_key's morph_weights as (K,) float64, checked against the clip's K."""
+        w = np.asarray(morph_weights, np.float64)
+        if w.ndim != 1:
+            raise ValueError(f"morph_weights must have shape (K,), not {w.shape}")
+        if self.num_morph_targets and len(w) != self.num_morph_targets:
+            raise ValueError(f"morph_weights has {len(w)} targets but the clip has {self.num_morph_targets}")
+        if not np.all(np.isfinite(w)):
+            raise ValueError("morph_weights must be finite")
+        return w
 
     def _local_of(self, value, model, root_translation) -> np.ndarray:
         """set_key's value as (J, 4, 4) float64 local transforms."""
@@ -794,6 +822,38 @@ class Clip:
         if not np.all(np.isfinite(local)):
             raise ValueError("the pose must be finite")
         return local
+
+
+def _weights_with_key(tracks: Sequence[WeightsTrack], defaults: np.ndarray, w: np.ndarray, t: float,
+                      old_keys: np.ndarray) -> List[WeightsTrack]:
+    """The weights tracks with w (K,) keyed at t (Clip.set_key's rule for morph weights): every
+    track gets its slice of w at t; each target no track sets whose weight differs from its
+    default (0 past the defaults) gets a LINEAR track of its own over old_keys and t, the
+    default at the other keys."""
+    out = []
+    covered = np.zeros(len(w), bool)
+    for tr in tracks:
+        covered[tr.first: tr.first + tr.width] = True
+        cubic = tr.interpolation == "CUBICSPLINE"
+        times, values = tr.times.copy(), tr.values.copy()
+        hit = np.flatnonzero(np.abs(times - t) <= KEY_TOLERANCE)
+        if hit.size:
+            i = int(hit[0])
+        else:
+            i = int(np.searchsorted(times, t))
+            times = np.insert(times, i, t)
+            values = np.insert(values, i, np.zeros((3, tr.width)) if cubic else 0.0, axis=0)
+        (values[:, 1] if cubic else values)[i] = w[tr.first: tr.first + tr.width]
+        out.append(WeightsTrack(tr.first, times, values, tr.interpolation))
+    d = np.zeros(len(w))
+    d[:min(len(w), len(defaults))] = defaults[:len(w)]
+    others = [k for k in old_keys if abs(k - t) > KEY_TOLERANCE]
+    times = np.array(sorted([*others, t]))
+    for k in np.flatnonzero(~covered & (np.abs(w - d) > REST_TOLERANCE)):
+        vals = np.full((len(times), 1), d[k])
+        vals[int(np.searchsorted(times, t)), 0] = w[k]
+        out.append(WeightsTrack(int(k), times, vals, "LINEAR"))
+    return out
 
 
 def _with_key(tr: KeyframeTrack, t: float, v: np.ndarray) -> KeyframeTrack:
