@@ -16,7 +16,9 @@ Version 2 (docs/motion.md has the whole format)::
 
 A key holds either an Euler pose (``rotations``, R = Rx Ry Rz in radians, over the model's rest,
 with an optional root translation) or each joint's local transform (``local``, 16 numbers,
-row-major), listed in ``joint_names`` order. Version 1 is ``{"format": "pyskin-pose",
+row-major), listed in ``joint_names`` order. A clip of a model with morph targets also has
+``"morph_names": [...]`` and, in every key, ``"morph_weights": [w, ...]`` in that order (the
+targets matched by name on reading). Version 1 is ``{"format": "pyskin-pose",
 "version": 1, "rotations": [...], "root_translation": [...]}`` in the model's joint order; it
 loads as a one-key clip at time 0. Every problem is a pyskin.ParseError naming the file, the
 JSON place (``keys[3].local[5]``) and the reason, and nothing is built from a bad file.
@@ -33,7 +35,7 @@ from typing import Any, List, Optional, Tuple, Union
 import numpy as np
 
 from ._files import read_regular_file
-from .clip import Clip, KeyframeTrack, _rest_of, decompose_trs_many, euler_from_local, euler_matrices
+from .clip import Clip, KeyframeTrack, WeightsTrack, _rest_of, decompose_trs_many, euler_from_local, euler_matrices
 from .errors import ParseError
 
 __all__ = ["FORMAT", "VERSION", "save_clip", "load_clip", "clip_to_json", "clip_from_json", "pose_from_json"]
@@ -74,17 +76,27 @@ def clip_to_json(model, clip: Clip, form: str = "auto") -> str:
             keys.append({"time": float(t), "rotations": angles[k].tolist(), "root_translation": root[k].tolist()})
         else:
             keys.append({"time": float(t), "local": local[k].reshape(len(rest), 16).tolist()})
+    morph_names = list(getattr(model, "morph_names", ()))
+    if clip.num_morph_targets:
+        if clip.num_morph_targets != len(morph_names):
+            raise ValueError(f"the clip has {clip.num_morph_targets} morph targets but {model.name} has "
+                             f"{len(morph_names)}")
+        for key in keys:
+            key["morph_weights"] = clip.sample_morph_weights(key["time"]).tolist()
     doc = {
         "format": FORMAT,
         "version": VERSION,
         "model": str(getattr(model, "name", "")),
         "name": clip.name,
         "joint_names": list(_joint_names(model)),
-        "interpolation": "STEP" if all(tr.interpolation == "STEP" for tr in clip.tracks) else "LINEAR",
+        "interpolation": "STEP" if all(tr.interpolation == "STEP" for tr in [*clip.tracks, *clip.weight_tracks])
+                         else "LINEAR",
         "frame_time": clip.frame_time,
         "angle_unit": "radians",
         "keys": keys,
     }
+    if clip.num_morph_targets:
+        doc["morph_names"] = morph_names
     return json.dumps(doc, indent=1)
 
 
@@ -260,7 +272,45 @@ def _v2(doc: dict, model, path: str) -> Clip:
         if isinstance(e, ParseError):
             raise
         raise ParseError(path, None, f"keys: {e}") from None
+    weights = _morph_keys(doc, keys, model, path)
+    if weights is not None:  # every target keyed at every key: the defaults are never read
+        track = WeightsTrack(0, times, weights, interpolation)
+        clip = Clip.from_tracks(clip.name, clip.rest_local, clip.tracks, clip.rest_trs, clip.prefix,
+                                frame_time=clip.frame_time, weight_tracks=[track],
+                                morph_defaults=np.asarray(model.morph_weights, np.float64))
     return clip
+
+
+def _morph_keys(doc: dict, keys: list, model, path: str) -> Optional[np.ndarray]:
+    """(len(keys), K) the keys' morph weights in the model's target order, or None when the
+    file has none; the targets are matched by name (``morph_names``)."""
+    has = ["morph_weights" in key for key in keys]
+    if not any(has) and "morph_names" not in doc:
+        return None
+    model_names = list(getattr(model, "morph_names", ()))
+    names = doc.get("morph_names")
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise ParseError(path, None, "morph_names: must be a list of strings (the keys hold morph_weights)")
+    if sorted(names) != sorted(model_names) or len(set(names)) != len(names):
+        missing = [n for n in model_names if n not in names]
+        extra = [n for n in names if n not in model_names]
+        parts = ([f"missing {_listing(missing)}"] if missing else []) + ([f"extra {_listing(extra)}"] if extra else [])
+        raise ParseError(path, None, f"morph_names: the file's morph targets do not match {model.name}'s: "
+                         + ("; ".join(parts) or "a name twice"))
+    order = np.array([names.index(n) for n in model_names], np.int64)  # model target -> file target
+    out = np.zeros((len(keys), len(names)))
+    for k, key in enumerate(keys):
+        place = f"keys[{k}].morph_weights"
+        row = key.get("morph_weights")
+        if not has[k]:
+            raise ParseError(path, None, f"{place}: missing (the file has morph_names: every key holds its weights)")
+        if not isinstance(row, list) or len(row) != len(names):
+            raise ParseError(path, None, f"{place}: must be a list of {len(names)} numbers (one per morph_names)")
+        for i, x in enumerate(row):
+            if not _is_number(x) or not abs(x) <= 3.4e38:
+                raise ParseError(path, None, f"{place}[{i}]: {_shown(x)} is not a finite number")
+        out[k] = row
+    return out[:, order]
 
 
 def _clip_from_local(rest, times, local, name, interpolation, path, order, names) -> Clip:
