@@ -413,21 +413,29 @@ def material_arguments(model) -> dict:
                                  getattr(model, "base_color_factor", None), getattr(model, "base_color_sampler", None))
 
 
-def material_groups(model) -> List[Tuple[np.ndarray, dict]]:
+def material_groups(model, shown: Optional[np.ndarray] = None) -> List[Tuple[np.ndarray, dict]]:
     """(faces (F_k, 3), draw_mesh base-colour arguments) for each material of a model: one group
     of every face with material_arguments(model) when ``model.face_materials`` is None, else
     one per entry of ``model.materials`` (dicts with base_color_factor and
     base_color_texture), holding the faces that name it. Draw every group into one frame (the
     z-buffer sorts them out); when any group's arguments are not empty, use a white base_color
-    for all, and each group gets its factor (white for a material that has none)."""
+    for all, and each group gets its factor (white for a material that has none).
+
+    shown: (F,) bool, the faces to draw (the app leaves hidden parts out); None: every face."""
     faces = np.asarray(model.faces)
     ids = getattr(model, "face_materials", None)
     materials = getattr(model, "materials", None)
+    if shown is not None:
+        shown = np.asarray(shown, bool)
+        if shown.shape != (len(faces),):
+            raise ValueError(f"shown must be ({len(faces)},) bool, not {shown.shape}")
     if ids is None or not materials:
-        return [(faces, material_arguments(model))]
+        return [(faces if shown is None else faces[shown], material_arguments(model))]
     ids = np.asarray(ids)
     if ids.shape != (len(faces),) or ids.min(initial=0) < 0 or ids.max(initial=0) >= len(materials):
         raise ValueError(f"face_materials must be ({len(faces)},) indices into the {len(materials)} materials")
+    if shown is not None:
+        faces, ids = faces[shown], ids[shown]
     uv = getattr(model, "texcoords", None)
     groups = []
     for k, m in enumerate(materials):

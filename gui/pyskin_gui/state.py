@@ -51,6 +51,7 @@ from pyskin.render import (
 )
 
 from .history import History
+from .parts import pickable_joints
 from .pose_library import PoseLibrary, SavedPose
 from .timeline import Timeline, key_times
 
@@ -237,6 +238,7 @@ class ModelEntry:
     auto_fit: bool = True   # refit when the view's shape changes, until the user moves the camera
     history: History = field(default_factory=History)   # this model's undo/redo
     poses: PoseLibrary = field(default_factory=PoseLibrary)   # this model's saved poses
+    hidden_parts: set = field(default_factory=set)   # indices into model.parts not drawn (parts.py)
 
     @property
     def label(self) -> str:
@@ -316,6 +318,7 @@ class _Snapshot:
     clips: tuple            # the model's clips (objects are replaced, never edited, once shown)
     clip_index: Optional[int]
     clip_time: float
+    morph: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))   # (K,) morph weights
 
 
 class AppState:
@@ -507,6 +510,7 @@ class AppState:
         world = self.model.joint_to_world()[:, :3, 3]
         screen = self.camera.project(world, width, height)
         d = np.hypot(screen[:, 0] - x, screen[:, 1] - y)
+        d[~pickable_joints(self.model, self.hidden_parts)] = np.inf   # a node of hidden meshes only
         near = np.flatnonzero(np.nan_to_num(d, nan=np.inf) <= radius)
         if not len(near):
             return None
@@ -562,6 +566,41 @@ class AppState:
             self.pins.add(j)
         self.touch()
         return j in self.pins
+
+    # -- parts and shape keys (parts.py; the Parts and Shape keys panels) ---------------------
+    @property
+    def hidden_parts(self) -> frozenset:
+        """Indices into model.parts the viewport leaves out (of the current model)."""
+        return frozenset(self.entry.hidden_parts) if self.entry is not None else frozenset()
+
+    def set_part_shown(self, index: int, shown: bool) -> None:
+        """Show or hide part ``index`` of model.parts (IndexError out of range)."""
+        parts = getattr(self.model, "parts", None) or ()
+        i = int(index)
+        if not 0 <= i < len(parts):
+            raise IndexError(f"part {index} out of range for {len(parts)} parts")
+        hidden = self.entry.hidden_parts
+        if (i not in hidden) != bool(shown):
+            hidden.discard(i) if shown else hidden.add(i)
+            self.touch()
+
+    def set_morph_weight(self, target: int, weight: float) -> None:
+        """Set one morph target's weight (pauses a playing clip); a run of changes to one target
+        (a slider drag) is one undo step."""
+        m = self.model
+        k = int(target)
+        if not 0 <= k < m.num_morph_targets:
+            raise IndexError(f"morph target {target} out of range for {m.num_morph_targets} targets")
+        if not math.isfinite(weight):
+            raise ValueError(f"weight must be finite, got {weight!r}")
+        self.pause()
+        w = m.morph_weights
+        if w[k] == np.float32(weight):
+            return
+        self._record(f"Shape key {m.morph_names[k]}", merge=("morph", k))
+        w[k] = weight
+        m.set_morph_weights(w)
+        self.touch()
 
     # -- the pose library (pose_library.PoseLibrary, one per model) ------------------------
     @property
@@ -708,6 +747,7 @@ class AppState:
         """Key the current pose at the current time into the clip shown; without one, into a new
         clip ("clip 1", "clip 2", ...) keyed at 0 s, which becomes the clip shown. Returns it."""
         local = self.model.local_transforms()
+        morph = self.model.morph_weights if self.model.num_morph_targets else None   # the face is keyed too
         clips = self.clips
         self._record("Key pose")
         if self.clip is None:
@@ -716,13 +756,15 @@ class AppState:
             while f"clip {n}" in names:
                 n += 1
             clip = pyskin.Clip(f"clip {n}", [0.0], local[None])
+            if morph is not None:
+                clip.set_key(0.0, local, morph_weights=morph)
             self.model.clips = [*clips, clip]
             self.timeline.clip_index = len(clips)
             self.timeline.time = 0.0
             self.touch()
             return clip
         clip = self.clip.copy()  # the old object stays in the undo history
-        clip.set_key(self.clip_time, local)
+        clip.set_key(self.clip_time, local, morph_weights=morph)
         clips[self.timeline.clip_index] = clip
         self.model.clips = clips
         self.touch()
@@ -777,7 +819,7 @@ class AppState:
     def _snapshot(self) -> _Snapshot:
         m = self.model
         return _Snapshot(m, m.pose, m.local_transforms(), m.root_translation, tuple(self.clips), self.clip_index,
-                         self.clip_time)
+                         self.clip_time, m.morph_weights)
 
     def _record(self, label: str, merge: Optional[tuple] = None) -> None:
         self.entry.history.record(label, self._snapshot(), merge)
@@ -793,6 +835,8 @@ class AppState:
         for j in np.flatnonzero(np.any(snap.pose != 0.0, axis=1)):
             m.set_rotation(int(j), *snap.pose[j])  # ... the Euler-posed ones their angles
         m.set_root_translation(snap.root)
+        if len(snap.morph) == m.num_morph_targets:
+            m.set_morph_weights(snap.morph)
         self.timeline.clip_index = snap.clip_index if snap.clip_index is not None and \
             snap.clip_index < len(snap.clips) else None
         self.timeline.time = snap.clip_time

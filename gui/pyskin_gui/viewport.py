@@ -15,6 +15,7 @@ import numpy as np
 
 from pyskin.render import Renderer, is_closed_mesh, material_groups, render_settings, skeleton_style
 
+from .parts import shown_faces
 from .state import AppState, DisplayMode
 
 __all__ = ["FrameTimes", "Viewport", "MIN_SIZE"]
@@ -40,6 +41,7 @@ class _Frame:
     settings: object
     materials: list  # (faces, base colour arguments) per material (pyskin.render.material_groups)
     selected: Optional[int]
+    morph: np.ndarray  # (K,) the morph weights (the worker's copy of the model takes them)
 
 
 @dataclass
@@ -68,7 +70,8 @@ class Viewport:
         self.times = FrameTimes()
         self.frames_rendered = 0
         self._drawn: Optional[tuple] = None
-        self._model_id: Optional[int] = None
+        self._model_id: Optional[tuple] = None   # (id of the model, its hidden parts) the groups are for
+        self._plain: np.ndarray = np.zeros((0, 3), np.int32)   # the shown faces, for colour modes
         self._closed = False
         self._groups: list = []  # material_groups of the model above
         self._buffers: dict = {}
@@ -112,14 +115,17 @@ class Viewport:
         """Everything a frame needs, copied from the state, so it can be drawn elsewhere."""
         state = self.state
         model = state.model
-        if self._model_id != id(model):
-            self._model_id = id(model)
+        hidden = state.hidden_parts
+        if self._model_id != (id(model), hidden):
+            self._model_id = (id(model), hidden)
             self._closed = is_closed_mesh(model.faces)
-            self._groups = material_groups(model)
+            shown = shown_faces(model, hidden) if hidden else None   # hidden parts are left out
+            self._groups = material_groups(model, shown)
+            self._plain = model.faces if shown is None else model.faces[shown]
         cam = state.camera
         mode = state.display
         colors = state.vertex_colors() if mode.shows_mesh else None
-        groups = self._groups if mode.shows_mesh and colors is None else [(model.faces, {})]
+        groups = self._groups if mode.shows_mesh and colors is None else [(self._plain, {})]
         settings = render_settings(state.shading.value, mode is DisplayMode.WIREFRAME, colors is not None,
                                    cull_back_faces=self._closed)
         if any(material for _, material in groups):
@@ -131,7 +137,7 @@ class Viewport:
             view=cam.view_matrix(), proj=cam.projection_matrix(self.width / self.height),
             show_mesh=mode.shows_mesh and has_mesh, show_skeleton=mode.shows_skeleton or not has_mesh, colors=colors,
             settings=settings, materials=groups,
-            selected=state.selected_joint)
+            selected=state.selected_joint, morph=model.morph_weights)
 
     @staticmethod
     def _draw(f: _Frame, model, renderer: Renderer, buffers: dict) -> Tuple[float, float]:
@@ -199,6 +205,8 @@ class Viewport:
     def _work(self, f: _Frame, model, out: np.ndarray) -> Tuple[_Frame, Tuple[float, float], np.ndarray]:
         model.set_local_transforms(f.local)  # the whole pose, whether angles or a clip set it
         model.set_root_translation(f.root)
+        if model.num_morph_targets and not np.array_equal(model.morph_weights, f.morph):
+            model.set_morph_weights(f.morph)   # rebuilds the morphed bind pose: only when they moved
         skin_ms, raster_ms = self._draw(f, model, self._worker_renderer, self._worker_buffers)
         t0 = time.perf_counter()
         self._worker_renderer.read_rgba_f32(out)  # into the buffer Dear PyGui is not reading
