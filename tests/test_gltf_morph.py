@@ -298,14 +298,6 @@ def test_from_arrays_forms_agree():
                                                           np.zeros((2, 3))))
 
 
-def test_save_gltf_refuses_morph_targets(tmp_path):
-    m = pyskin.load_model(_skinned_with_target(two_bone()).write(tmp_path / "m.gltf"))
-    out = tmp_path / "out.glb"
-    with pytest.raises(ValueError, match="morph targets"):
-        pyskin.save_gltf(out, m)
-    assert not out.exists()
-
-
 def test_reader_arrays(tmp_path):
     d = load_gltf_arrays(_two_meshes(tmp_path))
     offsets, verts, dp, _ = d["morph_targets"]

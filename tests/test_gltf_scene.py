@@ -177,12 +177,9 @@ def test_skin_argument_keeps_one_skins_meshes(scene_file):
     assert any("mesh of skins[0] skipped" in n for n in d["notes"])
 
 
-def test_the_writer_refuses_what_it_cannot_write(scene_file, tmp_path):
-    model = pyskin.load_model(scene_file[0])
-    with pytest.raises(ValueError, match="weight columns"):
-        pyskin.save_gltf(tmp_path / "out.glb", model)
-    assert not (tmp_path / "out.glb").exists()
-    one = pyskin.load_model(scene_file[0], skin=0)  # one skin: written as before
+def test_the_writer_writes_one_skins_meshes_alone(scene_file, tmp_path):
+    # The whole scene round trips in test_gltf_scene_writer.py; skin=0's meshes are one skin.
+    one = pyskin.load_model(scene_file[0], skin=0)
     back = pyskin.load_model(pyskin.save_gltf(tmp_path / "one.glb", one))
     assert_allclose(back.skin(), one.skin(), rtol=0, atol=1e-6 * one.extent())
 
