@@ -156,7 +156,10 @@ def test_gltf_clip_time_slider_tree_filter_and_export(display, tmp_path):
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["model"] == "Fox.glb" and report["num_joints"] == 27  # 23 joints + the base's 4 mesh nodes
     names = report["joint_names"]
-    assert report["tree_labels"] == [f"Joint {j}  {n}" for j, n in enumerate(names)]
+    # The base's four mesh nodes say which mesh each carries (pyskin_gui.parts.node_suffix).
+    carried = {23: "Circle.001", 24: "Circle.002", 25: "Cylinder.002", 26: "Cylinder.001"}
+    assert report["tree_labels"] == [f"Joint {j}  {n}" + (f"  [mesh {carried[j]}]" if j in carried else "")
+                                     for j, n in enumerate(names)]
 
     # The clip combo lists "no clip" and Fox's one clip; the slider spans the clip in seconds.
     clip = report["clip"]

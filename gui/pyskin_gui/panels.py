@@ -13,6 +13,7 @@ from typing import Callable, Dict, List, Optional, Tuple
 import dearpygui.dearpygui as dpg
 import numpy as np
 
+from .parts import mesh_nodes, node_suffix
 from .state import AppState, ColorMode, DisplayMode, Method, Shading, joint_label
 from .theme import NORMAL_NODE, SECTION_TITLE, SELECTED_NODE
 
@@ -58,6 +59,7 @@ class JointPanel:
         self._clicks: Optional[int] = None      # the tree nodes' click handler (made in build)
         self.filter_text = ""                   # the tree filter (kept while the model stays)
         self._built_for: Optional[object] = None   # the library entry the panel was built for
+        self._carried: Dict[int, List[str]] = {}   # joint -> the meshes that follow it (parts.mesh_nodes)
 
     # -- building ---------------------------------------------------------------------------
     def build(self) -> None:
@@ -74,6 +76,7 @@ class JointPanel:
         if self.state.entry is not self._built_for:   # another model: its own names, no filter
             self._built_for, self.filter_text = self.state.entry, ""
         extent = float(model.extent()) if hasattr(model, "extent") else 1.0
+        self._carried = mesh_nodes(model)   # a scene's extra nodes: the tree says which mesh they carry
 
         title = dpg.add_text("Root translation", parent=self.parent)
         dpg.bind_item_theme(title, SECTION_TITLE)
@@ -198,11 +201,12 @@ class JointPanel:
         with only the selected joint's sliders open. The selected joint's label leaves them
         out: its sliders show them, and relabelling a tree node on every slider step would
         cost Dear PyGui a millisecond or two a frame."""
+        suffix = node_suffix(self.state.model, joint, self._carried)
         if joint == self.state.selected_joint:
-            return joint_label(joint, self.state.joint_names)
+            return joint_label(joint, self.state.joint_names) + suffix
         if degrees is None:
             degrees = np.degrees(self.state.displayed_angles()[joint])
-        return joint_label(joint, self.state.joint_names, degrees)
+        return joint_label(joint, self.state.joint_names, degrees) + suffix
 
     def _refresh_label(self, joint: int) -> None:
         if joint in self._node_of:

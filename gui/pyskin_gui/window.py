@@ -23,6 +23,8 @@ from .export_dialog import ExportDialog
 from .library_window import LibraryWindow
 from .menus import ERROR_DIALOG, Menus
 from .panels import JointPanel, Toolbar
+from .parts_panel import PartsPanel
+from .shape_keys_panel import ShapeKeysPanel
 from .state import AppState, ModelEntry, PoseFileError, joint_label
 from .theme import NO_PADDING, build_fonts_and_themes
 from .timeline_panel import TIMELINE_HEIGHT, TimelinePanel
@@ -64,6 +66,8 @@ class App:
         self.panel = JointPanel(state, after_edit=self.after_pose_edit)
         self.timeline = TimelinePanel(state, after_edit=self.after_timeline_edit)
         self.toolbar = Toolbar(state, fit=self.fit, reset_pose=self.reset_pose)
+        self.parts_panel = PartsPanel(state)
+        self.shape_keys = ShapeKeysPanel(state, after_edit=self.after_pose_edit)
         self.menus = Menus(self)
         self.export_dialog = ExportDialog(self)
         self.library_window = LibraryWindow(self)
@@ -106,7 +110,12 @@ class App:
             self.menus.build_menu_bar()
             self.toolbar.build()
             with dpg.group(horizontal=True):
-                dpg.add_child_window(tag=self.panel.parent, width=LEFT_WIDTH, height=-STATUS_HEIGHT, border=True)
+                with dpg.group():   # a scene's parts and shape keys above the joints (each hidden when not needed)
+                    dpg.add_child_window(tag=self.parts_panel.parent, width=LEFT_WIDTH, height=60, border=True,
+                                         show=False)
+                    dpg.add_child_window(tag=self.shape_keys.parent, width=LEFT_WIDTH, height=60, border=True,
+                                         show=False)
+                    dpg.add_child_window(tag=self.panel.parent, width=LEFT_WIDTH, height=-STATUS_HEIGHT, border=True)
                 with dpg.group():
                     with dpg.child_window(tag="view", width=-1, height=-STATUS_HEIGHT - TIMELINE_HEIGHT, border=False,
                                           no_scrollbar=True, no_scroll_with_mouse=True):
@@ -121,6 +130,8 @@ class App:
         self.library_window.build()
         self.weights_dialog.build()
         self.panel.build()
+        self.parts_panel.build()
+        self.shape_keys.build()
         self.timeline.build()
         self.sync_widgets()
 
@@ -133,6 +144,8 @@ class App:
     def sync_widgets(self) -> None:
         """Push the state into every widget (after a model switch or a pose load)."""
         self.panel.sync()
+        self.parts_panel.sync()
+        self.shape_keys.sync()
         self.timeline.sync()
         self.toolbar.sync()
         self.menus.rebuild_models_menu()
@@ -144,6 +157,7 @@ class App:
     def after_timeline_edit(self) -> None:
         """The timeline moved the pose or changed the clips: every slider and the timeline."""
         self.panel.sync()
+        self.shape_keys.sync()
         self.timeline.sync()
 
     # -- shortcuts --------------------------------------------------------------------------
@@ -229,6 +243,8 @@ class App:
 
     def _after_model_change(self) -> None:
         self.panel.build()
+        self.parts_panel.build()
+        self.shape_keys.build()
         self.sync_widgets()
         self.library_window.refresh()   # the library is the current model's
 
@@ -362,6 +378,7 @@ class App:
         if self.state.tick():   # a playing clip, posed where the wall clock says
             self.timeline.sync_time()
             self.panel.follow_pose()
+            self.shape_keys.follow()
         if playing != self.state.playing:   # a clip without loop reached its end
             self.timeline.sync()
         if not dpg.is_mouse_button_down(dpg.mvMouseButton_Left):
