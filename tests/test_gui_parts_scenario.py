@@ -8,8 +8,11 @@ import shutil
 
 import numpy as np
 import pytest
+import test_gui_smoke
 from parts_scene import write_parts_scene
-from test_gui_smoke import WINDOW, display, load_rgb, run_app  # noqa: F401 (the display fixture)
+from test_gui_smoke import WINDOW, load_rgb, run_app
+
+display = test_gui_smoke.display   # the module's Xvfb fixture, under its own name for pytest
 
 
 def test_drag_a_shape_key_and_hide_a_part_change_the_picture(display, tmp_path):
@@ -19,8 +22,10 @@ def test_drag_a_shape_key_and_hide_a_part_change_the_picture(display, tmp_path):
     r = run_app([tmp_path, scene, "--size", "x".join(map(str, WINDOW))], display, scenario="parts")
     assert r.returncode == 0, r.stderr
     report = json.loads((tmp_path / "report.json").read_text())
-    assert report["parts"] == ["Strip", "Plate"] and report["morph_names"] == ["Plate/Lift"]
-    assert report["parts_panel_shown"] and report["shape_keys_shown"]
+    assert report["parts"] == ["Strip", "Plate"]
+    assert report["morph_names"] == ["Plate/Lift"]
+    assert report["parts_panel_shown"]
+    assert report["shape_keys_shown"]
 
     # The drag went from the slider's left end to 80% of it: the weight follows the pointer.
     assert report["weights_before"] == [0.0]
@@ -30,7 +35,8 @@ def test_drag_a_shape_key_and_hide_a_part_change_the_picture(display, tmp_path):
     assert report["undo_label"] == "Shape key Plate/Lift"
 
     # The click hid the plate (part 1); its checkbox shows it unticked.
-    assert report["hidden_parts"] == [1] and report["checkbox_value"] is False
+    assert report["hidden_parts"] == [1]
+    assert report["checkbox_value"] is False
     assert report["tree_labels"][2].endswith("[mesh Plate]")
 
     x0, y0, vw, vh = report["image_rect"]

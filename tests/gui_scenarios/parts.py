@@ -46,7 +46,7 @@ def scenario(app: App, out: Path) -> dict:
                     "parts_panel_shown": bool(dpg.is_item_shown(app.parts_panel.parent)),
                     "shape_keys_shown": bool(dpg.is_item_shown(app.shape_keys.parent))}
     app.capture(out / "before.png")
-    report["image_rect"] = list(app.image_rect()) + [app.viewport.width, app.viewport.height]
+    report["image_rect"] = [*list(app.image_rect()), app.viewport.width, app.viewport.height]
     report["weights_before"] = state.model.morph_weights.tolist()
     win = window_id()
 
