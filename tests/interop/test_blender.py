@@ -220,7 +220,14 @@ def test_pyskin_reads_blenders_export_like_blender(case):
     Blender evaluates there (its exporter's keys hold the poses of whole frames, see above)."""
     theirs = load_gltf_model(case.blender_export)
     assert len(theirs.clips) == 1
-    assert theirs.num_joints == case.model.num_joints
+    # Blender puts its armature object above every root when the file has no node above the
+    # skeleton's root (pyskin's export of Fox: skeleton and display bases are roots), and writes it
+    # back as a node "Armature" over the bases too: one joint more, the identity at rest.
+    extra = [n for n in theirs.joint_names if n not in case.model.joint_names]
+    assert extra in ([], ["Armature"])
+    assert theirs.num_joints == case.model.num_joints + len(extra)
+    for name in extra:
+        assert np.allclose(theirs.rest_local_transforms()[theirs.joint_names.index(name)], np.eye(4), atol=1e-6)
     (clip,) = theirs.clips
     keys = clip.times()
     extent = theirs.extent()
