@@ -261,3 +261,60 @@ def test_what_glTF_cannot_say_is_refused_before_a_file_is_written(tmp_path):
     with pytest.raises(ValueError, match="belongs to one mesh"):
         save_gltf(out, moved)
     assert not out.exists()
+
+
+def robot_like():
+    """Two skins over one chain a - b - c (each listing every joint, bound differently) whose meshes
+    weigh some joints only (the rest are unweighted columns of the skin), one mesh of two
+    primitives sharing their vertices (materials 1 and 0) and one of two primitives with
+    vertices of their own."""
+    from gltf_builder import Builder, add_mesh, node_worlds, trs
+
+    b = Builder()
+    b.node(name="a", translation=[0, 1, 0], children=[1])
+    b.node(name="b", translation=[0, 1, 0], rotation=quat([0, 0, 1], 0.3), children=[2])
+    b.node(name="c", translation=[0, 1, 0])
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0.2], [0, 1, 0.1]], float)
+    one = add_mesh(b, quad + np.array([0, 0.5, 0]), [[0, 1, 2]], [[0, 1, 0, 0]] * 4,
+                   [[0.6, 0.4, 0, 0], [1, 0, 0, 0], [0.5, 0.5, 0, 0], [0, 1, 0, 0]], name="Torso")
+    prim = b.json["meshes"][one]["primitives"][0]
+    prim["material"] = 1
+    b.json["meshes"][one]["primitives"].append({"attributes": dict(prim["attributes"]), "material": 0,
+                                                "indices": b.accessor(np.array([0, 2, 3], np.uint16), "uint16")})
+    two = add_mesh(b, quad + np.array([0, 2.5, 0]), [[0, 1, 2], [0, 2, 3]], [[2, 0, 0, 0]] * 4, [[1, 0, 0, 0]] * 4,
+                   name="Head")
+    b.json["meshes"][two]["primitives"].append(
+        {"attributes": {"POSITION": b.accessor(np.asarray(quad + np.array([2, 2, 0]), np.float32), min=[2, 2, 0],
+                                               max=[3, 3, 0.2]),
+                        "JOINTS_0": b.accessor(np.array([[1, 2, 0, 0]] * 4), "uint16"),
+                        "WEIGHTS_0": b.accessor(np.array([[0.3, 0.7, 0, 0]] * 4), "float32")},
+         "indices": b.accessor(np.array([0, 1, 2], np.uint16), "uint16")})
+    b.node(name="torso", mesh=one, skin=0)
+    b.node(name="head", mesh=two, skin=1)
+    rest = node_worlds(b.json["nodes"])
+    x = trs((0.1, 0.2, 0.0), quat([1, 0, 0], 0.2))
+    b.json["skins"] = [{"joints": [0, 1, 2], "inverseBindMatrices": b.accessor(np.stack([np.linalg.inv(rest[n])
+                                                                                        for n in (0, 1, 2)]))},
+                       {"joints": [2, 0, 1], "inverseBindMatrices": b.accessor(np.stack([np.linalg.inv(rest[n]) @ x
+                                                                                        for n in (2, 0, 1)]))}]
+    b.json["materials"] = [{"name": "m0"}, {"name": "m1", "pbrMetallicRoughness": {"baseColorFactor": [1, 0.5, 0, 1]}}]
+    b.json["scenes"][0]["nodes"] = [0, 3, 4]
+    return b
+
+
+@pytest.mark.parametrize("B", BACKENDS)
+def test_skins_over_one_skeleton_and_meshes_of_several_primitives_round_trip(B, tmp_path):
+    a = B.load_model(robot_like().write(tmp_path / "robot.gltf"))
+    assert [(p.name, p.skin, p.vertices, p.material) for p in a.parts] == [
+        ("Torso", 0, (0, 4), 1), ("Torso/1", 0, (0, 4), 0), ("Head", 1, (4, 8), None), ("Head/1", 1, (8, 12), None)]
+    assert a.num_columns == 6  # three per skin, some of them weighing no vertex
+    out = save_gltf(tmp_path / "out.glb", a)
+    doc = json_of(out)
+    assert [len(m["primitives"]) for m in doc["meshes"]] == [2, 2]
+    torso = doc["meshes"][0]["primitives"]
+    assert torso[0]["attributes"] == torso[1]["attributes"]  # the shared vertices stay shared
+    assert [len(s["joints"]) for s in doc["skins"]] == [3, 3]
+    b = B.load_model(out)
+    assert [look["base_color_factor"].tolist() for look in b.materials] == [
+        look["base_color_factor"].tolist() for look in a.materials]
+    assert_same_scene(a, b)
