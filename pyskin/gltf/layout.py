@@ -5,7 +5,7 @@ skinned mesh weighs its skin's columns, a mesh that follows a node sits on that 
 """
 from __future__ import annotations
 
-from typing import List, NamedTuple, Optional, Sequence, Tuple
+from typing import Dict, List, NamedTuple, Optional, Sequence, Set, Tuple
 
 import numpy as np
 
@@ -115,15 +115,22 @@ def scene_layout(model, columns: np.ndarray, csr) -> Layout:
     # Unweighted columns (a skin's joints that move no vertex) stay with their neighbours: the
     # reader gives each skin a run of columns, so the run they sit in is their skin's.
     skin_ids = [int(s) for s in owner if s >= 0]
+    following = [-1] * (C + 1)  # the skin of the next weighted skin column from c on
+    for c in range(C - 1, -1, -1):
+        following[c] = int(owner[c]) if owner[c] >= 0 else following[c + 1]
+    joints_of: Dict[int, Set[int]] = {}
+    for col in np.flatnonzero(owner >= 0).tolist():
+        joints_of.setdefault(int(owner[col]), set()).add(int(columns[col]))
+    previous = -1
     for c in range(C):
-        if owner[c] != -2:
-            continue
-        before = [int(s) for s in owner[:c] if s >= 0]
-        after = [int(s) for s in owner[c + 1:] if s >= 0]
-        for s in before[-1:] + after[:1]:
-            if not np.any(columns[owner == s] == columns[c]):
-                owner[c] = s
-                break
+        if owner[c] >= 0:
+            previous = int(owner[c])
+        elif owner[c] == -2:
+            for s in (previous, following[c]):
+                if s >= 0 and int(columns[c]) not in joints_of[s]:
+                    owner[c] = previous = s
+                    joints_of[s].add(int(columns[c]))
+                    break
     order = sorted(set(skin_ids))
     rank = {s: k for k, s in enumerate(order)}
     skins = [np.flatnonzero(owner == s) for s in order]
