@@ -38,7 +38,8 @@ from ._files import read_regular_file
 from .clip import Clip, KeyframeTrack, WeightsTrack, _rest_of, decompose_trs_many, euler_from_local, euler_matrices
 from .errors import ParseError
 
-__all__ = ["FORMAT", "VERSION", "save_clip", "load_clip", "clip_to_json", "clip_from_json", "pose_from_json"]
+__all__ = ["FORMAT", "VERSION", "save_clip", "load_clip", "clip_to_json", "clip_from_json", "pose_from_json",
+           "pose_to_json", "save_pose", "load_pose"]
 
 FORMAT = "pyskin-pose"
 VERSION = 2
@@ -106,6 +107,28 @@ def save_clip(path: PathLike, model, clip: Clip, form: str = "auto") -> None:
     Path(path).write_text(text + "\n", encoding="utf-8")
 
 
+def pose_to_json(model, rotations, root_translation=None) -> str:
+    """Pose JSON version 2 text of one pose: a one-key clip at time 0 whose key holds the Euler
+    ``rotations`` (J, 3) radians (R = Rx Ry Rz, over the model's rest) and ``root_translation``
+    (3,) exactly as given (pose_from_json gives the same numbers back)."""
+    rot = np.asarray(rotations, np.float64)
+    if rot.shape != (model.num_joints, 3) or not np.all(np.isfinite(rot)):
+        raise ValueError(f"rotations must be finite with shape ({model.num_joints}, 3), not {rot.shape}")
+    root = np.zeros(3) if root_translation is None else np.asarray(root_translation, np.float64).reshape(3)
+    if not np.all(np.isfinite(root)):
+        raise ValueError("root_translation must be finite")
+    doc = {"format": FORMAT, "version": VERSION, "model": str(getattr(model, "name", "")), "name": "pose",
+           "joint_names": list(_joint_names(model)), "interpolation": "LINEAR", "frame_time": None,
+           "angle_unit": "radians",
+           "keys": [{"time": 0.0, "rotations": rot.tolist(), "root_translation": root.tolist()}]}
+    return json.dumps(doc, indent=1)
+
+
+def save_pose(path: PathLike, model, rotations, root_translation=None) -> None:
+    """Write ``pose_to_json(model, rotations, root_translation)`` to path."""
+    Path(path).write_text(pose_to_json(model, rotations, root_translation) + "\n", encoding="utf-8")
+
+
 def _as_euler(model, rest: np.ndarray, local: np.ndarray) -> Optional[Tuple[np.ndarray, np.ndarray]]:
     """(angles (K, J, 3), root translations (K, 3)) when every key is rest @ R with the root
     translation on the roots only, else None."""
@@ -139,6 +162,18 @@ def load_clip(path: PathLike, model) -> Clip:
     return clip_from_json(text, model, p)
 
 
+def load_pose(path: PathLike, model) -> Tuple[np.ndarray, np.ndarray]:
+    """(rotations (J, 3) radians, root_translation (3,)) of a pose file for ``model`` (see
+    pose_from_json); ParseError for a bad file, or a clip of more than one key."""
+    p = os.fspath(path)
+    raw = read_regular_file(p)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ParseError(p, None, f"not UTF-8 text ({e.reason} at byte {e.start})") from None
+    return pose_from_json(text, model, p)
+
+
 def clip_from_json(text: str, model, path: str = "<pose JSON>") -> Clip:
     """Parse pose JSON text (version 1 or 2) into a Clip over ``model`` (a Model: its rest,
     parents and joint_names). path names the source in errors. ParseError(path, line, reason)
@@ -160,6 +195,12 @@ def pose_from_json(text: str, model, path: str = "<pose JSON>") -> Tuple[np.ndar
     clip = _v2(doc, model, path)
     if len(clip.keys) != 1:
         raise ParseError(path, None, f"keys: holds {len(clip.keys)} keys; a pose has one (load it as a clip)")
+    key = doc["keys"][0]
+    if "rotations" in key:  # an Euler key (checked by _v2): its numbers as they are, in the model's order
+        index = {n: i for i, n in enumerate(doc["joint_names"])}
+        order = [index[n] for n in _joint_names(model)]
+        return (np.array(key["rotations"], np.float64)[order],
+                np.array(key.get("root_translation", [0.0, 0.0, 0.0]), np.float64))
     from .clip import root_translation_from_local
     local = clip.sample(clip.start)
     return euler_from_local(model, local), root_translation_from_local(model, local)

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 from gltf_builder import quat
-from numpy.testing import assert_allclose
+from numpy.testing import assert_allclose, assert_array_equal
 
 import pyskin
 from pyskin.clip import Clip, KeyframeTrack, euler_from_local, euler_matrices
@@ -82,9 +82,15 @@ def test_joints_are_matched_by_name(humanoid, tmp_path):
         clip_from_json(json.dumps(doc), humanoid, "moved.json")
 
 
-def test_version_1_pose_files_load_as_one_key_clips(humanoid, tmp_path):
-    from pyskin_gui.state import pose_to_json  # the app's writer of version 1
+def pose_to_json(model_name, rotations, root_translation):
+    """Version 1 pose JSON, as the app wrote it before it used this module."""
+    rot = np.asarray(rotations, np.float64)
+    return json.dumps({"format": "pyskin-pose", "version": 1, "model": model_name, "num_joints": len(rot),
+                       "angle_unit": "radians", "rotations": rot.tolist(),
+                       "root_translation": np.asarray(root_translation, np.float64).tolist()})
 
+
+def test_version_1_pose_files_load_as_one_key_clips(humanoid, tmp_path):
     rng = np.random.default_rng(2)
     pose, root = rng.uniform(-1, 1, (humanoid.num_joints, 3)), np.array([0.1, 0.2, -0.3])
     path = tmp_path / "pose.json"
@@ -104,8 +110,14 @@ def test_version_1_pose_files_load_as_one_key_clips(humanoid, tmp_path):
     # a one-key version 2 file is a pose too
     one = Clip.from_poses(humanoid, [0.0], pose[None], root_translations=root[None])
     rotations, root_back = pose_from_json(clip_to_json(humanoid, one), humanoid)
-    assert_allclose(rotations, pose, atol=1e-9)
+    assert_allclose(rotations, pose, atol=1e-9)  # clip_to_json writes the keys' angles again
     assert_allclose(root_back, root, atol=1e-12)
+    path.write_text(pyskin.clip_file.pose_to_json(humanoid, pose, root))
+    rotations, root_back = pyskin.clip_file.load_pose(path, humanoid)
+    assert_array_equal(rotations, pose)  # pose_to_json's numbers, as written
+    assert_array_equal(root_back, root)
+    with pytest.raises(ValueError, match="rotations must be finite with shape"):
+        pyskin.clip_file.pose_to_json(humanoid, pose[:3])
     with pytest.raises(ParseError, match="holds 3 keys"):
         pose_from_json(clip_to_json(humanoid, euler_clip(humanoid)), humanoid)
     short = json.loads(pose_to_json("arm", pose[:4], root))
