@@ -17,12 +17,9 @@ from pyskin_gui.state import (
     DisplayMode,
     Method,
     ModelLibrary,
-    PoseFileError,
     joint_depths,
     joint_label,
     matching_joints,
-    pose_from_json,
-    pose_to_json,
 )
 from pyskin_gui.viewport import Viewport
 
@@ -96,9 +93,11 @@ def test_pose_json_round_trip(state, tmp_path):
     assert_allclose(held_root, [0.1, -0.2, 0.35], rtol=0, atol=1e-7)
     path = tmp_path / "pose.json"
     state.save_pose(path)
-    doc = json.loads(path.read_text())
-    assert doc["format"] == "pyskin-pose" and doc["num_joints"] == 18 and doc["model"] == "humanoid"
-    assert doc["rotations"] == held.tolist() and doc["root_translation"] == held_root.tolist()
+    doc = json.loads(path.read_text())   # the library's pose JSON: version 2, one Euler key
+    assert doc["format"] == "pyskin-pose" and doc["version"] == 2 and doc["model"] == "humanoid"
+    assert doc["joint_names"] == list(state.model.joint_names)
+    key, = doc["keys"]
+    assert key["rotations"] == held.tolist() and key["root_translation"] == held_root.tolist()
     state.reset_pose()
     assert not state.rotations.any() and not state.root_translation.any()
     state.load_pose(path)
@@ -116,7 +115,7 @@ def test_the_model_owns_the_pose(state):
     assert_array_equal(state.rotations, state.model.pose)
     assert_allclose(state.rotations[6], [0.1, -0.2, 0.3], atol=1e-7)
     assert_allclose(state.root_translation, [0.0, 0.25, 0.0], atol=1e-7)
-    assert json.loads(state.pose_json())["rotations"][6] == state.model.pose[6].tolist()
+    assert json.loads(state.pose_json())["keys"][0]["rotations"][6] == state.model.pose[6].tolist()
     # set_angle and set_root_translation change one component of the model's pose.
     state.set_angle(6, 1, 0.5)
     state.set_root_translation(2, -0.125)
@@ -137,30 +136,72 @@ def test_the_model_owns_the_pose(state):
     assert state.model.root_translation[0] == 0.0
 
 
-def test_a_pose_for_another_joint_count_is_refused_and_changes_nothing(state, tmp_path):
+def test_a_pose_for_another_skeleton_is_refused_and_changes_nothing(state, tmp_path):
+    arm = pyskin.load_model(DATA / "arm")
     arm_pose = tmp_path / "arm.json"
-    arm_pose.write_text(pose_to_json("arm", np.full((3, 3), 0.5), np.zeros(3)))
+    pyskin.clip_file.save_pose(arm_pose, arm, np.full((3, 3), 0.5))
     state.set_angle(6, 1, 0.4)
     before = state.rotations
-    with pytest.raises(PoseFileError, match=r"3 joints but the model has 18.*'arm'"):
+    with pytest.raises(pyskin.ParseError, match=r"arm\.json.*joint_names: the file's joints do not match"):
         state.load_pose(arm_pose)
-    assert_allclose(state.rotations, before)
-    assert_allclose(state.model.pose, before, atol=1e-7)
+    assert_array_equal(state.rotations, before)
+    old = tmp_path / "arm1.json"   # a version 1 file (what the app wrote before) for 3 joints
+    old.write_text(json.dumps({"format": "pyskin-pose", "version": 1, "model": "arm",
+                               "rotations": [[0.5, 0.5, 0.5]] * 3}))
+    with pytest.raises(pyskin.ParseError, match=r"rotations: the pose has 3 joints but humanoid has 18.*'arm'"):
+        state.load_pose(old)
+    assert_array_equal(state.rotations, before)
+
+
+def test_a_version_1_pose_file_the_app_wrote_before_still_loads(state, tmp_path):
+    rot = np.random.default_rng(3).uniform(-1, 1, (18, 3)).astype(np.float32).astype(np.float64)
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps({"format": "pyskin-pose", "version": 1, "model": "humanoid", "num_joints": 18,
+                                "angle_unit": "radians", "rotations": rot.tolist(),
+                                "root_translation": [0.0, 0.25, 0.0]}))
+    state.load_pose(path)
+    assert_array_equal(state.rotations, rot)
+    assert_allclose(state.root_translation, [0.0, 0.25, 0.0], atol=1e-7)
+
+
+def test_pose_files_are_one_codec_with_the_library(state, tmp_path):
+    # A pose the library writes loads in the app, and one the app writes loads in the library.
+    model = pyskin.load_model(DATA / "humanoid")
+    rot = np.random.default_rng(5).uniform(-1, 1, (18, 3)).astype(np.float32).astype(np.float64)
+    pyskin.clip_file.save_pose(tmp_path / "lib.json", model, rot, [0.0, 0.1, 0.0])
+    state.load_pose(tmp_path / "lib.json")
+    assert_array_equal(state.rotations, rot)
+    # a one-key clip written by save_clip is a pose too (its key as Euler angles)
+    model.set_pose(rot * 0.5)
+    pyskin.save_clip(tmp_path / "clip.json", model,
+                     pyskin.Clip.from_poses(model, [0.0], (rot * 0.5)[None], "one"))
+    state.load_pose(tmp_path / "clip.json")
+    assert_allclose(state.model.joint_to_world(), model.joint_to_world(), atol=1e-6)
+    state.set_angle(4, 2, 0.75)
+    state.save_pose(tmp_path / "app.json")
+    rotations, _ = pyskin.clip_file.load_pose(tmp_path / "app.json", model)
+    assert_array_equal(rotations, state.rotations)
+    clip = pyskin.load_clip(tmp_path / "app.json", model)
+    model.reset_pose()
+    model.set_local_transforms(clip.sample(0.0))
+    assert_allclose(model.joint_to_world(), state.model.joint_to_world(), atol=1e-6)
 
 
 @pytest.mark.parametrize("text, message", [
-    ("{not json", "not a JSON file"),
+    ("{not json", "not JSON"),
     ('{"format": "something-else"}', "not a pyskin pose file"),
     ('{"format": "pyskin-pose", "version": 9}', "version"),
-    ('{"format": "pyskin-pose", "version": 1, "rotations": [[0, 0]]}', "list of"),
-    ('{"format": "pyskin-pose", "version": 1, "rotations": [[0, "a", 0]]}', "numbers"),
-    ('{"format": "pyskin-pose", "version": 1, "rotations": [[0, 1e999, 0]]}', "finite"),
-    ('{"format": "pyskin-pose", "version": 1, "rotations": [[0, 0, 0]], "root_translation": [1, 2]}', "list of"),
+    ('{"format": "pyskin-pose", "version": 1, "rotations": [[0, 0]]}', r"rotations\[0\]"),
     ('{"format": "pyskin-pose", "version": 1, "angle_unit": "degrees", "rotations": [[0, 0, 0]]}', "radians"),
 ])
-def test_malformed_pose_files_are_refused_with_a_reason(text, message):
-    with pytest.raises(PoseFileError, match=message):
-        pose_from_json(text, 1)
+def test_malformed_pose_files_are_the_librarys_parse_errors(state, tmp_path, text, message):
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    before = state.rotations
+    with pytest.raises(pyskin.ParseError, match=message) as err:
+        state.load_pose(path)
+    assert err.value.path == str(path)
+    assert_array_equal(state.rotations, before)
 
 
 def test_switching_models_keeps_each_pose(state):
@@ -437,10 +478,12 @@ def test_a_clip_poses_the_model_with_its_sampled_local_transforms(clip_state):
     s.set_clip_time(2.0)
     assert_allclose(s.model.local_transforms(), s.clip.sample(2.0), atol=1e-6)
     assert_allclose(s.model.local_transforms()[1], s.model.rest_local_transforms()[1] @ _rot_z(0.4), atol=1e-6)
-    s.set_clip_time(10.0)                              # clamped to the clip's range
-    assert s.clip_time == 3.0
+    s.set_clip_time(10.0)                              # clamped to the scene range (0..4 s) ...
+    assert s.clip_time == 4.0
+    assert_allclose(s.model.local_transforms(), s.clip.sample(3.0), atol=1e-6)   # ... the clip holds its end
     s.set_clip_time(-1.0)
-    assert s.clip_time == 1.0
+    assert s.clip_time == 0.0
+    assert_allclose(s.model.local_transforms(), s.clip.sample(1.0), atol=1e-6)
     with pytest.raises(IndexError):
         s.select_clip(1)
 
@@ -456,8 +499,8 @@ def test_play_follows_the_clock_skips_ahead_when_slow_and_loops(clip_state):
     clock.now += 1.2                                   # a slow frame: the clip is where the clock is
     assert s.tick() and s.clip_time == pytest.approx(2.7)
     assert_allclose(s.model.local_transforms(), s.clip.sample(2.7), atol=1e-6)
-    clock.now += 0.8                                   # past the end (3 s): loops to start + 0.5
-    assert s.tick() and s.clip_time == pytest.approx(1.5)
+    clock.now += 1.8                                   # past the range's end (4 s): loops to 0.5
+    assert s.tick() and s.clip_time == pytest.approx(0.5)
     s.set_clip_time(2.0)                               # scrubbing while playing plays on from there
     clock.now += 0.25
     s.tick()
@@ -465,9 +508,9 @@ def test_play_follows_the_clock_skips_ahead_when_slow_and_loops(clip_state):
     s.pause()
     clock.now += 0.5
     assert s.tick() is False and s.clip_time == pytest.approx(2.25)
-    s.set_clip_time(3.0)
-    s.play()                                           # at the end: plays from the start
-    assert s.clip_time == 1.0
+    s.set_clip_time(4.0)
+    s.play()                                           # at the range's end: plays from its start
+    assert s.clip_time == 0.0
 
 
 def test_a_joint_slider_pauses_and_composes_on_the_rest(clip_state):

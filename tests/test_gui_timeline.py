@@ -47,9 +47,10 @@ def test_speed_scales_the_clock_and_a_late_tick_skips_ahead(clip_state):
         s.timeline.set_speed(0.0)
 
 
-def test_loop_wraps_and_without_loop_the_clip_stops_at_its_end(clip_state):
+def test_loop_wraps_over_the_range_and_without_loop_stops_at_its_end(clip_state):
     s, clock = clip_state
     s.select_clip(0)
+    s.set_scene_range(1.0, 3.0)   # the clip's own span (the default range is 0..4 s)
     s.play()
     clock.now += 2.5
     s.tick()
@@ -65,11 +66,13 @@ def test_loop_wraps_and_without_loop_the_clip_stops_at_its_end(clip_state):
     assert s.clip_time == 1.0
 
 
-def test_frames_on_the_fps_grid_and_steps_clamp_to_the_clip(clip_state):
+def test_frames_on_the_fps_grid_and_steps_clamp_to_the_range(clip_state):
     s, _ = clip_state
     s.select_clip(0)
     tl = s.timeline
     assert tl.fps == 30.0  # a glTF clip has no frame time: 30
+    assert tl.num_frames == 121  # the default range, 0..4 s at 30 fps, both ends
+    s.set_scene_range(1.0, 3.0)
     assert tl.num_frames == 61  # 2 s at 30 fps, both ends
     tl.step(10)
     assert tl.frame == 10
@@ -89,7 +92,7 @@ def test_a_clip_with_a_frame_time_counts_its_own_frames(clip_state):
     clip.frame_time = 1 / 24
     s.select_clip(0)
     assert s.timeline.fps == pytest.approx(24.0)
-    assert s.timeline.num_frames == 49
+    assert s.timeline.num_frames == 97   # 0..4 s at 24 fps
 
 
 def test_next_and_previous_key(clip_state):
@@ -294,7 +297,7 @@ def test_a_bvh_file_opens_with_its_motion_ready_to_play(tmp_path):
     assert s.joint_names == ["hips", "spine", "spine_end"]
     assert s.clip is s.clips[0]
     assert s.timeline.fps == pytest.approx(25.0)   # its Frame Time
-    assert s.timeline.num_frames == 3
+    assert s.timeline.num_frames == 101   # the default range, 0..4 s, at 25 fps
     s.timeline.step(2)
     assert s.clip_time == pytest.approx(0.08)
     assert_allclose(np.degrees(s.displayed_angles()[1]), [0.0, 0.0, 60.0], atol=1e-4)   # Zrotation 60

@@ -21,7 +21,7 @@ from typing import List, Optional, Sequence, Tuple, Union
 import pyskin
 from pyskin.cli import parse_rotation, parse_size
 
-from .state import AppState, ColorMode, DisplayMode, Method, ModelLibrary, PoseFileError
+from .state import AppState, ColorMode, DisplayMode, Method, ModelLibrary
 from .window import App
 
 __all__ = ["main", "build_arg_parser", "display_problem", "create_app", "CannotStart", "App"]
@@ -131,7 +131,7 @@ def create_app(argv: Union[Sequence[str], argparse.Namespace, None] = None) -> A
     if args.pose:
         try:
             state.load_pose(args.pose)
-        except (PoseFileError, OSError) as e:
+        except (pyskin.ParseError, OSError) as e:
             startup_error = str(e)
     try:
         for j, *angles in args.rot:

@@ -4,8 +4,8 @@
   every model loaded so far, each remembering its own pose.
 * ``AppState``: the current model, the selected joint, what is displayed and how, the
   camera, and a revision counter the view compares to decide when to re-render.
-* Pose JSON: ``pose_to_json`` / ``pose_from_json`` (validated; a pose for a different
-  number of joints is refused with a clear message).
+* Pose and clip files go through the library's codec, pyskin.clip_file (pose JSON version 2;
+  version 1 files, which the app wrote before, still load); its ParseErrors are the errors.
 * Clips (glTF models): AppState picks one of the model's clips, shows it at a time
   (``set_local_transforms(clip.sample(t))``) and plays it after a clock it is given
   (``clock``, ``time.perf_counter`` by default; the tests pass a fake one): ``tick()`` puts
@@ -20,7 +20,6 @@ Angles are radians everywhere in this module; only the widgets show degrees.
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import time
@@ -35,8 +34,8 @@ import pyskin
 import pyskin.data
 import pyskin.ik
 import pyskin.mirror
+from pyskin import clip_file
 from pyskin._checks import model_paths
-from pyskin._files import read_regular_file
 from pyskin.camera import Camera
 from pyskin.clip import euler_matrices
 from pyskin.ik import start_pose as ik_start
@@ -53,6 +52,7 @@ from pyskin.render import (
 from .history import History
 from .parts import pickable_joints
 from .pose_library import PoseLibrary, SavedPose
+from .scene_range import SceneRange, copy_key, move_key
 from .timeline import Timeline, key_times
 
 __all__ = [
@@ -60,7 +60,6 @@ __all__ = [
     "ColorMode",
     "Method",
     "Shading",
-    "PoseFileError",
     "ModelEntry",
     "ModelLibrary",
     "AppState",
@@ -68,15 +67,10 @@ __all__ = [
     "joint_label",
     "matching_joints",
     "GLTF_SUFFIXES",
-    "pose_to_json",
-    "pose_from_json",
-    "POSE_FORMAT",
     "HUMANOID_JOINT_NAMES",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
-POSE_FORMAT = "pyskin-pose"
-POSE_VERSION = 1
 GLTF_SUFFIXES = (".gltf", ".glb")
 PICK_RADIUS = 14.0   # pixels around a joint's centre that grab it for an IK drag
 IK_STEPS = 8         # damped least squares steps per drag event (each well under a millisecond)
@@ -128,10 +122,6 @@ class Shading(Enum):
     FLAT = "flat"
 
 
-class PoseFileError(ValueError):
-    """A pose JSON file that cannot be applied to the current model."""
-
-
 def joint_depths(parents: Sequence[int]) -> List[int]:
     """Depth of every joint in the tree (root 0); parents come before children."""
     depth: List[int] = []
@@ -165,63 +155,6 @@ def matching_joints(labels: Sequence[str], parents: Sequence[int], text: str) ->
                 shown.add(k)
                 k = int(parents[k])
     return sorted(shown)
-
-
-# -- pose JSON ----------------------------------------------------------------------------------
-
-def pose_to_json(model_name: str, rotations: np.ndarray, root_translation: np.ndarray) -> str:
-    """Serialise a pose: rotations (J, 3) radians (R = Rx Ry Rz) and the root translation (3,)."""
-    rot = np.asarray(rotations, np.float64)
-    doc = {
-        "format": POSE_FORMAT,
-        "version": POSE_VERSION,
-        "model": model_name,
-        "num_joints": int(rot.shape[0]),
-        "angle_unit": "radians",
-        "rotations": [[float(a) for a in row] for row in rot],
-        "root_translation": [float(t) for t in np.asarray(root_translation, np.float64).reshape(3)],
-    }
-    return json.dumps(doc, indent=1)
-
-
-def pose_from_json(text: str, num_joints: int) -> Tuple[np.ndarray, np.ndarray]:
-    """Parse and check a pose for a model of ``num_joints`` joints.
-
-    Returns (rotations (J, 3) float64 radians, root_translation (3,) float64).
-    Raises PoseFileError with a message saying what is wrong (not JSON, not a pose, wrong
-    joint count, non-finite or non-numeric values).
-    """
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise PoseFileError(f"not a JSON file ({e.msg} at line {e.lineno})") from None
-    except RecursionError:
-        raise PoseFileError("not a pose file (its JSON nests too deeply)") from None
-    except ValueError as e:  # an integer of more digits than Python converts (4300)
-        raise PoseFileError(f"not JSON this reads ({str(e).split(';')[0][:100]})") from None
-    if not isinstance(doc, dict) or doc.get("format") != POSE_FORMAT:
-        raise PoseFileError(f"not a pyskin pose file (expected \"format\": \"{POSE_FORMAT}\")")
-    if doc.get("version") != POSE_VERSION:
-        raise PoseFileError(f"unsupported pose file version {doc.get('version')!r} (this app reads {POSE_VERSION})")
-    if doc.get("angle_unit", "radians") != "radians":
-        raise PoseFileError(f"angle_unit must be \"radians\", got {doc.get('angle_unit')!r}")
-    rotations = _number_rows(doc.get("rotations"), 3, "rotations")
-    if len(rotations) != num_joints or doc.get("num_joints", len(rotations)) != len(rotations):
-        raise PoseFileError(f"the pose has {len(rotations)} joints but the model has {num_joints}; "
-                            f"it was saved for {doc.get('model', 'another model')!r}")
-    root = _number_rows([doc.get("root_translation", [0.0, 0.0, 0.0])], 3, "root_translation")[0]
-    return rotations, root
-
-
-def _number_rows(value, width: int, what: str) -> np.ndarray:
-    if not isinstance(value, list) or not all(isinstance(r, list) and len(r) == width for r in value):
-        raise PoseFileError(f"{what} must be a list of [x, y, z] lists")
-    if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for r in value for x in r):
-        raise PoseFileError(f"{what} must hold numbers only")
-    arr = np.array(value, np.float64).reshape(len(value), width)
-    if not np.isfinite(arr).all():
-        raise PoseFileError(f"{what} must be finite")
-    return arr
 
 
 # -- models -------------------------------------------------------------------------------------
@@ -319,6 +252,7 @@ class _Snapshot:
     clip_index: Optional[int]
     clip_time: float
     morph: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))   # (K,) morph weights
+    scene_range: SceneRange = field(default_factory=SceneRange)   # the timeline's range
 
 
 class AppState:
@@ -744,8 +678,9 @@ class AppState:
 
     # -- keys (the clip shown is edited; each edit can be undone) ---------------------------
     def key_pose(self) -> pyskin.Clip:
-        """Key the current pose at the current time into the clip shown; without one, into a new
-        clip ("clip 1", "clip 2", ...) keyed at 0 s, which becomes the clip shown. Returns it."""
+        """Key the current pose at the current time (anywhere in the scene range) into the clip
+        shown, which then spans its keys; without one, into a new clip ("clip 1", "clip 2", ...)
+        keyed at the current time, which becomes the clip shown. Returns it."""
         local = self.model.local_transforms()
         morph = self.model.morph_weights if self.model.num_morph_targets else None   # the face is keyed too
         clips = self.clips
@@ -755,12 +690,12 @@ class AppState:
             n = 1
             while f"clip {n}" in names:
                 n += 1
-            clip = pyskin.Clip(f"clip {n}", [0.0], local[None])
+            t = self.clip_time
+            clip = pyskin.Clip(f"clip {n}", [t], local[None])
             if morph is not None:
-                clip.set_key(0.0, local, morph_weights=morph)
+                clip.set_key(t, local, morph_weights=morph)
             self.model.clips = [*clips, clip]
             self.timeline.clip_index = len(clips)
-            self.timeline.time = 0.0
             self.touch()
             return clip
         clip = self.clip.copy()  # the old object stays in the undo history
@@ -782,7 +717,7 @@ class AppState:
         if len(key_times(self.clip)) == 1:
             del clips[index]
             self.model.clips = clips
-            self.timeline.reset()
+            self.timeline.clip_index = None   # the time and the range stay
         else:
             clip = self.clip.copy()
             clip.remove_key(t)
@@ -791,6 +726,60 @@ class AppState:
             self.timeline.set_time(self.clip_time)
         self.touch()
         return True
+
+    def move_key(self, t_from: float, t_to: float) -> float:
+        """Move the shown clip's key at ``t_from`` (within half a frame) to ``t_to`` (clamped to
+        the scene range; a key there is replaced), and go there; one undo step. Returns the new
+        time. ValueError without a clip or a key there."""
+        t_key = self._key_at(t_from)
+        t = self.timeline.range.clamp(t_to)
+        self._edit_clip("Move key", move_key(self.clip, t_key, t))
+        self.timeline.set_time(t)
+        return t
+
+    def shift_key(self, frames: int) -> float:
+        """Move the key at the current time by ``frames`` frames of the timeline's grid (as
+        Blender's G with frame snapping); the time goes with it. ValueError without a key there."""
+        tl = self.timeline
+        t_key = self._key_at(self.clip_time)
+        return self.move_key(t_key, t_key + int(frames) / tl.fps)
+
+    def copy_key(self, t_from: float, t_to: float) -> None:
+        """Key the shown clip's pose at ``t_from`` again at ``t_to`` (clamped to the range; a key
+        there is replaced); one undo step. ValueError without a clip."""
+        if self.clip is None:
+            raise ValueError("no clip is shown on the timeline")
+        t = self.timeline.range.clamp(t_to)
+        self._edit_clip("Copy key", copy_key(self.clip, t_from, t))
+        self.timeline.set_time(self.clip_time)
+
+    def set_scene_range(self, start: float, end: float) -> None:
+        """The timeline's range start..end seconds (ValueError unless start < end, finite); one
+        undo step. The clips and their keys are not changed."""
+        r = SceneRange(float(start), float(end))
+        if r == self.timeline.range:
+            return
+        self._record("Scene range", merge=("range",))
+        self.timeline.set_range(r.start, r.end)
+
+    def _key_at(self, t: float) -> float:
+        """The shown clip's key within half a frame of t; ValueError when there is none."""
+        if self.clip is None:
+            raise ValueError("no clip is shown on the timeline")
+        keys = key_times(self.clip)
+        k = int(np.argmin(np.abs(keys - t)))
+        if abs(keys[k] - t) > 0.5 / self.timeline.fps:
+            raise ValueError(f"no key at {t:.3f} s (keys: {', '.join(f'{x:g}' for x in keys)})")
+        return float(keys[k])
+
+    def _edit_clip(self, label: str, clip: pyskin.Clip) -> None:
+        """Put ``clip`` in the place of the clip shown, as one undo step."""
+        self.pause()
+        self._record(label)
+        clips = self.clips
+        clips[self.timeline.clip_index] = clip
+        self.model.clips = clips
+        self.touch()
 
     def save_clip(self, path: PathLike) -> None:
         """Write the clip shown as pose JSON version 2 (pyskin.save_clip); ValueError without one."""
@@ -819,7 +808,7 @@ class AppState:
     def _snapshot(self) -> _Snapshot:
         m = self.model
         return _Snapshot(m, m.pose, m.local_transforms(), m.root_translation, tuple(self.clips), self.clip_index,
-                         self.clip_time, m.morph_weights)
+                         self.clip_time, m.morph_weights, self.timeline.range)
 
     def _record(self, label: str, merge: Optional[tuple] = None) -> None:
         self.entry.history.record(label, self._snapshot(), merge)
@@ -839,6 +828,7 @@ class AppState:
             m.set_morph_weights(snap.morph)
         self.timeline.clip_index = snap.clip_index if snap.clip_index is not None and \
             snap.clip_index < len(snap.clips) else None
+        self.timeline.range = snap.scene_range
         self.timeline.time = snap.clip_time
         self._shown_angles = None
         self.touch()
@@ -890,26 +880,21 @@ class AppState:
 
     # -- pose files -------------------------------------------------------------------------
     def pose_json(self) -> str:
-        """The pose as the sliders show it (a joint a clip posed as its Euler angles; a clip's
-        translation of a joint other than the root is not in a version 1 pose file)."""
-        return pose_to_json(self.entry.name, self.displayed_angles(), self.root_translation)
+        """The pose as the sliders show it, as pose JSON version 2 (pyskin.clip_file.pose_to_json:
+        one Euler key; a joint a clip posed as its Euler angles, a clip's translation of a joint
+        other than the root is not in it)."""
+        return clip_file.pose_to_json(self.model, self.displayed_angles(), self.root_translation)
 
     def save_pose(self, path: PathLike) -> None:
-        Path(path).write_text(self.pose_json() + "\n")
+        Path(path).write_text(self.pose_json() + "\n", encoding="utf-8")
 
     def load_pose(self, path: PathLike) -> None:
-        """Apply a pose file. Raises PoseFileError (ParseError for a FIFO, a device or a file over
-        2 GiB, OSError); the pose is unchanged then."""
-        raw = read_regular_file(path)  # the open dialog may name a FIFO: refused, never waited on
-        try:
-            rotations, root = pose_from_json(raw.decode("utf-8"), self.model.num_joints)
-        except UnicodeDecodeError as e:
-            raise PoseFileError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
-        except PoseFileError as e:
-            raise PoseFileError(f"{path}: {e}") from None
+        """Apply a pose file (pyskin.clip_file.load_pose: version 2 of one key, or version 1).
+        Raises ParseError (a FIFO, not a pose, another skeleton ...) or OSError; the pose is
+        unchanged then. The clip shown stays shown, so K keys the loaded pose into it."""
+        rotations, root = clip_file.load_pose(path, self.model)
         self.pause()
         self._record("Load pose")
-        self.timeline.clip_index = None
         self.model.set_pose(rotations)
         self.model.set_root_translation(root)
         self.touch()

@@ -1,10 +1,16 @@
 """The timeline's state, as plain Python (no Dear PyGui; tested headless): which clip is
-shown, at what time, whether it plays, looping, speed and the frame rate frames are counted in.
+shown, at what time, whether it plays, looping, speed, the frame rate frames are counted in and
+the scene range (scene_range.SceneRange) the time lives in.
+
+The time is the scene's, not a clip's: it moves over the scene range (0..4 s by default, wider
+to cover the longest clip) whatever the clip's keys, so a pose can be keyed at any time of the
+range; before its first key and after its last a clip holds its end poses. Frame steps and
+playback use the range too (playback loops over it).
 
 Playback follows a clock it is given (``time.perf_counter`` in the app, a fake one in tests):
 ``tick()`` puts the clip where ``start time + speed x elapsed wall time`` says, so a slow frame
-skips ahead (drops frames) instead of slowing the clip down. Without loop the clip stops at its
-end. Frames: frame k is at ``clip.start + k / fps``; ``fps`` is the clip's own rate when it
+skips ahead (drops frames) instead of slowing the clip down. Without loop playback stops at the
+range's end. Frames: frame k is at ``range.start + k / fps``; ``fps`` is the clip's own rate when it
 comes from a frame-based file (``clip.frame_time``, e.g. BVH) and 30 otherwise, and can be set.
 
 The timeline never poses the model itself: it calls ``show(clip, t)`` (AppState poses the model
@@ -16,6 +22,8 @@ import math
 from typing import Callable, List, Optional
 
 import numpy as np
+
+from .scene_range import SceneRange, default_range
 
 __all__ = ["Timeline", "DEFAULT_FPS", "SPEEDS", "key_times"]
 
@@ -41,7 +49,8 @@ class Timeline:
         self._touch = touch
         self.clock = clock
         self.clip_index: Optional[int] = None   # the clip shown, or None: the slider pose
-        self.time = 0.0                         # seconds, within the clip's start..end
+        self.time = 0.0                         # seconds, within the scene range
+        self.range = SceneRange()
         self.playing = False
         self.loop = True
         self.speed = 1.0
@@ -56,8 +65,16 @@ class Timeline:
         return clips[self.clip_index]
 
     def reset(self) -> None:
-        """Another model is current: no clip, not playing (loop, speed and fps stay)."""
-        self.clip_index, self.time, self.playing = None, 0.0, False
+        """Another model is current: no clip, not playing, the range its clips' default (loop,
+        speed and fps stay)."""
+        self.range = default_range(self._clips())
+        self.clip_index, self.time, self.playing = None, self.range.start, False
+
+    def set_range(self, start: float, end: float) -> None:
+        """The scene range start..end seconds (ValueError unless finite with start < end); the
+        time is clamped into it."""
+        self.range = SceneRange(float(start), float(end))
+        self.set_time(self.time)
 
     def select(self, index: Optional[int]) -> None:
         """Show clip ``index`` at its start (None: no clip; the pose stays as it is)."""
@@ -73,28 +90,32 @@ class Timeline:
         clip = clips[self.clip_index]
         frame_time = getattr(clip, "frame_time", None)
         self.fps = 1.0 / frame_time if frame_time else DEFAULT_FPS
+        self.range = self.range.covering(clip.start, clip.end)   # a clip is never cut off
         self.set_time(clip.start)
 
     def set_time(self, seconds: float) -> None:
-        """Show the clip at ``seconds`` (clamped to start..end); while playing, play on from there."""
-        clip = self.clip
-        if clip is None:
-            raise RuntimeError("no clip selected")
+        """Go to ``seconds`` (clamped to the scene range) and show the clip there, if one is
+        shown; while playing, play on from there."""
         if not math.isfinite(seconds):
-            raise ValueError(f"clip time must be finite, got {seconds!r}")
-        self.time = min(max(float(seconds), clip.start), clip.end)
-        self._show(clip, self.time)
+            raise ValueError(f"time must be finite, got {seconds!r}")
+        self.time = self.range.clamp(seconds)
+        clip = self.clip
+        if clip is not None:
+            self._show(clip, self.time)
+        else:
+            self._touch()
         if self.playing:
             self._origin = (self.clock(), self.time)
 
     def play(self) -> None:
-        """Play from the current time (from the start when at the end)."""
+        """Play from the current time (from the range's start when at its end)."""
         clip = self.clip
-        if clip is None or self.playing:
+        if self.playing:
             return
-        if self.time >= clip.end:
-            self.time = clip.start
-            self._show(clip, self.time)
+        if self.time >= self.range.end:
+            self.time = self.range.start
+            if clip is not None:
+                self._show(clip, self.time)
         self.playing = True
         self._origin = (self.clock(), self.time)
         self._touch()
@@ -128,50 +149,45 @@ class Timeline:
         self._touch()
 
     def tick(self) -> bool:
-        """While playing, show the clip at the clock's time; True if the pose moved. However long
-        since the last tick, the clip is where the clock says (frames are dropped, not slowed)."""
-        clip = self.clip
-        if not self.playing or clip is None:
+        """While playing, move the time to the clock's (looping over the scene range) and show
+        the clip there; True if the time moved. However long since the last tick, the time is
+        where the clock says (frames are dropped, not slowed)."""
+        if not self.playing:
             return False
+        clip, r = self.clip, self.range
         wall0, t0 = self._origin
         t = t0 + self.speed * (self.clock() - wall0)
-        length = clip.end - clip.start
-        if t >= clip.end and not self.loop:
-            t = clip.end
+        if t >= r.end and not self.loop:
+            t = r.end
             self.playing = False
-        elif length <= 0:
-            t = clip.start
         else:
-            t = clip.start + math.fmod(t - clip.start, length)
+            t = r.start + math.fmod(t - r.start, r.length)
         if t == self.time:
             if not self.playing:
                 self._touch()
             return False
         self.time = t
-        self._show(clip, t)
+        if clip is not None:
+            self._show(clip, t)
+        else:
+            self._touch()
         return True
 
     # -- frames and keys --------------------------------------------------------------------
     @property
     def frame(self) -> int:
-        """The frame the current time is in (nearest frame of the fps grid from the start)."""
-        clip = self.clip
-        return 0 if clip is None else round((self.time - clip.start) * self.fps)
+        """The frame the current time is in (nearest frame of the fps grid from the range's start)."""
+        return self.range.frame_of(self.time, self.fps)
 
     @property
     def num_frames(self) -> int:
-        """Frames from start to end inclusive."""
-        clip = self.clip
-        return 0 if clip is None else math.floor((clip.end - clip.start) * self.fps + 1e-9) + 1
+        """Frames of the scene range, start to end inclusive."""
+        return self.range.num_frames(self.fps)
 
     def step(self, frames: int) -> None:
-        """Move by ``frames`` frames on the fps grid (clamped to the clip); pauses."""
-        clip = self.clip
-        if clip is None:
-            return
+        """Move by ``frames`` frames on the fps grid (clamped to the range); pauses."""
         self.pause()
-        k = min(max(self.frame + int(frames), 0), self.num_frames - 1)
-        self.set_time(clip.start + k / self.fps)
+        self.set_time(self.range.frame_time(self.frame + int(frames), self.fps))
 
     def key_near(self) -> Optional[float]:
         """The clip's key within half a frame of the current time, or None."""

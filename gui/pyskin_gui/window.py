@@ -25,7 +25,7 @@ from .menus import ERROR_DIALOG, Menus
 from .panels import JointPanel, Toolbar
 from .parts_panel import PartsPanel
 from .shape_keys_panel import ShapeKeysPanel
-from .state import AppState, ModelEntry, PoseFileError, joint_label
+from .state import AppState, ModelEntry, joint_label
 from .theme import NO_PADDING, build_fonts_and_themes
 from .timeline_panel import TIMELINE_HEIGHT, TimelinePanel
 from .viewport import MIN_SIZE, Viewport
@@ -252,7 +252,7 @@ class App:
         """Run ``action``; show an error dialog for the expected failures."""
         try:
             action()
-        except (pyskin.ParseError, PoseFileError, OSError, ValueError, IndexError) as e:
+        except (pyskin.ParseError, OSError, ValueError, IndexError) as e:
             self.show_error(title, str(e))
             return False
         return True
