@@ -26,6 +26,9 @@ HELP_LINES = ("Left-drag in the view: orbit", "Right- or middle-drag: pan", "Whe
               "Ctrl+click a slider (or use the box next to it) to type a value",
               "Space: play / pause the clip; Left / Right: one frame; Ctrl+Left / Right: previous / next key",
               "K: key the pose at the current time (a new clip when none is shown); Delete: delete that key",
+              "Drag a key's marker under the time slider to move it; Shift+Left / Right: move the key here "
+              "one frame; Ctrl+C / Ctrl+V: copy the key here, paste it at the current time",
+              "The range boxes set the scene's start and end: the slider, frame steps and playback use them",
               "Ctrl+Z: undo a pose or key edit; Ctrl+Shift+Z: redo",
               "Alt+drag a joint (or tick IK drag): move it, its chain follows; Alt+right-click: pin or unpin it")
 

@@ -105,6 +105,8 @@ class App:
             dpg.add_key_press_handler(dpg.mvKey_Left, callback=lambda: self._shortcut(self._left))
             dpg.add_key_press_handler(dpg.mvKey_Right, callback=lambda: self._shortcut(self._right))
             dpg.add_key_press_handler(dpg.mvKey_Z, callback=lambda: self._shortcut(self._undo_key))
+            dpg.add_key_press_handler(dpg.mvKey_C, callback=lambda: self._shortcut(self._copy_key))
+            dpg.add_key_press_handler(dpg.mvKey_V, callback=lambda: self._shortcut(self._paste_key))
 
         with dpg.window(tag="main", no_scrollbar=True):
             self.menus.build_menu_bar()
@@ -163,7 +165,8 @@ class App:
     # -- shortcuts --------------------------------------------------------------------------
     def _typing(self) -> bool:
         """A text or number box has the keyboard (its keys are not shortcuts then)."""
-        return any(dpg.does_item_exist(t) and dpg.is_item_active(t) for t in ("joint_filter", "tl_fps")) \
+        return any(dpg.does_item_exist(t) and dpg.is_item_active(t)
+                   for t in ("joint_filter", "tl_fps", "tl_range_start", "tl_range_end")) \
             or self.panel.typing()
 
     def _shortcut(self, action: Callable[[], object]) -> None:
@@ -174,11 +177,32 @@ class App:
     def _ctrl() -> bool:
         return dpg.is_key_down(dpg.mvKey_LControl) or dpg.is_key_down(dpg.mvKey_RControl)
 
+    @staticmethod
+    def _shift() -> bool:
+        return dpg.is_key_down(dpg.mvKey_LShift) or dpg.is_key_down(dpg.mvKey_RShift)
+
     def _left(self) -> None:
-        self.timeline.next_key(-1) if self._ctrl() else self.timeline.step(-1)
+        self._arrow(-1)
 
     def _right(self) -> None:
-        self.timeline.next_key(1) if self._ctrl() else self.timeline.step(1)
+        self._arrow(1)
+
+    def _arrow(self, direction: int) -> None:
+        """Left/Right: one frame; Ctrl: the previous/next key; Shift: move the key here a frame."""
+        if self._ctrl():
+            self.timeline.next_key(direction)
+        elif self._shift():
+            self.timeline.shift_key(direction)
+        else:
+            self.timeline.step(direction)
+
+    def _copy_key(self) -> None:
+        if self._ctrl():
+            self.timeline.copy_key()
+
+    def _paste_key(self) -> None:
+        if self._ctrl():
+            self.timeline.paste_key()
 
     def _undo_key(self) -> None:
         if self._ctrl():
@@ -374,6 +398,7 @@ class App:
         """One iteration of the main loop."""
         dpg.run_callbacks(dpg.get_callback_queue())
         self._poll_mouse()
+        self.timeline.poll()   # a key marker dragged
         playing = self.state.playing
         if self.state.tick():   # a playing clip, posed where the wall clock says
             self.timeline.sync_time()
