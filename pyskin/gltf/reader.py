@@ -11,7 +11,8 @@ What is read (the glTF 2.0 specification, not one exporter's habits; docs/conven
   skin follows its node: its vertices in the node's rest world space, weight 1 on its column.
 - The skeleton: every skin's joints, in any order, reordered parents first (JOINTS_n
   remapped), and every node a mesh follows with its ancestors; several roots make a forest;
-  other nodes above or between joints (an "Armature") fold into the joint's rest transform.
+  an animated node above or between them is a joint too (no skin weighs it); other nodes
+  above or between joints (an "Armature") fold into the joint's rest transform.
 - JOINTS_n / WEIGHTS_n for every n; the same joint twice in a row is summed.
 - Morph targets (sec. 3.7.2.2): POSITION and NORMAL deltas of every primitive (TANGENT is not
   read), K_mesh targets per mesh node read, concatenated in node order; default weights from
@@ -205,12 +206,29 @@ def _skin_inverse_binds(doc: Document, skin_index: int, count: int) -> np.ndarra
     return mats
 
 
+def _animated_nodes(doc: Document, count: int) -> set:
+    """The nodes that some animation channel moves (a translation, rotation or scale target).
+    Only a first look: _clips checks every channel and raises at its place."""
+    out: set = set()
+    for anim in doc.array("animations"):
+        channels = anim.get("channels") if isinstance(anim, dict) else None
+        for ch in channels if isinstance(channels, list) else []:
+            target = ch.get("target") if isinstance(ch, dict) else None
+            if not isinstance(target, dict) or target.get("path") not in ("translation", "rotation", "scale"):
+                continue
+            node = target.get("node")
+            if type(node) is int and 0 <= node < count:
+                out.add(node)
+    return out
+
+
 def _skeleton(doc: Document, nodes: _Nodes, joint_lists: List[List[int]], carriers: List[int]):
     """The model's joints, parents first: every node of joint_lists (the skins' joints, placed
     skin by skin in each skin's order) and every node of carriers (nodes whose meshes follow
-    them) with all its ancestors. Other nodes above or between them fold into the next joint's
-    rest transform. Returns (placed: node -> model index, order (J,) nodes, parents, rest_local,
-    prefix, rest TRS, names)."""
+    them) with all its ancestors, and every animated node above or between them (its channels
+    move all below it: a joint of the model that no skin weighs). Other nodes above or between
+    them fold into the next joint's rest transform. Returns (placed: node -> model index,
+    order (J,) nodes, parents, rest_local, prefix, rest TRS, names)."""
     keep = {nd for joints in joint_lists for nd in joints}
     parent = nodes.parent.tolist()
     walked: set = set()  # carriers and their ancestors (each walked once: linear time)
@@ -219,6 +237,15 @@ def _skeleton(doc: Document, nodes: _Nodes, joint_lists: List[List[int]], carrie
             walked.add(nd)
             nd = parent[nd]
     keep |= walked
+    animated = _animated_nodes(doc, nodes.count)
+    if animated:
+        above_kept: set = set()  # the strict ancestors of kept nodes (each walked once)
+        for nd in list(keep):
+            nd = parent[nd]
+            while nd != -1 and nd not in above_kept:
+                above_kept.add(nd)
+                nd = parent[nd]
+        keep |= above_kept & animated
     # Each kept node's nearest kept ancestor, and the other nodes folded on the way: for every
     # node, parents first, its nearest kept ancestor and the product of the locals between them
     # (one product per node, however many joints sit below a folded node).
