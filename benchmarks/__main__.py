@@ -229,6 +229,15 @@ def main(argv=None) -> int:
                       f"1024x1024 RGBA, {f['frame_raster_textured_ms'] / f['frame_raster_ms']:.2f}x) "
                       f"for {f['frame_triangles']} triangles")
                 if is_model1:
+                    from .raster import raster_figures
+                    g = raster_figures(model)
+                    res.update(g)
+                    print(f"   {g['raster_big_triangles']} triangles (40 copies) at 800x600: {g['raster_big_ms']:.1f} ms "
+                          f"on 2 threads, {g['raster_big_1t_ms']:.1f} on 1 ({g['raster_big_speedup']:.2f}x, same "
+                          f"picture: {bool(g['raster_big_identical'])}); numpy face normals of them "
+                          f"{g['numpy_normals_ms']:.1f} ms: {g['raster_big_ratio']:.2f}x")
+                    target("1.07M-triangle scene at 800x600 within half of numpy's face normals", g["raster_big_ratio"]
+                           <= 0.5, f"{g['raster_big_ratio']:.2f}x ({g['raster_big_ms']:.0f} vs {g['numpy_normals_ms']:.0f} ms)")
                     target("offscreen frame <= 6 ms", f["frame_ms"] <= 6, f"{f['frame_ms']:.2f} ms")
                     target("textured raster of an 800x600 frame <= 8 ms", f["frame_raster_textured_ms"] <= 8,
                            f"{f['frame_raster_textured_ms']:.2f} ms")

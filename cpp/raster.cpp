@@ -1,11 +1,14 @@
 // Software rasterizer; see raster.h for the conventions.
 #include "raster.h"
+#include "parallel.h"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 
 #include <algorithm>
+#include <atomic>
+#include <cstdlib>
 #include <cstdint>
 #include <array>
 #include <cmath>
@@ -31,10 +34,30 @@ enum ClipBit : std::uint8_t {
 };
 constexpr int kNumClipPlanes = 5;
 
+// Parallel drawing: tiles of kTileSize^2 pixels, setup in chunks of kChunkFaces faces (the
+// cut does not depend on the thread count), vertices in blocks of kVertexBlock.
+constexpr int kTileSize = 64;
+constexpr std::size_t kChunkFaces = 8192;
+constexpr std::size_t kVertexBlock = 8192;
+constexpr std::uint32_t kPieceBit = 0x80000000u;  // a tile list entry that is a clipped piece
+constexpr std::size_t kDefaultMinParallelFaces = 4096;
+
+std::size_t min_parallel_faces() {
+    static const std::size_t value = [] {
+        const char* v = std::getenv("PYSKIN_RASTER_MIN_PARALLEL_FACES");
+        char* end = nullptr;
+        const unsigned long long n = v ? std::strtoull(v, &end, 10) : 0;
+        return v && end != v && *end == '\0' ? static_cast<std::size_t>(n) : kDefaultMinParallelFaces;
+    }();
+    return value;
+}
+
 // Edge mask bits, named by the vertex OPPOSITE the edge (bit 0 = edge v1-v2, ...).
 constexpr unsigned kAllEdges = 0x7u;
 
+using detail::BinChunk;
 using detail::FixedVertex;
+using detail::Piece;
 
 // A vertex during clipping: homogeneous clip position and the colours of both sides.
 struct ClipVertex {
@@ -189,22 +212,28 @@ inline std::int64_t signed_area2(const FixedVertex& a, const FixedVertex& b, con
     return std::int64_t(b.x - a.x) * (c.y - a.y) - std::int64_t(b.y - a.y) * (c.x - a.x);
 }
 
+// The pixels [x0, x1] x [y0, y1] (inclusive) a fill may write: the whole picture, or one
+// tile of it. The edge functions are evaluated exactly (integers) at each pixel whatever the
+// rectangle, so a triangle cut by tiles writes the same bits as drawn whole.
+struct PixelRect {
+    int x0, y0, x1, y1;
+};
+
 // Fills a triangle with positive winding (area2 > 0) using the top-left rule and the depth
 // test. Colours are per vertex, 0..255. edge_mask bit k: draw the wire on the edge opposite
 // vertex k. kTex: q[k] = (u/w, v/w, 1/w) of vertex k; these are affine in screen space, so
 // each pixel's (u, v) = (q.x, q.y) / q.z is perspective-correct, and its colour is multiplied
 // by tex->sample(u, v).
 template <bool kWire, bool kTex>
-void fill_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& v1,
+void fill_triangle(Framebuffer& fb, const PixelRect& rect, const FixedVertex& v0, const FixedVertex& v1,
                    const FixedVertex& v2, std::int64_t area2, const glm::vec3& c0,
                    const glm::vec3& c1, const glm::vec3& c2, unsigned edge_mask,
                    const RasterParams& params, const Sampler* tex, const glm::vec3* q) {
     const int W = fb.width();
-    const int H = fb.height();
-    const int min_px = std::max(0, std::min({v0.x, v1.x, v2.x}) >> kSubpixelBits);
-    const int max_px = std::min(W - 1, std::max({v0.x, v1.x, v2.x}) >> kSubpixelBits);
-    const int min_py = std::max(0, std::min({v0.y, v1.y, v2.y}) >> kSubpixelBits);
-    const int max_py = std::min(H - 1, std::max({v0.y, v1.y, v2.y}) >> kSubpixelBits);
+    const int min_px = std::max(rect.x0, std::min({v0.x, v1.x, v2.x}) >> kSubpixelBits);
+    const int max_px = std::min(rect.x1, std::max({v0.x, v1.x, v2.x}) >> kSubpixelBits);
+    const int min_py = std::max(rect.y0, std::min({v0.y, v1.y, v2.y}) >> kSubpixelBits);
+    const int max_py = std::min(rect.y1, std::max({v0.y, v1.y, v2.y}) >> kSubpixelBits);
     if (min_px > max_px || min_py > max_py) return;
 
     // Edge k runs between the two vertices other than k: E_12 weighs v0, E_20 v1, E_01 v2.
@@ -301,12 +330,13 @@ void fill_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& v1
 }
 
 // Orients a triangle, drops it if its side is not drawn in this pass, asks `shade(front,
-// colors[3])` for the colours of the side that shows, and fills it. kTex: q holds the three
-// vertices' (u/w, v/w, 1/w).
-template <bool kWire, bool kTex, class ShadeFn>
-void submit_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& v1,
-                     const FixedVertex& v2, unsigned edge_mask, const RasterParams& params,
-                     ShadeFn&& shade, const Sampler* tex, const glm::vec3* q) {
+// colors[3])` for the colours of the side that shows, and hands it with positive winding to
+// emit(v0, v1, v2, area2, c0, c1, c2, edge_mask, q). kTex: q holds the three vertices'
+// (u/w, v/w, 1/w).
+template <bool kTex, class ShadeFn, class EmitFn>
+void orient_triangle(const FixedVertex& v0, const FixedVertex& v1, const FixedVertex& v2,
+                     unsigned edge_mask, const RasterParams& params, ShadeFn&& shade,
+                     const glm::vec3* q, EmitFn&& emit) {
     const std::int64_t area2 = signed_area2(v0, v1, v2);
     if (area2 == 0) return;
     const bool front = area2 < 0;
@@ -317,9 +347,9 @@ void submit_triangle(Framebuffer& fb, const FixedVertex& v0, const FixedVertex& 
         const unsigned mask = (edge_mask & 1u) | ((edge_mask & 2u) << 1) | ((edge_mask & 4u) >> 1);
         const glm::vec3 qs[3] = {kTex ? q[0] : glm::vec3(0.0f), kTex ? q[2] : glm::vec3(0.0f),
                                  kTex ? q[1] : glm::vec3(0.0f)};
-        fill_triangle<kWire, kTex>(fb, v0, v2, v1, -area2, c[0], c[2], c[1], mask, params, tex, qs);
+        emit(v0, v2, v1, -area2, c[0], c[2], c[1], mask, qs);
     } else {
-        fill_triangle<kWire, kTex>(fb, v0, v1, v2, area2, c[0], c[1], c[2], edge_mask, params, tex, q);
+        emit(v0, v1, v2, area2, c[0], c[1], c[2], edge_mask, q);
     }
 }
 
@@ -344,9 +374,11 @@ inline std::uint8_t outcode(const glm::vec4& c, float gx, float gy) {
     return code;
 }
 
-template <bool kWire, bool kTex>
-void clip_and_raster(Framebuffer& fb, const std::array<ClipVertex, 3>& tri, std::uint8_t code_or,
-                     float gx, float gy, const RasterParams& params, const Sampler* tex) {
+// Clips a triangle that crosses the near plane or the guard band and hands the pieces that
+// show a drawn side to emit (as orient_triangle does).
+template <bool kTex, class EmitFn>
+void clip_triangle(int W, int H, const std::array<ClipVertex, 3>& tri, std::uint8_t code_or,
+                   float gx, float gy, const RasterParams& params, EmitFn&& emit) {
     // Sutherland-Hodgman in homogeneous space. edge[i] says whether the polygon edge from
     // vertex i to vertex i+1 is part of an original triangle edge (for the wireframe).
     constexpr int kMax = 3 + kNumClipPlanes;
@@ -382,7 +414,6 @@ void clip_and_raster(Framebuffer& fb, const std::array<ClipVertex, 3>& tri, std:
         std::copy(next_edge, next_edge + m, edge);
     }
     if (n < 3) return;
-    const int W = fb.width(), H = fb.height();
     FixedVertex s[kMax];
     glm::vec3 q[kMax];
     for (int i = 0; i < n; ++i) {
@@ -397,13 +428,13 @@ void clip_and_raster(Framebuffer& fb, const std::array<ClipVertex, 3>& tri, std:
         if (i == 1 && edge[0]) mask |= 4u;              // v0 -> v_1: opposite v_{i+1}
         const ClipVertex *p0 = &poly[0], *p1 = &poly[i], *p2 = &poly[i + 1];
         const glm::vec3 qi[3] = {q[0], q[i], q[i + 1]};
-        submit_triangle<kWire, kTex>(fb, s[0], s[i], s[i + 1], mask, params,
-                                     [&](bool front, glm::vec3* c) {
-                                         c[0] = front ? p0->front : p0->back;
-                                         c[1] = front ? p1->front : p1->back;
-                                         c[2] = front ? p2->front : p2->back;
-                                     },
-                                     tex, qi);
+        orient_triangle<kTex>(s[0], s[i], s[i + 1], mask, params,
+                              [&](bool front, glm::vec3* c) {
+                                  c[0] = front ? p0->front : p0->back;
+                                  c[1] = front ? p1->front : p1->back;
+                                  c[2] = front ? p2->front : p2->back;
+                              },
+                              qi, emit);
     }
 }
 
@@ -577,10 +608,26 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
 
     const Lighting lighting(settings);
     const bool smooth = settings.shading == Shading::Smooth && normals != nullptr;
+    const bool cull = settings.cull_back_faces;
     const glm::mat4 model_view = view * model;
     const glm::mat3 normal_matrix = glm::transpose(glm::inverse(glm::mat3(model_view)));
     const float gx = kGuardBandPixels / static_cast<float>(W);
     const float gy = kGuardBandPixels / static_cast<float>(H);
+
+    // How the work is cut. Every pixel sees the triangles that cover it in the same order
+    // (front faces in face order, then the deferred back faces in face order) however many
+    // threads run and however the picture is cut into tiles, and the depth test keeps the
+    // first of equal depths: the picture is the same bits on 1 and N threads.
+    const int threads = num_faces >= min_parallel_faces()
+                            ? (threads_ > 0 ? threads_ : std::min(resolve_threads(0), 1 + idle_cores()))
+                            : 1;
+    const bool tiled = threads > 1;
+    const int tile_w = tiled ? kTileSize : W, tile_h = tiled ? kTileSize : H;
+    const int tiles_x = (W + tile_w - 1) / tile_w, tiles_y = (H + tile_h - 1) / tile_h;
+    const std::size_t num_tiles = static_cast<std::size_t>(tiles_x) * tiles_y;
+    const std::size_t chunk_faces = tiled ? kChunkFaces : num_faces;
+    const std::size_t num_chunks = (num_faces + chunk_faces - 1) / chunk_faces;
+    const std::size_t num_blocks = (num_vertices + kVertexBlock - 1) / kVertexBlock;
 
     // Vertex stage. The scratch buffers grow only when a bigger mesh comes along.
     if (clip_.size() < num_vertices) {
@@ -591,40 +638,49 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
         front_.resize(num_vertices);
         back_.resize(num_vertices);
         unit_normal_.resize(num_vertices);
-        lit_.resize(num_vertices);
+        needed_.reset(new std::atomic<std::uint8_t>[num_vertices]);
     }
     if (textured && uvq_.size() < num_vertices) uvq_.resize(num_vertices);
-    for (std::size_t i = 0; i < num_vertices; ++i) {
-        const glm::vec4 eye = model_view * glm::vec4(load3(positions, i), 1.0f);
-        clip_[i] = proj * eye;
-        eye_[i] = glm::vec3(eye);
-        outcode_[i] = outcode(clip_[i], gx, gy);
-        if (outcode_[i] == 0) {
-            fixed_[i] = to_fixed(clip_[i], W, H);
-            if (textured) {
-                const float inv_w = 1.0f / clip_[i].w;
-                uvq_[i] = glm::vec3(load_uv(i) * inv_w, inv_w);
+    if (!smooth && flat_.size() < num_faces) flat_.resize(num_faces);
+    if (chunks_.size() < num_chunks) chunks_.resize(num_chunks);
+    run_parallel(num_blocks, threads, [&](std::size_t block, int) {
+        const std::size_t end = std::min(num_vertices, (block + 1) * kVertexBlock);
+        for (std::size_t i = block * kVertexBlock; i < end; ++i) {
+            const glm::vec4 eye = model_view * glm::vec4(load3(positions, i), 1.0f);
+            clip_[i] = proj * eye;
+            eye_[i] = glm::vec3(eye);
+            outcode_[i] = outcode(clip_[i], gx, gy);
+            if (outcode_[i] == 0) {
+                fixed_[i] = to_fixed(clip_[i], W, H);
+                if (textured) {
+                    const float inv_w = 1.0f / clip_[i].w;
+                    uvq_[i] = glm::vec3(load_uv(i) * inv_w, inv_w);
+                }
+            }
+            if (smooth) {
+                // Lit later, and only if a face that is drawn uses the vertex (on a closed mesh
+                // about half the vertices are on faces turned away).
+                glm::vec3 n = normal_matrix * load3(normals, i);
+                const float len = glm::length(n);
+                if (len > 0.0f) n /= len;
+                unit_normal_[i] = n;
+                needed_[i].store(0, std::memory_order_relaxed);
+            } else {
+                front_[i] = albedo_of(i);  // lit per face below
             }
         }
-        if (smooth) {
-            // Lit later, and only if a face that is drawn uses the vertex (on a closed mesh
-            // about half the vertices are on faces turned away).
-            glm::vec3 n = normal_matrix * load3(normals, i);
-            const float len = glm::length(n);
-            if (len > 0.0f) n /= len;
-            unit_normal_[i] = n;
-        } else {
-            front_[i] = albedo_of(i);  // lit per face below
+    });
+    // On one thread a vertex is lit the first time a drawn face needs it (no second pass over
+    // the vertices); on several the setup only marks it and a parallel pass lights the marked.
+    auto need = [&](std::int32_t i) {
+        if (tiled) {
+            needed_[i].store(1, std::memory_order_relaxed);
+        } else if (!needed_[i].load(std::memory_order_relaxed)) {
+            const glm::vec3 albedo = albedo_of(static_cast<std::size_t>(i));
+            front_[i] = lighting.shade(unit_normal_[i], eye_[i], albedo);
+            if (!cull) back_[i] = lighting.shade(-unit_normal_[i], eye_[i], albedo);
+            needed_[i].store(1, std::memory_order_relaxed);
         }
-    }
-    if (smooth) std::fill_n(lit_.begin(), num_vertices, std::uint8_t{0});
-    // Both sides are lit, so an open mesh seen from behind is shaded too.
-    auto light_vertex = [&](std::int32_t i) {
-        if (lit_[i]) return;
-        const glm::vec3 albedo = albedo_of(static_cast<std::size_t>(i));
-        front_[i] = lighting.shade(unit_normal_[i], eye_[i], albedo);
-        if (!settings.cull_back_faces) back_[i] = lighting.shade(-unit_normal_[i], eye_[i], albedo);
-        lit_[i] = 1;
     };
 
     // Front faces first, then the back faces collected on the way: on a closed mesh the back
@@ -634,72 +690,155 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
     RasterParams back_only = front_only, both_sides = front_only;
     back_only.draw_front = false;
     back_only.draw_back = true;
-    both_sides.draw_back = !settings.cull_back_faces;
-    const bool defer_back = !settings.cull_back_faces;
-    back_faces_.clear();  // keeps its capacity
+    both_sides.draw_back = !cull;
+    const bool defer_back = !cull;
 
-    auto draw_face = [&](auto wire_tag, auto tex_tag, std::size_t t, const RasterParams& params) {
-        constexpr bool kWire = decltype(wire_tag)::value;
-        constexpr bool kTex = decltype(tex_tag)::value;
-        const std::int32_t i0 = faces[3 * t], i1 = faces[3 * t + 1], i2 = faces[3 * t + 2];
-        const std::uint8_t c0 = outcode_[i0], c1 = outcode_[i1], c2 = outcode_[i2];
-        if (c0 & c1 & c2) return;  // entirely outside one plane
-        const bool clipped = (c0 | c1 | c2) != 0;
-        if (!clipped && params.draw_front && defer_back &&
-            signed_area2(fixed_[i0], fixed_[i1], fixed_[i2]) > 0) {
-            back_faces_.push_back(static_cast<std::uint32_t>(t));
-            return;
+    // Setup: each chunk of faces (in parallel) sorts its faces into the tiles their pixel
+    // bounds touch, as face indices (front pass or back pass) or, for the few that are clipped,
+    // as the clipped pieces themselves. Flat shading lights each face here.
+    auto bin = [&](std::vector<std::vector<std::uint32_t>>& lists, std::uint32_t entry, const FixedVertex& a,
+                   const FixedVertex& b, const FixedVertex& c) {
+        const int x0 = std::max(0, std::min({a.x, b.x, c.x}) >> kSubpixelBits);
+        const int x1 = std::min(W - 1, std::max({a.x, b.x, c.x}) >> kSubpixelBits);
+        const int y0 = std::max(0, std::min({a.y, b.y, c.y}) >> kSubpixelBits);
+        const int y1 = std::min(H - 1, std::max({a.y, b.y, c.y}) >> kSubpixelBits);
+        if (x0 > x1 || y0 > y1) return;
+        for (int ty = y0 / tile_h; ty <= y1 / tile_h; ++ty)
+            for (int tx = x0 / tile_w; tx <= x1 / tile_w; ++tx)
+                lists[static_cast<std::size_t>(ty) * tiles_x + tx].push_back(entry);
+    };
+    auto face_frame = [&](std::int32_t i0, std::int32_t i1, std::int32_t i2, glm::vec3& normal,
+                          glm::vec3& centroid, glm::vec3& albedo) {
+        const glm::vec3& p0 = eye_[i0];
+        normal = glm::cross(eye_[i1] - p0, eye_[i2] - p0);
+        const float len = glm::length(normal);
+        if (!(len > 0.0f)) return false;  // degenerate in 3D
+        normal /= len;
+        centroid = (p0 + eye_[i1] + eye_[i2]) / 3.0f;
+        albedo = (front_[i0] + front_[i1] + front_[i2]) / 3.0f;
+        return true;
+    };
+    run_parallel(num_chunks, threads, [&](std::size_t chunk, int) {
+        BinChunk& ch = chunks_[chunk];
+        if (ch.front.size() < num_tiles) {
+            ch.front.resize(num_tiles);
+            ch.back.resize(num_tiles);
         }
-
-        // Flat shading: one colour per face from the eye-space face normal.
-        glm::vec3 face_normal(0.0f), centroid(0.0f), albedo(0.0f);
-        if (!smooth) {
-            const glm::vec3& p0 = eye_[i0];
-            face_normal = glm::cross(eye_[i1] - p0, eye_[i2] - p0);
-            const float len = glm::length(face_normal);
-            if (!(len > 0.0f)) return;  // degenerate in 3D
-            face_normal /= len;
-            centroid = (p0 + eye_[i1] + eye_[i2]) / 3.0f;
-            albedo = (front_[i0] + front_[i1] + front_[i2]) / 3.0f;
+        for (std::size_t k = 0; k < num_tiles; ++k) {
+            ch.front[k].clear();
+            ch.back[k].clear();
         }
-        auto shade_side = [&](bool front, glm::vec3* c) {
-            if (smooth) {
-                light_vertex(i0);
-                light_vertex(i1);
-                light_vertex(i2);
-                const std::vector<glm::vec3>& side = front ? front_ : back_;
-                c[0] = side[i0];
-                c[1] = side[i1];
-                c[2] = side[i2];
-            } else {
-                c[0] = c[1] = c[2] =
-                    lighting.shade(front ? face_normal : -face_normal, centroid, albedo);
+        ch.pieces.clear();
+        const std::size_t end = std::min(num_faces, (chunk + 1) * chunk_faces);
+        for (std::size_t t = chunk * chunk_faces; t < end; ++t) {
+            const std::int32_t i0 = faces[3 * t], i1 = faces[3 * t + 1], i2 = faces[3 * t + 2];
+            const std::uint8_t c0 = outcode_[i0], c1 = outcode_[i1], c2 = outcode_[i2];
+            if (c0 & c1 & c2) continue;  // entirely outside one plane
+            const bool clipped = (c0 | c1 | c2) != 0;
+            glm::vec3 normal(0.0f), centroid(0.0f), albedo(0.0f);
+            if (!smooth && !face_frame(i0, i1, i2, normal, centroid, albedo)) continue;
+            const auto entry = static_cast<std::uint32_t>(t);
+            if (!clipped) {
+                const std::int64_t area2 = signed_area2(fixed_[i0], fixed_[i1], fixed_[i2]);
+                if (area2 == 0) continue;
+                const bool front = area2 < 0;
+                if (!front && !defer_back) continue;  // culled
+                if (smooth) {
+                    need(i0);
+                    need(i1);
+                    need(i2);
+                } else {
+                    flat_[t] = lighting.shade(front ? normal : -normal, centroid, albedo);
+                }
+                bin(front ? ch.front : ch.back, entry, fixed_[i0], fixed_[i1], fixed_[i2]);
+                continue;
             }
-        };
-
-        if (!clipped) {
-            const glm::vec3 q[3] = {kTex ? uvq_[i0] : glm::vec3(0.0f), kTex ? uvq_[i1] : glm::vec3(0.0f),
-                                    kTex ? uvq_[i2] : glm::vec3(0.0f)};
-            submit_triangle<kWire, kTex>(fb, fixed_[i0], fixed_[i1], fixed_[i2], kAllEdges, params,
-                                         shade_side, &sampler, q);
-        } else {
-            // Rare: clip once and draw whichever sides the pieces show.
+            // Rare: clip once and keep the pieces, with the colours of both sides.
             glm::vec3 f[3], bk[3];
-            shade_side(true, f);
-            shade_side(false, bk);
-            auto uv = [&](std::int32_t i) {
-                return kTex ? load_uv(static_cast<std::size_t>(i)) : glm::vec2(0.0f);
-            };
+            const std::int32_t idx[3] = {i0, i1, i2};
+            for (int k = 0; k < 3; ++k) {
+                if (smooth) {
+                    const std::int32_t i = idx[k];
+                    const glm::vec3 a = albedo_of(static_cast<std::size_t>(i));
+                    f[k] = lighting.shade(unit_normal_[i], eye_[i], a);
+                    bk[k] = cull ? glm::vec3(0.0f) : lighting.shade(-unit_normal_[i], eye_[i], a);
+                } else {
+                    f[k] = lighting.shade(normal, centroid, albedo);
+                    bk[k] = lighting.shade(-normal, centroid, albedo);
+                }
+            }
+            auto uv = [&](std::int32_t i) { return textured ? load_uv(static_cast<std::size_t>(i)) : glm::vec2(0.0f); };
             const std::array<ClipVertex, 3> tri{ClipVertex{clip_[i0], f[0], bk[0], uv(i0)},
                                                 ClipVertex{clip_[i1], f[1], bk[1], uv(i1)},
                                                 ClipVertex{clip_[i2], f[2], bk[2], uv(i2)}};
-            clip_and_raster<kWire, kTex>(fb, tri, c0 | c1 | c2, gx, gy,
-                                         params.draw_front ? both_sides : params, &sampler);
+            clip_triangle<true>(W, H, tri, c0 | c1 | c2, gx, gy, both_sides,
+                                [&](const FixedVertex& a, const FixedVertex& b, const FixedVertex& c,
+                                    std::int64_t area2, const glm::vec3& ca, const glm::vec3& cb,
+                                    const glm::vec3& cc, unsigned mask, const glm::vec3* q) {
+                                    const auto piece = static_cast<std::uint32_t>(ch.pieces.size());
+                                    ch.pieces.push_back(Piece{{a, b, c}, area2, {ca, cb, cc}, {q[0], q[1], q[2]}, mask});
+                                    bin(ch.front, piece | kPieceBit, a, b, c);
+                                });
         }
-    };
+    });
+
+    // Smooth shading: light the vertices of the faces that are drawn, both sides unless culled.
+    if (smooth && tiled) {
+        run_parallel(num_blocks, threads, [&](std::size_t block, int) {
+            const std::size_t end = std::min(num_vertices, (block + 1) * kVertexBlock);
+            for (std::size_t i = block * kVertexBlock; i < end; ++i) {
+                if (!needed_[i].load(std::memory_order_relaxed)) continue;
+                const glm::vec3 albedo = albedo_of(i);
+                front_[i] = lighting.shade(unit_normal_[i], eye_[i], albedo);
+                if (!cull) back_[i] = lighting.shade(-unit_normal_[i], eye_[i], albedo);
+            }
+        });
+    }
+
+    // Tiles, in parallel: each draws its lists in order, chunk by chunk, front pass then back.
     auto run = [&](auto wire_tag, auto tex_tag) {
-        for (std::size_t t = 0; t < num_faces; ++t) draw_face(wire_tag, tex_tag, t, front_only);
-        for (const std::uint32_t t : back_faces_) draw_face(wire_tag, tex_tag, t, back_only);
+        constexpr bool kWire = decltype(wire_tag)::value;
+        constexpr bool kTex = decltype(tex_tag)::value;
+        run_parallel(num_tiles, threads, [&](std::size_t k, int) {
+            const int tx = static_cast<int>(k % tiles_x), ty = static_cast<int>(k / tiles_x);
+            const PixelRect rect{tx * tile_w, ty * tile_h, std::min(W, (tx + 1) * tile_w) - 1,
+                                 std::min(H, (ty + 1) * tile_h) - 1};
+            auto fill = [&](const FixedVertex& a, const FixedVertex& b, const FixedVertex& c, std::int64_t area2,
+                            const glm::vec3& ca, const glm::vec3& cb, const glm::vec3& cc, unsigned mask,
+                            const glm::vec3* q) {
+                fill_triangle<kWire, kTex>(fb, rect, a, b, c, area2, ca, cb, cc, mask, front_only, &sampler, q);
+            };
+            auto draw_face = [&](std::uint32_t t, const RasterParams& params) {
+                const std::int32_t i0 = faces[3 * t], i1 = faces[3 * t + 1], i2 = faces[3 * t + 2];
+                const glm::vec3 q[3] = {kTex ? uvq_[i0] : glm::vec3(0.0f), kTex ? uvq_[i1] : glm::vec3(0.0f),
+                                        kTex ? uvq_[i2] : glm::vec3(0.0f)};
+                orient_triangle<kTex>(fixed_[i0], fixed_[i1], fixed_[i2], kAllEdges, params,
+                                      [&](bool front, glm::vec3* c) {
+                                          if (smooth) {
+                                              const std::vector<glm::vec3>& side = front ? front_ : back_;
+                                              c[0] = side[i0];
+                                              c[1] = side[i1];
+                                              c[2] = side[i2];
+                                          } else {
+                                              c[0] = c[1] = c[2] = flat_[t];
+                                          }
+                                      },
+                                      q, fill);
+            };
+            for (std::size_t chunk = 0; chunk < num_chunks; ++chunk) {
+                const BinChunk& ch = chunks_[chunk];
+                for (const std::uint32_t e : ch.front[k]) {
+                    if (e & kPieceBit) {
+                        const Piece& p = ch.pieces[e & ~kPieceBit];
+                        fill(p.v[0], p.v[1], p.v[2], p.area2, p.c[0], p.c[1], p.c[2], p.mask, p.q);
+                    } else {
+                        draw_face(e, front_only);
+                    }
+                }
+            }
+            for (std::size_t chunk = 0; chunk < num_chunks; ++chunk)
+                for (const std::uint32_t e : chunks_[chunk].back[k]) draw_face(e, back_only);
+        });
     };
     auto run_tex = [&](auto wire_tag) {
         if (textured) {
@@ -724,6 +863,13 @@ void Rasterizer::draw_skeleton(Framebuffer& fb, const glm::mat4* joint_to_world,
             throw std::invalid_argument("joint " + std::to_string(j) + " has parent " +
                                         std::to_string(parents[j]) + ", outside [-1, " +
                                         std::to_string(num_joints) + ")");
+        }
+    }
+    for (const auto* sizes : {&style.joint_radii, &style.bone_widths}) {
+        if (!sizes->empty() && sizes->size() != num_joints) {
+            throw std::invalid_argument(std::string(sizes == &style.joint_radii ? "joint_radii" : "bone_widths") +
+                                        " has " + std::to_string(sizes->size()) + " entries for " +
+                                        std::to_string(num_joints) + " joints (need J, or none)");
         }
     }
     if (style.on_top) fb.clear_depth();
@@ -772,8 +918,9 @@ void Rasterizer::draw_skeleton(Framebuffer& fb, const glm::mat4* joint_to_world,
         rotate[1] = glm::vec4(y, 0.0f);
         rotate[2] = glm::vec4(z, 0.0f);
         glm::mat4 scale(1.0f);
-        scale[0][0] = style.bone_width;
-        scale[1][1] = style.bone_width;
+        const float w = style.bone_widths.empty() ? style.bone_width : style.bone_widths[j];
+        scale[0][0] = w;
+        scale[1][1] = w;
         scale[2][2] = L;
         glm::mat4 translate(1.0f);
         translate[3] = glm::vec4(0.0f, 0.0f, 0.5f, 1.0f);
@@ -787,7 +934,7 @@ void Rasterizer::draw_skeleton(Framebuffer& fb, const glm::mat4* joint_to_world,
     const UnitMesh& sphere = unit_sphere();
     for (std::size_t j = 0; j < num_joints; ++j) {
         const bool selected = static_cast<int>(j) == style.selected_joint;
-        const float r = style.joint_radius * (selected ? 1.4f : 1.0f);
+        const float r = (style.joint_radii.empty() ? style.joint_radius : style.joint_radii[j]) * (selected ? 1.4f : 1.0f);
         glm::mat4 model(r);
         model[3] = joint_to_world[j][3];
         s.base_color = selected ? style.selected_color : style.joint_color;

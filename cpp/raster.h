@@ -13,8 +13,10 @@
 // guard band in homogeneous clip space; the far plane is handled by the depth test.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -50,6 +52,11 @@ struct RenderSettings {
 struct SkeletonStyle {
     float joint_radius = 0.025f;
     float bone_width = 0.025f;      // edge of the bone box's square cross-section
+    // Per joint, overriding the two sizes above when not empty (then J entries each):
+    // joint_radii[j] for joint j's sphere, bone_widths[j] for the box of the bone from j's
+    // parent to j (render.py sizes them from the bones' lengths, see skeleton_sizes).
+    std::vector<float> joint_radii;
+    std::vector<float> bone_widths;
     glm::vec3 joint_color{0.93f, 0.78f, 0.22f};
     glm::vec3 bone_color{0.55f, 0.68f, 0.90f};
     glm::vec3 selected_color{0.95f, 0.22f, 0.20f};
@@ -103,6 +110,24 @@ struct FixedVertex {
     std::int32_t x, y;
     float z;
 };
+
+// A piece of a clipped triangle, ready to fill: positive winding, the colours of the side it
+// shows (0..255), (u/w, v/w, 1/w) per vertex, and which edges are original ones (wireframe).
+struct Piece {
+    FixedVertex v[3];
+    std::int64_t area2;
+    glm::vec3 c[3];
+    glm::vec3 q[3];
+    unsigned mask;
+};
+
+// What the setup of one chunk of faces sends to each tile, in face order: per tile, the faces
+// of the front pass (a face index, or kPieceBit | an index into `pieces`) and of the back pass.
+struct BinChunk {
+    std::vector<std::vector<std::uint32_t>> front;
+    std::vector<std::vector<std::uint32_t>> back;
+    std::vector<Piece> pieces;
+};
 }  // namespace detail
 
 // How texture coordinates outside [0, 1] map onto the image (glTF sampler wrapS / wrapT).
@@ -144,8 +169,18 @@ struct MeshArrays {
 
 // Draws into a Framebuffer. Holds scratch buffers that only grow, so drawing the same
 // mesh again allocates nothing.
+//
+// Threads: a draw of at least min_parallel_faces() faces (4096; PYSKIN_RASTER_MIN_PARALLEL_FACES
+// overrides it, read once) runs its vertex stage, its triangle setup (chunks of faces binned
+// into 64x64-pixel tiles) and its tiles on the pool of parallel.h; each pixel still sees its
+// triangles in face order, so the picture is the same bits on any number of threads.
 class Rasterizer {
 public:
+    // Threads for a draw: 0 (the default) for one per idle core (parallel.h, idle_cores), else
+    // exactly that many.
+    int threads() const { return threads_; }
+    void set_threads(int threads) { threads_ = threads < 0 ? 0 : threads; }
+
     // Draws a triangle mesh with the z-buffer. Throws std::invalid_argument if a face
     // index is outside [0, V), or for a texture without texcoords or with a size < 1
     // (nothing is drawn then).
@@ -184,9 +219,11 @@ private:
     std::vector<glm::vec3> front_;
     std::vector<glm::vec3> back_;
     std::vector<glm::vec3> unit_normal_;     // eye-space unit normals (smooth shading)
-    std::vector<std::uint8_t> lit_;          // smooth: 1 once front_/back_ hold the vertex's colours
-    std::vector<std::uint32_t> back_faces_;  // faces showing their back, drawn last
+    std::unique_ptr<std::atomic<std::uint8_t>[]> needed_;  // smooth: 1 if a drawn face uses the vertex
     std::vector<glm::vec3> uvq_;             // textured: (u/w, v/w, 1/w) where the outcode is 0
+    std::vector<glm::vec3> flat_;            // flat: each drawn face's colour (0..255 scale)
+    std::vector<detail::BinChunk> chunks_;   // per chunk of faces: its tile lists
+    int threads_ = 0;
 };
 
 }  // namespace pyskin

@@ -1,5 +1,5 @@
 """Type stubs for pyskin's private C++ extension (use the `pyskin` package instead)."""
-from typing import Optional, Tuple, Union
+from typing import List, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -97,6 +97,8 @@ class RenderSettings:
 class SkeletonStyle:
     joint_radius: float
     bone_width: float
+    joint_radii: List[float]
+    bone_widths: List[float]
     selected_joint: int
     on_top: bool
     joint_color: Vec3
@@ -118,6 +120,7 @@ class Framebuffer:
     def read_depth(self, out: F32) -> None: ...
 
 class Rasterizer:
+    threads: int
     def __init__(self) -> None: ...
     def draw_mesh(self, fb: Framebuffer, positions: F32, faces: I32, normals: Optional[F32], colors: Optional[F32],
                   view: npt.ArrayLike, proj: npt.ArrayLike, settings: RenderSettings,

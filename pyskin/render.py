@@ -40,6 +40,7 @@ __all__ = [
     "distortion_colors",
     "method_difference_colors",
     "skeleton_style",
+    "skeleton_sizes",
     "material_arguments",
     "material_groups",
     "render_settings",
@@ -58,6 +59,10 @@ COURSE_EXTENT = 1.12
 """Bounding-box diagonal of the 6.837 course models, the scale at which JOINT_RADIUS applies."""
 JOINT_RADIUS = 0.025
 BONE_WIDTH = 0.025
+BONE_FRACTION = 0.3
+"""Joint radius / shortest bone at the joint, and bone width / bone length (skeleton_sizes)."""
+MIN_SIZE_FRACTION = 0.15
+"""The smallest per-bone size, as a fraction of JOINT_RADIUS or BONE_WIDTH at the model's scale."""
 BACKGROUND = ((0.34, 0.36, 0.41), (0.13, 0.13, 0.15))
 """(top, bottom) RGB of the background gradient."""
 
@@ -71,10 +76,24 @@ class Renderer:
     before it reaches C++: a wrong shape raises ValueError naming the shape.
     """
 
-    def __init__(self, width: int, height: int) -> None:
+    def __init__(self, width: int, height: int, threads: int = 0) -> None:
         w, h = _check_size(width, height)
         self._fb = _core.Framebuffer(w, h)
         self._raster = _core.Rasterizer()
+        self.threads = threads
+
+    @property
+    def threads(self) -> int:
+        """Threads a big draw (>= 4096 faces) uses: 0 for one per idle core, else exactly that
+        many. The picture is the same bits whatever the count (pixels see their triangles in
+        face order)."""
+        return self._raster.threads
+
+    @threads.setter
+    def threads(self, value: int) -> None:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+            raise ValueError(f"threads must be an int >= 0, got {value!r}")
+        self._raster.threads = int(value)
 
     @property
     def width(self) -> int:
@@ -198,12 +217,46 @@ def skeleton_scale(model) -> float:
     return model.extent() / COURSE_EXTENT
 
 
-def skeleton_style(model, selected_joint: Optional[int] = None, on_top: bool = True) -> SkeletonStyle:
-    """The course's joint spheres and bone boxes, scaled with the model (see skeleton_scale)."""
+def skeleton_sizes(model) -> Tuple[np.ndarray, np.ndarray]:
+    """(joint radii (J,), bone widths (J,)) in world units, each bone's from its own length.
+
+    A joint's sphere has radius BONE_FRACTION (0.3) of the shortest nonzero bone that starts or
+    ends at it, so the spheres at the two ends of a bone leave at least 40% of it bare and a
+    hand's finger joints stay apart; a bone's box (widths[j]: the bone from j's parent to j) is
+    BONE_FRACTION of its length wide. Both are clamped to [MIN_SIZE_FRACTION, 1] (0.15 to 1)
+    times the course's size at the model's scale (JOINT_RADIUS or BONE_WIDTH times
+    skeleton_scale): a long bone keeps the course look, a tiny one stays visible. A joint with
+    no nonzero bone gets the full size. Lengths are those of the current pose."""
+    world = np.asarray(model.joint_to_world(), np.float64)[:, :3, 3]
+    parents = np.asarray(model.parents, np.int64)
+    J = len(parents)
+    s = skeleton_scale(model)
+    radius, width = JOINT_RADIUS * s, BONE_WIDTH * s
+    child = np.flatnonzero(parents >= 0)
+    length = np.zeros(J)
+    length[child] = np.linalg.norm(world[child] - world[parents[child]], axis=1)
+    shortest = np.full(J, np.inf)
+    bones = child[length[child] > 0.0]
+    np.minimum.at(shortest, bones, length[bones])
+    np.minimum.at(shortest, parents[bones], length[bones])
+    radii = np.where(np.isfinite(shortest), np.clip(BONE_FRACTION * shortest, MIN_SIZE_FRACTION * radius, radius),
+                     radius)
+    widths = np.where(length > 0.0, np.clip(BONE_FRACTION * length, MIN_SIZE_FRACTION * width, width), width)
+    return radii.astype(np.float32), widths.astype(np.float32)
+
+
+def skeleton_style(model, selected_joint: Optional[int] = None, on_top: bool = True,
+                   per_bone: bool = True) -> SkeletonStyle:
+    """The course's joint spheres and bone boxes, scaled with the model (see skeleton_scale);
+    per_bone (default): each sized from its bones' lengths (skeleton_sizes), else all alike."""
     style = SkeletonStyle()
     s = skeleton_scale(model)
     style.joint_radius = JOINT_RADIUS * s
     style.bone_width = BONE_WIDTH * s
+    if per_bone and model.num_joints:
+        radii, widths = skeleton_sizes(model)
+        style.joint_radii = radii.tolist()
+        style.bone_widths = widths.tolist()
     style.selected_joint = -1 if selected_joint is None else int(selected_joint)
     style.on_top = bool(on_top)
     return style

@@ -97,6 +97,10 @@ void bind_raster(py::module_& m) {
         .def_readwrite("joint_radius", &pyskin::SkeletonStyle::joint_radius)
         .def_readwrite("bone_width", &pyskin::SkeletonStyle::bone_width,
                        "edge of the bone box's square cross-section")
+        .def_readwrite("joint_radii", &pyskin::SkeletonStyle::joint_radii,
+                       "per-joint sphere radii (J floats), or empty for joint_radius")
+        .def_readwrite("bone_widths", &pyskin::SkeletonStyle::bone_widths,
+                       "per-joint widths of the bone from the joint's parent (J floats), or empty for bone_width")
         .def_readwrite("selected_joint", &pyskin::SkeletonStyle::selected_joint,
                        "joint drawn larger in selected_color; -1 for none")
         .def_readwrite("on_top", &pyskin::SkeletonStyle::on_top,
@@ -153,6 +157,9 @@ void bind_raster(py::module_& m) {
         m, "Rasterizer",
         "Draws meshes and skeletons into a Framebuffer. Keeps scratch buffers between calls.")
         .def(py::init<>())
+        .def_property("threads", &pyskin::Rasterizer::threads, &pyskin::Rasterizer::set_threads,
+                      "threads for a draw of >= 4096 faces: 0 (default) one per idle core, else exactly "
+                      "that many; the picture is the same bits for any count")
         .def(
             "draw_mesh",
             [](pyskin::Rasterizer& r, pyskin::Framebuffer& fb, FloatArray positions, IntArray faces,
