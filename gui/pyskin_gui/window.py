@@ -164,10 +164,11 @@ class App:
 
     # -- shortcuts --------------------------------------------------------------------------
     def _typing(self) -> bool:
-        """A text or number box has the keyboard (its keys are not shortcuts then)."""
-        return any(dpg.does_item_exist(t) and dpg.is_item_active(t)
-                   for t in ("joint_filter", "tl_fps", "tl_range_start", "tl_range_end")) \
-            or self.panel.typing()
+        """A text or number box has the keyboard (its keys are not shortcuts then): any input box
+        (the joint filter, the fps and range boxes, the export window's file name, ...) or a
+        slider typed into."""
+        return any(dpg.get_item_type(t).startswith("mvAppItemType::mvInput") and dpg.is_item_active(t)
+                   for t in dpg.get_all_items()) or self.panel.typing()
 
     def _shortcut(self, action: Callable[[], object]) -> None:
         if not self._typing() and not dpg.is_item_shown(ERROR_DIALOG):
