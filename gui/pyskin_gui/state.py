@@ -46,11 +46,13 @@ from pyskin.render import (
     distortion_colors,
     influence_colors,
     method_difference_colors,
+    skeleton_sizes,
     weight_colors,
 )
 
 from .history import History
 from .parts import pickable_joints
+from .picking import nearest_joint, sphere_pixels
 from .pose_library import PoseLibrary, SavedPose
 from .scene_range import SceneRange, copy_key, move_key
 from .timeline import Timeline, key_times
@@ -439,17 +441,14 @@ class AppState:
     # A drag moves the joint on the plane through where it was, facing the camera; its chain
     # follows (damped least squares from the current pose each step), pinned joints stay put.
     def pick_joint(self, x: float, y: float, width: int, height: int, radius: float = PICK_RADIUS) -> Optional[int]:
-        """The joint whose sphere is nearest the view pixel (x, y) within ``radius`` pixels
-        (nearest to the eye when several are), or None."""
+        """The joint nearest the view pixel (x, y) on screen among those under it: within its
+        drawn sphere or ``radius`` pixels of its centre (picking.nearest_joint), or None."""
         world = self.model.joint_to_world()[:, :3, 3]
         screen = self.camera.project(world, width, height)
-        d = np.hypot(screen[:, 0] - x, screen[:, 1] - y)
-        d[~pickable_joints(self.model, self.hidden_parts)] = np.inf   # a node of hidden meshes only
-        near = np.flatnonzero(np.nan_to_num(d, nan=np.inf) <= radius)
-        if not len(near):
-            return None
-        depth = (world[near] - self.camera.eye) @ self.camera.basis()[2]
-        return int(near[np.lexsort((depth, np.round(d[near] / 3.0)))[0]])
+        depth = (world - self.camera.eye) @ self.camera.basis()[2]
+        px = sphere_pixels(skeleton_sizes(self.model)[0], depth, self.camera.fov_y, height)
+        # A node of hidden meshes only is not pickable.
+        return nearest_joint(screen, depth, px, x, y, radius, pickable_joints(self.model, self.hidden_parts))
 
     def begin_ik(self, joint: int) -> None:
         """Start dragging ``joint`` (pauses; selects it)."""

@@ -161,7 +161,10 @@ class Viewport:
         elif f.selected is not None:
             # Mesh only: still mark the selected joint, with its sphere alone, on top.
             j = f.selected
-            renderer.draw_skeleton(model.joint_to_world()[j:j + 1], [-1], f.view, f.proj, skeleton_style(model, 0))
+            style = skeleton_style(model, 0)
+            style.joint_radii = style.joint_radii[j:j + 1]
+            style.bone_widths = []
+            renderer.draw_skeleton(model.joint_to_world()[j:j + 1], [-1], f.view, f.proj, style)
         t2 = time.perf_counter()
         return 1e3 * (t1 - t0), 1e3 * (t2 - t1)
 
