@@ -162,6 +162,11 @@ def test_one_skins_read_keeps_its_animated_ancestors_too(tmp_path):
     assert sorted(one["source_nodes"].tolist()) == sorted([*JOINTS, ARMATURE, MID])
     assert one["source_nodes"].tolist() == whole["source_nodes"].tolist()
     assert not any("is not a joint of the skin" in n for n in whole["notes"])
+    # The kept nodes bind where they stand at rest (their columns weigh nothing).
+    rest = node_worlds(scene().finish()["nodes"])
+    model = pyskin.load_model(path, skin=0)
+    for j, n in enumerate(model.source_nodes):
+        assert_allclose(model.bind_joint_to_world()[j], rest[n], rtol=0, atol=1e-6)
 
 
 def test_a_channel_of_a_node_below_every_joint_is_still_ignored(tmp_path):

@@ -915,7 +915,9 @@ def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
     placed, order, parents, rest, prefix, rest_trs, names = _skeleton(doc, nodes, [joints], [])
     mats = _skin_inverse_binds(doc, skin, len(joints))
     file_to_model = np.array([placed[nd] for nd in joints], np.int64)
-    ibm = np.broadcast_to(np.eye(4), (len(order), 4, 4)).copy()
+    # The skin's joints bind as the skin says; the other joints (animated nodes above or between
+    # them) as they stand at rest: no vertex weighs them, but their bind pose is their place.
+    ibm = np.linalg.inv(chain_products(parents, rest))
     ibm[file_to_model] = mats
     _check_inverse_binds(doc, skin, mats)
     users = []
