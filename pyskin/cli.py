@@ -326,21 +326,25 @@ def _convert(args: argparse.Namespace) -> int:
 
 def _weights(args: argparse.Namespace) -> int:
     """pyskin weights MESH.obj SKELETON.skel -o out.attach | pyskin weights in.glb -o out.glb:
-    bone heat (pyskin.auto_weights), with a bar on the solves when tqdm is installed."""
-    from .autoweights import heat_weights, load_unweighted
+    bone heat (pyskin.auto_weights), with a bar on the solves when tqdm is installed. A glTF
+    written out keeps its whole scene: each skin's parts get bone heat in that skin's weight
+    columns, the parts that follow a node keep theirs (pyskin.autoweights.scene_heat_weights)."""
+    from .autoweights import heat_weights, load_unweighted, scene_heat_weights
     from .weights import limit, save_attach
 
     inputs = [Path(x) for x in args.inputs]
     suffixes = sorted(x.suffix.lower() for x in inputs)
+    out = Path(args.output)
+    attach = out.suffix.lower() == ".attach"
     if suffixes == [".obj", ".skel"]:
         mesh = next(x for x in inputs if x.suffix.lower() == ".obj")
         skel = next(x for x in inputs if x.suffix.lower() == ".skel")
         model = load_unweighted(mesh, skel)
     elif len(inputs) == 1:
-        model = load_model(inputs[0], skin=args.skin)
+        # An .attach holds one mesh's per-joint weights: from a glTF file, skins[0]'s meshes.
+        model = load_model(inputs[0], skin=0 if attach and args.skin is None else args.skin)
     else:
         raise ValueError("expected MESH.obj SKELETON.skel, or one model (a .gltf/.glb file or a model stem)")
-    out = Path(args.output)
     if out.suffix.lower() not in (".attach", *GLTF_SUFFIXES):
         raise ValueError(f"the output must be an .attach, .gltf or .glb file, not {out.name!r}")
     bar = None
@@ -353,19 +357,26 @@ def _weights(args: argparse.Namespace) -> int:
             bar.update(done - bar.n)
 
     try:
-        r = heat_weights(model, root_weight=False if out.suffix.lower() == ".attach" else None,
-                         nearest=args.nearest, threads=args.threads, progress=progress)
+        if attach:
+            r = heat_weights(model, root_weight=False, nearest=args.nearest, threads=args.threads, progress=progress)
+            solves, w = [r], r.weights
+        else:
+            scene = scene_heat_weights(model, nearest=args.nearest, threads=args.threads, progress=progress)
+            solves, w = list(scene.skins.values()), scene.weights
     finally:
         if bar is not None:
             bar.close()
-    w = r.weights if args.max_influences is None else limit(r.weights, args.max_influences)
-    if out.suffix.lower() == ".attach":
+    w = w if args.max_influences is None else limit(w, args.max_influences)
+    if attach:
         save_attach(out, model, w)
     else:
         save_gltf(out, model.with_weights(w), clips=getattr(model, "clips", None))
-    print(f"wrote {out} ({model.num_vertices} vertices, {model.num_joints} joints, {r.islands} islands, "
-          f"{r.duplicates} duplicate vertices; {r.unseen} see no bone, {r.fallback} took their nearest bone; "
-          f"{sum(r.seconds.values()):.2f} s)")
+    weighed = sum(len(r.weights) for r in solves)
+    print(f"wrote {out} ({model.num_vertices} vertices, {weighed} by bone heat in {len(solves)} skin(s), "
+          f"{model.num_joints} joints, {sum(r.islands for r in solves)} islands, "
+          f"{sum(r.duplicates for r in solves)} duplicate vertices; {sum(r.unseen for r in solves)} see no bone, "
+          f"{sum(r.fallback for r in solves)} took their nearest bone; "
+          f"{sum(sum(r.seconds.values()) for r in solves):.2f} s)")
     return 0
 
 
@@ -460,7 +471,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="MESH.obj SKELETON.skel, or one model (" + model_help() + ")")
     p.add_argument("-o", "--output", required=True,
                    help="output .attach (joints 1..J-1, the root unweighted) or .gltf/.glb (the model with them)")
-    p.add_argument("--skin", type=int, default=0, metavar="N", help="which skin of a glTF file (default 0)")
+    p.add_argument("--skin", type=int, default=None, metavar="N",
+                   help="only the meshes of this skin of a glTF file (default: the whole default scene)")
     p.add_argument("--max-influences", type=int, metavar="K", help="keep each vertex's K largest weights")
     p.add_argument("--nearest", choices=["visible", "any"], default="visible",
                    help="the nearest visible bone (the paper, default) or Pinocchio's nearest bone if visible")

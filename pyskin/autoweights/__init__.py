@@ -2,7 +2,8 @@
 
 One file per concept: bones (which segment each weight column stands for), visibility (the
 C++ BVH queries), laplacian (the cotangent Laplacian), components (welding and islands), heat
-(the solve). Needs scipy (``pip install "pyskin[weights]"``).
+(the solve), scene (a glTF scene's skins solved apart, in its weight columns). Needs scipy
+(``pip install "pyskin[weights]"``).
 """
 from __future__ import annotations
 
@@ -15,9 +16,10 @@ import numpy as np
 
 from .bones import BoneSegments, bone_segments
 from .heat import HeatWeights, bone_heat
+from .scene import SceneHeatWeights, scene_heat_weights
 
-__all__ = ["METHODS", "BoneSegments", "HeatWeights", "auto_weights", "bone_heat", "bone_segments", "heat_weights",
-           "load_unweighted", "model_segments"]
+__all__ = ["METHODS", "BoneSegments", "HeatWeights", "SceneHeatWeights", "auto_weights", "bone_heat", "bone_segments",
+           "heat_weights", "load_unweighted", "model_segments", "scene_heat_weights"]
 
 METHODS = ("heat",)
 
