@@ -431,9 +431,12 @@ class Model:
         return out, out_normals
 
     def with_weights(self, weights, normalize: bool = False) -> Model:
-        """A new model with this one's skeleton, bind mesh, names, paths and extras and these
-        weights: (V, J) dense or the CSR tuple weights_sparse() gives, checked as from_arrays
-        checks them (pyskin.auto_weights gives such rows). The new model is in its rest pose."""
+        """A new model with this one's skeleton, bind mesh, names, paths and extras (parts and
+        clips), weight columns with their inverse binds, morph targets and these weights: (V, C)
+        dense in this model's weight columns (C = J, one per joint, unless a glTF scene gave it
+        columns) or the CSR tuple weights_sparse() gives, checked as from_arrays checks them
+        (pyskin.auto_weights gives such rows for one column per joint; for a scene,
+        pyskin.autoweights.scene_heat_weights). The new model is in its rest pose."""
         other = Model.from_arrays(self.parents, self.rest_local, self.bind_vertices, self.faces, weights,
                                   inverse_bind=self.column_inverse_bind() if self.explicit_inverse_bind else None,
                                   joint_names=self.joint_names, source_nodes=self.source_nodes,
