@@ -1,5 +1,5 @@
 """python -m benchmarks [--quick] [--json FILE]
-[--only skin,load,frame,threads,gltf,bvh,motion,posing,scale,gui,weights]"""
+[--only skin,load,frame,threads,gltf,scene,bvh,motion,posing,scale,gui,weights]"""
 from __future__ import annotations
 
 import argparse
@@ -55,7 +55,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer batch sizes, for a smoke run")
     ap.add_argument("--json", type=Path, help="also write every figure to this JSON file")
-    ap.add_argument("--only", default="skin,load,frame,threads,gltf,bvh,motion,posing,scale,gui,weights",
+    ap.add_argument("--only", default="skin,load,frame,threads,gltf,scene,bvh,motion,posing,scale,gui,weights",
                     help="comma-separated parts to run")
     ap.add_argument("--threads", type=int, default=2, help="threads for the batch figures (default 2)")
     args = ap.parse_args(argv)
@@ -219,6 +219,28 @@ def main(argv=None) -> int:
                        ratio >= 0.8, f"{ratio:.0%}")
                 ratio = f["gltf_influence_rate"] / f["course_four_influence_rate"]
                 target("the 65-joint character at the rate of a course model with its influence count (within 20%)",
+                       ratio >= 0.8, f"{ratio:.0%}")
+            if "scene" in parts and is_model1:
+                from .scene import scene_figures
+                f = scene_figures(tmp, model, args.threads)
+                res.update(f)
+                print(f"   glTF scene ({f['scene_vertices']:.0f} vertices in {f['scene_parts']:.0f} parts of 3 skins, "
+                      f"nodes and a static mesh, {f['scene_joints']:.0f} joints, {f['scene_columns']:.0f} weight "
+                      f"columns, {f['scene_influences']:.2f} influences per vertex; {f['scene_targets']:.0f} morph "
+                      f"targets of {f['scene_target_entries']:.0f} deltas, animated): M influences/s against Model1's "
+                      f"course path ({f['course_influences']:.2f} per vertex), interleaved rounds:")
+                print(f"   batch of 256 (local transforms, morph weights per pose) {f['scene_batch_rate']:.0f} "
+                      f"({f['scene_batch_rate_no_morph']:.0f} with the weights at zero), "
+                      f"course {f['course_batch_rate']:.0f}; one pose {f['scene_one_pose_ms']:.3f} ms = "
+                      f"{f['scene_one_pose_rate']:.0f} (weights at zero {f['scene_one_pose_no_morph_ms']:.3f} ms), "
+                      f"course {f['course_one_pose_rate']:.0f}; clip frame (sample, sample_morph_weights, skin) "
+                      f"{f['scene_frame_ms']:.3f} ms = {f['scene_frame_rate']:.0f}")
+                ratio = f["scene_batch_rate"] / f["course_batch_rate"]
+                zero = f["scene_batch_rate_no_morph"] / f["course_batch_rate"]
+                target("multi-part scene with morphs, batch of 256 at the course path's rate per influence "
+                       "(within 20%)", ratio >= 0.8, f"{ratio:.0%} ({zero:.0%} with the morph weights at zero)")
+                ratio = f["scene_one_pose_rate"] / f["course_one_pose_rate"]
+                target("multi-part scene with morphs, one pose at the course path's rate per influence (within 20%)",
                        ratio >= 0.8, f"{ratio:.0%}")
             if "frame" in parts:
                 from .frame import frame_figures
