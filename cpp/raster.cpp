@@ -212,6 +212,12 @@ inline std::int64_t signed_area2(const FixedVertex& a, const FixedVertex& b, con
     return std::int64_t(b.x - a.x) * (c.y - a.y) - std::int64_t(b.y - a.y) * (c.x - a.x);
 }
 
+// The first and last pixel whose sample (its centre, at 16 p + 8 on the fixed-point grid) is
+// at or after / at or before a fixed-point coordinate: a triangle covers no sample outside
+// [first_sample(min), last_sample(max)] of its vertices, and a tiny one often none at all.
+inline int first_sample(std::int32_t lo) { return (lo - kSubpixel / 2 + kSubpixel - 1) >> kSubpixelBits; }
+inline int last_sample(std::int32_t hi) { return (hi - kSubpixel / 2) >> kSubpixelBits; }
+
 // The pixels [x0, x1] x [y0, y1] (inclusive) a fill may write: the whole picture, or one
 // tile of it. The edge functions are evaluated exactly (integers) at each pixel whatever the
 // rectangle, so a triangle cut by tiles writes the same bits as drawn whole.
@@ -230,10 +236,10 @@ void fill_triangle(Framebuffer& fb, const PixelRect& rect, const FixedVertex& v0
                    const glm::vec3& c1, const glm::vec3& c2, unsigned edge_mask,
                    const RasterParams& params, const Sampler* tex, const glm::vec3* q) {
     const int W = fb.width();
-    const int min_px = std::max(rect.x0, std::min({v0.x, v1.x, v2.x}) >> kSubpixelBits);
-    const int max_px = std::min(rect.x1, std::max({v0.x, v1.x, v2.x}) >> kSubpixelBits);
-    const int min_py = std::max(rect.y0, std::min({v0.y, v1.y, v2.y}) >> kSubpixelBits);
-    const int max_py = std::min(rect.y1, std::max({v0.y, v1.y, v2.y}) >> kSubpixelBits);
+    const int min_px = std::max(rect.x0, first_sample(std::min({v0.x, v1.x, v2.x})));
+    const int max_px = std::min(rect.x1, last_sample(std::max({v0.x, v1.x, v2.x})));
+    const int min_py = std::max(rect.y0, first_sample(std::min({v0.y, v1.y, v2.y})));
+    const int max_py = std::min(rect.y1, last_sample(std::max({v0.y, v1.y, v2.y})));
     if (min_px > max_px || min_py > max_py) return;
 
     // Edge k runs between the two vertices other than k: E_12 weighs v0, E_20 v1, E_01 v2.
@@ -698,14 +704,15 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
     // as the clipped pieces themselves. Flat shading lights each face here.
     auto bin = [&](std::vector<std::vector<std::uint32_t>>& lists, std::uint32_t entry, const FixedVertex& a,
                    const FixedVertex& b, const FixedVertex& c) {
-        const int x0 = std::max(0, std::min({a.x, b.x, c.x}) >> kSubpixelBits);
-        const int x1 = std::min(W - 1, std::max({a.x, b.x, c.x}) >> kSubpixelBits);
-        const int y0 = std::max(0, std::min({a.y, b.y, c.y}) >> kSubpixelBits);
-        const int y1 = std::min(H - 1, std::max({a.y, b.y, c.y}) >> kSubpixelBits);
-        if (x0 > x1 || y0 > y1) return;
+        const int x0 = std::max(0, first_sample(std::min({a.x, b.x, c.x})));
+        const int x1 = std::min(W - 1, last_sample(std::max({a.x, b.x, c.x})));
+        const int y0 = std::max(0, first_sample(std::min({a.y, b.y, c.y})));
+        const int y1 = std::min(H - 1, last_sample(std::max({a.y, b.y, c.y})));
+        if (x0 > x1 || y0 > y1) return false;  // covers no pixel's sample
         for (int ty = y0 / tile_h; ty <= y1 / tile_h; ++ty)
             for (int tx = x0 / tile_w; tx <= x1 / tile_w; ++tx)
                 lists[static_cast<std::size_t>(ty) * tiles_x + tx].push_back(entry);
+        return true;
     };
     auto face_frame = [&](std::int32_t i0, std::int32_t i1, std::int32_t i2, glm::vec3& normal,
                           glm::vec3& centroid, glm::vec3& albedo) {
@@ -743,6 +750,7 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
                 if (area2 == 0) continue;
                 const bool front = area2 < 0;
                 if (!front && !defer_back) continue;  // culled
+                if (!bin(front ? ch.front : ch.back, entry, fixed_[i0], fixed_[i1], fixed_[i2])) continue;
                 if (smooth) {
                     need(i0);
                     need(i1);
@@ -750,7 +758,6 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
                 } else {
                     flat_[t] = lighting.shade(front ? normal : -normal, centroid, albedo);
                 }
-                bin(front ? ch.front : ch.back, entry, fixed_[i0], fixed_[i1], fixed_[i2]);
                 continue;
             }
             // Rare: clip once and keep the pieces, with the colours of both sides.

@@ -22,17 +22,18 @@ from pyskin.render import Renderer, render_settings
 rng = np.random.default_rng(11)
 out = {}
 for k in range(8):
-    W, H = [(64, 48), (300, 200), (513, 257), (131, 370)][k % 4]
-    n = [40, 3000, 12000, 800][k % 4]
-    # Random triangles near the camera, some through the near plane and past the guard band.
-    P = (rng.normal(0, 1, (3 * n, 3)) * rng.uniform(0.05, 0.9) +
+    W, H = [(64, 48), (300, 200), (257, 193), (131, 370)][k % 4]
+    n = [40, 3000, 6000, 800][k % 4]
+    # Random triangles near the camera, some through the near plane and past the guard band;
+    # smaller when there are many (about the same overdraw).
+    P = (rng.normal(0, 1, (3 * n, 3)) * rng.uniform(0.05, 0.9) * min(1.0, (200 / n) ** 0.5) +
          rng.normal(0, 0.8, (n, 1, 3)).repeat(3, 1).reshape(-1, 3)).astype(np.float32)
     F = rng.permutation(3 * n).astype(np.int32).reshape(-1, 3)
     N = rng.normal(0, 1, P.shape).astype(np.float32)
     C = rng.uniform(0, 1, P.shape).astype(np.float32)
     uv = rng.uniform(-1, 2, (3 * n, 2)).astype(np.float32)
     tex = rng.integers(0, 256, (16, 24, 4), dtype=np.uint8)
-    cam = Camera(yaw=k * 0.7, distance=2.5 - 0.3 * k, near=0.05)
+    cam = Camera(yaw=k * 0.7, distance=3.0 - 0.2 * k, near=0.05)
     view, proj = cam.view_matrix(), cam.projection_matrix(W / H)
     for t in (1, 2, 3):
         r = Renderer(W, H, threads=t)
