@@ -33,8 +33,12 @@ def _drives_only_python(item) -> bool:
         return True
     if item.get_closest_marker("growth"):  # a timing of Python readers: meaningless under ASan
         return True
+    # The reference's half: the backend fixture's "reference", or the module itself where a test
+    # parametrises over pyskin / pyskin.reference under another name.
     callspec = getattr(item, "callspec", None)
-    return callspec is not None and callspec.params.get("backend") == "reference"
+    return callspec is not None and any(
+        (name == "backend" and value == "reference") or value is pyskin.reference
+        for name, value in callspec.params.items())
 
 
 def pytest_collection_modifyitems(config, items):
