@@ -41,6 +41,7 @@ constexpr std::size_t kChunkFaces = 8192;
 constexpr std::size_t kVertexBlock = 8192;
 constexpr std::uint32_t kPieceBit = 0x80000000u;  // a tile list entry that is a clipped piece
 constexpr std::size_t kDefaultMinParallelFaces = 4096;
+constexpr std::int64_t kScanWidth = 8;  // rows of a fill narrower than this are scanned, not solved
 
 std::size_t min_parallel_faces() {
     static const std::size_t value = [] {
@@ -218,6 +219,35 @@ inline std::int64_t signed_area2(const FixedVertex& a, const FixedVertex& b, con
 inline int first_sample(std::int32_t lo) { return (lo - kSubpixel / 2 + kSubpixel - 1) >> kSubpixelBits; }
 inline int last_sample(std::int32_t hi) { return (hi - kSubpixel / 2) >> kSubpixelBits; }
 
+// The samples j in [0, last] of a row where all three edge functions e_k + j step_k are >= 0,
+// as [lo, hi] (empty when lo > hi). They are contiguous (an intersection of half-lines): a
+// narrow row (most of a dense mesh) steps to them, a wide one solves each half-line exactly
+// in integers, so a long thin triangle costs its covered pixels and not its bounding box.
+inline void covered_span(std::int64_t e0, std::int64_t e1, std::int64_t e2, const std::int64_t* step,
+                         std::int64_t last, std::int64_t& lo, std::int64_t& hi) {
+    lo = 0;
+    hi = last;
+    if (last < kScanWidth) {
+        auto inside = [&](std::int64_t j) { return ((e0 + j * step[0]) | (e1 + j * step[1]) | (e2 + j * step[2])) >= 0; };
+        while (lo <= last && !inside(lo)) ++lo;
+        hi = lo;
+        while (hi <= last && inside(hi)) ++hi;
+        --hi;
+        return;
+    }
+    const std::int64_t es[3] = {e0, e1, e2};
+    for (int k = 0; k < 3; ++k) {
+        const std::int64_t e = es[k], s = step[k];
+        if (s > 0) {
+            if (e < 0) lo = std::max(lo, (s - 1 - e) / s);  // the first j with e + j s >= 0
+        } else if (s < 0) {
+            hi = e < 0 ? -1 : std::min(hi, e / -s);  // the last one
+        } else if (e < 0) {
+            hi = -1;
+        }
+    }
+}
+
 // The pixels [x0, x1] x [y0, y1] (inclusive) a fill may write: the whole picture, or one
 // tile of it. The edge functions are evaluated exactly (integers) at each pixel whatever the
 // rectangle, so a triangle cut by tiles writes the same bits as drawn whole.
@@ -294,14 +324,14 @@ void fill_triangle(Framebuffer& fb, const PixelRect& rect, const FixedVertex& v0
         row[2] += step_y[2];
         std::uint32_t* crow = color + static_cast<std::size_t>(py) * W;
         float* zrow = depth + static_cast<std::size_t>(py) * W;
-        int px = min_px;
-        // The covered samples of a row are contiguous: skip to the first, stop after the last.
-        for (; px <= max_px && (e0 | e1 | e2) < 0; ++px) {
-            e0 += step_x[0];
-            e1 += step_x[1];
-            e2 += step_x[2];
-        }
-        for (; px <= max_px && (e0 | e1 | e2) >= 0; ++px) {
+        std::int64_t lo, hi;
+        covered_span(e0, e1, e2, step_x, max_px - min_px, lo, hi);
+        if (lo > hi) continue;
+        e0 += lo * step_x[0];
+        e1 += lo * step_x[1];
+        e2 += lo * step_x[2];
+        const int last = min_px + static_cast<int>(hi);
+        for (int px = min_px + static_cast<int>(lo); px <= last; ++px) {
             const float l1 = static_cast<float>(e1) * inv_area;
             const float l2 = static_cast<float>(e2) * inv_area;
             const float z = z0 + l1 * dz1 + l2 * dz2;

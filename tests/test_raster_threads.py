@@ -162,3 +162,32 @@ def test_the_nearest_joint_on_screen_among_those_under_the_cursor_is_picked():
     assert nearest_joint(screen, depth, px, 104.0, 100.0, 14.0, np.array([1, 0, 1, 1, 1], bool)) == 0
     # Sphere size on screen: r * focal / depth, focal = (h / 2) / tan(fov / 2).
     assert sphere_pixels([0.1, 0.1], [2.0, -1.0], 90.0, 400) == pytest.approx([0.1 * 200 / 2.0, 0.0])
+
+
+def test_long_thin_triangles_cover_exactly_the_pixel_centres_inside_them():
+    """Wide rows are solved per edge in integers instead of stepped pixel by pixel: random
+    slivers (vertices on the 1/16-pixel grid) against the centres a plain numpy edge test
+    puts inside (triangles with a centre exactly on an edge are left out: the fill rule decides
+    those, see test_raster)."""
+    w, h = 96, 64
+    rng = np.random.default_rng(8)
+    ys, xs = np.mgrid[0:h, 0:w] + 0.5
+    checked = 0
+    for _ in range(200):
+        a = rng.uniform(-20, [w + 20, h + 20])
+        b = a + rng.uniform(-120, 120, 2)
+        c = a + (b - a) * rng.uniform(0.2, 0.8) + rng.normal(0, 2.0, 2)  # near the line a-b: a sliver
+        tri = np.round(np.array([a, b, c]) * 16) / 16
+        (x0, y0), (x1, y1), (x2, y2) = tri
+        e = np.stack([(x2 - x1) * (ys - y1) - (y2 - y1) * (xs - x1), (x0 - x2) * (ys - y2) - (y0 - y2) * (xs - x2),
+                      (x1 - x0) * (ys - y0) - (y1 - y0) * (xs - x0)])
+        if (e == 0).any():
+            continue
+        expected = (e > 0).all(axis=0) | (e < 0).all(axis=0)
+        pos = np.array([[2 * x / w - 1, 1 - 2 * y / h, 0.0] for x, y in tri], np.float32)
+        r = Renderer(w, h)
+        r.clear()
+        r.draw_mesh(pos, np.array([[0, 1, 2]], np.int32), np.eye(4), np.eye(4))
+        assert_array_equal(r.read_depth() < 1, expected, err_msg=str(tri.tolist()))
+        checked += int(expected.sum() > 0)
+    assert checked >= 100
