@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdlib>
+#include <limits>
 #include <cstdint>
 #include <array>
 #include <cmath>
@@ -41,6 +42,7 @@ constexpr std::size_t kChunkFaces = 8192;
 constexpr std::size_t kVertexBlock = 8192;
 constexpr std::uint32_t kPieceBit = 0x80000000u;  // a tile list entry that is a clipped piece
 constexpr std::size_t kDefaultMinParallelFaces = 4096;
+constexpr float kDepthSlack = 1e-5f;  // coarse depth test: far more than the interpolation's rounding
 constexpr std::int64_t kScanWidth = 8;  // rows of a fill narrower than this are scanned, not solved
 
 std::size_t min_parallel_faces() {
@@ -255,13 +257,25 @@ struct PixelRect {
     int x0, y0, x1, y1;
 };
 
+// The farthest depth stored in a rectangle of the depth buffer (NaN-free: the buffer holds
+// depths that passed a `<` test, or the clear value).
+inline float max_depth(const Framebuffer& fb, const PixelRect& rect) {
+    float far = -std::numeric_limits<float>::infinity();
+    for (int y = rect.y0; y <= rect.y1; ++y) {
+        const float* row = fb.depth() + static_cast<std::size_t>(y) * fb.width();
+        for (int x = rect.x0; x <= rect.x1; ++x) far = std::max(far, row[x]);
+    }
+    return far;
+}
+
 // Fills a triangle with positive winding (area2 > 0) using the top-left rule and the depth
 // test. Colours are per vertex, 0..255. edge_mask bit k: draw the wire on the edge opposite
 // vertex k. kTex: q[k] = (u/w, v/w, 1/w) of vertex k; these are affine in screen space, so
 // each pixel's (u, v) = (q.x, q.y) / q.z is perspective-correct, and its colour is multiplied
 // by tex->sample(u, v).
+// Returns the number of samples that passed the depth test (and were written).
 template <bool kWire, bool kTex>
-void fill_triangle(Framebuffer& fb, const PixelRect& rect, const FixedVertex& v0, const FixedVertex& v1,
+std::size_t fill_triangle(Framebuffer& fb, const PixelRect& rect, const FixedVertex& v0, const FixedVertex& v1,
                    const FixedVertex& v2, std::int64_t area2, const glm::vec3& c0,
                    const glm::vec3& c1, const glm::vec3& c2, unsigned edge_mask,
                    const RasterParams& params, const Sampler* tex, const glm::vec3* q) {
@@ -270,7 +284,7 @@ void fill_triangle(Framebuffer& fb, const PixelRect& rect, const FixedVertex& v0
     const int max_px = std::min(rect.x1, last_sample(std::max({v0.x, v1.x, v2.x})));
     const int min_py = std::max(rect.y0, first_sample(std::min({v0.y, v1.y, v2.y})));
     const int max_py = std::min(rect.y1, last_sample(std::max({v0.y, v1.y, v2.y})));
-    if (min_px > max_px || min_py > max_py) return;
+    if (min_px > max_px || min_py > max_py) return 0;
 
     // Edge k runs between the two vertices other than k: E_12 weighs v0, E_20 v1, E_01 v2.
     // E_ab(p) = (bx - ax)(py - ay) - (by - ay)(px - ax); one pixel right adds -(by - ay) * 16,
@@ -317,6 +331,7 @@ void fill_triangle(Framebuffer& fb, const PixelRect& rect, const FixedVertex& v0
 
     std::uint32_t* color = fb.color();
     float* depth = fb.depth();
+    std::size_t written = 0;
     for (int py = min_py; py <= max_py; ++py) {
         std::int64_t e0 = row[0], e1 = row[1], e2 = row[2];
         row[0] += step_y[0];
@@ -357,12 +372,14 @@ void fill_triangle(Framebuffer& fb, const PixelRect& rect, const FixedVertex& v0
                     b += a * (params.wire_color.b - b);
                 }
                 crow[px] = pack_rgba(clamp255(r), clamp255(g), clamp255(b));
+                ++written;
             }
             e0 += step_x[0];
             e1 += step_x[1];
             e2 += step_x[2];
         }
     }
+    return written;
 }
 
 // Orients a triangle, drops it if its side is not drawn in this pass, asks `shade(front,
@@ -840,10 +857,24 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
             const int tx = static_cast<int>(k % tiles_x), ty = static_cast<int>(k / tiles_x);
             const PixelRect rect{tx * tile_w, ty * tile_h, std::min(W, (tx + 1) * tile_w) - 1,
                                  std::min(H, (ty + 1) * tile_h) - 1};
+            // Coarse depth: the farthest depth in the tile, recomputed after every tile-full of
+            // writes (depths only decrease, so a stale value is merely less strict). A triangle
+            // whose nearest vertex is farther than it, by more than the rounding of the
+            // interpolation, fails the depth test at every sample and is skipped whole.
+            float tile_far = max_depth(fb, rect);
+            std::size_t since = 0;
+            const std::size_t area = static_cast<std::size_t>(rect.x1 - rect.x0 + 1) * (rect.y1 - rect.y0 + 1);
             auto fill = [&](const FixedVertex& a, const FixedVertex& b, const FixedVertex& c, std::int64_t area2,
                             const glm::vec3& ca, const glm::vec3& cb, const glm::vec3& cc, unsigned mask,
                             const glm::vec3* q) {
-                fill_triangle<kWire, kTex>(fb, rect, a, b, c, area2, ca, cb, cc, mask, front_only, &sampler, q);
+                const float near_z = std::min({a.z, b.z, c.z});
+                const float spread = std::max({a.z, b.z, c.z}) - near_z;
+                if (near_z - kDepthSlack * (1.0f + std::abs(near_z) + spread) >= tile_far) return;
+                since += fill_triangle<kWire, kTex>(fb, rect, a, b, c, area2, ca, cb, cc, mask, front_only, &sampler, q);
+                if (since >= area) {
+                    tile_far = max_depth(fb, rect);
+                    since = 0;
+                }
             };
             auto draw_face = [&](std::uint32_t t, const RasterParams& params) {
                 const std::int32_t i0 = faces[3 * t], i1 = faces[3 * t + 1], i2 = faces[3 * t + 2];
