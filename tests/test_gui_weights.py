@@ -66,3 +66,26 @@ def test_weight_tools(state):
     assert_allclose(s.model.weights_dense(), w0)
     with pytest.raises(ValueError, match="tool"):
         s.weights_tool("blur")
+
+
+def test_automatic_weights_of_a_scene_solve_each_skin_and_keep_the_scene(tmp_path):
+    """A glTF scene weighs columns (skin, joint), not joints: the job gives scene_heat_weights'
+    result and applying it keeps the parts, the columns and the morph targets."""
+    from test_gltf_scene_writer import morph_scene
+
+    from pyskin.autoweights import scene_heat_weights
+    s = AppState(ModelLibrary(DATA))
+    s.open_model(morph_scene().write(tmp_path / "scene.glb"))
+    model = s.model
+    assert len({p.skin for p in model.parts if p.skin is not None}) == 2
+    # Two skins bind joints 1, 2 and 3 each: a per-joint result would be read as columns.
+    assert len(set(model.columns.tolist())) < len(model.columns)
+    job = WeightsJob(model).start()
+    assert job.wait(120)
+    assert job.error is None, job.error
+    assert_allclose(job.weights, scene_heat_weights(model).weights, atol=1e-9)
+    s.set_weights(job.weights, "Automatic weights")
+    assert s.model.parts == model.parts
+    assert list(s.model.columns) == list(model.columns)
+    assert s.model.morph_names == model.morph_names
+    assert_allclose(s.model.weights_dense(), job.weights / job.weights.sum(1, keepdims=True), atol=1e-6)
