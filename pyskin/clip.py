@@ -15,7 +15,9 @@ track sets one (docs/conventions.md, "Morph targets").
 Clips are also keyed by hand (docs/motion.md): Clip.from_poses builds one from Euler poses
 (R = Rx @ Ry @ Rz, posed local = rest_local @ R, interpolated as quaternions), set_key and
 remove_key edit keys, sample_many samples many times at once, and euler_from_local turns
-sampled local transforms back into slider angles without jumps.
+sampled local transforms back into slider angles without jumps. The rotation maths
+(quaternions, Euler angles, slerp, the nearest rotation) is pyskin.rotations'; the names that
+stood here (quat_to_matrix, euler_matrices, ...) are still importable from this module.
 """
 from __future__ import annotations
 
@@ -24,6 +26,19 @@ import math
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
+
+from .rotations import (
+    GIMBAL_LOCK,
+    euler_angles,
+    euler_matrices,
+    euler_quaternions,
+    matrix_to_quat,
+    matrix_to_quat_many,
+    nearest_rotation,
+    normalize_quaternions,
+    quat_to_matrix,
+    slerp,
+)
 
 __all__ = ["INTERPOLATIONS", "KEY_TOLERANCE", "REST_TOLERANCE", "PATHS", "Clip", "KeyframeTrack", "WeightsTrack",
            "decompose_trs",
@@ -40,38 +55,6 @@ joints at rest add no tracks."""
 
 INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
 PATHS = {"translation": 3, "rotation": 4, "scale": 3}
-
-
-def quat_to_matrix(q) -> np.ndarray:
-    """(..., 4) quaternions (x, y, z, w), normalised first -> (..., 3, 3) rotation matrices."""
-    q = np.asarray(q, np.float64)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    x, y, z, w = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
-
-def matrix_to_quat(r: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation -> (4,) unit quaternion (x, y, z, w) with w >= 0."""
-    m = np.asarray(r, np.float64)
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = np.array([(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s])
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = np.array([0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s])
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = np.array([(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s])
-    else:
-        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = np.array([(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s])
-    q /= np.linalg.norm(q)
-    return -q if q[3] < 0 else q
 
 
 def trs_matrix(t, r, s) -> np.ndarray:
@@ -125,31 +108,6 @@ def decompose_trs(m, tol: float = 1e-5) -> Optional[Tuple[np.ndarray, np.ndarray
     return m[:3, 3].copy(), q, scale
 
 
-def matrix_to_quat_many(r) -> np.ndarray:
-    """(..., 3, 3) rotations -> (..., 4) unit quaternions (x, y, z, w), w >= 0: matrix_to_quat
-    on every matrix at once (the same branch for each, chosen by the same tests)."""
-    m = np.asarray(r, np.float64)
-    m00, m01, m02 = m[..., 0, 0], m[..., 0, 1], m[..., 0, 2]
-    m10, m11, m12 = m[..., 1, 0], m[..., 1, 1], m[..., 1, 2]
-    m20, m21, m22 = m[..., 2, 0], m[..., 2, 1], m[..., 2, 2]
-    tr = m00 + m11 + m22
-    with np.errstate(invalid="ignore", divide="ignore"):  # the branches not chosen may divide by 0
-        sw = 2.0 * np.sqrt(np.maximum(tr + 1.0, 0.0))
-        sx = 2.0 * np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 0.0))
-        sy = 2.0 * np.sqrt(np.maximum(1.0 + m11 - m00 - m22, 0.0))
-        sz = 2.0 * np.sqrt(np.maximum(1.0 + m22 - m00 - m11, 0.0))
-        qw = np.stack([(m21 - m12) / sw, (m02 - m20) / sw, (m10 - m01) / sw, 0.25 * sw], -1)
-        qx = np.stack([0.25 * sx, (m01 + m10) / sx, (m02 + m20) / sx, (m21 - m12) / sx], -1)
-        qy = np.stack([(m01 + m10) / sy, 0.25 * sy, (m12 + m21) / sy, (m02 - m20) / sy], -1)
-        qz = np.stack([(m02 + m20) / sz, (m12 + m21) / sz, 0.25 * sz, (m10 - m01) / sz], -1)
-    use_w = (tr > 0)[..., None]
-    use_x = ((m00 > m11) & (m00 > m22))[..., None]
-    use_y = (m11 > m22)[..., None]
-    q = np.where(use_w, qw, np.where(use_x, qx, np.where(use_y, qy, qz)))
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(q[..., 3:] < 0, -q, q)
-
-
 def decompose_trs_many(m, tol: float = 1e-5) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """decompose_trs of every (..., 4, 4) matrix at once: (translations (..., 3), quaternions
     (..., 4), scales (..., 3), ok (...) bool); where ok is False the matrix is not
@@ -178,39 +136,6 @@ def _hermite(p0, m0, p1, m1, u, dt):
             + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * dt * m1)
 
 
-def _slerp(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:
-    d = float(np.dot(q0, q1))
-    if d < 0.0:  # shortest path: q and -q are the same rotation
-        q1, d = -q1, -d
-    if d > 0.9995:
-        q = q0 + u * (q1 - q0)
-    else:
-        theta = np.arccos(min(d, 1.0))
-        q = (np.sin((1 - u) * theta) * q0 + np.sin(u * theta) * q1) / np.sin(theta)
-    return q / np.linalg.norm(q)
-
-
-def _slerp_rows(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:
-    """_slerp for each row of (G, 4) unit quaternions q0 and q1."""
-    d = np.einsum("gc,gc->g", q0, q1)
-    flip = d < 0.0
-    q1 = np.where(flip[:, None], -q1, q1)
-    d = np.where(flip, -d, d)
-    near = d > 0.9995
-    theta = np.arccos(np.minimum(d, 1.0))
-    sin = np.sin(theta)
-    safe = np.where(near, 1.0, sin)
-    far = (np.sin((1 - u) * theta)[:, None] * q0 + np.sin(u * theta)[:, None] * q1) / safe[:, None]
-    q = np.where(near[:, None], q0 + u * (q1 - q0), far)
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
-
-
-def _unit_rows(v: np.ndarray) -> np.ndarray:
-    """Each row of (G, 4) normalised; a zero row becomes the identity rotation."""
-    n = np.linalg.norm(v, axis=1, keepdims=True)
-    return np.where(n > 0, v / np.where(n > 0, n, 1.0), np.array([0.0, 0.0, 0.0, 1.0]))
-
-
 class _TrackGroup:
     """Tracks of one path and interpolation on the same key times, sampled together: a clip
     from a file usually keys every joint at the same times, and sampling them as one array is
@@ -224,35 +149,20 @@ class _TrackGroup:
         self.values = np.stack([tr.values for tr in tracks])  # (G, K, C) or (G, K, 3, C)
 
     def sample(self, t: float) -> np.ndarray:
-        """(G, C): KeyframeTrack.sample of every track at time t."""
-        times = self.times
-        cubic = self.interpolation == "CUBICSPLINE"
-        keys = self.values[:, :, 1] if cubic else self.values
-        rotation = self.path == "rotation"
-        t = min(max(float(t), times[0]), times[-1])
-        k = int(np.searchsorted(times, t, side="right")) - 1
-        if k >= len(times) - 1 or self.interpolation == "STEP":
-            v = keys[:, min(k, len(times) - 1)]
-            return _unit_rows(v) if rotation else v.copy()
-        dt = times[k + 1] - times[k]
-        u = (t - times[k]) / dt if dt > 0 else 0.0
-        if not cubic:
-            if rotation:
-                return _slerp_rows(_unit_rows(keys[:, k]), _unit_rows(keys[:, k + 1]), u)
-            return keys[:, k] + u * (keys[:, k + 1] - keys[:, k])
-        v = _hermite(keys[:, k], self.values[:, k, 2], keys[:, k + 1], self.values[:, k + 1, 0], u, dt)
-        return _unit_rows(v) if rotation else v
-
+        """(G, C): every track at time t (sample_many at one time)."""
+        return self.sample_many(np.array([float(t)]))[0]
 
     def sample_many(self, ts: np.ndarray) -> np.ndarray:
-        """(N, G, C): sample() at each of the (N,) finite times ts, as arrays (the same formulas,
-        so each row equals sample(ts[n]) to rounding). Keys are laid out (K, G, C), rotations
+        """(N, G, C): every track at each of the (N,) finite times ts (clamped to the key
+        range), the one sampler of tracks: STEP holds the key at or before t, LINEAR blends
+        (rotations by rotations.slerp of the normalised keys), CUBICSPLINE takes the Hermite
+        step (rotations normalised after it). Keys are laid out (K, G, C), rotations
         normalised once, so each interpolation reads contiguous (N, G, C) blocks."""
         if not hasattr(self, "_by_key"):
             cubic = self.interpolation == "CUBICSPLINE"
             keys = self.values[:, :, 1] if cubic else self.values
             if self.path == "rotation":
-                keys = _unit_nd(keys)
+                keys = normalize_quaternions(keys)
             self._by_key = np.ascontiguousarray(keys.swapaxes(0, 1))  # (K, G, C)
         times = self.times
         last = len(times) - 1
@@ -267,41 +177,19 @@ class _TrackGroup:
         u = np.where(dt > 0, (t - times[k0]) / np.where(dt > 0, dt, 1.0), 0.0)[:, None]  # (N, 1)
         a, b = by_key[k0], by_key[k0 + 1]
         if self.interpolation == "LINEAR":
-            v = _slerp_nd(a, b, u) if rotation else a + u[..., None] * (b - a)
+            v = slerp(a, b, u) if rotation else a + u[..., None] * (b - a)
         else:
             out_tangent = self.values[:, k0, 2].swapaxes(0, 1)
             in_tangent = self.values[:, k0 + 1, 0].swapaxes(0, 1)
-            if rotation:  # the Hermite step runs on the keys as stored, as sample() does
+            if rotation:  # the Hermite step runs on the keys as stored
                 a, b = self.values[:, k0, 1].swapaxes(0, 1), self.values[:, k0 + 1, 1].swapaxes(0, 1)
             v = _hermite(a, out_tangent, b, in_tangent, u[..., None], dt[:, None, None])
             if rotation:
-                v = _unit_nd(v)
-        end = np.flatnonzero(k >= last)  # at or past the last key: that key, as sample() returns it
+                v = normalize_quaternions(v)
+        end = np.flatnonzero(k >= last)  # at or past the last key: that key
         if end.size:
             v[end] = by_key[last]
         return v
-
-
-def _unit_nd(v: np.ndarray) -> np.ndarray:
-    """_unit_rows over any leading axes of (..., 4)."""
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.where(n > 0, v / np.where(n > 0, n, 1.0), np.array([0.0, 0.0, 0.0, 1.0]))
-
-
-def _slerp_nd(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """_slerp_rows over any leading axes: q0, q1 (..., 4) unit quaternions, u (...) broadcast;
-    the blend weights are computed on (...) scalars, then one weighted sum of the quaternions."""
-    d = np.einsum("...c,...c->...", q0, q1)
-    sign = np.where(d < 0.0, -1.0, 1.0)  # shortest path: blend with -q1 on the far hemisphere
-    d = np.abs(d)
-    u = np.broadcast_to(u, d.shape)
-    near = d > 0.9995
-    theta = np.arccos(np.minimum(d, 1.0))
-    inv = 1.0 / np.where(near, 1.0, np.sin(theta))
-    w0 = np.where(near, 1 - u, np.sin((1 - u) * theta) * inv)
-    w1 = np.where(near, u, np.sin(u * theta) * inv) * sign
-    q = w0[..., None] * q0 + w1[..., None] * q1
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
 class KeyframeTrack:
@@ -338,30 +226,9 @@ class KeyframeTrack:
                 f"{self.times[0]:g}..{self.times[-1]:g} s>")
 
     def sample(self, t: float) -> np.ndarray:
-        """The value at time t (seconds, clamped to the track's range): (C,) float64."""
-        times = self.times
-        cubic = self.interpolation == "CUBICSPLINE"
-        keys = self.values[:, 1] if cubic else self.values
-        t = min(max(float(t), times[0]), times[-1])
-        k = int(np.searchsorted(times, t, side="right")) - 1
-        if k >= len(times) - 1:
-            return self._finish(keys[-1].copy())
-        t0, t1 = times[k], times[k + 1]
-        dt = t1 - t0
-        u = (t - t0) / dt if dt > 0 else 0.0
-        if self.interpolation == "STEP":
-            return self._finish(keys[k].copy())
-        if not cubic:
-            if self.path == "rotation":
-                return _slerp(keys[k] / np.linalg.norm(keys[k]), keys[k + 1] / np.linalg.norm(keys[k + 1]), u)
-            return keys[k] + u * (keys[k + 1] - keys[k])
-        return self._finish(_hermite(keys[k], self.values[k, 2], keys[k + 1], self.values[k + 1, 0], u, dt))
-
-    def _finish(self, v: np.ndarray) -> np.ndarray:
-        if self.path == "rotation":
-            n = np.linalg.norm(v)
-            return v / n if n > 0 else np.array([0.0, 0.0, 0.0, 1.0])
-        return v
+        """The value at time t (seconds, clamped to the track's range): (C,) float64, by the
+        clip's one sampler (_TrackGroup.sample_many)."""
+        return _TrackGroup([self], np.zeros(1, np.int64)).sample(t)[0]
 
 
 class WeightsTrack:
@@ -876,41 +743,7 @@ def _with_key(tr: KeyframeTrack, t: float, v: np.ndarray) -> KeyframeTrack:
     return KeyframeTrack(tr.joint, tr.path, times, values, tr.interpolation)
 
 
-# -- Euler angles ------------------------------------------------------------------------------
-
-def euler_matrices(angles) -> np.ndarray:
-    """(..., 3) Euler angles in radians -> (..., 3, 3) R = Rx(rx) @ Ry(ry) @ Rz(rz) (docs/conventions.md)."""
-    a = np.asarray(angles, np.float64)
-    c, s = np.cos(a), np.sin(a)
-    ca, cb, cc = c[..., 0], c[..., 1], c[..., 2]
-    sa, sb, sc = s[..., 0], s[..., 1], s[..., 2]
-    return np.stack([
-        np.stack([cb * cc, -cb * sc, sb], -1),
-        np.stack([ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb], -1),
-        np.stack([sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb], -1),
-    ], -2)
-
-
-def euler_quaternions(angles) -> np.ndarray:
-    """(..., 3) Euler angles in radians -> (..., 4) unit quaternions (x, y, z, w) of
-    R = Rx @ Ry @ Rz: the Hamilton product qx * qy * qz."""
-    h = np.asarray(angles, np.float64) / 2
-    c, s = np.cos(h), np.sin(h)
-    cx, cy, cz = c[..., 0], c[..., 1], c[..., 2]
-    sx, sy, sz = s[..., 0], s[..., 1], s[..., 2]
-    # qx * qy = (sx cy, cx sy, sx sy, cx cy), then times qz = (0, 0, sz, cz)
-    x, y, z, w = sx * cy, cx * sy, sx * sy, cx * cy
-    return np.stack([x * cz + y * sz, y * cz - x * sz, z * cz + w * sz, w * cz - z * sz], -1)
-
-
-def _nearest_rotation(m: np.ndarray) -> np.ndarray:
-    """(J, 3, 3) -> the nearest rotations (polar decomposition); a rotation comes back as it is
-    (to rounding)."""
-    u, _, vt = np.linalg.svd(m)
-    d = np.sign(np.linalg.det(u @ vt))
-    u[..., :, 2] *= d[..., None]
-    return u @ vt
-
+# -- Euler angles (the maths is in rotations.py) -----------------------------------------------
 
 def euler_from_local(model, local, previous=None) -> np.ndarray:
     """(J, 3) Euler angles in radians (R = Rx @ Ry @ Rz) of local transforms (J, 4, 4), for sliders.
@@ -933,12 +766,9 @@ def euler_from_local(model, local, previous=None) -> np.ndarray:
         raise ValueError(f"local must have shape ({num}, 4, 4), not {m.shape}")
     if not np.all(np.isfinite(m)):
         raise ValueError("local must be finite")
-    r = _nearest_rotation(np.linalg.solve(rest[:, :3, :3], m[:, :3, :3]))
-    cb = np.hypot(r[:, 0, 0], r[:, 0, 1])
-    b = np.arctan2(r[:, 0, 2], cb)
-    a = np.arctan2(-r[:, 1, 2], r[:, 2, 2])
-    c = np.arctan2(-r[:, 0, 1], r[:, 0, 0])
-    lock = cb < 1e-7
+    r = nearest_rotation(np.linalg.solve(rest[:, :3, :3], m[:, :3, :3]))
+    a, b, c = np.moveaxis(euler_angles(r, "XYZ"), -1, 0)  # the principal solution
+    lock = np.hypot(r[:, 0, 0], r[:, 0, 1]) < GIMBAL_LOCK  # there: by this function's rule below
     prev = None
     if previous is not None:
         prev = np.asarray(previous, np.float64)

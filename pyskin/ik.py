@@ -26,6 +26,8 @@ from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Uni
 
 import numpy as np
 
+from .rotations import axis_matrices
+
 __all__ = ["solve", "chain_of", "start_pose", "direct_joints", "DEFAULT_LIMITS", "forward"]
 
 DEFAULT_LIMITS = (-np.pi, np.pi)
@@ -57,22 +59,6 @@ def chain_of(parents: Sequence[int], joint: int, length: Optional[int] = None) -
     return out
 
 
-def _axis_rotations(angles: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(J, 3, 3) Rx(rx), Ry(ry), Rz(rz) of (J, 3) angles."""
-    c, s = np.cos(angles), np.sin(angles)
-    J = len(angles)
-    rx = np.zeros((J, 3, 3))
-    ry = np.zeros((J, 3, 3))
-    rz = np.zeros((J, 3, 3))
-    rx[:, 0, 0] = 1
-    rx[:, 1, 1], rx[:, 1, 2], rx[:, 2, 1], rx[:, 2, 2] = c[:, 0], -s[:, 0], s[:, 0], c[:, 0]
-    ry[:, 1, 1] = 1
-    ry[:, 0, 0], ry[:, 0, 2], ry[:, 2, 0], ry[:, 2, 2] = c[:, 1], s[:, 1], -s[:, 1], c[:, 1]
-    rz[:, 2, 2] = 1
-    rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1] = c[:, 2], -s[:, 2], s[:, 2], c[:, 2]
-    return rx, ry, rz
-
-
 def forward(rest_local: np.ndarray, parents: Sequence[int], angles: np.ndarray,
             root_translation=(0.0, 0.0, 0.0)) -> Tuple[np.ndarray, np.ndarray]:
     """(world (J, 4, 4), axes (J, 3, 3)): joint-to-world transforms of the pose (local = rest @
@@ -80,7 +66,7 @@ def forward(rest_local: np.ndarray, parents: Sequence[int], angles: np.ndarray,
     each joint the world directions its x, y and z angles turn about (columns): x is the
     parent frame's rest x, y is after Rx, z after Rx Ry."""
     rest = np.asarray(rest_local, np.float64)
-    rx, ry, rz = _axis_rotations(np.asarray(angles, np.float64))
+    rx, ry, rz = axis_matrices(np.asarray(angles, np.float64))
     local = rest.copy()
     local[:, :3, :3] = rest[:, :3, :3] @ rx @ ry @ rz
     world = np.empty_like(local)

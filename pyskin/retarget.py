@@ -17,6 +17,7 @@ from typing import Any, Dict, List, NamedTuple, Optional
 import numpy as np
 
 from .clip import Clip, KeyframeTrack
+from .rotations import matrix_to_quat, nearest_rotation
 
 __all__ = ["Retargeted", "leg_length", "retarget"]
 
@@ -40,17 +41,6 @@ def _world(parents: np.ndarray, local: np.ndarray) -> np.ndarray:
     return world
 
 
-def _nearest_rotation(m: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) -> the nearest rotations (polar decomposition by SVD)."""
-    u, _, vt = np.linalg.svd(m)
-    r = u @ vt
-    flip = np.linalg.det(r) < 0
-    if flip.any():
-        u[flip, :, -1] *= -1
-        r = u @ vt
-    return r
-
-
 def _top_joints(parents: np.ndarray, matched: np.ndarray) -> List[int]:
     """Matched joints none of whose ancestors is matched."""
     top = []
@@ -72,8 +62,6 @@ def leg_length(model: Any, joint: int) -> float:
 
 def _rotation_quaternions(r: np.ndarray) -> np.ndarray:
     """(N, 3, 3) rotations -> (N, 4) unit quaternions (x, y, z, w), one hemisphere per row."""
-    from .clip import matrix_to_quat
-
     return np.stack([matrix_to_quat(m) for m in r]) if len(r) else np.zeros((0, 4))
 
 
@@ -116,7 +104,7 @@ def retarget(clip: Clip, source: Any, target: Any, names: Optional[Dict[str, str
     times = clip.times()
     s_world = _world(s_par, np.stack([clip.sample(t) for t in times]))      # (K, Js, 4, 4)
     # D_j(t): the source joint's world rotation relative to its rest, for each matched target joint.
-    delta = _nearest_rotation(s_world[:, match[matched], :3, :3] @ np.linalg.inv(s_rest_world[match[matched], :3, :3]))
+    delta = nearest_rotation(s_world[:, match[matched], :3, :3] @ np.linalg.inv(s_rest_world[match[matched], :3, :3]))
     K = len(times)
     world = np.empty((K, J, 4, 4))
     local = np.empty((K, J, 4, 4))

@@ -26,6 +26,7 @@ import numpy as np
 from .._files import read_regular_file
 from ..clip import Clip, KeyframeTrack
 from ..errors import ParseError
+from ..rotations import half_angle_quaternions, quat_multiply
 
 __all__ = ["CHANNELS", "MAX_FILE_BYTES", "BvhJoint", "load_bvh_arrays", "load_bvh_model", "axis_quaternions"]
 
@@ -318,24 +319,7 @@ def _frames_by_line(tok: _Tokens, first_row: int, columns: int, frames: int, fra
 def axis_quaternions(axis: int, degrees: np.ndarray) -> np.ndarray:
     """(N, 4) unit quaternions (x, y, z, w) of rotations by ``degrees`` about axis 0, 1 or 2."""
     half = np.radians(np.asarray(degrees, np.float64)) * 0.5
-    return _axis_quaternions(axis, np.sin(half), np.cos(half))
-
-
-def _axis_quaternions(axis: int, sin_half: np.ndarray, cos_half: np.ndarray) -> np.ndarray:
-    q = np.zeros((len(sin_half), 4))
-    q[:, axis] = sin_half
-    q[:, 3] = cos_half
-    return q
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton products of (N, 4) xyzw quaternions: the rotation a then... R(a @ b) = R(a) @ R(b)."""
-    ax, ay, az, aw = a.T
-    bx, by, bz, bw = b.T
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz], axis=1)
+    return half_angle_quaternions(axis, np.sin(half), np.cos(half))
 
 
 def _clip(name: str, joints: Sequence[BvhJoint], rest: np.ndarray, values: np.ndarray, ft: float) -> Clip:
@@ -355,9 +339,10 @@ def _clip(name: str, joints: Sequence[BvhJoint], rest: np.ndarray, values: np.nd
             tracks.append(KeyframeTrack(j, "translation", times, t, "LINEAR"))
         rotations = [c for c in joint.channels if c >= 3]
         if rotations:
-            q = _axis_quaternions(rotations[0] - 3, sin_half[:, cols[rotations[0]]], cos_half[:, cols[rotations[0]]])
-            for c in rotations[1:]:
-                q = _quat_mul(q, _axis_quaternions(c - 3, sin_half[:, cols[c]], cos_half[:, cols[c]]))
+            q = half_angle_quaternions(rotations[0] - 3, sin_half[:, cols[rotations[0]]],
+                                       cos_half[:, cols[rotations[0]]])
+            for c in rotations[1:]:  # R = R_c1 @ R_c2 @ ... in the channels' order
+                q = quat_multiply(q, half_angle_quaternions(c - 3, sin_half[:, cols[c]], cos_half[:, cols[c]]))
             tracks.append(KeyframeTrack(j, "rotation", times, q, "LINEAR"))
     clip = Clip.from_tracks(name, rest, tracks)
     _set_frame_time(clip, ft)

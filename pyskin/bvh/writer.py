@@ -14,35 +14,14 @@ from typing import Any, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..rotations import ROTATION_ORDERS, euler_angles
+
 __all__ = ["ROTATION_ORDERS", "RIGID_TOLERANCE", "euler_angles", "save_bvh"]
 
-ROTATION_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 RIGID_TOLERANCE = 1e-5
 """The largest |A^T A - I| of a local transform's 3x3 that counts as a rotation (the core's
 rigid tolerance): beyond it the transform has scale or shear, which BVH cannot hold."""
 _SAME = 1e-9  # relative: a translation this close to the rest one needs no position channels
-
-
-def euler_angles(rotations, order: str) -> np.ndarray:
-    """(N, 3, 3) rotations -> (N, 3) angles in radians (a1, a2, a3) with R = R_a1 @ R_a2 @ R_a3
-    for ``order`` "a1a2a3" (one of ROTATION_ORDERS); the middle angle is in [-90, 90] degrees.
-    At gimbal lock (middle angle +-90 degrees) a3 is 0 and a1 takes the whole remaining turn."""
-    if order not in ROTATION_ORDERS:
-        raise ValueError(f"order must be one of {', '.join(ROTATION_ORDERS)}, got {order!r}")
-    R = np.asarray(rotations, np.float64)
-    i, j, k = ("XYZ".index(c) for c in order)
-    s = 1.0 if (j - i) % 3 == 1 else -1.0  # +1 for the cyclic orders XYZ, YZX, ZXY
-    # R[i, k] = s * sin(b); R[j, k] = -s * sin(a) cos(b); R[k, k] = cos(a) cos(b);
-    # R[i, j] = -s * cos(b) sin(c); R[i, i] = cos(b) cos(c).
-    cb = np.hypot(R[:, i, i], R[:, i, j])
-    b = np.arctan2(s * R[:, i, k], cb)
-    a = np.arctan2(-s * R[:, j, k], R[:, k, k])
-    c = np.arctan2(-s * R[:, i, j], R[:, i, i])
-    lock = cb < 1e-7
-    if lock.any():  # c = 0: R = R_i(a) R_j(b), so R[k, j] = s * sin(a) and R[j, j] = cos(a)
-        a = np.where(lock, np.arctan2(s * R[:, k, j], R[:, j, j]), a)
-        c = np.where(lock, 0.0, c)
-    return np.stack([a, b, c], axis=1)
 
 
 def _frame_times(clip: Any, frame_time: Optional[float]) -> Tuple[float, np.ndarray]:
