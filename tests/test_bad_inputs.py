@@ -311,3 +311,47 @@ def test_generated_case_has_its_test(entry):
 def test_generated_catalogue_covers_every_kind_of_path():
     formats = {e["format"] for e in GENERATED}
     assert {"gltf", "bvh", "skel/obj/attach", "clip", "pose", "cli"} <= formats
+
+
+# --- SMPL-family bodies: malformed files in smpl/ (catalogue key "smpl"), no line to name -------
+
+SMPL_DIR = CATALOGUE_DIR / "smpl"
+SMPL_MALFORMED = CATALOGUE.get("smpl", {}).get("malformed", [])
+SMPL_LOADERS = {"core": "pyskin.smpl", "reference": "pyskin.reference.smpl"}
+
+
+def test_smpl_catalogue_is_complete():
+    listed = {e["file"] for e in SMPL_MALFORMED}
+    assert listed == {p.name for p in SMPL_DIR.iterdir() if p.is_file()} - {"generate.py"}
+    assert len(SMPL_MALFORMED) >= 15
+
+
+def test_smpl_base_file_loads(tmp_path):
+    """The body every malformed case breaks is valid: what each case changes is the fault."""
+    import importlib.util
+    import pickle
+
+    import pyskin.smpl
+
+    spec = importlib.util.spec_from_file_location("smpl_generate", SMPL_DIR / "generate.py")
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    (tmp_path / "m.pkl").write_bytes(pickle.dumps(gen.base(), protocol=2))
+    kw = pyskin.smpl.load_kwargs(tmp_path / "m.pkl")
+    assert kw["shapedirs"].shape == (6, 3, 4)
+    assert list(kw["parents"]) == [-1, 0, 1]
+    assert_allclose(kw["v_template"], gen.base()["v_template"], rtol=0, atol=0)
+    assert_allclose(kw["J_regressor"], gen.base()["J_regressor"].toarray(), rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("loader", sorted(SMPL_LOADERS))
+@pytest.mark.parametrize("entry", SMPL_MALFORMED, ids=[e["file"] for e in SMPL_MALFORMED])
+def test_malformed_smpl(loader, tmp_path, entry):
+    import importlib
+
+    load = importlib.import_module(SMPL_LOADERS[loader]).load
+    path = tmp_path / entry["file"]
+    shutil.copyfile(SMPL_DIR / entry["file"], path)
+    with pytest.raises(pyskin.ParseError) as info:
+        load(path, num_betas=entry.get("num_betas"))
+    check_parse_error(info.value, path, None, entry["word"])
