@@ -8,6 +8,7 @@
 ``pyskin.reference`` is an independent pure-Python implementation with the same names. It
 imports without the C++ extension (pyskin._core), and so do ``pyskin.data``, ``Camera``,
 ``ik`` (inverse kinematics), ``mirror`` (mirrored poses), ``Clip``, ``euler_from_local``, ``load_clip``, ``save_clip``,
+``smpl`` (its reader; a body needs the extension),
 ``save_gltf``, ``save_bvh``,
 ``ParseError``, ``METHODS`` and ``model_paths``; the names that need the extension raise an
 ImportError saying why when it could not be loaded.
@@ -15,7 +16,7 @@ ImportError saying why when it could not be loaded.
 from importlib import metadata as _metadata
 from typing import Optional
 
-from . import data, ik, mirror
+from . import data, ik, mirror, smpl
 from ._checks import METHODS, model_paths
 from .bvh import save_bvh
 from .camera import Camera
@@ -58,6 +59,7 @@ __all__ = [
     "kernel_build",
     "ik",
     "mirror",
+    "smpl",
     "load_arrays",
     "load_clip",
     "load_model",

@@ -149,3 +149,14 @@ def segment_visibility(bvh: TriangleBvh, points: F32, point_vertex: npt.NDArray[
                        ) -> Tuple[npt.NDArray[np.uint8], npt.NDArray[np.float64]]: ...
 def closest_point_on_segment(points: npt.NDArray[np.float64], a: npt.NDArray[np.float64],
                              b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+
+# SMPL-family bodies (bind_smpl.cpp)
+class SmplBody:
+    num_vertices: int
+    num_joints: int
+    num_coefficients: int
+    def __init__(self, v_template: npt.NDArray[np.float64], dirs: npt.NDArray[np.float64],
+                 posedirs: npt.NDArray[np.float64], J_regressor: npt.NDArray[np.float64],
+                 parents: npt.NDArray[np.int64], weights: npt.NDArray[np.float64]) -> None: ...
+    def forward(self, coefficients: npt.NDArray[np.float64], pose: npt.NDArray[np.float64],
+                transl: npt.NDArray[np.float64], threads: int = 0) -> Tuple[F32, F32]: ...

@@ -10,6 +10,7 @@ namespace py = pybind11;
 void bind_matrix_stack(py::module_& m);
 void bind_model(py::module_& m);
 void bind_raster(py::module_& m);
+void bind_smpl(py::module_& m);
 void bind_visibility(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
@@ -32,5 +33,6 @@ PYBIND11_MODULE(_core, m) {
     bind_matrix_stack(m);
     bind_model(m);
     bind_raster(m);
+    bind_smpl(m);
     bind_visibility(m);
 }

@@ -6,6 +6,7 @@ backends can be checked against each other. The names and signatures match ``pys
 from pyskin.errors import ParseError
 from pyskin.part import Part
 
+from . import smpl
 from .matrix_stack import MatrixStack
 from .model import METHODS, Model, load_arrays, load_model, model_paths, skin_batch
 from .parsers import load_attach, load_obj, load_skel, save_obj
@@ -26,4 +27,5 @@ __all__ = [
     "rotation_matrix",
     "save_obj",
     "skin_batch",
+    "smpl",
 ]
