@@ -90,7 +90,7 @@ class _Unpickler(pickle.Unpickler):
             return type("Ch", (ChumpyState,), {"kind": "Ch"})
         if (module, name) == ("_codecs", "encode"):  # how protocol 2 writes bytes (an array's data)
             return _latin1_bytes
-        if (module, name) == ("copyreg", "_reconstructor"):
+        if module in ("copyreg", "copy_reg") and name == "_reconstructor":  # copy_reg: its Python 2 name
             return _reconstructor
         if module in ("__builtin__", "builtins") and name in _BUILTINS:  # containers chumpy's state holds
             return _BUILTINS[name]
