@@ -161,10 +161,11 @@ def test_gltf_clip_time_slider_tree_filter_and_export(display, tmp_path):
     assert report["tree_labels"] == [f"Joint {j}  {n}" + (f"  [mesh {carried[j]}]" if j in carried else "")
                                      for j, n in enumerate(names)]
 
-    # The clip combo lists "no clip" and Fox's one clip; the slider spans the clip in seconds.
+    # The clip combo lists "no clip" and Fox's one clip; the slider spans the scene range, the
+    # default 0..4 s widened to cover the clip (scene_range.default_range).
     clip = report["clip"]
     assert len(report["clip_items"]) == 2 and clip["name"] in report["clip_items"][1]
-    assert report["slider_range"] == pytest.approx([clip["start"], clip["end"]])
+    assert report["slider_range"] == pytest.approx([min(0.0, clip["start"]), max(4.0, clip["end"])])
     assert clip["end"] - clip["start"] == pytest.approx(16, abs=0.5)
     # The slider's callback posed the model with the clip's sample, and the picture changed.
     assert report["clip_time"] == pytest.approx(clip["start"] + 0.5 * (clip["end"] - clip["start"]))
