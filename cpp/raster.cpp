@@ -748,18 +748,22 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
 
     // Setup: each chunk of faces (in parallel) sorts its faces into the tiles their pixel
     // bounds touch, as face indices (front pass or back pass) or, for the few that are clipped,
-    // as the clipped pieces themselves. Flat shading lights each face here.
+    // as the clipped pieces themselves. Flat shading lights each face here. On one thread
+    // there is one tile, the picture, and the front faces are drawn as they come.
+    auto sample_box = [&](const FixedVertex& a, const FixedVertex& b, const FixedVertex& c, PixelRect& box) {
+        box.x0 = std::max(0, first_sample(std::min({a.x, b.x, c.x})));
+        box.x1 = std::min(W - 1, last_sample(std::max({a.x, b.x, c.x})));
+        box.y0 = std::max(0, first_sample(std::min({a.y, b.y, c.y})));
+        box.y1 = std::min(H - 1, last_sample(std::max({a.y, b.y, c.y})));
+        return box.x0 <= box.x1 && box.y0 <= box.y1;  // else it covers no pixel's sample
+    };
     auto bin = [&](std::vector<std::vector<std::uint32_t>>& lists, std::uint32_t entry, const FixedVertex& a,
                    const FixedVertex& b, const FixedVertex& c) {
-        const int x0 = std::max(0, first_sample(std::min({a.x, b.x, c.x})));
-        const int x1 = std::min(W - 1, last_sample(std::max({a.x, b.x, c.x})));
-        const int y0 = std::max(0, first_sample(std::min({a.y, b.y, c.y})));
-        const int y1 = std::min(H - 1, last_sample(std::max({a.y, b.y, c.y})));
-        if (x0 > x1 || y0 > y1) return false;  // covers no pixel's sample
-        for (int ty = y0 / tile_h; ty <= y1 / tile_h; ++ty)
-            for (int tx = x0 / tile_w; tx <= x1 / tile_w; ++tx)
+        PixelRect box;
+        if (!sample_box(a, b, c, box)) return;
+        for (int ty = box.y0 / tile_h; ty <= box.y1 / tile_h; ++ty)
+            for (int tx = box.x0 / tile_w; tx <= box.x1 / tile_w; ++tx)
                 lists[static_cast<std::size_t>(ty) * tiles_x + tx].push_back(entry);
-        return true;
     };
     auto face_frame = [&](std::int32_t i0, std::int32_t i1, std::int32_t i2, glm::vec3& normal,
                           glm::vec3& centroid, glm::vec3& albedo) {
@@ -772,17 +776,9 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
         albedo = (front_[i0] + front_[i1] + front_[i2]) / 3.0f;
         return true;
     };
-    run_parallel(num_chunks, threads, [&](std::size_t chunk, int) {
-        BinChunk& ch = chunks_[chunk];
-        if (ch.front.size() < num_tiles) {
-            ch.front.resize(num_tiles);
-            ch.back.resize(num_tiles);
-        }
-        for (std::size_t k = 0; k < num_tiles; ++k) {
-            ch.front[k].clear();
-            ch.back[k].clear();
-        }
-        ch.pieces.clear();
+    // One chunk's faces in order: front_face(t) and back_face(t) for the unclipped faces that
+    // cover a sample (lit by then), piece(...) for each piece of a clipped one.
+    auto setup = [&](std::size_t chunk, auto&& front_face, auto&& back_face, auto&& piece) {
         const std::size_t end = std::min(num_faces, (chunk + 1) * chunk_faces);
         for (std::size_t t = chunk * chunk_faces; t < end; ++t) {
             const std::int32_t i0 = faces[3 * t], i1 = faces[3 * t + 1], i2 = faces[3 * t + 2];
@@ -791,13 +787,13 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
             const bool clipped = (c0 | c1 | c2) != 0;
             glm::vec3 normal(0.0f), centroid(0.0f), albedo(0.0f);
             if (!smooth && !face_frame(i0, i1, i2, normal, centroid, albedo)) continue;
-            const auto entry = static_cast<std::uint32_t>(t);
             if (!clipped) {
                 const std::int64_t area2 = signed_area2(fixed_[i0], fixed_[i1], fixed_[i2]);
                 if (area2 == 0) continue;
                 const bool front = area2 < 0;
                 if (!front && !defer_back) continue;  // culled
-                if (!bin(front ? ch.front : ch.back, entry, fixed_[i0], fixed_[i1], fixed_[i2])) continue;
+                PixelRect box;
+                if (!sample_box(fixed_[i0], fixed_[i1], fixed_[i2], box)) continue;
                 if (smooth) {
                     need(i0);
                     need(i1);
@@ -805,9 +801,14 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
                 } else {
                     flat_[t] = lighting.shade(front ? normal : -normal, centroid, albedo);
                 }
+                if (front) {
+                    front_face(static_cast<std::uint32_t>(t));
+                } else {
+                    back_face(static_cast<std::uint32_t>(t));
+                }
                 continue;
             }
-            // Rare: clip once and keep the pieces, with the colours of both sides.
+            // Rare: clip once, with the colours of both sides.
             glm::vec3 f[3], bk[3];
             const std::int32_t idx[3] = {i0, i1, i2};
             for (int k = 0; k < 3; ++k) {
@@ -825,54 +826,44 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
             const std::array<ClipVertex, 3> tri{ClipVertex{clip_[i0], f[0], bk[0], uv(i0)},
                                                 ClipVertex{clip_[i1], f[1], bk[1], uv(i1)},
                                                 ClipVertex{clip_[i2], f[2], bk[2], uv(i2)}};
-            clip_triangle<true>(W, H, tri, c0 | c1 | c2, gx, gy, both_sides,
-                                [&](const FixedVertex& a, const FixedVertex& b, const FixedVertex& c,
-                                    std::int64_t area2, const glm::vec3& ca, const glm::vec3& cb,
-                                    const glm::vec3& cc, unsigned mask, const glm::vec3* q) {
-                                    const auto piece = static_cast<std::uint32_t>(ch.pieces.size());
-                                    ch.pieces.push_back(Piece{{a, b, c}, area2, {ca, cb, cc}, {q[0], q[1], q[2]}, mask});
-                                    bin(ch.front, piece | kPieceBit, a, b, c);
-                                });
+            clip_triangle<true>(W, H, tri, c0 | c1 | c2, gx, gy, both_sides, piece);
         }
-    });
+    };
+    auto clear_chunk = [&](BinChunk& ch) {
+        if (ch.front.size() < num_tiles) {
+            ch.front.resize(num_tiles);
+            ch.back.resize(num_tiles);
+        }
+        for (std::size_t k = 0; k < num_tiles; ++k) {
+            ch.front[k].clear();
+            ch.back[k].clear();
+        }
+        ch.pieces.clear();
+    };
 
-    // Smooth shading: light the vertices of the faces that are drawn, both sides unless culled.
-    if (smooth && tiled) {
-        run_parallel(num_blocks, threads, [&](std::size_t block, int) {
-            const std::size_t end = std::min(num_vertices, (block + 1) * kVertexBlock);
-            for (std::size_t i = block * kVertexBlock; i < end; ++i) {
-                if (!needed_[i].load(std::memory_order_relaxed)) continue;
-                const glm::vec3 albedo = albedo_of(i);
-                front_[i] = lighting.shade(unit_normal_[i], eye_[i], albedo);
-                if (!cull) back_[i] = lighting.shade(-unit_normal_[i], eye_[i], albedo);
-            }
-        });
-    }
-
-    // Tiles, in parallel: each draws its lists in order, chunk by chunk, front pass then back.
     auto run = [&](auto wire_tag, auto tex_tag) {
         constexpr bool kWire = decltype(wire_tag)::value;
         constexpr bool kTex = decltype(tex_tag)::value;
-        run_parallel(num_tiles, threads, [&](std::size_t k, int) {
-            const int tx = static_cast<int>(k % tiles_x), ty = static_cast<int>(k / tiles_x);
-            const PixelRect rect{tx * tile_w, ty * tile_h, std::min(W, (tx + 1) * tile_w) - 1,
-                                 std::min(H, (ty + 1) * tile_h) - 1};
-            // Coarse depth: the farthest depth in the tile, recomputed after every tile-full of
-            // writes (depths only decrease, so a stale value is merely less strict). A triangle
-            // whose nearest vertex is farther than it, by more than the rounding of the
-            // interpolation, fails the depth test at every sample and is skipped whole.
-            float tile_far = max_depth(fb, rect);
+        // Drawing into one rectangle: body(fill, draw_face). With `coarse`, a coarse depth test:
+        // the farthest depth in the rectangle, recomputed after every rectangle-full of writes
+        // (depths only decrease, so a stale value is merely less strict); a triangle whose
+        // nearest vertex is farther than it, by more than the rounding of the interpolation,
+        // fails the depth test at every sample and is skipped whole.
+        auto paint = [&](const PixelRect& rect, bool coarse, auto&& body) {
+            float far = coarse ? max_depth(fb, rect) : std::numeric_limits<float>::infinity();
             std::size_t since = 0;
             const std::size_t area = static_cast<std::size_t>(rect.x1 - rect.x0 + 1) * (rect.y1 - rect.y0 + 1);
             auto fill = [&](const FixedVertex& a, const FixedVertex& b, const FixedVertex& c, std::int64_t area2,
                             const glm::vec3& ca, const glm::vec3& cb, const glm::vec3& cc, unsigned mask,
                             const glm::vec3* q) {
-                const float near_z = std::min({a.z, b.z, c.z});
-                const float spread = std::max({a.z, b.z, c.z}) - near_z;
-                if (near_z - kDepthSlack * (1.0f + std::abs(near_z) + spread) >= tile_far) return;
+                if (coarse) {
+                    const float near_z = std::min({a.z, b.z, c.z});
+                    const float spread = std::max({a.z, b.z, c.z}) - near_z;
+                    if (near_z - kDepthSlack * (1.0f + std::abs(near_z) + spread) >= far) return;
+                }
                 since += fill_triangle<kWire, kTex>(fb, rect, a, b, c, area2, ca, cb, cc, mask, front_only, &sampler, q);
-                if (since >= area) {
-                    tile_far = max_depth(fb, rect);
+                if (coarse && since >= area) {
+                    far = max_depth(fb, rect);
                     since = 0;
                 }
             };
@@ -893,19 +884,66 @@ void Rasterizer::draw_triangles(Framebuffer& fb, const float* positions, const f
                                       },
                                       q, fill);
             };
-            for (std::size_t chunk = 0; chunk < num_chunks; ++chunk) {
-                const BinChunk& ch = chunks_[chunk];
-                for (const std::uint32_t e : ch.front[k]) {
-                    if (e & kPieceBit) {
-                        const Piece& p = ch.pieces[e & ~kPieceBit];
-                        fill(p.v[0], p.v[1], p.v[2], p.area2, p.c[0], p.c[1], p.c[2], p.mask, p.q);
-                    } else {
-                        draw_face(e, front_only);
+            body(fill, draw_face);
+        };
+
+        if (!tiled) {  // one thread: one pass, the back faces after
+            BinChunk& ch = chunks_[0];
+            clear_chunk(ch);
+            paint(PixelRect{0, 0, W - 1, H - 1}, false, [&](auto& fill, auto& draw_face) {
+                setup(0, [&](std::uint32_t t) { draw_face(t, front_only); },
+                      [&](std::uint32_t t) { ch.back[0].push_back(t); }, fill);
+                for (const std::uint32_t t : ch.back[0]) draw_face(t, back_only);
+            });
+            return;
+        }
+
+        run_parallel(num_chunks, threads, [&](std::size_t chunk, int) {
+            BinChunk& ch = chunks_[chunk];
+            clear_chunk(ch);
+            setup(chunk, [&](std::uint32_t t) { bin(ch.front, t, fixed_[faces[3 * t]], fixed_[faces[3 * t + 1]], fixed_[faces[3 * t + 2]]); },
+                  [&](std::uint32_t t) { bin(ch.back, t, fixed_[faces[3 * t]], fixed_[faces[3 * t + 1]], fixed_[faces[3 * t + 2]]); },
+                  [&](const FixedVertex& a, const FixedVertex& b, const FixedVertex& c, std::int64_t area2,
+                      const glm::vec3& ca, const glm::vec3& cb, const glm::vec3& cc, unsigned mask, const glm::vec3* q) {
+                      const auto piece = static_cast<std::uint32_t>(ch.pieces.size());
+                      ch.pieces.push_back(Piece{{a, b, c}, area2, {ca, cb, cc}, {q[0], q[1], q[2]}, mask});
+                      bin(ch.front, piece | kPieceBit, a, b, c);
+                  });
+        });
+
+        // Smooth shading: light the vertices of the faces that are drawn, both sides unless culled.
+        if (smooth) {
+            run_parallel(num_blocks, threads, [&](std::size_t block, int) {
+                const std::size_t end = std::min(num_vertices, (block + 1) * kVertexBlock);
+                for (std::size_t i = block * kVertexBlock; i < end; ++i) {
+                    if (!needed_[i].load(std::memory_order_relaxed)) continue;
+                    const glm::vec3 albedo = albedo_of(i);
+                    front_[i] = lighting.shade(unit_normal_[i], eye_[i], albedo);
+                    if (!cull) back_[i] = lighting.shade(-unit_normal_[i], eye_[i], albedo);
+                }
+            });
+        }
+
+        // Tiles, in parallel: each draws its lists in order, chunk by chunk, front pass then back.
+        run_parallel(num_tiles, threads, [&](std::size_t k, int) {
+            const int tx = static_cast<int>(k % tiles_x), ty = static_cast<int>(k / tiles_x);
+            const PixelRect rect{tx * tile_w, ty * tile_h, std::min(W, (tx + 1) * tile_w) - 1,
+                                 std::min(H, (ty + 1) * tile_h) - 1};
+            paint(rect, true, [&](auto& fill, auto& draw_face) {
+                for (std::size_t chunk = 0; chunk < num_chunks; ++chunk) {
+                    const BinChunk& ch = chunks_[chunk];
+                    for (const std::uint32_t e : ch.front[k]) {
+                        if (e & kPieceBit) {
+                            const Piece& p = ch.pieces[e & ~kPieceBit];
+                            fill(p.v[0], p.v[1], p.v[2], p.area2, p.c[0], p.c[1], p.c[2], p.mask, p.q);
+                        } else {
+                            draw_face(e, front_only);
+                        }
                     }
                 }
-            }
-            for (std::size_t chunk = 0; chunk < num_chunks; ++chunk)
-                for (const std::uint32_t e : chunks_[chunk].back[k]) draw_face(e, back_only);
+                for (std::size_t chunk = 0; chunk < num_chunks; ++chunk)
+                    for (const std::uint32_t e : chunks_[chunk].back[k]) draw_face(e, back_only);
+            });
         });
     };
     auto run_tex = [&](auto wire_tag) {

@@ -11,7 +11,9 @@ Images are RGBA, row 0 at the top. Cameras follow pyskin.camera (OpenGL conventi
 Skeleton size: the 6.837 course draws joints as spheres of radius 0.025 and bones as boxes
 0.025 wide, for models whose bind-mesh bounding box has a diagonal of about 1.12 (the
 course's Model1). pyskin keeps that look at any scale: both sizes are multiplied by
-``skeleton_scale(model) = bbox_diagonal(bind vertices) / COURSE_EXTENT``.
+``skeleton_scale(model) = bbox_diagonal(bind vertices) / COURSE_EXTENT``. Those are the
+largest sizes: skeleton_style sizes each sphere and box from its own bones (skeleton_sizes), so
+short bones such as fingers get small joints that stay apart.
 """
 from __future__ import annotations
 
