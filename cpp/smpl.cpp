@@ -18,7 +18,7 @@ namespace {
 
 constexpr std::size_t L = SmplBody::kLanes;
 constexpr std::size_t kGroup = 4;          // poses blended together per tile read
-constexpr std::size_t kBlockChunks = 32;   // chunks (of eight vertices) per work item
+constexpr std::size_t kBlockChunks = 16;   // chunks (of eight vertices) per work item
 
 struct BlockJob {
     const float* tiles;
@@ -219,20 +219,24 @@ void SmplBody::forward(std::size_t N, const double* coeffs, const double* pose, 
             }
         }
     });
+    // Work items are vertex blocks, each taking every pose group in turn: a block's tiles
+    // (kBlockChunks x 24 (1 + C + P) floats, 330 KB for SMPL) stay in the core's L2 while all
+    // the poses are blended, so a batch reads the 17 MB of SMPL's blend shapes from memory once.
     const std::size_t groups = (N + kGroup - 1) / kGroup;
     const std::size_t blocks = (chunks_ + kBlockChunks - 1) / kBlockChunks;
-    run_parallel(groups * blocks, workers, [&](std::size_t item, int) {
-        const std::size_t g0 = (item / blocks) * kGroup, b = item % blocks;
-        const std::size_t G = std::min(kGroup, N - g0);
-        BlockJob job{tiles_.data(), 3 * L * (1 + D), D, V_, {}, {}, {}, influence_start_.data(),
-                     influence_joint_.data(), influence_weight_.data()};
-        for (std::size_t g = 0; g < G; ++g) {
-            job.coef[g] = coef.data() + (g0 + g) * D;
-            job.mats[g] = mats.data() + (g0 + g) * J_ * 12;
-            job.out[g] = vertices + (g0 + g) * V_ * 3;
-        }
+    run_parallel(blocks, workers, [&](std::size_t b, int) {
         const std::size_t c0 = b * kBlockChunks, c1 = std::min(chunks_, c0 + kBlockChunks);
-        PYSKIN_RUN_BUILD(blend, job, G, c0, c1);
+        for (std::size_t group = 0; group < groups; ++group) {
+            const std::size_t g0 = group * kGroup, G = std::min(kGroup, N - g0);
+            BlockJob job{tiles_.data(), 3 * L * (1 + D), D, V_, {}, {}, {}, influence_start_.data(),
+                         influence_joint_.data(), influence_weight_.data()};
+            for (std::size_t g = 0; g < G; ++g) {
+                job.coef[g] = coef.data() + (g0 + g) * D;
+                job.mats[g] = mats.data() + (g0 + g) * J_ * 12;
+                job.out[g] = vertices + (g0 + g) * V_ * 3;
+            }
+            PYSKIN_RUN_BUILD(blend, job, G, c0, c1);
+        }
     });
 }
 
