@@ -21,11 +21,12 @@ from typing import Any, Dict, NamedTuple, Optional, Sequence, Tuple, Union, cast
 import numpy as np
 
 from .errors import ParseError
+from .kinematics import world_transforms
 
 __all__ = ["check_shape", "real_array", "index_array", "faces_array", "out_array", "joint_index", "finite_scalar",
            "check_threads", "affine_array", "ModelArrays", "model_arrays", "check_skinnable", "METHODS", "check_method",
            "MODEL_SUFFIXES", "model_paths", "GLTF_SUFFIXES", "BVH_SUFFIXES", "joint_bounds", "RangeError",
-           "chain_products", "check_pose_range"]
+           "check_pose_range"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 METHODS = ("lbs", "dqs")
@@ -291,21 +292,6 @@ class RangeError(ValueError):
         return (type(self), (self.joint, self.problem, self.value, self.pose, self.what, self.name))
 
 
-def chain_products(parents: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """(J, 4, 4) float64 world[j] = world[parents[j]] @ local[j] (world = local at a root), by
-    pointer jumping: O(J log depth) in whole-array products, never a Python loop over joints."""
-    with np.errstate(all="ignore"):  # an overflow is for the caller to find (inf, NaN)
-        world = np.array(local, np.float64)
-        ancestor = np.asarray(parents, np.intp).copy()
-        todo = np.flatnonzero(ancestor >= 0)
-        while todo.size:
-            a = ancestor[todo]
-            world[todo] = world[a] @ world[todo]
-            ancestor[todo] = ancestor[a]
-            todo = todo[ancestor[todo] >= 0]
-    return world
-
-
 def _first_beyond(x: np.ndarray) -> Optional[Tuple[int, float]]:
     """(joint, its entry of largest magnitude) of the first (4, 4) in x beyond float32's range."""
     flat = np.abs(x.reshape(len(x), -1))
@@ -380,7 +366,7 @@ def _bind_range(parents: np.ndarray, rest_local: np.ndarray, inverse_bind: Optio
     joint_of = (lambda k: k) if columns is None or inverse_bind is None else (lambda k: int(columns[k]))
     with np.errstate(all="ignore"):
         if inverse_bind is None:
-            bind = chain_products(parents, _round_to_float32(rest_local))
+            bind = world_transforms(parents, _round_to_float32(rest_local))
             inverse = None
         else:
             inverse = _round_to_float32(inverse_bind)
@@ -398,7 +384,7 @@ def _bind_range(parents: np.ndarray, rest_local: np.ndarray, inverse_bind: Optio
             raise RangeError(joint_of(found[0]), 5, found[1], what="rest pose", name=names[joint_of(found[0])])
         # The rest pose as the core poses it: with inverse binds given, the chain of rest_local
         # is not the bind, and a chain of scales of 1e-20 underflows there alone.
-        world = bind if inverse_bind is None else chain_products(parents, _round_to_float32(rest_local))
+        world = bind if inverse_bind is None else world_transforms(parents, _round_to_float32(rest_local))
         if columns is None:
             check_pose_range(world, world @ inverse, "rest pose", names)
         else:

@@ -26,6 +26,7 @@ from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Uni
 
 import numpy as np
 
+from .kinematics import world_transforms
 from .rotations import axis_matrices
 
 __all__ = ["solve", "chain_of", "start_pose", "direct_joints", "DEFAULT_LIMITS", "forward"]
@@ -69,19 +70,16 @@ def forward(rest_local: np.ndarray, parents: Sequence[int], angles: np.ndarray,
     rx, ry, rz = axis_matrices(np.asarray(angles, np.float64))
     local = rest.copy()
     local[:, :3, :3] = rest[:, :3, :3] @ rx @ ry @ rz
-    world = np.empty_like(local)
+    par = np.asarray(parents, np.intp)
+    roots = par < 0
+    local[roots, :3, 3] += np.asarray(root_translation, np.float64)
+    world = world_transforms(par, local)
+    base = rest[:, :3, :3].copy()  # each joint's rest frame in world space, before its own turn
+    base[~roots] = world[par[~roots], :3, :3] @ rest[~roots, :3, :3]
     axes = np.empty((len(rest), 3, 3))
-    t = np.asarray(root_translation, np.float64)
-    for j, p in enumerate(parents):
-        base = rest[j, :3, :3] if p < 0 else world[p, :3, :3] @ rest[j, :3, :3]
-        axes[j, :, 0] = base[:, 0]
-        axes[j, :, 1] = (base @ rx[j])[:, 1]
-        axes[j, :, 2] = (base @ rx[j] @ ry[j])[:, 2]
-        if p < 0:
-            world[j] = local[j]
-            world[j, :3, 3] += t
-        else:
-            world[j] = world[p] @ local[j]
+    axes[:, :, 0] = base[:, :, 0]
+    axes[:, :, 1] = (base @ rx)[:, :, 1]
+    axes[:, :, 2] = (base @ rx @ ry)[:, :, 2]
     # Unit axes: under a uniformly scaled parent frame M = s Q, a point's velocity M (e x v) is
     # (Q e) x (M v), the unit axis crossed with the world arm (exact; non-uniform scale or
     # shear makes the Jacobian approximate, which the iteration absorbs).

@@ -17,6 +17,7 @@ from typing import Any, Dict, List, NamedTuple, Optional
 import numpy as np
 
 from .clip import Clip, KeyframeTrack
+from .kinematics import depth_levels, world_transforms
 from .rotations import matrix_to_quat, nearest_rotation
 
 __all__ = ["Retargeted", "leg_length", "retarget"]
@@ -33,14 +34,6 @@ class Retargeted(NamedTuple):
     scale: float
 
 
-def _world(parents: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """(..., J, 4, 4) joint-to-world from local transforms, parents before children."""
-    world = np.empty_like(local)
-    for j, p in enumerate(parents):
-        world[..., j, :, :] = local[..., j, :, :] if p < 0 else world[..., p, :, :] @ local[..., j, :, :]
-    return world
-
-
 def _top_joints(parents: np.ndarray, matched: np.ndarray) -> List[int]:
     """Matched joints none of whose ancestors is matched."""
     top = []
@@ -55,7 +48,7 @@ def _top_joints(parents: np.ndarray, matched: np.ndarray) -> List[int]:
 
 def leg_length(model: Any, joint: int) -> float:
     """The rest height (y) of ``joint`` above the lowest joint of its skeleton (rest_local walk)."""
-    world = _world(np.asarray(model.parents), np.asarray(model.rest_local, np.float64))
+    world = world_transforms(np.asarray(model.parents), np.asarray(model.rest_local, np.float64))
     y = world[:, 1, 3]
     return float(y[joint] - y.min())
 
@@ -94,38 +87,41 @@ def retarget(clip: Clip, source: Any, target: Any, names: Optional[Dict[str, str
     matched = match >= 0
     t_par, s_par = np.asarray(target.parents), np.asarray(source.parents)
     t_rest = np.asarray(target.rest_local, np.float64)
-    s_rest_world = _world(s_par, np.asarray(source.rest_local, np.float64))
-    t_rest_world = _world(t_par, t_rest)
+    s_rest_world = world_transforms(s_par, np.asarray(source.rest_local, np.float64))
+    t_rest_world = world_transforms(t_par, t_rest)
     tops = _top_joints(t_par, matched)
     if scale is None:
         top = tops[0]
         src_leg, tgt_leg = leg_length(source, int(match[top])), leg_length(target, top)
         scale = tgt_leg / src_leg if src_leg > 0 and tgt_leg > 0 else 1.0
     times = clip.times()
-    s_world = _world(s_par, np.stack([clip.sample(t) for t in times]))      # (K, Js, 4, 4)
+    s_world = world_transforms(s_par, np.stack([clip.sample(t) for t in times]))      # (K, Js, 4, 4)
     # D_j(t): the source joint's world rotation relative to its rest, for each matched target joint.
     delta = nearest_rotation(s_world[:, match[matched], :3, :3] @ np.linalg.inv(s_rest_world[match[matched], :3, :3]))
     K = len(times)
     world = np.empty((K, J, 4, 4))
     local = np.empty((K, J, 4, 4))
-    rows = {int(j): i for i, j in enumerate(np.flatnonzero(matched))}
-    top_set = set(tops)
-    for j in range(J):
-        p = t_par[j]
-        parent = world[:, p] if p >= 0 else np.broadcast_to(np.eye(4), (K, 4, 4))
-        if not matched[j]:
-            local[:, j] = t_rest[j]
-        else:
-            w = np.zeros((K, 4, 4))
-            w[:, 3, 3] = 1.0
-            w[:, :3, :3] = delta[:, rows[j]] @ t_rest_world[j, :3, :3]
-            if j in top_set:
-                w[:, :3, 3] = scale * s_world[:, match[j], :3, 3]
-            else:
-                w[:, :3, 3] = (parent @ t_rest[j])[:, :3, 3]  # the target's own bone length
-            local[:, j] = np.linalg.solve(parent, w)
-            local[:, j, 3] = (0.0, 0.0, 0.0, 1.0)
-        world[:, j] = parent @ local[:, j]
+    row = np.cumsum(matched) - 1  # a matched target joint's column of delta
+    is_top = np.zeros(J, bool)
+    is_top[tops] = True
+    # Parents first, one depth of the tree at a time (kinematics.depth_levels): a joint's
+    # world transform needs its parent's.
+    for level in depth_levels(t_par):
+        p = t_par[level]
+        parent = world[:, p] if p[0] >= 0 else np.broadcast_to(np.eye(4), (K, len(level), 4, 4))
+        m = matched[level]
+        local[:, level[~m]] = t_rest[level[~m]]
+        mj = level[m]
+        if mj.size:
+            w = np.zeros((K, len(mj), 4, 4))
+            w[..., 3, 3] = 1.0
+            w[..., :3, :3] = delta[:, row[mj]] @ t_rest_world[mj, :3, :3]
+            at_top = scale * s_world[:, match[mj]][..., :3, 3]
+            bone = (parent[:, m] @ t_rest[mj])[..., :3, 3]  # the target's own bone length
+            w[..., :3, 3] = np.where(is_top[mj][:, None], at_top, bone)
+            local[:, mj] = np.linalg.solve(parent[:, m], w)
+            local[:, mj, 3] = (0.0, 0.0, 0.0, 1.0)
+        world[:, level] = parent @ local[:, level]
     out = _clip_of(f"{clip.name} on {getattr(target, 'name', 'target')}", times, local, t_rest)
     frame_time = getattr(clip, "frame_time", None)
     if frame_time is not None:

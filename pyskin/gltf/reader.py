@@ -32,8 +32,9 @@ from typing import Any, Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from .._checks import affine_array, chain_products
+from .._checks import affine_array
 from ..clip import Clip, KeyframeTrack, WeightsTrack, trs_matrix
+from ..kinematics import world_transforms
 from ..part import Part
 from .accessors import read_accessor
 from .container import Document, get_index, get_int, read_document
@@ -917,7 +918,7 @@ def _read(p: Path, doc: Document, skin: int) -> Dict[str, Any]:
     file_to_model = np.array([placed[nd] for nd in joints], np.int64)
     # The skin's joints bind as the skin says; the other joints (animated nodes above or between
     # them) as they stand at rest: no vertex weighs them, but their bind pose is their place.
-    ibm = np.linalg.inv(chain_products(parents, rest))
+    ibm = np.linalg.inv(world_transforms(parents, rest))
     ibm[file_to_model] = mats
     _check_inverse_binds(doc, skin, mats)
     users = []
@@ -986,7 +987,7 @@ def _read_scene(p: Path, doc: Document) -> Dict[str, Any]:
         column_joints.extend(model_index[slots].tolist())
         column_ibm.append(mats[slots])
         bindings[k] = _Binding(k, len(joints), to_column)
-    rest_world = chain_products(parents, rest)
+    rest_world = world_transforms(parents, rest)
     node_column: Dict[int, int] = {}
     for i in carriers:
         j = placed[i]
