@@ -1,13 +1,11 @@
 """Mirror poses left <-> right, and copy one side's pose to the other.
 
-Which joint is whose mirror (``mirror_map``): by names where they pair up (``l_``/``r_``,
-``L_``/``R_``, ``left``/``right`` in any case and place, ``.L``/``.R``, ``_L``/``_R``, so Mixamo's
-``mixamorig:LeftArm``/``mixamorig:RightArm`` and Blender's ``upper_arm.L``/``upper_arm.R``
-pair), else by the bind skeleton's geometry: a joint's mirror is the joint nearest its bind
-position reflected in the symmetry plane (itself for a joint on the plane). The plane
-(``symmetry_plane``) is x, y or z = c through the bind joints' centroid, the axis whose
-reflection maps the bind joints onto themselves best (x for the course models and most
-characters).
+Which joint is whose mirror (``mirror_map``) and the symmetry plane (``symmetry_plane``) are
+pyskin.symmetry's rules, the same ones the weights tools use (docs/conventions.md, "Left and
+right"): joints pair by names where they carry sides (``l_``/``r_``, ``.L``/``.R``, ``_l``/``_r``,
+``Left``/``Right``, so Mixamo's ``mixamorig:LeftArm`` and Blender's ``upper_arm.L`` pair), else
+by the bind skeleton's geometry; the plane is x, y or z = the middle of the bind pose's
+bounding box, on the axis whose reflection maps the bind joints onto themselves best.
 
 A mirrored pose turns each joint as its mirror turns, reflected: with Q_j the posed and Q0_j
 the bind world rotation of joint j, D_j = Q_j Q0_j^-1 its turn in world space and S the
@@ -18,88 +16,22 @@ the root translation). Poses are (J, 3) radians; the model is not changed.
 """
 from __future__ import annotations
 
-import re
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from .ik import forward, start_pose
+from .kinematics import local_transforms
+from .symmetry import mirror_joints, side_of, symmetry_plane
 
 __all__ = ["mirror_map", "symmetry_plane", "mirror_pose", "mirror_local", "copy_side", "side_of"]
 
-# (left marker, right marker): a side marker is a lone l/L or r/R before or after a separator
-# (l_arm, L.arm, arm_l, arm.L) or the word Left/LEFT/left (mixamorig:LeftArm, left_foot).
-_SEP = r"[_.\-: ]"
-_MARKERS = [
-    (re.compile(rf"(?<![A-Za-z]){c}(?={_SEP})"), re.compile(rf"(?<![A-Za-z]){o}(?={_SEP})"), c, o)
-    for c, o in (("l", "r"), ("L", "R"))
-] + [
-    (re.compile(rf"(?<={_SEP}){c}(?![A-Za-z])"), re.compile(rf"(?<={_SEP}){o}(?![A-Za-z])"), c, o)
-    for c, o in (("l", "r"), ("L", "R"))
-] + [
-    (re.compile(w), re.compile(o), w, o) for w, o in (("Left", "Right"), ("LEFT", "RIGHT"), ("left", "right"))
-]
-
-
-def _swap(name: str) -> Optional[str]:
-    """The other side's name (left <-> right) by the first side marker found, or None."""
-    for left, right, lword, rword in _MARKERS:
-        if left.search(name):
-            return left.sub(rword, name, count=1)
-        if right.search(name):
-            return right.sub(lword, name, count=1)
-    return None
-
-
-def side_of(name: str) -> int:
-    """+1 for a left joint's name, -1 for a right one's, 0 for neither (by the markers above)."""
-    for left, right, _, _ in _MARKERS:
-        if left.search(name):
-            return 1
-        if right.search(name):
-            return -1
-    return 0
-
-
-def symmetry_plane(model) -> Tuple[int, float]:
-    """(axis 0/1/2, offset): the plane axis = offset that the bind joints are most symmetric
-    about (reflection through their centroid; the mean distance from each reflected joint to
-    the nearest joint decides)."""
-    world = np.asarray(model.bind_joint_to_world(), np.float64)[:, :3, 3]
-    centre = world.mean(axis=0)
-    best = None
-    for axis in range(3):
-        reflected = world.copy()
-        reflected[:, axis] = 2 * centre[axis] - reflected[:, axis]
-        miss = np.linalg.norm(reflected[:, None] - world[None], axis=2).min(axis=1).mean()
-        if best is None or miss < best[0] - 1e-12:
-            best = (miss, axis)
-    assert best is not None
-    return best[1], float(centre[best[1]])
-
 
 def mirror_map(model, plane: Optional[Tuple[int, float]] = None) -> np.ndarray:
-    """(J,) each joint's mirror joint: by names where a name's other-side name exists; in a rig
-    whose names carry sides, a name without a side is its own mirror; otherwise the joint
-    nearest its reflected bind position (itself when that is itself)."""
-    names = list(model.joint_names)
-    index = {n: j for j, n in enumerate(names)}
-    axis, offset = symmetry_plane(model) if plane is None else plane
-    world = np.asarray(model.bind_joint_to_world(), np.float64)[:, :3, 3]
-    reflected = world.copy()
-    reflected[:, axis] = 2 * offset - reflected[:, axis]
-    nearest = np.linalg.norm(reflected[:, None] - world[None], axis=2).argmin(axis=1)
-    # A rig whose names carry sides: a name without a side marker is on the plane (its own
-    # mirror); geometry decides only for unnamed skeletons and unpaired marked names.
-    sided = any(side_of(n) for n in names)
-    out = np.empty(len(names), np.int64)
-    for j, n in enumerate(names):
-        other = _swap(n)
-        if other is not None and other in index:
-            out[j] = index[other]
-        else:
-            out[j] = j if sided and other is None else nearest[j]
-    return out
+    """(J,) each joint's mirror joint: pyskin.symmetry.mirror_joints (names where a name's
+    other-side name exists, else the joint nearest its reflected bind position; the rule is
+    written once there, for the weights tools too)."""
+    return mirror_joints(model, plane)
 
 
 def _reflection(axis: int) -> np.ndarray:
@@ -121,10 +53,8 @@ def _pose_from_turns(model, turns: np.ndarray, q0: np.ndarray, previous: np.ndar
     """The Euler pose whose world rotations are turns @ q0 (bone lengths the rest's)."""
     from .clip import euler_from_local
     rest = np.asarray(model.rest_local_transforms(), np.float64)
-    world = turns @ q0
     local = rest.copy()
-    for j, p in enumerate(model.parents):
-        local[j, :3, :3] = world[j] if p < 0 else np.linalg.inv(world[p]) @ world[j]
+    local[:, :3, :3] = local_transforms(model.parents, turns @ q0)
     return euler_from_local(model, local, previous=previous)
 
 
@@ -172,11 +102,8 @@ def mirror_local(model, plane: Optional[Tuple[int, float]] = None,
     new[:, :3, 3] = world[pairs, :3, 3]
     new[:, axis, 3] = 2 * offset - new[:, axis, 3]
     root_t = np.asarray(model.root_translation, np.float64) @ s
-    local = np.empty_like(new)
-    for j, p in enumerate(model.parents):
-        local[j] = new[j] if p < 0 else np.linalg.inv(new[p]) @ new[j]
-        if p < 0:
-            local[j, :3, 3] -= root_t
+    local = local_transforms(model.parents, new)
+    local[np.asarray(model.parents) < 0, :3, 3] -= root_t
     return local, root_t
 
 

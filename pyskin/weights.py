@@ -8,16 +8,17 @@ the result with ``model.with_weights(W)``.
 from __future__ import annotations
 
 import os
-import re
-from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, NamedTuple, Optional, Tuple, Union
 
 import numpy as np
 
+from . import symmetry as _symmetry
 from .autoweights.components import weld
 
 __all__ = ["WeightReport", "limit", "mirror", "mirror_joints", "normalize", "report", "save_attach", "smooth"]
 
-AXES = {"x": 0, "y": 1, "z": 2}
+AXES = _symmetry.AXES
+JointPairs = _symmetry.JointPairs
 
 
 def _dense(weights, what: str = "weights") -> np.ndarray:
@@ -88,109 +89,55 @@ def smooth(model: Any, weights, steps: int = 1, strength: float = 0.5) -> np.nda
     return normalize(wu[of_vertex])
 
 
-def _swap_name(name: str) -> Optional[str]:
-    """The other side's name under the usual conventions (Left/Right, left/right, .L/.R, _l/_r,
-    L_/R_ ...), or None when the name has no side."""
-    for pattern in ("left", "right", "Left", "Right", "LEFT", "RIGHT"):
-        if pattern in name:
-            other = {"left": "right", "right": "left", "Left": "Right", "Right": "Left",
-                     "LEFT": "RIGHT", "RIGHT": "LEFT"}[pattern]
-            return name.replace(pattern, other)
-    m = re.match(r"^(.*[._\- ])([LlRr])$", name) or re.match(r"^([LlRr])([._\- ].*)$", name)
-    if m:
-        swap = {"L": "R", "R": "L", "l": "r", "r": "l"}
-        if len(m.group(1)) == 1 and m.group(1) in swap:
-            return swap[m.group(1)] + m.group(2)
-        return m.group(1) + swap[m.group(2)]
-    return None
+def mirror_joints(model: Any, axis: Optional[str] = None, names: JointPairs = None,
+                  center: Optional[float] = None) -> np.ndarray:
+    """(J,) int: the joint on the other side for each joint (itself for a joint on the plane),
+    by pyskin.symmetry's one pairing rule (names such as Left/Right, l_/r_, .L/.R, _l/_r,
+    mixamorig:LeftHand; else the bind joints mirrored across the plane). names: pairs (a, b)
+    of joint names or indices to swap instead. axis ("x", "y", "z"; None: the symmetry
+    plane's) and center (default: the symmetry plane's offset) place the plane."""
+    return _symmetry.mirror_joints(model, _plane(model, axis, center), names)
 
 
-JointPairs = Optional[Sequence[Tuple[Union[int, str], Union[int, str]]]]
+def _plane(model: Any, axis: Optional[str], center: Optional[float]) -> Tuple[int, float]:
+    """(axis, offset): pyskin.symmetry.symmetry_plane, its offset replaced by center when given."""
+    k, offset = _symmetry.symmetry_plane(model, axis)
+    return k, offset if center is None else float(center)
 
 
-def mirror_joints(model: Any, axis: str = "x", names: JointPairs = None, center: Optional[float] = None) -> np.ndarray:
-    """(J,) int: the joint on the other side for each joint (itself for a joint on the plane).
-    names: pairs (a, b) of joint names or indices to swap; None: pairs found from the joint
-    names (Left/Right, .L/.R, _l/_r, ...), else from the bind-pose joint positions mirrored
-    across the plane (the nearest joint within 1e-3 of the skeleton's size)."""
-    J = model.num_joints
-    out = np.arange(J)
-    index = {n: i for i, n in enumerate(model.joint_names)}
-
-    def joint(x: Union[int, str]) -> int:
-        if isinstance(x, str):
-            if x not in index:
-                raise ValueError(f"no joint named {x!r}")
-            return index[x]
-        if not 0 <= int(x) < J:
-            raise IndexError(f"joint {x} out of range [0, {J})")
-        return int(x)
-
-    if names is not None:
-        for a, b in names:
-            out[joint(a)], out[joint(b)] = joint(b), joint(a)
-        return out
-    found = False
-    for i, n in enumerate(model.joint_names):
-        other = _swap_name(n)
-        if other is not None and other in index:
-            out[i] = index[other]
-            found = True
-    if found:
-        return out
-    k = AXES[axis]
-    pos = np.asarray(model.bind_joint_to_world(), np.float64)[:, :3, 3]
-    c = _center(model, k) if center is None else float(center)
-    mirrored = pos.copy()
-    mirrored[:, k] = 2 * c - mirrored[:, k]
-    size = float(np.ptp(pos, axis=0).max()) or 1.0
-    d = np.linalg.norm(mirrored[:, None, :] - pos[None, :, :], axis=2)
-    best = d.argmin(axis=1)
-    ok = d[np.arange(J), best] <= 1e-3 * size
-    out[ok] = best[ok]
-    return out
-
-
-def _center(model: Any, k: int) -> float:
-    v = np.asarray(model.bind_vertices, np.float64)
-    return float((v[:, k].min() + v[:, k].max()) / 2)
-
-
-def mirror(model: Any, weights, axis: str = "x", names=None, source: str = "+",
+def mirror(model: Any, weights, axis: Optional[str] = None, names=None, source: str = "+",
            center: Optional[float] = None) -> np.ndarray:
     """Copy the weights of one side of the bind mesh onto the other, for left/right symmetric
-    rigs: every vertex on the destination side (coordinate on ``axis`` below the plane for
-    source "+", above it for "-"; the plane through ``center``, default the middle of the
-    mesh's bounds) takes the row of the source-side vertex nearest its mirror image, with the
-    columns of mirrored joints swapped (mirror_joints; names as there). Vertices on the plane
-    keep theirs. Needs scipy (a k-d tree)."""
+    rigs: every vertex on the destination side (coordinate on the plane's axis below the plane
+    for source "+", above it for "-") takes the row of the source-side vertex nearest its
+    mirror image, with the columns of mirrored joints swapped (mirror_joints; names as there).
+    The plane is pyskin.symmetry.symmetry_plane's; ``axis`` ("x", "y", "z") and ``center``
+    replace its axis and offset when given. Vertices on the plane keep theirs. Needs scipy
+    (a k-d tree)."""
     from .autoweights import _require_scipy
 
     _require_scipy()
     from scipy.spatial import cKDTree
 
-    if axis not in AXES:
-        raise ValueError(f"axis must be one of {sorted(AXES)}, got {axis!r}")
     if source not in ("+", "-"):
         raise ValueError(f"source must be '+' or '-', got {source!r}")
     w = _dense(weights)
     if w.shape != (model.num_vertices, model.num_joints):
         raise ValueError(f"weights has shape {w.shape}; expected ({model.num_vertices}, {model.num_joints})")
-    k = AXES[axis]
+    k, c = _plane(model, axis, center)
     v = np.asarray(model.bind_vertices, np.float64)
-    c = _center(model, k) if center is None else float(center)
     side = v[:, k] - c
     size = float(np.ptp(v, axis=0).max()) or 1.0
     eps = 1e-7 * size
     src = side > eps if source == "+" else side < -eps
     dst = side < -eps if source == "+" else side > eps
     if not src.any():
-        raise ValueError(f"no vertex lies on the {source} side of {axis} = {c}")
+        raise ValueError(f"no vertex lies on the {source} side of {'xyz'[k]} = {c}")
     image = v[dst].copy()
     image[:, k] = 2 * c - image[:, k]
     src_idx = np.flatnonzero(src)
     nearest = src_idx[cKDTree(v[src]).query(image)[1]]
-    perm = mirror_joints(model, axis, names, c)
+    perm = _symmetry.mirror_joints(model, (k, c), names)
     out = w.copy()
     rows = w[nearest]
     out[dst] = 0.0
