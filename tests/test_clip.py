@@ -98,6 +98,9 @@ def test_decompose_trs_round_trip():
 
 
 def test_gltf_clip_with_an_armature_prefix(tmp_path):
+    """An animated Armature node above the root joint becomes a joint of its own (its channel
+    moves everything below it, as the specification says); a channel on the skinned mesh's node,
+    whose transform the specification ignores, is noted and dropped."""
     b = two_bone(armature=True)
     times = b.accessor(np.array([0.0, 1.0, 2.0], np.float32))
     rot = b.accessor(np.array([quat([0, 0, 1], a) for a in (0.0, 0.5, 1.0)], np.float32))
@@ -113,17 +116,21 @@ def test_gltf_clip_with_an_armature_prefix(tmp_path):
         "channels": [{"sampler": 0, "target": {"node": 3, "path": "rotation"}},
                      {"sampler": 1, "target": {"node": 2, "path": "translation"}},
                      {"sampler": 2, "target": {"node": 0, "path": "weights"}},
-                     {"sampler": 0, "target": {"node": 1, "path": "rotation"}}]}]
+                     {"sampler": 0, "target": {"node": 1, "path": "rotation"}},
+                     {"sampler": 0, "target": {"node": 0, "path": "rotation"}}]}]
     d = load_gltf_arrays(b.write(tmp_path / "m.gltf"))
     (clip,) = d["clips"]
     assert (clip.name, clip.start, clip.end) == ("bend", 0.0, 2.0)
     assert_allclose(clip.sample_morph_weights(1.0), [0.5])  # the morph weights channel, LINEAR
-    assert any("not a joint" in n for n in d["notes"])
-    arm = trs((0, 0, 1), quat([1, 0, 0], np.pi / 2), (0.5, 0.5, 0.5))
+    assert [n for n in d["notes"] if "not a joint" in n] == [
+        "animations[0].channels[4]: node 0 is not a joint of the skin; ignored"]
     local = clip.sample(1.0)
-    assert_allclose(local[0], arm @ trs((0, 0.25, 0)), atol=1e-7)  # STEP: key 0.5 holds until 1.5
-    assert_allclose(local[1], trs((0, 1, 0), quat([0, 0, 1], 0.5), (1, 1.5, 1)), atol=1e-6)
-    assert_allclose(clip.sample(0.0)[0], two_bone_world(armature=True)[0], atol=1e-7)  # clamped to first key
+    assert len(local) == 3  # Armature, root, tip
+    # The Armature keeps its translation and scale; its rotation is the channel's (LINEAR).
+    assert_allclose(local[0], trs((0, 0, 1), quat([0, 0, 1], 0.5), (0.5, 0.5, 0.5)), atol=1e-7)
+    assert_allclose(local[1], trs((0, 0.25, 0)), atol=1e-7)  # STEP: key 0.5 holds until 1.5
+    assert_allclose(local[2], trs((0, 1, 0), quat([0, 0, 1], 0.5), (1, 1.5, 1)), atol=1e-6)
+    assert_allclose(clip.sample(0.0)[0], trs((0, 0, 1), s=(0.5, 0.5, 0.5)), atol=1e-7)  # clamped to first key
 
 
 def test_sample_equals_the_tracks_one_by_one():
