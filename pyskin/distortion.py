@@ -110,7 +110,11 @@ def _bind(model) -> _Bind:
     faces = np.asarray(model.faces, np.int64)
     V = len(bind)
     e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    e = np.unique(e, axis=0) if len(e) else np.zeros((0, 2), np.int64)
+    # Unique rows through one int64 key per edge (a * V + b, b < V: the same order as the rows):
+    # np.unique(axis=0) sorts a structured view, 5x slower, and this runs on the first frame
+    # a distortion colour mode shows.
+    key = np.unique(e[:, 0] * V + e[:, 1]) if len(e) else np.zeros(0, np.int64)
+    e = np.stack([key // V, key % V], axis=1) if len(key) else np.zeros((0, 2), np.int64)
     l0 = np.linalg.norm(bind[e[:, 0]] - bind[e[:, 1]], axis=1)
     e, l0 = e[l0 > 0], l0[l0 > 0]
     t0 = bind[faces]
