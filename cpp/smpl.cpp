@@ -1,7 +1,8 @@
 // SMPL-family forward pass (smpl.h). The blend shapes are the cost: 3 (C + P) multiply-adds
 // per vertex (P = 207 for SMPL) against about 12 per influence for the skinning. They run on
-// tiles of eight vertices whose directions lie side by side (x, y, z rows of eight floats), a
-// few poses at a time so that each tile is read once per group of poses.
+// tiles of a register's width of vertices (8; 16 where the AVX-512 build runs) whose directions
+// lie side by side (x, y, z rows), four poses at a time so that each tile is read once per
+// group of poses.
 #include "smpl.h"
 
 #include <algorithm>
@@ -16,9 +17,12 @@
 namespace pyskin {
 namespace {
 
-constexpr std::size_t L = SmplBody::kLanes;
-constexpr std::size_t kGroup = 4;          // poses blended together per tile read
-constexpr std::size_t kBlockChunks = 16;   // chunks (of eight vertices) per work item
+// Poses blended together per tile read: 4 in the 8-lane builds (12 accumulators of their 16
+// registers), 8 in the AVX-512 one (24 of its 32). More poses per read matter because the
+// tiles come from L2: 12 multiply-adds per three loads of a tile row run out of L2 bandwidth.
+constexpr std::size_t kGroup = 8;
+constexpr std::size_t group_for(std::size_t lanes) { return lanes == 16 ? 8 : 4; }
+constexpr std::size_t kBlockVertices = 128;     // vertices per work item (16 chunks of 8, 8 of 16)
 
 struct BlockJob {
     const float* tiles;
@@ -33,19 +37,22 @@ struct BlockJob {
     const float* weight;
 };
 
-template <std::size_t G>
+// W lanes (vertices) per tile: 8 in the portable and AVX2 builds, 16 in the AVX-512 one.
+template <std::size_t W, std::size_t G>
 PYSKIN_INLINE void blend_block(const BlockJob& job, std::size_t c0, std::size_t c1) {
+    constexpr std::size_t L = W;
+    typedef lanes_t<W> vec;
     for (std::size_t chunk = c0; chunk < c1; ++chunk) {
         const float* t = job.tiles + chunk * job.stride;
-        float8_t x[G], y[G], z[G];
-        float8_t tx, ty, tz;
+        vec x[G], y[G], z[G];
+        vec tx, ty, tz;
         std::memcpy(&tx, t, sizeof tx);
         std::memcpy(&ty, t + L, sizeof ty);
         std::memcpy(&tz, t + 2 * L, sizeof tz);
         for (std::size_t g = 0; g < G; ++g) x[g] = tx, y[g] = ty, z[g] = tz;
         const float* d = t + 3 * L;
         for (std::size_t c = 0; c < job.dirs; ++c, d += 3 * L) {
-            float8_t dx, dy, dz;
+            vec dx, dy, dz;
             std::memcpy(&dx, d, sizeof dx);
             std::memcpy(&dy, d + L, sizeof dy);
             std::memcpy(&dz, d + 2 * L, sizeof dz);
@@ -58,43 +65,65 @@ PYSKIN_INLINE void blend_block(const BlockJob& job, std::size_t c0, std::size_t 
         }
         const std::size_t v0 = chunk * L;
         const std::size_t lanes = std::min(L, job.V - v0);
+        // The skinning, vertex by vertex: each influence adds w M_j as three rows of four
+        // floats; the posed vertex (x, y, z, 1) then meets each row. The lanes go through
+        // memory once (an indexed vector element is a store and a load each time).
+        float p[G][3][L];
         for (std::size_t g = 0; g < G; ++g) {
-            const float* mats = job.mats[g];
-            float* out = job.out[g];
+            std::memcpy(p[g][0], &x[g], sizeof x[g]);
+            std::memcpy(p[g][1], &y[g], sizeof y[g]);
+            std::memcpy(p[g][2], &z[g], sizeof z[g]);
+        }
+        const std::uint32_t* __restrict start = job.start;
+        const std::int32_t* __restrict joint = job.joint;
+        const float* __restrict weight = job.weight;
+        for (std::size_t g = 0; g < G; ++g) {
+            const float* __restrict mats = job.mats[g];
+            float* __restrict out = job.out[g] + 3 * v0;
             for (std::size_t l = 0; l < lanes; ++l) {
-                const std::size_t v = v0 + l;
-                float A[12] = {0};
-                for (std::uint32_t k = job.start[v]; k < job.start[v + 1]; ++k) {
-                    const float w = job.weight[k];
-                    const float* M = mats + 12 * static_cast<std::size_t>(job.joint[k]);
-                    for (int e = 0; e < 12; ++e) A[e] += w * M[e];
+                float4_t r0{0, 0, 0, 0}, r1{0, 0, 0, 0}, r2{0, 0, 0, 0};
+                for (std::uint32_t k = start[v0 + l], end = start[v0 + l + 1]; k < end; ++k) {
+                    const float w = weight[k];
+                    const float* M = mats + 12 * static_cast<std::size_t>(joint[k]);
+                    float4_t m0, m1, m2;
+                    std::memcpy(&m0, M, sizeof m0);
+                    std::memcpy(&m1, M + 4, sizeof m1);
+                    std::memcpy(&m2, M + 8, sizeof m2);
+                    r0 += w * m0;
+                    r1 += w * m1;
+                    r2 += w * m2;
                 }
-                const float px = x[g][l], py = y[g][l], pz = z[g][l];
-                float* o = out + 3 * v;
-                o[0] = A[0] * px + A[1] * py + A[2] * pz + A[3];
-                o[1] = A[4] * px + A[5] * py + A[6] * pz + A[7];
-                o[2] = A[8] * px + A[9] * py + A[10] * pz + A[11];
+                const float4_t q{p[g][0][l], p[g][1][l], p[g][2][l], 1.0f};
+                const float4_t a = r0 * q, b = r1 * q, c = r2 * q;
+                out[3 * l] = (a[0] + a[1]) + (a[2] + a[3]);
+                out[3 * l + 1] = (b[0] + b[1]) + (b[2] + b[3]);
+                out[3 * l + 2] = (c[0] + c[1]) + (c[2] + c[3]);
             }
         }
     }
 }
 
+#define PYSKIN_SMPL_BLEND4(W)                                     \
+    case 1: return blend_block<W, 1>(job, c0, c1);                \
+    case 2: return blend_block<W, 2>(job, c0, c1);                \
+    case 3: return blend_block<W, 3>(job, c0, c1);                \
+    case 4: return blend_block<W, 4>(job, c0, c1);
+
 void blend_generic(const BlockJob& job, std::size_t G, std::size_t c0, std::size_t c1) {
-    switch (G) {
-        case 1: return blend_block<1>(job, c0, c1);
-        case 2: return blend_block<2>(job, c0, c1);
-        case 3: return blend_block<3>(job, c0, c1);
-        default: return blend_block<4>(job, c0, c1);
-    }
+    switch (G) { PYSKIN_SMPL_BLEND4(8) }
 }
 
 #ifdef PYSKIN_HAVE_AVX2_BUILD
 PYSKIN_TARGET_AVX2 void blend_avx2(const BlockJob& job, std::size_t G, std::size_t c0, std::size_t c1) {
+    switch (G) { PYSKIN_SMPL_BLEND4(8) }
+}
+PYSKIN_TARGET_AVX512 void blend_avx512(const BlockJob& job, std::size_t G, std::size_t c0, std::size_t c1) {
     switch (G) {
-        case 1: return blend_block<1>(job, c0, c1);
-        case 2: return blend_block<2>(job, c0, c1);
-        case 3: return blend_block<3>(job, c0, c1);
-        default: return blend_block<4>(job, c0, c1);
+        PYSKIN_SMPL_BLEND4(16)
+        case 5: return blend_block<16, 5>(job, c0, c1);
+        case 6: return blend_block<16, 6>(job, c0, c1);
+        case 7: return blend_block<16, 7>(job, c0, c1);
+        case 8: return blend_block<16, 8>(job, c0, c1);
     }
 }
 #endif
@@ -123,7 +152,8 @@ void rodrigues(const double* r, double* R) {
 SmplBody::SmplBody(std::size_t V, std::size_t J, std::size_t C, const double* v_template, const double* dirs,
                    const double* posedirs, const double* regressor, const std::int64_t* parents,
                    const double* weights)
-    : V_(V), J_(J), C_(C), P_(J > 0 ? 9 * (J - 1) : 0), chunks_((V + L - 1) / L) {
+    : V_(V), J_(J), C_(C), P_(J > 0 ? 9 * (J - 1) : 0), lanes_(widest_lanes()), chunks_((V + lanes_ - 1) / lanes_) {
+    const std::size_t L = lanes_;
     if (J == 0 || V == 0) throw std::invalid_argument("a body needs vertices and joints");
     parents_.resize(J);
     for (std::size_t j = 0; j < J; ++j) {
@@ -169,7 +199,7 @@ SmplBody::SmplBody(std::size_t V, std::size_t J, std::size_t C, const double* v_
 void SmplBody::forward(std::size_t N, const double* coeffs, const double* pose, const double* transl,
                        float* vertices, float* joints, int threads) const {
     if (N == 0) return;
-    const std::size_t D = C_ + P_;
+    const std::size_t D = C_ + P_, L = lanes_;
     const int workers = resolve_threads(threads);
     std::vector<float> coef(N * D), mats(N * J_ * 12);
     // Per pose: the coefficients (betas, expression, pose feature), the shaped rest joints, the
@@ -220,14 +250,15 @@ void SmplBody::forward(std::size_t N, const double* coeffs, const double* pose, 
         }
     });
     // Work items are vertex blocks, each taking every pose group in turn: a block's tiles
-    // (kBlockChunks x 24 (1 + C + P) floats, 330 KB for SMPL) stay in the core's L2 while all
+    // (kBlockVertices x 3 (1 + C + P) floats, 330 KB for SMPL) stay in the core's L2 while all
     // the poses are blended, so a batch reads the 17 MB of SMPL's blend shapes from memory once.
-    const std::size_t groups = (N + kGroup - 1) / kGroup;
-    const std::size_t blocks = (chunks_ + kBlockChunks - 1) / kBlockChunks;
+    const std::size_t per_group = group_for(L), groups = (N + per_group - 1) / per_group;
+    const std::size_t block_chunks = kBlockVertices / L;
+    const std::size_t blocks = (chunks_ + block_chunks - 1) / block_chunks;
     run_parallel(blocks, workers, [&](std::size_t b, int) {
-        const std::size_t c0 = b * kBlockChunks, c1 = std::min(chunks_, c0 + kBlockChunks);
+        const std::size_t c0 = b * block_chunks, c1 = std::min(chunks_, c0 + block_chunks);
         for (std::size_t group = 0; group < groups; ++group) {
-            const std::size_t g0 = group * kGroup, G = std::min(kGroup, N - g0);
+            const std::size_t g0 = group * per_group, G = std::min(per_group, N - g0);
             BlockJob job{tiles_.data(), 3 * L * (1 + D), D, V_, {}, {}, {}, influence_start_.data(),
                          influence_joint_.data(), influence_weight_.data()};
             for (std::size_t g = 0; g < G; ++g) {
@@ -235,7 +266,7 @@ void SmplBody::forward(std::size_t N, const double* coeffs, const double* pose, 
                 job.mats[g] = mats.data() + (g0 + g) * J_ * 12;
                 job.out[g] = vertices + (g0 + g) * V_ * 3;
             }
-            PYSKIN_RUN_BUILD(blend, job, G, c0, c1);
+            PYSKIN_RUN_WIDE_BUILD(L == 16, blend, job, G, c0, c1);
         }
     });
 }

@@ -31,12 +31,11 @@ public:
     void forward(std::size_t N, const double* coeffs, const double* pose, const double* transl, float* vertices,
                  float* joints, int threads) const;
 
-    // Vertices of a chunk (a tile of the blend matrix).
-    static constexpr std::size_t kLanes = 8;
-
 private:
-    std::size_t V_, J_, C_, P_, chunks_;
-    std::vector<float> tiles_;             // per chunk: template, then C + P directions, each 3 x kLanes (x, y, z rows)
+    std::size_t V_, J_, C_, P_;
+    std::size_t lanes_;                    // vertices per tile: widest_lanes() (16 where the AVX-512 build runs, else 8)
+    std::size_t chunks_;
+    std::vector<float> tiles_;             // per tile: template, then C + P directions, each 3 x lanes_ (x, y, z rows)
     std::vector<double> joint_template_;   // (J, 3)
     std::vector<double> joint_dirs_;       // (J, 3, C)
     std::vector<std::int32_t> parents_;
