@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import copy as _copy
 import math
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -129,8 +129,7 @@ def decompose_trs_many(m, tol: float = 1e-5) -> Tuple[np.ndarray, np.ndarray, np
 
 def _hermite(p0, m0, p1, m1, u, dt):
     """The glTF CUBICSPLINE step (glTF 2.0, Appendix C) between keys p0 and p1 with out-tangent
-    m0 and in-tangent m1, at u in [0, 1] of a key interval dt seconds long; arrays broadcast
-    (every sampler here, one formula)."""
+    m0 and in-tangent m1, at u in [0, 1] of a key interval dt seconds long; arrays broadcast."""
     u2, u3 = u * u, u * u * u
     return ((2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * dt * m0
             + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * dt * m1)
@@ -139,9 +138,11 @@ def _hermite(p0, m0, p1, m1, u, dt):
 class _TrackGroup:
     """Tracks of one path and interpolation on the same key times, sampled together: a clip
     from a file usually keys every joint at the same times, and sampling them as one array is
-    what makes Clip.sample fast (one key search, vectorised interpolation)."""
+    what makes Clip.sample fast (one key search, vectorised interpolation). The one sampler of
+    the module: KeyframeTrack.sample and WeightsTrack.sample are a group of one."""
 
-    def __init__(self, tracks: Sequence[KeyframeTrack], rows: np.ndarray, members: Sequence[int] = ()) -> None:
+    def __init__(self, tracks: Sequence[Union[KeyframeTrack, WeightsTrack]], rows: np.ndarray,
+                 members: Sequence[int] = ()) -> None:
         first = tracks[0]
         self.members = list(members)  # each track's index in Clip.tracks
         self.path, self.interpolation, self.times = first.path, first.interpolation, first.times
@@ -192,6 +193,21 @@ class _TrackGroup:
         return v
 
 
+def _sampler_of(track) -> _TrackGroup:
+    """The track's group of one, kept on the track while its values, times and interpolation
+    are the same objects (tracks are not edited in place; Clip's own groups copy them too)."""
+    held = track.__dict__.get("_sampler")
+    if held is None or held[0] is not track.values or held[1] is not track.times or held[2] != track.interpolation:
+        held = (track.values, track.times, track.interpolation, _TrackGroup([track], np.zeros(1, np.int64)))
+        track.__dict__["_sampler"] = held
+    return held[3]
+
+
+def _without_sampler(track) -> dict:
+    """__getstate__ of a track: its attributes without the cached sampler."""
+    return {k: v for k, v in track.__dict__.items() if k != "_sampler"}
+
+
 class KeyframeTrack:
     """One joint's translation, rotation or scale over time.
 
@@ -225,10 +241,12 @@ class KeyframeTrack:
         return (f"<KeyframeTrack joint {self.joint} {self.path} {self.interpolation}: {len(self.times)} keys, "
                 f"{self.times[0]:g}..{self.times[-1]:g} s>")
 
+    __getstate__ = _without_sampler
+
     def sample(self, t: float) -> np.ndarray:
         """The value at time t (seconds, clamped to the track's range): (C,) float64, by the
         clip's one sampler (_TrackGroup.sample_many)."""
-        return _TrackGroup([self], np.zeros(1, np.int64)).sample(t)[0]
+        return _sampler_of(self).sample(t)[0]
 
 
 class WeightsTrack:
@@ -259,6 +277,9 @@ class WeightsTrack:
         self.values = values
         self.interpolation = interpolation
 
+    path = "weights"
+    """What _TrackGroup reads: not a rotation, so values interpolate as they are."""
+
     @property
     def width(self) -> int:
         """W, the number of targets the track sets."""
@@ -268,20 +289,12 @@ class WeightsTrack:
         return (f"<WeightsTrack targets {self.first}..{self.first + self.width - 1} {self.interpolation}: "
                 f"{len(self.times)} keys>")
 
+    __getstate__ = _without_sampler
+
     def sample(self, t: float) -> np.ndarray:
-        """(W,) float64 weights at time t (clamped to the track's range)."""
-        times = self.times
-        cubic = self.interpolation == "CUBICSPLINE"
-        keys = self.values[:, 1] if cubic else self.values
-        t = min(max(float(t), times[0]), times[-1])
-        k = int(np.searchsorted(times, t, side="right")) - 1
-        if k >= len(times) - 1 or self.interpolation == "STEP":
-            return keys[min(k, len(times) - 1)].copy()
-        dt = times[k + 1] - times[k]
-        u = (t - times[k]) / dt if dt > 0 else 0.0
-        if not cubic:
-            return keys[k] + u * (keys[k + 1] - keys[k])
-        return _hermite(keys[k], self.values[k, 2], keys[k + 1], self.values[k + 1, 0], u, dt)
+        """(W,) float64 weights at time t (clamped to the track's range), by the clip's one
+        sampler (_TrackGroup.sample_many), as a translation track would be."""
+        return _sampler_of(self).sample(t)[0]
 
 
 class Clip:
@@ -701,16 +714,8 @@ def _weights_with_key(tracks: Sequence[WeightsTrack], defaults: np.ndarray, w: n
     covered = np.zeros(len(w), bool)
     for tr in tracks:
         covered[tr.first: tr.first + tr.width] = True
-        cubic = tr.interpolation == "CUBICSPLINE"
-        times, values = tr.times.copy(), tr.values.copy()
-        hit = np.flatnonzero(np.abs(times - t) <= KEY_TOLERANCE)
-        if hit.size:
-            i = int(hit[0])
-        else:
-            i = int(np.searchsorted(times, t))
-            times = np.insert(times, i, t)
-            values = np.insert(values, i, np.zeros((3, tr.width)) if cubic else 0.0, axis=0)
-        (values[:, 1] if cubic else values)[i] = w[tr.first: tr.first + tr.width]
+        times, values, keys, i = _key_slot(tr, t)
+        keys[i] = w[tr.first: tr.first + tr.width]
         out.append(WeightsTrack(tr.first, times, values, tr.interpolation))
     d = np.zeros(len(w))
     d[:min(len(w), len(defaults))] = defaults[:len(w)]
@@ -723,8 +728,10 @@ def _weights_with_key(tracks: Sequence[WeightsTrack], defaults: np.ndarray, w: n
     return out
 
 
-def _with_key(tr: KeyframeTrack, t: float, v: np.ndarray) -> KeyframeTrack:
-    """tr with value v keyed at t (replacing a key within KEY_TOLERANCE of t, at its own time)."""
+def _key_slot(tr: Union[KeyframeTrack, WeightsTrack], t: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """(times, values, keys, i): copies of the track's times and values with a key at t, the
+    one within KEY_TOLERANCE of t (at its own time) or a new one (zero value and tangents);
+    keys is the values' key part (values[:, 1] for CUBICSPLINE, a view) and i the key's index."""
     cubic = tr.interpolation == "CUBICSPLINE"
     times, values = tr.times.copy(), tr.values.copy()
     hit = np.flatnonzero(np.abs(times - t) <= KEY_TOLERANCE)
@@ -733,8 +740,13 @@ def _with_key(tr: KeyframeTrack, t: float, v: np.ndarray) -> KeyframeTrack:
     else:
         i = int(np.searchsorted(times, t))
         times = np.insert(times, i, t)
-        values = np.insert(values, i, np.zeros((3, len(v))) if cubic else 0.0, axis=0)
-    keys = values[:, 1] if cubic else values
+        values = np.insert(values, i, np.zeros((3, values.shape[-1])) if cubic else 0.0, axis=0)
+    return times, values, (values[:, 1] if cubic else values), i
+
+
+def _with_key(tr: KeyframeTrack, t: float, v: np.ndarray) -> KeyframeTrack:
+    """tr with value v keyed at t (replacing a key within KEY_TOLERANCE of t, at its own time)."""
+    times, values, keys, i = _key_slot(tr, t)
     if tr.path == "rotation" and len(keys) > 1:  # on the hemisphere of a neighbour
         near = keys[i - 1] if i > 0 else keys[i + 1]
         if np.dot(near, v) < 0:

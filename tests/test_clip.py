@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from gltf_builder import quat, trs, two_bone, two_bone_world
+from gltf_builder import quat, trs, two_bone
 from numpy.testing import assert_allclose
 
 from pyskin.clip import Clip, KeyframeTrack, decompose_trs, quat_to_matrix
@@ -501,3 +501,37 @@ def test_set_key_of_float32_local_transforms_adds_no_tracks_for_joints_at_rest()
     local[3, :3, 3] += 1e-3  # a real change does add one
     clip.set_key(0.6, local)
     assert {(tr.joint, tr.path) for tr in clip.tracks} == targets | {(3, "translation")}
+
+
+def test_one_sampler_every_entry_point_gives_the_same_bits():
+    """KeyframeTrack.sample, WeightsTrack.sample, Clip.sample and Clip.sample_many all run the
+    one track sampler, so they agree to the bit (every interpolation, both slerp branches)."""
+    from pyskin.clip import WeightsTrack
+
+    rng = np.random.default_rng(26)
+    times = np.array([0.0, 0.4, 0.4, 1.0, 1.5])
+    near = np.tile(rng.normal(size=4), (5, 1)) + 1e-4 * rng.normal(size=(5, 4))  # the linear branch
+    near[3] *= -1  # and the other hemisphere
+    tracks = [KeyframeTrack(0, "rotation", times, rng.normal(size=(5, 4)), "LINEAR"),
+              KeyframeTrack(1, "rotation", times, near, "LINEAR"),
+              KeyframeTrack(2, "rotation", times, rng.normal(size=(5, 3, 4)), "CUBICSPLINE"),
+              KeyframeTrack(2, "translation", times[:2], rng.normal(size=(2, 3)), "STEP"),
+              KeyframeTrack(0, "scale", times, rng.uniform(0.5, 2, (5, 3, 3)), "CUBICSPLINE")]
+    weights = [WeightsTrack(0, times, rng.normal(size=(5, 2)), "LINEAR"),
+               WeightsTrack(2, times, rng.normal(size=(5, 3, 1)), "CUBICSPLINE")]
+    clip = Clip.from_tracks("c", np.tile(np.eye(4), (3, 1, 1)), tracks, weight_tracks=weights)
+    ts = np.concatenate([np.linspace(-0.5, 2.0, 51), times])
+    many = clip.sample_many(ts)
+    for n, t in enumerate(ts):
+        assert np.array_equal(clip.sample(t), many[n])
+    for tr in tracks:  # each track alone, and as a row of its group (two rotation tracks share one)
+        group, row = next((g, r) for g in clip._groups for r, i in enumerate(g.members) if clip.tracks[i] is tr)
+        assert np.array_equal(np.stack([tr.sample(t) for t in ts]), group.sample_many(ts)[:, row])
+    assert_allclose(weights[0].sample(0.7), weights[0].values[2] + 0.5 * (weights[0].values[3] - weights[0].values[2]),
+                    rtol=0, atol=1e-15)  # LINEAR weights, halfway between the keys at 0.4 and 1.0
+    # The cached group of one follows new values, and does not travel with a pickle.
+    track = KeyframeTrack(0, "translation", [0.0, 1.0], [[0, 0, 0], [2, 0, 0]])
+    assert_allclose(track.sample(0.25), [0.5, 0, 0])
+    track.values = np.array([[0.0, 0, 0], [4, 0, 0]])
+    assert_allclose(track.sample(0.25), [1.0, 0, 0])
+    assert "_sampler" not in pickle.loads(pickle.dumps(track)).__dict__
