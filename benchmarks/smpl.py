@@ -109,8 +109,10 @@ def main(argv=None) -> int:
     print(f"   a synthetic SMPL-sized body: {V} vertices, 24 joints, {B} betas, 207 pose blend shapes, "
           f"{INFLUENCES} influences")
     rows = figures(t, (1, 16) if args.quick else (1, 16, 256))
-    fma = peak.fma_per_second(8)
+    lanes = peak.build_lanes(pyskin.kernel_build())
+    fma = peak.fma_per_second(lanes)
     madds = 3 * (B + 207) + 12 * INFLUENCES + 12  # per vertex-pose
+    blend_bytes = V * 3 * (1 + B + 207) * 4       # the tiles one pass over the blend shapes reads
     for r in rows:
         n = r["N"]
         line = (f"   N={n:>3}: pyskin {r['t1_ms']:.2f} ms (1 thread), {r[f't{t}_ms']:.2f} ms ({t} threads) = "
@@ -120,9 +122,12 @@ def main(argv=None) -> int:
             line += (f"; smplx {r['smplx_ms']:.2f} ms = {n * V / r['smplx_ms'] / 1e3:.1f} Mvert/s "
                      f"({r['smplx_ms'] / r[f't{t}_ms']:.1f}x)")
         if fma:
-            bound_ms = n * V * madds / (fma * 8 * t) * 1e3
-            r["share_of_fma_bound"] = bound_ms / r[f"t{t}_ms"]
-            line += f"; {r['share_of_fma_bound']:.0%} of the {t}-core multiply-add bound"
+            one_core_ms = n * V * madds / (fma * lanes) * 1e3
+            r["share_of_one_core_bound"] = one_core_ms / r["t1_ms"]
+            r[f"share_of_{t}_core_bound"] = one_core_ms / t / r[f"t{t}_ms"]
+            line += (f"; {r['share_of_one_core_bound']:.0%} of one core's {lanes}-wide multiply-add bound "
+                     f"(1 thread), {r[f'share_of_{t}_core_bound']:.0%} of {t} cores'")
+        line += f"; blend shapes read at {blend_bytes / r[f't{t}_ms'] / 1e6:.1f} GB/s" if n == 1 else ""
         print(line)
     return 0
 
