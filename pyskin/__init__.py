@@ -17,11 +17,12 @@ from importlib import metadata as _metadata
 from typing import Optional
 
 from . import data, ik, mirror, smpl
-from ._checks import METHODS, model_paths
+from ._checks import METHODS
 from .bvh import save_bvh
 from .camera import Camera
 from .clip import Clip, euler_from_local
 from .clip_file import load_clip, save_clip
+from .data import model_paths
 from .errors import ParseError
 from .gltf import save_gltf
 from .part import Part

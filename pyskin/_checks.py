@@ -1,19 +1,17 @@
-"""What both backends check at their boundary: arrays, the arrays of a model, method names
-and model paths.
+"""What both backends check at their boundary: arrays, the arrays of a model and method names.
 
 Arrays: inputs are converted when that is lossless or expected (any real dtype for angles,
 any layout), and refused with ``ValueError`` naming what was given otherwise. Output arrays
 (``out=``) are never converted: they must already be float32, C-contiguous and of the
 exact shape, because the result is written into them.
 
-Paths: a model is three files sharing a stem (``NAME.skel``, ``NAME.obj``, ``NAME.attach``);
-the stem or any one of the three names all of them, and so does a bundled model's name.
+Model paths (a stem, one of its three files or a bundled model's name) are pyskin.data's
+(model_paths); choosing a reader and building a model, pyskin.loading's.
 
 This module never imports the C++ extension: ``pyskin.reference`` uses it too.
 """
 from __future__ import annotations
 
-import errno
 import os
 from pathlib import Path
 from typing import Any, Dict, NamedTuple, Optional, Sequence, Tuple, Union, cast
@@ -25,14 +23,14 @@ from .kinematics import world_transforms
 
 __all__ = ["check_shape", "real_array", "index_array", "faces_array", "out_array", "joint_index", "finite_scalar",
            "check_threads", "affine_array", "ModelArrays", "model_arrays", "check_skinnable", "METHODS", "check_method",
-           "MODEL_SUFFIXES", "model_paths", "GLTF_SUFFIXES", "BVH_SUFFIXES", "joint_bounds", "RangeError",
+           "GLTF_SUFFIXES", "BVH_SUFFIXES", "joint_bounds", "RangeError",
            "check_pose_range"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 METHODS = ("lbs", "dqs")
 """The skinning methods (pyskin::Method in C++): linear blend and dual quaternion skinning."""
-MODEL_SUFFIXES = (".skel", ".obj", ".attach")
-# glTF 2.0 files (pyskin.gltf), the other format load_model reads.
+# glTF 2.0 files (pyskin.gltf), a format load_model reads besides the .skel/.obj/.attach triple
+# (pyskin.data.MODEL_SUFFIXES).
 GLTF_SUFFIXES = (".gltf", ".glb")
 # BVH motion capture (pyskin.bvh): a skeleton without a mesh, and one clip.
 BVH_SUFFIXES = (".bvh",)
@@ -565,38 +563,3 @@ def check_method(method: str) -> str:
     if isinstance(method, str) and method in METHODS:
         return method
     raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}, got {method!r}")
-
-
-def _is_bare_name(text: str) -> bool:
-    return text not in ("", ".", "..") and Path(text).name == text
-
-
-def model_paths(path: PathLike) -> Dict[str, Path]:
-    """The three files of a model: ``{"skel": ..., "obj": ..., "attach": ...}``.
-
-    path: the common stem (``models/foo``), any one of the three files (``models/foo.obj``),
-        or the name of a bundled model (``"humanoid"``, see pyskin.data.names()). A path wins
-        over a name: ``"humanoid"`` means the bundled model only when none of
-        humanoid.skel/.obj/.attach exists in the working directory.
-    Raises FileNotFoundError naming the first missing file (its ``filename``); for a bare name
-    that is not bundled either, the message lists the bundled names.
-    """
-    stem = os.fspath(path)
-    for suffix in MODEL_SUFFIXES:
-        if stem.endswith(suffix):
-            stem = stem[: -len(suffix)]
-            break
-    paths = {suffix[1:]: Path(stem + suffix) for suffix in MODEL_SUFFIXES}
-    # exists(), not is_file(): a FIFO or a directory there is the reader's to refuse, by name.
-    missing = [p for p in paths.values() if not p.exists()]
-    if not missing:
-        return paths
-    reason = "model file not found"
-    if len(missing) == len(paths) and _is_bare_name(stem):
-        from . import data  # here: pyskin.data uses this module's MODEL_SUFFIXES
-
-        bundled = data.names()
-        if stem in bundled:
-            return model_paths(data.path(stem))
-        reason = f"no model file, and no bundled model named {stem!r} (bundled: {', '.join(bundled) or 'none'})"
-    raise FileNotFoundError(errno.ENOENT, reason, str(missing[0]))

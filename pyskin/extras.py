@@ -18,7 +18,7 @@ backends (empty for formats that have none, such as the course's .skel/.obj/.att
 * ``joint_limits``: (J, 3, 2) radians, each Euler angle's (low, high), or None for +-pi: what
   pyskin.ik.solve keeps the angles within (a user sets it; no reader does).
 
-Plain data, no C++: readers fill it (pyskin.gltf.load_gltf_model); pickling and copies keep it.
+Plain data, no C++: pyskin.loading fills it from what a reader returned; pickling and copies keep it.
 """
 from __future__ import annotations
 

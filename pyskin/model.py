@@ -1,43 +1,39 @@
 """Models: build one from arrays or read one from files, pose it, and skin it with the C++ core.
 
-Reading a file and building the model are separate steps: a format's reader returns the
-keyword arguments of Model.from_arrays (load_arrays), and load_model passes them on, so
-every format reaches the same constructor. The .skel/.obj/.attach reader uses the C++ parsers.
+Reading a file and building the model are separate steps, both pyskin.loading's (one loader
+for both backends): a format's reader returns the keyword arguments of Model.from_arrays
+(load_arrays) and extras, and load_model builds this backend's Model from them. This backend
+reads the .skel/.obj/.attach triple with the C++ parsers (TRIPLE_PARSERS).
 """
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import _core
+from . import _core, loading
 from ._checks import (
-    BVH_SUFFIXES,
-    GLTF_SUFFIXES,
     METHODS,
     PathLike,
     RangeError,
     affine_array,
     check_method,
     check_shape,
-    check_skinnable,
     check_threads,
     faces_array,
     finite_scalar,
     joint_bounds,
     joint_index,
     model_arrays,
-    model_paths,
     out_array,
     real_array,
 )
-from .bvh import load_bvh_model, read_bvh_kwargs
 from .clip import Clip
-from .data import triple_kwargs
+from .data import model_paths
 from .extras import extras_of, set_extras
-from .gltf import load_gltf_model, read_gltf_kwargs
 from .morph import morph_arrays, morph_weights_array
 from .part import Part
 
@@ -500,36 +496,22 @@ def _unpickle_model(state: Dict[str, Any]) -> Model:
     return model
 
 
-def _read_skel_obj_attach(path: PathLike) -> Dict[str, Any]:
-    """The .skel/.obj/.attach triple (model_paths), read by the C++ parsers; the weights as the
-    .attach file has them (the root's column is 0)."""
-    paths = model_paths(path)
-    offsets, parents = _core.load_skel(str(paths["skel"]))
-    check_skinnable(paths["skel"], len(parents))
-    vertices, faces = _core.load_obj(str(paths["obj"]))
-    weights = _core.load_attach(str(paths["attach"]), len(parents), len(vertices))
-    return triple_kwargs(paths, offsets, parents, vertices, faces, weights)
-
-
-# A reader per file suffix; a path with none of these is the stem of a .skel/.obj/.attach triple.
-_READERS: Dict[str, Callable[[PathLike], Dict[str, Any]]] = {
-    ".skel": _read_skel_obj_attach,
-    ".obj": _read_skel_obj_attach,
-    ".attach": _read_skel_obj_attach,
-    ".gltf": read_gltf_kwargs,
-    ".glb": read_gltf_kwargs,
-    ".bvh": read_bvh_kwargs,
-}
+# The .skel/.obj/.attach triple, read by the C++ parsers (the weights as the .attach file has them).
+TRIPLE_PARSERS = loading.TripleParsers(skel=lambda path: _core.load_skel(str(path)),
+                                       obj=lambda path: _core.load_obj(str(path)),
+                                       attach=lambda path, J, V: _core.load_attach(str(path), J, V))
+_BACKEND = sys.modules[__name__]  # this module (Model, TRIPLE_PARSERS) as pyskin.loading's backend
 
 
 def load_arrays(path: PathLike) -> Dict[str, Any]:
     """Read a model's files into the keyword arguments of Model.from_arrays (parents,
     rest_local, vertices, faces, weights, name, paths); the weights are as the files have them.
 
-    ``Model.from_arrays(**load_arrays(path), normalize=True)`` is ``load_model(path)``. The
-    reader is chosen by the file's suffix (see load_model for the paths it takes).
+    ``Model.from_arrays(**load_arrays(path), normalize=True)`` is ``load_model(path)`` without
+    the extras (clips, parts, notes, material). The reader is chosen by the file's suffix (see
+    load_model for the paths it takes; pyskin.loading).
     """
-    return _READERS.get(Path(os.fspath(path)).suffix, _read_skel_obj_attach)(path)
+    return loading.load_arrays(path, _BACKEND)
 
 
 def load_model(path: PathLike, normalize: bool = True, skin: Optional[int] = None) -> Model:
@@ -544,13 +526,10 @@ def load_model(path: PathLike, normalize: bool = True, skin: Optional[int] = Non
     normalize: divide each weight row by its sum (default), so the bind pose reproduces the
         bind mesh; False keeps the raw weights.
     Raises FileNotFoundError for a missing file and pyskin.ParseError (a ValueError with
-    ``.path`` and ``.line``) for a malformed one; nothing is half-built.
+    ``.path`` and ``.line``) for a malformed one; nothing is half-built. pyskin.loading.load with
+    this backend.
     """
-    if Path(os.fspath(path)).suffix in GLTF_SUFFIXES:
-        return load_gltf_model(path, skin=skin, normalize=normalize, model_class=Model)
-    if Path(os.fspath(path)).suffix in BVH_SUFFIXES:
-        return load_bvh_model(path, model_class=Model, normalize=normalize)
-    return Model.from_arrays(**load_arrays(path), normalize=normalize)
+    return loading.load(path, _BACKEND, normalize=normalize, skin=skin)
 
 
 def _available_memory() -> Optional[int]:

@@ -362,10 +362,8 @@ NEW_API = "inverse_bind" in __import__("inspect").signature(pyskin.Model.from_ar
 @pytest.mark.skipif(not NEW_API, reason="Model.from_arrays has no inverse_bind yet")
 @pytest.mark.parametrize("name", ["SimpleSkin.gltf", "Fox.glb"])
 def test_posed_model_matches_the_spec_formula(backend, name):
-    from pyskin.gltf import load_gltf_model
-
     path = shared(name)
-    m = load_gltf_model(path, model_class=backend.Model)
+    m = backend.load_model(path)
     d = load_gltf_arrays(path)
     assert list(m.joint_names) == d["joint_names"]
     assert_array_equal(m.source_nodes, d["source_nodes"])
@@ -427,25 +425,24 @@ def test_cubic_spline_channel_from_a_file(tmp_path):
     assert_allclose(local[1][:3, :3], tip[:3, :3], atol=1e-6)  # rotation and scale keep the rest
 
 
-def _wired(backend) -> bool:
-    """Whether backend.load_model reads .gltf/.glb yet (the lead connects pyskin.gltf to it)."""
-    import sys
-
-    return ".glb" in getattr(sys.modules[backend.Model.__module__], "_READERS", {})
-
-
-def test_load_model_reads_gltf_once_wired(backend):
-    if not _wired(backend):
-        pytest.skip("load_model does not read .gltf/.glb yet (see pyskin.gltf.load_gltf_model)")
-    from pyskin.gltf import load_gltf_model
-
+def test_load_model_is_the_readers_arrays_and_extras(backend):
+    """load_model builds its model from what load_gltf_arrays read (pyskin.loading), weights
+    normalised, with the scene's clips, parts and notes on it."""
     path = shared("Fox.glb")
     m = backend.load_model(path)
-    ref = load_gltf_model(path, model_class=backend.Model)
-    assert m.joint_names == ref.joint_names
-    assert_array_equal(m.bind_vertices, ref.bind_vertices)
-    assert_array_equal(m.weights_dense(), ref.weights_dense())
-    assert [c.name for c in getattr(m, "clips", [])] == [c.name for c in ref.clips]
+    d = load_gltf_arrays(path)
+    assert list(m.joint_names) == d["joint_names"]
+    assert_array_equal(m.parents, d["parents"])
+    assert_array_equal(m.bind_vertices, np.asarray(d["vertices"], np.float32))
+    assert_array_equal(m.faces, d["faces"])
+    offsets, joints, weights = d["weights"]
+    dense = np.zeros((len(offsets) - 1, len(m.columns)))
+    dense[np.repeat(np.arange(len(offsets) - 1), np.diff(offsets)), joints] = weights
+    assert_allclose(m.weights_dense(), dense / dense.sum(axis=1, keepdims=True), atol=1e-7)
+    assert m.clips
+    assert [c.name for c in m.clips] == [c.name for c in d["clips"]]
+    assert m.parts == d["parts"]
+    assert m.notes == d["notes"]
 
 
 def test_reading_a_file_allocates_about_its_size(tmp_path):

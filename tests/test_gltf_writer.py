@@ -17,7 +17,7 @@ from test_gltf_reader import SHARED_GLTF, dense
 import pyskin
 import pyskin.reference
 from pyskin.clip import Clip
-from pyskin.gltf import load_gltf_arrays, load_gltf_model, save_gltf
+from pyskin.gltf import load_gltf_arrays, save_gltf
 
 NEW_API = "inverse_bind" in inspect.signature(pyskin.Model.from_arrays).parameters
 needs_new_api = pytest.mark.skipif(not NEW_API, reason="Model.from_arrays has no inverse_bind yet")
@@ -90,7 +90,7 @@ def test_suffix_must_be_gltf_or_glb(tmp_path):
 @pytest.mark.parametrize("name", ["humanoid", "arm"])
 def test_reloaded_model_skins_like_the_original(backend, tmp_path, name):
     m = backend.load_model(DATA / name)
-    m2 = load_gltf_model(save_gltf(tmp_path / "m.glb", m), model_class=backend.Model)
+    m2 = backend.load_model(save_gltf(tmp_path / "m.glb", m))
     pose = np.random.default_rng(1).uniform(-0.6, 0.6, (m.num_joints, 3))
     m.set_pose(pose)
     m2.set_pose(pose)
@@ -101,7 +101,7 @@ def test_reloaded_model_skins_like_the_original(backend, tmp_path, name):
 @needs_new_api
 def test_course_model_exports_and_skins_alike(shared_model_dir, tmp_path):
     m = pyskin.load_model(shared_model_dir / "Model1")
-    m2 = load_gltf_model(save_gltf(tmp_path / "m.gltf", m))
+    m2 = pyskin.load_model(save_gltf(tmp_path / "m.gltf", m))
     pose = np.random.default_rng(2).uniform(-0.5, 0.5, (m.num_joints, 3))
     m.set_pose(pose)
     m2.set_pose(pose)
@@ -113,8 +113,8 @@ def test_fox_with_its_clip_round_trips(backend, tmp_path):
     path = SHARED_GLTF / "Fox.glb"
     if not path.is_file():
         pytest.skip(f"{path} not found")
-    m = load_gltf_model(path, model_class=backend.Model)
-    m2 = load_gltf_model(save_gltf(tmp_path / "fox.glb", m, clips=m.clips), model_class=backend.Model)
+    m = backend.load_model(path)
+    m2 = backend.load_model(save_gltf(tmp_path / "fox.glb", m, clips=m.clips))
     assert m2.joint_names == m.joint_names
     (c1,), (c2,) = m.clips, m2.clips
     assert (c2.start, c2.end) == pytest.approx((c1.start, c1.end))

@@ -35,9 +35,9 @@ import pyskin.data
 import pyskin.ik
 import pyskin.mirror
 from pyskin import clip_file
-from pyskin._checks import model_paths
 from pyskin.camera import Camera
 from pyskin.clip import euler_matrices
+from pyskin.data import model_paths
 from pyskin.ik import start_pose as ik_start
 from pyskin.render import (
     DIFFERENCE_RANGE,

@@ -28,7 +28,7 @@ from ..clip import Clip, KeyframeTrack
 from ..errors import ParseError
 from ..rotations import half_angle_quaternions, quat_multiply
 
-__all__ = ["CHANNELS", "MAX_FILE_BYTES", "BvhJoint", "load_bvh_arrays", "load_bvh_model", "axis_quaternions"]
+__all__ = ["CHANNELS", "MAX_FILE_BYTES", "BvhJoint", "load_bvh_arrays", "axis_quaternions"]
 
 MAX_FILE_BYTES = 1 << 30
 CHANNELS = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
@@ -408,20 +408,3 @@ def load_bvh_arrays(path) -> Dict[str, Any]:
     """
     where = os.fspath(path)
     return parse_bvh(where, _read_bytes(where))
-
-
-def read_bvh_kwargs(path) -> Dict[str, Any]:
-    """Only Model.from_arrays' keyword arguments (load_arrays' reader for .bvh)."""
-    arrays = load_bvh_arrays(path)
-    return {k: arrays[k] for k in FROM_ARRAYS_KEYS}
-
-
-def load_bvh_model(path, model_class: Any = None, normalize: bool = True):
-    """A .bvh file as model_class.from_arrays(...) (pyskin.Model by default, or
-    pyskin.reference.Model): joints and no mesh, with ``model.clips`` = [the file's clip]."""
-    if model_class is None:
-        from ..model import Model as model_class
-    arrays = load_bvh_arrays(path)
-    model = model_class.from_arrays(**{k: arrays[k] for k in FROM_ARRAYS_KEYS}, normalize=normalize)
-    model.clips = arrays["clips"]
-    return model

@@ -10,17 +10,21 @@ PosixPath('.../site-packages/pyskin/data/humanoid')
 The files are the repository's ``data/NAME.{skel,obj,attach}`` (made by data/generate.py,
 described in data/README.md); the build copies them here (``wheel.force-include`` in
 pyproject.toml), and they are read with importlib.resources, so the same code finds them in
-a wheel and in an editable install. This module reads files only and needs no C++.
+a wheel and in an editable install. This module reads files only, needs no C++ and imports
+nothing of pyskin: it is where a name becomes files (model_paths), for every loader.
 """
 from __future__ import annotations
 
+import errno
+import os
 from importlib import resources
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple, Union
 
-from .._checks import MODEL_SUFFIXES
+__all__ = ["names", "path", "joint_names", "JOINT_NAMES", "MODEL_SUFFIXES", "model_paths"]
 
-__all__ = ["names", "path", "joint_names", "JOINT_NAMES"]
+MODEL_SUFFIXES = (".skel", ".obj", ".attach")
+"""The course format's three files of one model, sharing a stem."""
 
 JOINT_NAMES = {
     "humanoid": ("root", "spine", "neck", "head",
@@ -51,6 +55,9 @@ def path(name: str) -> Path:
     return skel.with_name(name)
 
 
+_bundled_stem = path  # for model_paths, whose argument is named path
+
+
 def joint_names(skel) -> Optional[Tuple[str, ...]]:
     """The joint names of a bundled model's skeleton: for a .skel file whose bytes are those of
     a bundled model's .skel (this package's copy, or the repository's data/ it was made from),
@@ -70,14 +77,34 @@ def joint_names(skel) -> Optional[Tuple[str, ...]]:
     return None
 
 
-def triple_kwargs(paths: Dict[str, Path], offsets, parents, vertices, faces, weights) -> Dict[str, Any]:
-    """What a .skel/.obj/.attach triple's reader returns, the keyword arguments of
-    Model.from_arrays, from the parsed arrays and model_paths' files: the model is named after
-    the .skel, and a bundled model's joints get their names (joint_names). Shared by the core's
-    and the reference's readers, which parse the files independently."""
-    out: Dict[str, Any] = {"parents": parents, "rest_local": offsets, "vertices": vertices, "faces": faces,
-                           "weights": weights, "name": paths["skel"].name[: -len(".skel")], "paths": paths}
-    names = joint_names(paths["skel"])
-    if names is not None and len(names) == len(parents):
-        out["joint_names"] = names
-    return out
+def _is_bare_name(text: str) -> bool:
+    return text not in ("", ".", "..") and Path(text).name == text
+
+
+def model_paths(path: Union[str, os.PathLike[str]]) -> Dict[str, Path]:
+    """The three files of a model: ``{"skel": ..., "obj": ..., "attach": ...}``.
+
+    path: the common stem (``models/foo``), any one of the three files (``models/foo.obj``),
+        or the name of a bundled model (``"humanoid"``, see names()). A path wins
+        over a name: ``"humanoid"`` means the bundled model only when none of
+        humanoid.skel/.obj/.attach exists in the working directory.
+    Raises FileNotFoundError naming the first missing file (its ``filename``); for a bare name
+    that is not bundled either, the message lists the bundled names.
+    """
+    stem = os.fspath(path)
+    for suffix in MODEL_SUFFIXES:
+        if stem.endswith(suffix):
+            stem = stem[: -len(suffix)]
+            break
+    paths = {suffix[1:]: Path(stem + suffix) for suffix in MODEL_SUFFIXES}
+    # exists(), not is_file(): a FIFO or a directory there is the reader's to refuse, by name.
+    missing = [p for p in paths.values() if not p.exists()]
+    if not missing:
+        return paths
+    reason = "model file not found"
+    if len(missing) == len(paths) and _is_bare_name(stem):
+        bundled = names()
+        if stem in bundled:
+            return model_paths(_bundled_stem(stem))
+        reason = f"no model file, and no bundled model named {stem!r} (bundled: {', '.join(bundled) or 'none'})"
+    raise FileNotFoundError(errno.ENOENT, reason, str(missing[0]))

@@ -1,35 +1,34 @@
-"""A skinned model: skeleton + mesh + weights + the current pose."""
+"""A skinned model: skeleton + mesh + weights + the current pose.
+
+Loading is pyskin.loading's, the same code as the core's; this backend reads the
+.skel/.obj/.attach triple with its own Python parsers (TRIPLE_PARSERS, pyskin.reference.parsers).
+"""
 from __future__ import annotations
 
 import copy as _copy
-import os
+import sys
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from pyskin import loading
 from pyskin._checks import (
-    BVH_SUFFIXES,
     FLOAT32_MAX,
-    GLTF_SUFFIXES,
     METHODS,
     affine_array,
     check_method,
     check_pose_range,
-    check_skinnable,
     check_threads,
     finite_scalar,
     joint_bounds,
     joint_index,
     model_arrays,
-    model_paths,
     out_array,
     real_array,
 )
-from pyskin.bvh import load_bvh_model, read_bvh_kwargs
-from pyskin.data import triple_kwargs
+from pyskin.data import model_paths
 from pyskin.extras import extras_of, set_extras
-from pyskin.gltf import load_gltf_model, read_gltf_kwargs
 from pyskin.morph import dense_targets, morph_arrays, morph_weights_array
 
 from .matrix_stack import MatrixStack
@@ -557,35 +556,20 @@ def skin_batch(model: Model, poses, method: str = "lbs", threads=None, out=None,
     return (out, out_normals) if want_normals else out
 
 
-def _read_skel_obj_attach(path: PathLike) -> Dict[str, Any]:
-    """The .skel/.obj/.attach triple (model_paths), read by the Python parsers; the weights as
-    the .attach file has them (the root's column is 0)."""
-    paths = model_paths(path)
-    offsets, parents = load_skel(paths["skel"])
-    check_skinnable(paths["skel"], len(parents))
-    vertices, faces = load_obj(paths["obj"])
-    weights = load_attach(paths["attach"], len(parents), len(vertices), normalize=False)
-    return triple_kwargs(paths, offsets, parents, vertices, faces, weights)
-
-
-# A reader per file suffix; a path with none of these is the stem of a .skel/.obj/.attach triple.
-_READERS: Dict[str, Callable[[PathLike], Dict[str, Any]]] = {
-    ".skel": _read_skel_obj_attach,
-    ".obj": _read_skel_obj_attach,
-    ".attach": _read_skel_obj_attach,
-    ".gltf": read_gltf_kwargs,  # the file reader is plumbing both backends share
-    ".glb": read_gltf_kwargs,
-    ".bvh": read_bvh_kwargs,
-}
+# The .skel/.obj/.attach triple, read by the Python parsers (the weights as the .attach file has them).
+TRIPLE_PARSERS = loading.TripleParsers(skel=load_skel, obj=load_obj,
+                                       attach=lambda path, J, V: load_attach(path, J, V, normalize=False))
+_BACKEND = sys.modules[__name__]  # this module (Model, TRIPLE_PARSERS) as pyskin.loading's backend
 
 
 def load_arrays(path: PathLike) -> Dict[str, Any]:
     """Read a model's files into the keyword arguments of Model.from_arrays (parents,
     rest_local, vertices, faces, weights, name, paths); the weights are as the files have them.
 
-    ``Model.from_arrays(**load_arrays(path), normalize=True)`` is ``load_model(path)``.
+    ``Model.from_arrays(**load_arrays(path), normalize=True)`` is ``load_model(path)`` without
+    the extras (clips, parts, notes, material).
     """
-    return _READERS.get(Path(os.fspath(path)).suffix, _read_skel_obj_attach)(path)
+    return loading.load_arrays(path, _BACKEND)
 
 
 def load_model(path: PathLike, normalize: bool = True, skin: Optional[int] = None) -> Model:
@@ -597,10 +581,7 @@ def load_model(path: PathLike, normalize: bool = True, skin: Optional[int] = Non
     divides each weight row by its sum; False keeps the raw weights. A .gltf / .glb file gives
     its default scene (every mesh, model.parts; ``skin=N``: skins[N]'s meshes only), with the file's
     clips, material and notes (pyskin.extras); a .bvh file a
-    skeleton without a mesh and the file's motion as model.clips[0].
+    skeleton without a mesh and the file's motion as model.clips[0]. pyskin.loading.load with
+    this backend.
     """
-    if Path(os.fspath(path)).suffix in GLTF_SUFFIXES:
-        return load_gltf_model(path, skin=skin, normalize=normalize, model_class=Model)
-    if Path(os.fspath(path)).suffix in BVH_SUFFIXES:
-        return load_bvh_model(path, model_class=Model, normalize=normalize)
-    return Model.from_arrays(**load_arrays(path), normalize=normalize)
+    return loading.load(path, _BACKEND, normalize=normalize, skin=skin)

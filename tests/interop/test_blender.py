@@ -40,7 +40,7 @@ import pytest
 
 import pyskin
 from pyskin.clip import Clip, trs_matrix
-from pyskin.gltf import load_gltf_model, save_gltf
+from pyskin.gltf import save_gltf
 
 HERE = Path(__file__).resolve().parent
 SCRIPT = HERE / "blender_eval.py"
@@ -218,7 +218,7 @@ def test_blender_reads_pyskins_export_like_pyskin(case):
 def test_pyskin_reads_blenders_export_like_blender(case):
     """pyskin's import of Blender's export of that scene skins, at the file's keys, to the mesh
     Blender evaluates there (its exporter's keys hold the poses of whole frames, see above)."""
-    theirs = load_gltf_model(case.blender_export)
+    theirs = pyskin.load_model(case.blender_export)
     assert len(theirs.clips) == 1
     # Blender puts its armature object above every root when the file has no node above the
     # skeleton's root (pyskin's export of Fox: skeleton and display bases are roots), and writes it
