@@ -196,6 +196,37 @@ SmplBody::SmplBody(std::size_t V, std::size_t J, std::size_t C, const double* v_
     }
 }
 
+void SmplBody::chain(const double* c, const double* pose, double* rest, double* rot, double* world) const {
+    for (std::size_t j = 0; j < J_; ++j)
+        for (std::size_t d = 0; d < 3; ++d) {
+            double s = joint_template_[3 * j + d];
+            const double* jd = joint_dirs_.data() + (3 * j + d) * C_;
+            for (std::size_t i = 0; i < C_; ++i) s += jd[i] * c[i];
+            rest[3 * j + d] = s;
+        }
+    for (std::size_t j = 0; j < J_; ++j) {
+        double* R = rot + 9 * j;
+        rodrigues(pose + 3 * j, R);
+        double* G = world + 12 * j;
+        const int p = parents_[j];
+        double rel[3];
+        for (int d = 0; d < 3; ++d) rel[d] = rest[3 * j + d] - (p >= 0 ? rest[3 * p + d] : 0.0);
+        if (p < 0) {
+            for (int r = 0; r < 3; ++r) {
+                for (int q = 0; q < 3; ++q) G[4 * r + q] = R[3 * r + q];
+                G[4 * r + 3] = rel[r];
+            }
+        } else {
+            const double* P = world + 12 * p;
+            for (int r = 0; r < 3; ++r) {
+                for (int q = 0; q < 3; ++q)
+                    G[4 * r + q] = P[4 * r] * R[q] + P[4 * r + 1] * R[3 + q] + P[4 * r + 2] * R[6 + q];
+                G[4 * r + 3] = P[4 * r] * rel[0] + P[4 * r + 1] * rel[1] + P[4 * r + 2] * rel[2] + P[4 * r + 3];
+            }
+        }
+    }
+}
+
 void SmplBody::forward(std::size_t N, const double* coeffs, const double* pose, const double* transl,
                        float* vertices, float* joints, int threads) const {
     if (N == 0) return;
@@ -208,37 +239,14 @@ void SmplBody::forward(std::size_t N, const double* coeffs, const double* pose, 
         const double* c = coeffs + n * C_;
         float* k = coef.data() + n * D;
         for (std::size_t i = 0; i < C_; ++i) k[i] = static_cast<float>(c[i]);
-        std::vector<double> rest(3 * J_), world(12 * J_);
-        for (std::size_t j = 0; j < J_; ++j)
-            for (std::size_t d = 0; d < 3; ++d) {
-                double s = joint_template_[3 * j + d];
-                const double* jd = joint_dirs_.data() + (3 * j + d) * C_;
-                for (std::size_t i = 0; i < C_; ++i) s += jd[i] * c[i];
-                rest[3 * j + d] = s;
-            }
+        std::vector<double> rest(3 * J_), rot(9 * J_), world(12 * J_);
+        chain(c, pose + n * J_ * 3, rest.data(), rot.data(), world.data());
         const double* t = transl + 3 * n;
         for (std::size_t j = 0; j < J_; ++j) {
-            double R[9];
-            rodrigues(pose + (n * J_ + j) * 3, R);
+            const double* R = rot.data() + 9 * j;
             if (j > 0)
                 for (int e = 0; e < 9; ++e) k[C_ + 9 * (j - 1) + e] = static_cast<float>(R[e] - (e % 4 == 0 ? 1.0 : 0.0));
-            double* G = world.data() + 12 * j;
-            const int p = parents_[j];
-            double rel[3];
-            for (int d = 0; d < 3; ++d) rel[d] = rest[3 * j + d] - (p >= 0 ? rest[3 * p + d] : 0.0);
-            if (p < 0) {
-                for (int r = 0; r < 3; ++r) {
-                    for (int q = 0; q < 3; ++q) G[4 * r + q] = R[3 * r + q];
-                    G[4 * r + 3] = rel[r];
-                }
-            } else {
-                const double* P = world.data() + 12 * p;
-                for (int r = 0; r < 3; ++r) {
-                    for (int q = 0; q < 3; ++q)
-                        G[4 * r + q] = P[4 * r] * R[q] + P[4 * r + 1] * R[3 + q] + P[4 * r + 2] * R[6 + q];
-                    G[4 * r + 3] = P[4 * r] * rel[0] + P[4 * r + 1] * rel[1] + P[4 * r + 2] * rel[2] + P[4 * r + 3];
-                }
-            }
+            const double* G = world.data() + 12 * j;
             float* M = mats.data() + (n * J_ + j) * 12;
             float* out_joint = joints + (n * J_ + j) * 3;
             for (int r = 0; r < 3; ++r) {

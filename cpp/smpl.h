@@ -31,7 +31,18 @@ public:
     void forward(std::size_t N, const double* coeffs, const double* pose, const double* transl, float* vertices,
                  float* joints, int threads) const;
 
+    // The vector-Jacobian product of forward at (coeffs, pose, transl): grad_vertices (N, V, 3)
+    // and grad_joints (N, J, 3) (nullptr: zeros) in; g_coeffs (N, C), g_pose (N, J, 3) and
+    // g_transl (N, 3) out, analytic (smpl_vjp.cpp). Threaded over the poses.
+    void vjp(std::size_t N, const double* coeffs, const double* pose, const double* transl,
+             const float* grad_vertices, const float* grad_joints, double* g_coeffs, double* g_pose,
+             double* g_transl, int threads) const;
+
 private:
+    // One pose's rest joints (J, 3) = J_regressor . v_shaped, local rotations (J, 3, 3) and
+    // world transforms G_j (J, 3, 4), row-major, from its coefficients (C,) and pose (J, 3).
+    void chain(const double* c, const double* pose, double* rest, double* rot, double* world) const;
+
     std::size_t V_, J_, C_, P_;
     std::size_t lanes_;                    // vertices per tile: widest_lanes() (16 where the AVX-512 build runs, else 8)
     std::size_t chunks_;

@@ -172,7 +172,9 @@ def test_a_fifo_body_file_is_refused_before_open(tmp_path):
 HAVE_SMPLX = importlib.util.find_spec("smplx") is not None and importlib.util.find_spec("torch") is not None
 
 
-def smplx_output(kind, files, inputs, num_betas, num_expression):
+def smplx_output(kind, files, inputs, num_betas, num_expression, grad=False):
+    """smplx's (vertices, kinematic joints) for inputs (numpy arrays, or with grad=True torch
+    leaves to differentiate; then torch tensors are returned)."""
     import smplx
     import torch
 
@@ -184,9 +186,11 @@ def smplx_output(kind, files, inputs, num_betas, num_expression):
             return joints
 
     N = inputs["pose"].shape[0]
-    t = {k: torch.tensor(v, dtype=torch.float32) for k, v in inputs.items()}
+    t = inputs if grad else {k: torch.tensor(v, dtype=torch.float32) for k, v in inputs.items()}
     pose = t["pose"]
-    common = {"num_betas": num_betas, "batch_size": N}
+    # With grad, transl is added here: smplx's SMPL and SMPL+H add it in place to joints that
+    # autograd still needs (a RuntimeError in backward), so their own is switched off.
+    common = {"num_betas": num_betas, "batch_size": N, **({"create_transl": False} if grad else {})}
     hands = {"use_pca": False, "flat_hand_mean": True}
     if kind == "SMPL":
         model = smplx.SMPL(model_path=str(files["plain.pkl"]), **common)
@@ -205,9 +209,12 @@ def smplx_output(kind, files, inputs, num_betas, num_expression):
         model = smplx.MANO(model_path=str(files["plain.pkl"]), is_rhand=True, **common, **hands)
         args = {"hand_pose": pose[:, 1:].reshape(N, -1)}
     model.vertex_joint_selector = PassJoints()
-    with torch.no_grad():
-        out = model(betas=t["betas"], global_orient=pose[:, 0], transl=t["transl"], **args)
+    with torch.set_grad_enabled(grad):
+        out = model(betas=t["betas"], global_orient=pose[:, 0], transl=None if grad else t["transl"], **args)
     J = pose.shape[1]
+    if grad:
+        shift = t["transl"][:, None, :]
+        return out.vertices + shift, out.joints[:, :J] + shift
     return out.vertices.numpy(), out.joints[:, :J].numpy()
 
 

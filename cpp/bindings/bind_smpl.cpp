@@ -56,6 +56,35 @@ py::tuple forward(const pyskin::SmplBody& body, const DoubleArray& coeffs, const
     return py::make_tuple(vertices, joints);
 }
 
+py::dict vjp(const pyskin::SmplBody& body, const DoubleArray& coeffs, const DoubleArray& pose,
+             const DoubleArray& transl, const py::array_t<float, py::array::c_style>& grad_vertices,
+             const py::object& grad_joints, int threads) {
+    const auto V = static_cast<py::ssize_t>(body.num_vertices()), J = static_cast<py::ssize_t>(body.num_joints());
+    const auto C = static_cast<py::ssize_t>(body.num_coefficients());
+    require_shape(coeffs, {-1, C}, "coefficients");
+    const py::ssize_t N = coeffs.shape(0);
+    require_shape(pose, {N, J, 3}, "pose");
+    require_shape(transl, {N, 3}, "transl");
+    require_shape(grad_vertices, {N, V, 3}, "grad_vertices");
+    pyskin::bind::FloatArray gj;
+    const bool have_gj = pyskin::bind::optional_array(grad_joints, {N, J, 3}, "grad_joints", gj);
+    py::array_t<double> g_coeffs({N, C}), g_pose({N, J, py::ssize_t{3}}), g_transl({N, py::ssize_t{3}});
+    double* pc = g_coeffs.mutable_data();
+    double* pp = g_pose.mutable_data();
+    double* pt = g_transl.mutable_data();
+    const float* pgj = have_gj ? gj.data() : nullptr;
+    {
+        py::gil_scoped_release release;
+        body.vjp(static_cast<std::size_t>(N), coeffs.data(), pose.data(), transl.data(), grad_vertices.data(), pgj,
+                 pc, pp, pt, threads);
+    }
+    py::dict out;
+    out["coefficients"] = g_coeffs;
+    out["pose"] = g_pose;
+    out["transl"] = g_transl;
+    return out;
+}
+
 }  // namespace
 
 void bind_smpl(py::module_& m) {
@@ -69,5 +98,9 @@ void bind_smpl(py::module_& m) {
         .def_property_readonly("num_coefficients", &pyskin::SmplBody::num_coefficients)
         .def("forward", &forward, py::arg("coefficients"), py::arg("pose"), py::arg("transl"), py::arg("threads") = 0,
              "coefficients (N, C), pose (N, J, 3) axis-angle radians, transl (N, 3), float64 ->\n"
-             "(vertices (N, V, 3), joints (N, J, 3)) float32; the GIL released, threads <= 0: one per core.");
+             "(vertices (N, V, 3), joints (N, J, 3)) float32; the GIL released, threads <= 0: one per core.")
+        .def("vjp", &vjp, py::arg("coefficients"), py::arg("pose"), py::arg("transl"), py::arg("grad_vertices"),
+             py::arg("grad_joints") = py::none(), py::arg("threads") = 0,
+             "The vector-Jacobian product of forward: grad_vertices (N, V, 3), grad_joints (N, J, 3) or None\n"
+             "(float32) -> {'coefficients' (N, C), 'pose' (N, J, 3), 'transl' (N, 3)} float64.");
 }

@@ -3,6 +3,7 @@
 >>> body = pyskin.smpl.load("SMPL_NEUTRAL.pkl")             # or .npz; no model ships with pyskin
 >>> out = body(betas=betas, pose=pose, transl=transl)        # (N, B), (N, J, 3), (N, 3)
 >>> out.vertices, out.joints                                 # (N, V, 3), (N, J, 3) float32
+>>> g = pyskin.smpl.vjp(body, betas, pose, transl, grad_vertices=gv)  # {"betas", "pose", ...}
 
 The same function as smplx's ``lbs()`` (docs/conventions.md, "Parametric bodies (SMPL)");
 ``pyskin.reference.smpl`` is its float64 numpy twin. A ``.pkl`` is read without running code:
@@ -15,8 +16,9 @@ from typing import Optional, Union
 
 from .body import Body, BodyOutput
 from .loader import load_kwargs
+from .vjp import vjp
 
-__all__ = ["Body", "BodyOutput", "load", "load_kwargs"]
+__all__ = ["Body", "BodyOutput", "load", "load_kwargs", "vjp"]
 
 
 def load(path: Union[str, os.PathLike], num_betas: Optional[int] = None,
