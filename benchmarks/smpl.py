@@ -4,8 +4,9 @@ A synthetic body of SMPL's sizes (6,890 vertices, 24 joints, 10 betas, 207 pose 
 4 influences per vertex, a sparse regressor; no real model may ship), posed at N = 1, 16 and
 256 by pyskin.smpl (1 and ``threads`` threads), the float64 numpy reference and smplx's SMPL
 on the CPU (where torch and smplx are installed: the `bodies` extra), all in one run, as
-ratios. The multiply-add bound: 3 (B + 207) multiply-adds per vertex-pose for the blend shapes
-(the cost) plus 12 per influence and 12 to apply, against the measured 8-wide FMA peak.
+ratios; and pyskin.smpl.vjp against the forward and against smplx's forward + backward.
+The multiply-add bound: 3 (B + 207) multiply-adds per vertex-pose for the blend shapes (the
+cost) plus 12 per influence and 12 to apply, against the measured FMA peak of the build's width.
 """
 from __future__ import annotations
 
@@ -62,7 +63,7 @@ def figures(threads: int, sizes=(1, 16, 256)) -> List[dict]:
                     return joints
 
             torch.set_num_threads(threads)
-            model = smplx.SMPL(model_path=str(path), num_betas=B)
+            model = smplx.SMPL(model_path=str(path), num_betas=B, create_transl=False)  # transl added outside
             model.vertex_joint_selector = PassJoints()
     rng = np.random.default_rng(1)
     return [_row(N, rng, body, ref, model, threads) for N in sizes]
@@ -73,9 +74,11 @@ def _row(N: int, rng, body, ref, model, threads: int) -> dict:
     betas = rng.normal(size=(N, B))
     pose = rng.normal(scale=0.5, size=(N, 24, 3))
     transl = rng.normal(size=(N, 3))
+    grad = rng.normal(size=(N, V, 3)).astype(np.float32)
     fns = [lambda: body(betas=betas, pose=pose, transl=transl, threads=1),
            lambda: body(betas=betas, pose=pose, transl=transl, threads=threads),
-           lambda: ref(betas=betas, pose=pose, transl=transl)]
+           lambda: ref(betas=betas, pose=pose, transl=transl),
+           lambda: pyskin.smpl.vjp(body, betas, pose, transl, grad_vertices=grad, threads=threads)]
     size = float(np.linalg.norm(np.ptp(body.v_template, axis=0)))
     ours = fns[0]().vertices
     assert np.abs(fns[2]().vertices - ours).max() <= 1e-5 * size
@@ -86,14 +89,23 @@ def _row(N: int, rng, body, ref, model, threads: int) -> dict:
 
         def run_smplx():
             with torch.no_grad():
-                return model(betas=tb, global_orient=tp[:, 0], body_pose=tp[:, 1:].reshape(N, -1), transl=tt)
+                out = model(betas=tb, global_orient=tp[:, 0], body_pose=tp[:, 1:].reshape(N, -1))
+                out.vertices += tt[:, None]
+                return out
 
+        def run_smplx_backward():  # forward and backward to betas, pose, transl (what a fit pays)
+            leaves = [a.clone().requires_grad_(True) for a in (tb, tp, tt)]
+            out = model(betas=leaves[0], global_orient=leaves[1][:, 0], body_pose=leaves[1][:, 1:].reshape(N, -1))
+            (((out.vertices + leaves[2][:, None]) * tg).sum()).backward()
+
+        tg = torch.from_numpy(grad)
         assert np.abs(run_smplx().vertices.numpy() - ours).max() <= 1e-5 * size
-        fns.append(run_smplx)
+        fns += [run_smplx, run_smplx_backward]
     times = best_times(fns, repeat=5, min_time=0.1)
-    row = {"N": N, "t1_ms": times[0] * 1e3, f"t{threads}_ms": times[1] * 1e3, "reference_ms": times[2] * 1e3}
+    row = {"N": N, "t1_ms": times[0] * 1e3, f"t{threads}_ms": times[1] * 1e3, "reference_ms": times[2] * 1e3,
+           "vjp_ms": times[3] * 1e3}
     if model is not None:
-        row["smplx_ms"] = times[3] * 1e3
+        row["smplx_ms"], row["smplx_backward_ms"] = times[4] * 1e3, times[5] * 1e3
     return row
 
 
@@ -128,6 +140,12 @@ def main(argv=None) -> int:
             line += (f"; {r['share_of_one_core_bound']:.0%} of one core's {lanes}-wide multiply-add bound "
                      f"(1 thread), {r[f'share_of_{t}_core_bound']:.0%} of {t} cores'")
         line += f"; blend shapes read at {blend_bytes / r[f't{t}_ms'] / 1e6:.1f} GB/s" if n == 1 else ""
+        print(line)
+        line = f"          vjp {r['vjp_ms']:.2f} ms = {r['vjp_ms'] / r[f't{t}_ms']:.1f}x the forward (target <= 3x)"
+        if "smplx_backward_ms" in r:
+            line += (f"; smplx forward + backward {r['smplx_backward_ms']:.2f} ms against pyskin's forward + vjp "
+                     f"{r[f't{t}_ms'] + r['vjp_ms']:.2f} ms "
+                     f"({r['smplx_backward_ms'] / (r[f't{t}_ms'] + r['vjp_ms']):.1f}x)")
         print(line)
     return 0
 
