@@ -3,6 +3,12 @@
 ``Viewport`` owns the rasterizer, the skinning buffers and the float32 RGBA texture buffer
 that the view hands to ``dpg.add_raw_texture``. It re-renders only when the AppState's
 revision or the size changed, and reports how long skinning and rasterizing took.
+
+With ``adaptive`` (the app sets it), a picture drawn while the state changes in a stream
+(a drag, an orbit, playback) may be drawn at 1/2 or 1/4 of the size when full-size frames
+cost more than the budget (``frame_budget``); the view stretches it, and once the changes
+stop for ``frame_budget.SETTLE_S`` the picture is drawn again at full size, the same bits a
+non-adaptive viewport draws.
 """
 from __future__ import annotations
 
@@ -15,6 +21,7 @@ import numpy as np
 
 from pyskin.render import Renderer, is_closed_mesh, material_groups, render_settings, skeleton_style
 
+from .frame_budget import FrameBudget
 from .parts import shown_faces
 from .state import AppState, DisplayMode
 
@@ -26,12 +33,12 @@ MIN_SIZE = 16
 @dataclass(frozen=True)
 class _Frame:
     """What one picture shows, copied from the state at one moment."""
-    key: tuple
+    key: tuple      # (revision, view width, view height, divisor)
     model: object
     local: np.ndarray  # (J, 4, 4) every joint's posed local transform (Euler or clip pose alike)
     root: np.ndarray
     method: str
-    width: int
+    width: int      # the picture's size: the view's divided by the divisor
     height: int
     view: np.ndarray
     proj: np.ndarray
@@ -50,10 +57,13 @@ class FrameTimes:
     skin: float = 0.0     # skinning positions and normals (C++)
     raster: float = 0.0   # clearing, rasterizing and converting to float RGBA (C++)
     upload: float = 0.0   # Dear PyGui frame incl. the texture upload (filled in by the view)
+    divisor: int = 1      # the picture was drawn at 1/divisor of the view's size
 
 
 class Viewport:
-    """The 3D view's pixels: ``texture`` is (height * width * 4,) float32 RGBA in [0, 1].
+    """The 3D view's pixels: ``texture`` is (th * tw * 4,) float32 RGBA in [0, 1], where
+    ``texture_size`` = (tw, th) is the view's (width, height), or that divided by ``divisor``
+    while a coarse picture is shown (adaptive; the view draws it stretched to the full size).
 
     With render_async, ``texture`` is one of two buffers: the worker fills the other one while
     Dear PyGui reads this one, and they trade places when the worker is done. The view must
@@ -64,8 +74,15 @@ class Viewport:
         self.state = state
         self.width, self.height = self._clamp(width, height)
         self.renderer = Renderer(self.width, self.height)
-        self.texture = np.zeros(self.width * self.height * 4, np.float32)
-        self._back = np.zeros_like(self.texture)   # the worker's buffer (render_async)
+        self.adaptive = False       # coarse pictures while moving (the app turns it on)
+        self.budget = FrameBudget()
+        self.clock = time.perf_counter
+        self._seen_revision: Optional[int] = None
+        self.divisor = 1            # of the picture in ``texture``
+        # Per picture size, [front, back]: the buffer Dear PyGui reads and the one drawn into
+        # next (render_async), kept for the view's life so switching sizes allocates nothing.
+        self._pairs: dict = {}
+        self.texture = self._pair(self.width, self.height)[0]
         self._shown: Renderer = self.renderer      # the renderer whose picture is in ``texture``
         self.times = FrameTimes()
         self.frames_rendered = 0
@@ -88,6 +105,20 @@ class Viewport:
     def _clamp(width: int, height: int):
         return max(MIN_SIZE, int(width)), max(MIN_SIZE, int(height))
 
+    def _pair(self, width: int, height: int) -> list:
+        pair = self._pairs.get((width, height))
+        if pair is None:
+            pair = self._pairs[(width, height)] = [np.zeros(width * height * 4, np.float32) for _ in range(2)]
+        return pair
+
+    def _size_at(self, divisor: int) -> Tuple[int, int]:
+        return max(1, self.width // divisor), max(1, self.height // divisor)
+
+    @property
+    def texture_size(self) -> Tuple[int, int]:
+        """(width, height) of the picture in ``texture``."""
+        return self._size_at(self.divisor)
+
     def resize(self, width: int, height: int) -> bool:
         """Change the size. Returns True when it changed (the view must then make a new
         texture from ``self.texture``, a new array)."""
@@ -97,21 +128,37 @@ class Viewport:
         self.finish()
         self.width, self.height = w, h
         self.renderer.resize(w, h)
-        self.texture = np.zeros(w * h * 4, np.float32)
-        self._back = np.zeros_like(self.texture)
+        self._pairs = {}
+        self.divisor = 1
+        self.texture = self._pair(w, h)[0]
+        self.budget.forget()
         self.state.set_aspect(w / h)
         self._drawn = None
         return True
 
-    def needs_render(self) -> bool:
-        return self._drawn != self._key()
+    def needs_render(self, full: bool = False) -> bool:
+        """The state or size changed since the picture shown was drawn, or a coarse picture is
+        shown and the changes have stopped (or ``full``: a full-size one is wanted now)."""
+        if self._drawn is None or self._drawn[:3] != self._key():
+            return True
+        return self._drawn[3] > self._divisor_wanted(full)
 
     def _key(self) -> tuple:
         return (self.state.revision, self.width, self.height)
 
+    def _divisor_wanted(self, full: bool = False) -> int:
+        """The divisor for a picture drawn now (1 unless adaptive and moving)."""
+        now = self.clock()
+        revision = self.state.revision
+        if revision != self._seen_revision:
+            if self._seen_revision is not None:
+                self.budget.changed(now)
+            self._seen_revision = revision
+        return 1 if full or not self.adaptive else self.budget.divisor(now)
+
     # -- one frame, in two halves: what to draw (main thread) and drawing it (any thread) ------
 
-    def _snapshot(self) -> _Frame:
+    def _snapshot(self, divisor: int = 1) -> _Frame:
         """Everything a frame needs, copied from the state, so it can be drawn elsewhere."""
         state = self.state
         model = state.model
@@ -131,9 +178,10 @@ class Viewport:
         if any(material for _, material in groups):
             settings.base_color = (1.0, 1.0, 1.0)  # the glTF factor (and texture) is the albedo
         has_mesh = model.num_vertices > 0   # a skeleton-only model (BVH) always shows its bones
+        width, height = self._size_at(divisor)
         return _Frame(
-            key=self._key(), model=model, local=model.local_transforms(), root=model.root_translation,
-            method=state.method.value, width=self.width, height=self.height,
+            key=(*self._key(), divisor), model=model, local=model.local_transforms(), root=model.root_translation,
+            method=state.method.value, width=width, height=height,
             view=cam.view_matrix(), proj=cam.projection_matrix(self.width / self.height),
             show_mesh=mode.shows_mesh and has_mesh, show_skeleton=mode.shows_skeleton or not has_mesh, colors=colors,
             settings=settings, materials=groups,
@@ -170,18 +218,26 @@ class Viewport:
 
     def _finish_frame(self, f: _Frame, renderer: Renderer, times: Tuple[float, float]) -> None:
         self.times.skin, self.times.raster = times
+        self.times.divisor = f.key[3]
+        self.budget.measured(f.key[3], sum(times))
         self.frames_rendered += 1
         self._drawn = f.key
         self._shown = renderer
 
-    def render(self, force: bool = False) -> bool:
-        """Render into ``texture`` now if anything changed (or ``force``); True if it did."""
+    def render(self, force: bool = False, full: bool = True) -> bool:
+        """Render into ``texture`` now if anything changed (or ``force``); True if it did.
+        ``full`` (default): at full size; False: as coarse as the budget says (adaptive)."""
         self.finish()
-        if not force and not self.needs_render():
+        if not full:
+            self.budget.tick(self.clock())   # once per frame of the loop
+        if not force and not self.needs_render(full):
             return False
-        f = self._snapshot()
+        divisor = self._divisor_wanted(full)
+        f = self._snapshot(divisor)
         skin_ms, raster_ms = self._draw(f, f.model, self.renderer, self._buffers)
         t0 = time.perf_counter()
+        self.divisor = divisor
+        self.texture = self._pair(f.width, f.height)[0]
         self.renderer.read_rgba_f32(self.texture)
         self._finish_frame(f, self.renderer, (skin_ms, raster_ms + 1e3 * (time.perf_counter() - t0)))
         return True
@@ -194,15 +250,19 @@ class Viewport:
         worker skins its own copy of the model, so callbacks may change the pose meanwhile;
         the picture shown is at most one frame behind."""
         updated = False
+        self.budget.tick(self.clock())
         if self._job is not None and self._job.done():
             updated = self._take_job()
-        if self._job is None and self.needs_render() and self._submitted != self._key():
-            f = self._snapshot()
+        if self._job is None and self.needs_render():
+            divisor = self._divisor_wanted()
+            if self._submitted == (*self._key(), divisor):
+                return updated
+            f = self._snapshot(divisor)
             if self._worker_model is None or self._worker_source is not f.model:
                 self._worker_model, self._worker_source = f.model.copy(), f.model
             model = self._worker_model
             self._submitted = f.key
-            self._job = self._executor().submit(self._work, f, model, self._back)
+            self._job = self._executor().submit(self._work, f, model, self._pair(f.width, f.height)[1])
         return updated
 
     def _work(self, f: _Frame, model, out: np.ndarray) -> Tuple[_Frame, Tuple[float, float], np.ndarray]:
@@ -219,9 +279,11 @@ class Viewport:
         """Show the worker's finished picture (True), unless the view was resized meanwhile."""
         f, times, out = self._job.result()
         self._job = None
-        if out is not self._back or f.key[1:] != (self.width, self.height):
+        pair = self._pairs.get((f.width, f.height))
+        if pair is None or out is not pair[1] or f.key[1:3] != (self.width, self.height):
             return False
-        self.texture, self._back = out, self.texture
+        pair[0], pair[1] = out, pair[0]
+        self.texture, self.divisor = out, f.key[3]
         self._finish_frame(f, self._worker_renderer, times)
         return True
 

@@ -81,7 +81,9 @@ class App:
         self._last_frame = time.perf_counter()
         self._drag: Optional[Tuple[int, Tuple[float, float], str]] = None   # (button, last mouse, kind)
         self._texture: Optional[int] = None
+        self._texture_size: Tuple[int, int] = (0, 0)   # the raw texture's (width, height)
         self._bound: Optional[np.ndarray] = None   # the buffer the raw texture reads
+        self.viewport.adaptive = True   # coarse pictures while dragging when frames cost too much
         self._status_text = ""
         self._last_activity = time.perf_counter()
         self._last_mouse: Tuple[float, float] = (0.0, 0.0)
@@ -95,6 +97,7 @@ class App:
         dpg.add_texture_registry(tag="textures")
         self._texture = dpg.add_raw_texture(self.viewport.width, self.viewport.height, self.viewport.texture,
                                             format=dpg.mvFormat_Float_rgba, parent="textures")
+        self._texture_size = self.viewport.texture_size
         self._bound = self.viewport.texture
         with dpg.handler_registry():
             dpg.add_mouse_wheel_handler(callback=self._on_wheel)
@@ -356,13 +359,28 @@ class App:
         if wanted is None:
             return
         if self.viewport.resize(*wanted):
-            old = self._texture
-            self._texture = dpg.add_raw_texture(self.viewport.width, self.viewport.height, self.viewport.texture,
-                                                format=dpg.mvFormat_Float_rgba, parent="textures")
+            self._new_texture()
+            dpg.configure_item("image", width=self.viewport.width, height=self.viewport.height)
+
+    def _new_texture(self) -> None:
+        """A raw texture of the picture's size on the viewport's buffer, in place of the old one
+        (one raw texture at a time: Dear PyGui uploads every raw texture every frame)."""
+        old = self._texture
+        self._texture_size = self.viewport.texture_size
+        self._texture = dpg.add_raw_texture(*self._texture_size, self.viewport.texture,
+                                            format=dpg.mvFormat_Float_rgba, parent="textures")
+        self._bound = self.viewport.texture
+        dpg.configure_item("image", texture_tag=self._texture)   # drawn at the view's size: stretched
+        dpg.delete_item(old)
+
+    def _show_picture(self) -> None:
+        """Point the view at the viewport's new picture: a pointer swap at the same size, a new
+        texture when it switched between coarse and full size (at most twice per drag)."""
+        if self.viewport.texture_size != self._texture_size:
+            self._new_texture()
+        elif self.viewport.texture is not self._bound:   # the worker's buffer took over: repoint, no copy
+            dpg.set_value(self._texture, self.viewport.texture)
             self._bound = self.viewport.texture
-            dpg.configure_item("image", texture_tag=self._texture, width=self.viewport.width,
-                               height=self.viewport.height)
-            dpg.delete_item(old)
 
     def _idle_wait(self, rendered: bool) -> None:
         now = time.perf_counter()
@@ -385,7 +403,8 @@ class App:
         detail = (f"colours: {legend}" if legend else
                   f"skin {t.skin:.1f} ms   raster {t.raster:.1f} ms   upload+gui {self.gui_ms:.1f} ms")
         text = (f"{s.entry.name}   V {m.num_vertices}  F {m.num_faces}  J {m.num_joints}   |   {clip}{detail}   "
-                f"|   {fps:.0f} fps   |   {self.viewport.width}x{self.viewport.height}   "
+                f"|   {fps:.0f} fps   |   {self.viewport.width}x{self.viewport.height}"
+                f"{f' (1/{t.divisor} while moving)' if t.divisor > 1 else ''}   "
                 f"{s.method.value.upper()}")
         if s.selected_joint is not None:
             text += f"   |   selected: {joint_label(s.selected_joint, s.joint_names).replace('  ', ' ')}"
@@ -411,13 +430,12 @@ class App:
             self.state.end_edit()   # a slider drag is over: the next change is a new undo step
         self._sync_size()
         self.panel.apply_scroll()
-        rendered = self.viewport.render_async() if self.async_render else self.viewport.render()
-        if self.viewport.texture is not self._bound:  # the worker's buffer took over: repoint, no copy
-            dpg.set_value(self._texture, self.viewport.texture)
-            self._bound = self.viewport.texture
+        rendered = self.viewport.render_async() if self.async_render else self.viewport.render(full=False)
+        self._show_picture()
         self.export_dialog.poll()
         self.weights_dialog.poll()
         self._idle_wait(rendered)   # an export runs on while the idle window sleeps: more CPU for it
+        self._update_status()   # before the frame draws it, so it tells of the picture on screen
         t0 = time.perf_counter()
         dpg.render_dearpygui_frame()
         t1 = time.perf_counter()
@@ -427,7 +445,6 @@ class App:
         self.gui_ms = gui if self.gui_ms == 0 else 0.9 * self.gui_ms + 0.1 * gui
         self.frame_ms = wall if self.frame_ms == 0 else 0.9 * self.frame_ms + 0.1 * wall
         self.frames += 1
-        self._update_status()
 
     def run(self, frames: Optional[int] = None, screenshot: Optional[str] = None) -> int:
         """The main loop: until the window closes, Quit, or ``frames`` frames; then save the
@@ -478,10 +495,19 @@ class App:
         It runs frames until the layout is settled and then grabs the window every frame
         until the 3D view on screen is exactly the picture of the current state, or, while
         the error dialog is open, until the dimmed view has stopped changing (the dialog's
-        fade-in is over). NotSettledError after ``limit`` frames of either wait.
+        fade-in is over). NotSettledError after ``limit`` frames of either wait. The pictures
+        are full size meanwhile (no coarse ones while a clip plays).
         """
+        adaptive, self.viewport.adaptive = self.viewport.adaptive, False
+        try:
+            return self._capture(path, limit)
+        finally:
+            self.viewport.adaptive = adaptive
+
+    def _capture(self, path: Optional[str], limit: int) -> np.ndarray:
         self.run_until(self.layout_settled, "the window layout to settle", limit)
-        self.viewport.render()  # the picture of the current state, not one frame behind
+        self.viewport.render()  # the picture of the current state at full size, not one frame behind
+        self._show_picture()
         grabs: List[_Grab] = []
         expected: Optional[Tuple[int, np.ndarray]] = None
         for _ in range(limit + 1):   # one grab is delivered per frame, a frame after it is taken
