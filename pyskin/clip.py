@@ -21,6 +21,7 @@ stood here (quat_to_matrix, euler_matrices, ...) are still importable from this 
 """
 from __future__ import annotations
 
+import bisect
 import copy as _copy
 import math
 from typing import Dict, List, Optional, Sequence, Tuple, Union
@@ -139,7 +140,11 @@ class _TrackGroup:
     """Tracks of one path and interpolation on the same key times, sampled together: a clip
     from a file usually keys every joint at the same times, and sampling them as one array is
     what makes Clip.sample fast (one key search, vectorised interpolation). The one sampler of
-    the module: KeyframeTrack.sample and WeightsTrack.sample are a group of one."""
+    the module: KeyframeTrack.sample and WeightsTrack.sample are a group of one.
+
+    What the sampler reads is laid out once, here: keys (K, G, C) (rotations normalised), the
+    CUBICSPLINE tangents (K, G, C), and the key times as a list for bisect (a numpy search
+    costs more than the interpolation on the few keys of a track)."""
 
     def __init__(self, tracks: Sequence[Union[KeyframeTrack, WeightsTrack]], rows: np.ndarray,
                  members: Sequence[int] = ()) -> None:
@@ -148,49 +153,70 @@ class _TrackGroup:
         self.path, self.interpolation, self.times = first.path, first.interpolation, first.times
         self.rows = rows  # where each track's joint is in Clip.animated_joints
         self.values = np.stack([tr.values for tr in tracks])  # (G, K, C) or (G, K, 3, C)
+        self._lay_out()
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        if "_key_times" not in state:  # pickled before the layout was kept
+            self._lay_out()
+
+    def _lay_out(self) -> None:
+        cubic = self.interpolation == "CUBICSPLINE"
+        rotation = self.path == "rotation"
+        by_key = lambda a: np.ascontiguousarray(a.swapaxes(0, 1))  # noqa: E731  (G, K, C) -> (K, G, C)
+        keys = self.values[:, :, 1] if cubic else self.values
+        self._by_key = by_key(normalize_quaternions(keys) if rotation else keys)
+        self._key_times = self.times.tolist()
+        self._last = len(self.times) - 1
+        self._step = self._last == 0 or self.interpolation == "STEP"
+        self._cubic, self._rotation = cubic, rotation
+        if cubic:  # the Hermite step runs on the keys as stored (rotations too)
+            self._stored = by_key(keys) if rotation else self._by_key
+            self._in_tangent, self._out_tangent = by_key(self.values[:, :, 0]), by_key(self.values[:, :, 2])
 
     def sample(self, t: float) -> np.ndarray:
-        """(G, C): every track at time t (sample_many at one time)."""
-        return self.sample_many(np.array([float(t)]))[0]
+        """(G, C): every track at the finite time t (clamped to the key range): sample_many at
+        one time, with the key found by bisect on Python floats."""
+        times = self._key_times
+        t = min(max(float(t), times[0]), times[-1])
+        k = bisect.bisect_right(times, t) - 1
+        if self._step or k >= self._last:
+            return self._by_key[min(k, self._last)].copy()
+        dt = times[k + 1] - times[k]
+        u = (t - times[k]) / dt if dt > 0 else 0.0
+        return self._between(k, u, u, dt)
 
     def sample_many(self, ts: np.ndarray) -> np.ndarray:
         """(N, G, C): every track at each of the (N,) finite times ts (clamped to the key
         range), the one sampler of tracks: STEP holds the key at or before t, LINEAR blends
         (rotations by rotations.slerp of the normalised keys), CUBICSPLINE takes the Hermite
-        step (rotations normalised after it). Keys are laid out (K, G, C), rotations
-        normalised once, so each interpolation reads contiguous (N, G, C) blocks."""
-        if not hasattr(self, "_by_key"):
-            cubic = self.interpolation == "CUBICSPLINE"
-            keys = self.values[:, :, 1] if cubic else self.values
-            if self.path == "rotation":
-                keys = normalize_quaternions(keys)
-            self._by_key = np.ascontiguousarray(keys.swapaxes(0, 1))  # (K, G, C)
+        step (rotations normalised after it); at or past the last key, that key."""
         times = self.times
-        last = len(times) - 1
-        by_key = self._by_key
-        rotation = self.path == "rotation"
+        last = self._last
         t = np.clip(ts, times[0], times[-1])
         k = np.searchsorted(times, t, side="right") - 1  # (N,), in [0, last]
-        if last == 0 or self.interpolation == "STEP":
-            return by_key[np.minimum(k, last)]
+        if self._step:
+            return self._by_key[np.minimum(k, last)]
         k0 = np.minimum(k, last - 1)
         dt = times[k0 + 1] - times[k0]
         u = np.where(dt > 0, (t - times[k0]) / np.where(dt > 0, dt, 1.0), 0.0)[:, None]  # (N, 1)
-        a, b = by_key[k0], by_key[k0 + 1]
-        if self.interpolation == "LINEAR":
-            v = slerp(a, b, u) if rotation else a + u[..., None] * (b - a)
-        else:
-            out_tangent = self.values[:, k0, 2].swapaxes(0, 1)
-            in_tangent = self.values[:, k0 + 1, 0].swapaxes(0, 1)
-            if rotation:  # the Hermite step runs on the keys as stored
-                a, b = self.values[:, k0, 1].swapaxes(0, 1), self.values[:, k0 + 1, 1].swapaxes(0, 1)
-            v = _hermite(a, out_tangent, b, in_tangent, u[..., None], dt[:, None, None])
-            if rotation:
-                v = normalize_quaternions(v)
-        end = np.flatnonzero(k >= last)  # at or past the last key: that key
+        v = self._between(k0, u, u[..., None], dt[:, None, None])
+        end = np.flatnonzero(k >= last)
         if end.size:
-            v[end] = by_key[last]
+            v[end] = self._by_key[last]
         return v
+
+    def _between(self, k0, u_row, u, dt) -> np.ndarray:
+        """The values between keys k0 and k0 + 1 (an int, or (N,) for many times): u_row is the
+        fraction of the interval broadcast against a track's row (float, or (N, 1)), u and dt
+        the fraction and the interval broadcast against values (float, or (N, 1, 1))."""
+        by_key = self._by_key
+        if not self._cubic:
+            a, b = by_key[k0], by_key[k0 + 1]
+            return slerp(a, b, u_row) if self._rotation else a + u * (b - a)
+        stored = self._stored
+        v = _hermite(stored[k0], self._out_tangent[k0], stored[k0 + 1], self._in_tangent[k0 + 1], u, dt)
+        return normalize_quaternions(v) if self._rotation else v
 
 
 def _sampler_of(track) -> _TrackGroup:
@@ -444,6 +470,7 @@ class Clip:
         groups: dict = {}  # (path, interpolation, key times) -> indices of tracks, in the tracks' order
         for i, tr in enumerate(tracks):
             groups.setdefault((tr.path, tr.interpolation, tr.times.tobytes()), []).append(i)
+        self.__dict__.pop("_frame_layout", None)
         self._groups = [_TrackGroup([tracks[i] for i in g], np.array([row_of[tracks[i].joint] for i in g], np.int64), g)
                         for g in groups.values()]
         every = [*tracks, *self.weight_tracks]
@@ -491,14 +518,36 @@ class Clip:
         t = float(t)
         if not np.isfinite(t):
             raise ValueError(f"t must be finite, not {t}")
-        out = self.rest_local.copy()
         joints = self.animated_joints
-        parts = {"translation": self.rest_trs[0][joints], "rotation": self.rest_trs[1][joints],
-                 "scale": self.rest_trs[2][joints]}
-        for group in self._groups:  # tracks of a later group win, as a later track would
-            parts[group.path][group.rows] = group.sample(t)
-        out[joints] = self.prefix[joints] @ trs_matrix(parts["translation"], parts["rotation"], parts["scale"])
+        rest_parts, prefix, whole = self.__dict__.get("_frame_layout") or self._lay_out_frames()
+        parts = list(rest_parts)
+        own = [False, False, False]
+        for group, part, every_row in zip(self._groups, *whole):  # a later group wins, as a later track would
+            value = group.sample(t)
+            if every_row:  # the group sets the whole part, in row order: its array is the part
+                parts[part], own[part] = value, True
+                continue
+            if not own[part]:
+                parts[part], own[part] = parts[part].copy(), True
+            parts[part][group.rows] = value
+        posed = prefix @ trs_matrix(*parts)
+        if len(joints) == self.num_joints:  # every joint animated (joints is 0 .. J-1 then)
+            return posed
+        out = self.rest_local.copy()
+        out[joints] = posed
         return out
+
+    def _lay_out_frames(self) -> tuple:
+        """What sample reads at every frame, taken from the clip once: the rest TRS parts and
+        the prefixes of the animated joints, and per group the index of its part and whether it
+        sets every row of it in order."""
+        joints = self.animated_joints
+        rows = np.arange(len(joints))
+        layout = (tuple(x[joints] for x in self.rest_trs), self.prefix[joints],
+                  ([list(PATHS).index(g.path) for g in self._groups],
+                   [len(g.rows) == len(rows) and bool(np.array_equal(g.rows, rows)) for g in self._groups]))
+        self.__dict__["_frame_layout"] = layout
+        return layout
 
     def sample_many(self, times) -> np.ndarray:
         """(N, J, 4, 4) float64: sample(t) for each of the (N,) times, computed as arrays (one key

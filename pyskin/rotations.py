@@ -25,6 +25,7 @@ GIMBAL_LOCK = 1e-7
 """|cos(middle angle)| below this is gimbal lock: only a sum or difference of the outer angles
 is defined there."""
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+_SIGNS = np.array([1.0, -1.0])
 
 
 # -- quaternions -------------------------------------------------------------------------------
@@ -101,26 +102,43 @@ def quat_multiply(a, b) -> np.ndarray:
 def normalize_quaternions(v) -> np.ndarray:
     """(..., 4) each quaternion divided by its length; a zero one becomes the identity."""
     v = np.asarray(v, np.float64)
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.where(n > 0, v / np.where(n > 0, n, 1.0), _IDENTITY)
+    n = np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=True))  # np.linalg.norm's |v|, without its checks
+    positive = n > 0
+    if positive.all():  # the common case, in fewer numpy calls (the same numbers)
+        return v / n
+    return np.where(positive, v / np.where(positive, n, 1.0), _IDENTITY)
 
 
 def slerp(q0, q1, u) -> np.ndarray:
     """(..., 4) the shortest-path spherical interpolation from unit quaternions q0 to q1 (...,
     4) at u (...) in [0, 1] (broadcast): q1 is negated where q0 . q1 < 0 (q and -q are the
-    same rotation); within d = q0 . q1 > 0.9995 of each other the blend is linear. Normalised."""
+    same rotation); within d = q0 . q1 > 0.9995 of each other the blend is linear. Normalised.
+
+    Clip.sample calls this every frame, so it takes few numpy calls: q1's sign rides on the (...)
+    blend weight (w * (s * q1) and (w * s) * q1 are the same numbers for s = +-1), a branch no
+    quaternion takes is not computed, and |q| is np.linalg.norm's, without its checks."""
     q0, q1 = np.asarray(q0, np.float64), np.asarray(q1, np.float64)
     d = np.einsum("...c,...c->...", q0, q1)
     flip = d < 0.0
-    q1 = np.where(flip[..., None], -q1, q1)
-    d = np.where(flip, -d, d)
+    if np.count_nonzero(flip):
+        sign = _SIGNS[flip.view(np.int8)]  # -1 where d < 0, else 1
+        d = d * sign
+        q1_near = q1 * sign[..., None]
+    else:  # the usual case (neighbouring keys on one hemisphere): no sign to apply
+        sign, q1_near = None, q1
     u = np.asarray(u, np.float64)
     near = d > 0.9995
-    theta = np.arccos(np.minimum(d, 1.0))
-    safe = np.where(near, 1.0, np.sin(theta))
-    far = (np.sin((1 - u) * theta)[..., None] * q0 + np.sin(u * theta)[..., None] * q1) / safe[..., None]
-    q = np.where(near[..., None], q0 + u[..., None] * (q1 - q0), far)
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    n_near = np.count_nonzero(near)
+    if n_near == near.size:
+        q = q0 + u[..., None] * (q1_near - q0)
+    else:
+        theta = np.arccos(np.minimum(d, 1.0))
+        safe = np.where(near, 1.0, np.sin(theta)) if n_near else np.sin(theta)
+        w1 = np.sin(u * theta) if sign is None else np.sin(u * theta) * sign
+        q = (np.sin((1 - u) * theta)[..., None] * q0 + w1[..., None] * q1) / safe[..., None]
+        if n_near:
+            q = np.where(near[..., None], q0 + u[..., None] * (q1_near - q0), q)
+    return q / np.sqrt(np.add.reduce(q * q, axis=-1, keepdims=True))
 
 
 # -- one axis, axis-angle ----------------------------------------------------------------------
