@@ -9,8 +9,9 @@ from conftest import DATA
 from numpy.testing import assert_allclose, assert_array_equal
 
 import pyskin
+from pyskin.render import distortion_colors, method_difference_colors
 from pyskin_gui.frame_budget import FrameBudget, choose_divisor, predicted_cost
-from pyskin_gui.state import AppState, ModelLibrary
+from pyskin_gui.state import AppState, ColorMode, ModelLibrary
 from pyskin_gui.viewport import Viewport
 
 W, H = 160, 120
@@ -189,3 +190,29 @@ def test_the_stream_window_stretches_with_slow_frames():
     for k in range(10):
         b.tick(3.0 + 2.0 * k)                               # very slow frames: at most half a second
     assert b.window_s == 0.5
+
+
+@pytest.mark.parametrize("mode", [ColorMode.DISTORTION_LBS, ColorMode.DISTORTION_DQS, ColorMode.LBS_VS_DQS])
+def test_colours_that_follow_the_pose_are_computed_by_the_worker_as_pyskin_render_colours(state, mode):
+    """Distortion colours take ~150 ms a pose on a character: the worker computes them from its
+    own posed copy, not the frame loop; the picture is the one pyskin.render draws with them."""
+    state.set_angle(5, 2, -1.0)
+    state.set_color_mode(mode)
+    vp = Viewport(state, W, H)
+    try:
+        vp.render_async()
+        vp.finish()
+        assert state._colors_key is None                    # the frame loop computed nothing
+        m = state.model
+        colors = (method_difference_colors(m) if mode is ColorMode.LBS_VS_DQS
+                  else distortion_colors(m, "lbs" if mode is ColorMode.DISTORTION_LBS else "dqs"))
+        assert_array_equal(vp.image(), pyskin.render(m, W, H, state.camera, colors=colors))
+        state.set_angle(5, 2, 0.5)                          # a new pose: new colours
+        vp.render_async()
+        vp.finish()
+        colors2 = (method_difference_colors(m) if mode is ColorMode.LBS_VS_DQS
+                   else distortion_colors(m, "lbs" if mode is ColorMode.DISTORTION_LBS else "dqs"))
+        assert not np.array_equal(colors, colors2)
+        assert_array_equal(vp.image(), pyskin.render(m, W, H, state.camera, colors=colors2))
+    finally:
+        vp.close()

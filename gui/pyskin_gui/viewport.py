@@ -19,11 +19,19 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from pyskin.render import Renderer, is_closed_mesh, material_groups, render_settings, skeleton_style
+from pyskin.render import (
+    Renderer,
+    distortion_colors,
+    is_closed_mesh,
+    material_groups,
+    method_difference_colors,
+    render_settings,
+    skeleton_style,
+)
 
 from .frame_budget import FrameBudget
 from .parts import shown_faces
-from .state import AppState, DisplayMode
+from .state import AppState, ColorMode, DisplayMode
 
 __all__ = ["FrameTimes", "Viewport", "MIN_SIZE"]
 
@@ -45,6 +53,7 @@ class _Frame:
     show_mesh: bool
     show_skeleton: bool
     colors: Optional[np.ndarray]
+    posed_colors: Optional[ColorMode]   # a colour mode that follows the pose: coloured where it is drawn
     settings: object
     materials: list  # (faces, base colour arguments) per material (pyskin.render.material_groups)
     selected: Optional[int]
@@ -55,6 +64,7 @@ class _Frame:
 class FrameTimes:
     """Milliseconds spent on the last rendered frame."""
     skin: float = 0.0     # skinning positions and normals (C++)
+    colors: float = 0.0   # a colour mode that follows the pose (distortion, LBS vs DQS; numpy)
     raster: float = 0.0   # clearing, rasterizing and converting to float RGBA (C++)
     upload: float = 0.0   # Dear PyGui frame incl. the texture upload (filled in by the view)
     divisor: int = 1      # the picture was drawn at 1/divisor of the view's size
@@ -171,9 +181,13 @@ class Viewport:
             self._plain = model.faces if shown is None else model.faces[shown]
         cam = state.camera
         mode = state.display
-        colors = state.vertex_colors() if mode.shows_mesh else None
-        groups = self._groups if mode.shows_mesh and colors is None else [(self._plain, {})]
-        settings = render_settings(state.shading.value, mode is DisplayMode.WIREFRAME, colors is not None,
+        # Colours that follow the pose (distortion: 150 ms a pose on a 27k-vertex character) are
+        # computed by whoever draws, from the model it skins: on the worker, off the frame loop.
+        posed = state.color_mode if mode.shows_mesh and state.color_mode.follows_pose else None
+        colors = state.vertex_colors() if mode.shows_mesh and posed is None else None
+        coloured = colors is not None or posed is not None
+        groups = self._groups if mode.shows_mesh and not coloured else [(self._plain, {})]
+        settings = render_settings(state.shading.value, mode is DisplayMode.WIREFRAME, coloured,
                                    cull_back_faces=self._closed)
         if any(material for _, material in groups):
             settings.base_color = (1.0, 1.0, 1.0)  # the glTF factor (and texture) is the albedo
@@ -184,12 +198,14 @@ class Viewport:
             method=state.method.value, width=width, height=height,
             view=cam.view_matrix(), proj=cam.projection_matrix(self.width / self.height),
             show_mesh=mode.shows_mesh and has_mesh, show_skeleton=mode.shows_skeleton or not has_mesh, colors=colors,
+            posed_colors=posed,
             settings=settings, materials=groups,
             selected=state.selected_joint, morph=model.morph_weights)
 
     @staticmethod
-    def _draw(f: _Frame, model, renderer: Renderer, buffers: dict) -> Tuple[float, float]:
-        """Skin ``model`` (posed as in ``f``) and rasterize into ``renderer``: (skin, raster) ms."""
+    def _draw(f: _Frame, model, renderer: Renderer, buffers: dict) -> Tuple[float, float, float]:
+        """Skin ``model`` (posed as in ``f``), colour it and rasterize into ``renderer``:
+        (skin, colours, raster) ms."""
         if buffers.get("V") != model.num_vertices:
             buffers.update(V=model.num_vertices, p=np.empty((model.num_vertices, 3), np.float32),
                            n=np.empty((model.num_vertices, 3), np.float32))
@@ -197,11 +213,13 @@ class Viewport:
         if f.show_mesh:
             model.skin_with_normals(f.method, buffers["p"], buffers["n"])
         t1 = time.perf_counter()
+        colors = f.colors if f.posed_colors is None or not f.show_mesh else Viewport._posed_colors(f, model, buffers)
+        t_colors = time.perf_counter()
         renderer.resize(f.width, f.height)
         renderer.clear()
         if f.show_mesh:
             for faces, material in f.materials:
-                renderer.draw_mesh(buffers["p"], faces, f.view, f.proj, normals=buffers["n"], colors=f.colors,
+                renderer.draw_mesh(buffers["p"], faces, f.view, f.proj, normals=buffers["n"], colors=colors,
                                    settings=f.settings, **material)
         if f.show_skeleton:
             renderer.draw_skeleton(model.joint_to_world(), model.parents, f.view, f.proj,
@@ -214,12 +232,25 @@ class Viewport:
             style.bone_widths = []
             renderer.draw_skeleton(model.joint_to_world()[j:j + 1], [-1], f.view, f.proj, style)
         t2 = time.perf_counter()
-        return 1e3 * (t1 - t0), 1e3 * (t2 - t1)
+        return 1e3 * (t1 - t0), 1e3 * (t_colors - t1), 1e3 * (t2 - t_colors)
 
-    def _finish_frame(self, f: _Frame, renderer: Renderer, times: Tuple[float, float]) -> None:
-        self.times.skin, self.times.raster = times
+    @staticmethod
+    def _posed_colors(f: _Frame, model, buffers: dict) -> np.ndarray:
+        """The colours of a mode that follows the pose, for ``model`` as posed now (kept while
+        the pose and mode stay), as AppState.vertex_colors computes them."""
+        key = (id(model), f.posed_colors, f.local.tobytes(), np.asarray(f.root).tobytes(), f.morph.tobytes())
+        if buffers.get("colors_key") != key:
+            if f.posed_colors is ColorMode.LBS_VS_DQS:
+                colors = method_difference_colors(model)
+            else:
+                colors = distortion_colors(model, "lbs" if f.posed_colors is ColorMode.DISTORTION_LBS else "dqs")
+            buffers.update(colors_key=key, colors=colors)
+        return buffers["colors"]
+
+    def _finish_frame(self, f: _Frame, renderer: Renderer, times: Tuple[float, float, float]) -> None:
+        self.times.skin, self.times.colors, self.times.raster = times
         self.times.divisor = f.key[3]
-        self.budget.measured(f.key[3], sum(times))
+        self.budget.measured(f.key[3], times[0] + times[2])   # the colours do not shrink with the picture
         self.frames_rendered += 1
         self._drawn = f.key
         self._shown = renderer
@@ -234,12 +265,12 @@ class Viewport:
             return False
         divisor = self._divisor_wanted(full)
         f = self._snapshot(divisor)
-        skin_ms, raster_ms = self._draw(f, f.model, self.renderer, self._buffers)
+        skin_ms, colors_ms, raster_ms = self._draw(f, f.model, self.renderer, self._buffers)
         t0 = time.perf_counter()
         self.divisor = divisor
         self.texture = self._pair(f.width, f.height)[0]
         self.renderer.read_rgba_f32(self.texture)
-        self._finish_frame(f, self.renderer, (skin_ms, raster_ms + 1e3 * (time.perf_counter() - t0)))
+        self._finish_frame(f, self.renderer, (skin_ms, colors_ms, raster_ms + 1e3 * (time.perf_counter() - t0)))
         return True
 
     # -- drawing on a worker thread while Dear PyGui draws the window ---------------------------
@@ -265,15 +296,15 @@ class Viewport:
             self._job = self._executor().submit(self._work, f, model, self._pair(f.width, f.height)[1])
         return updated
 
-    def _work(self, f: _Frame, model, out: np.ndarray) -> Tuple[_Frame, Tuple[float, float], np.ndarray]:
+    def _work(self, f: _Frame, model, out: np.ndarray) -> Tuple[_Frame, Tuple[float, float, float], np.ndarray]:
         model.set_local_transforms(f.local)  # the whole pose, whether angles or a clip set it
         model.set_root_translation(f.root)
         if model.num_morph_targets and not np.array_equal(model.morph_weights, f.morph):
             model.set_morph_weights(f.morph)   # rebuilds the morphed bind pose: only when they moved
-        skin_ms, raster_ms = self._draw(f, model, self._worker_renderer, self._worker_buffers)
+        skin_ms, colors_ms, raster_ms = self._draw(f, model, self._worker_renderer, self._worker_buffers)
         t0 = time.perf_counter()
         self._worker_renderer.read_rgba_f32(out)  # into the buffer Dear PyGui is not reading
-        return f, (skin_ms, raster_ms + 1e3 * (time.perf_counter() - t0)), out
+        return f, (skin_ms, colors_ms, raster_ms + 1e3 * (time.perf_counter() - t0)), out
 
     def _take_job(self) -> bool:
         """Show the worker's finished picture (True), unless the view was resized meanwhile."""
