@@ -71,6 +71,8 @@ struct VjpJob {
     double* gA[kMaxGroup];          // per pose: J x 12, this share's sums
     double* gdirs[kMaxGroup];       // per pose: C + P, this share's sums
     double* gt[kMaxGroup];          // per pose: 3, this share's sums
+    float* gA_block;                // G x J x 12 floats of scratch: the block's sums of g A_j (float)
+    std::size_t gA_floats;          // J x 12
     const std::uint32_t* start;
     const std::int32_t* joint;
     const float* weight;
@@ -86,6 +88,7 @@ PYSKIN_INLINE void vjp_block(const VjpJob& job, std::size_t c0, std::size_t c1) 
     constexpr std::size_t kMaxChunks = kVjpBlockVertices / W;
     float gvp[G][kMaxChunks][3][L];
     std::memset(gvp, 0, sizeof gvp);
+    std::memset(job.gA_block, 0, G * job.gA_floats * sizeof(float));
     for (std::size_t chunk = c0; chunk < c1; ++chunk) {
         const float* t = job.tiles + chunk * job.stride;
         vec x[G], y[G], z[G], tx, ty, tz;
@@ -116,11 +119,11 @@ PYSKIN_INLINE void vjp_block(const VjpJob& job, std::size_t c0, std::size_t c1) 
         for (std::size_t g = 0; g < G; ++g) {
             const float* __restrict Rw = job.Rw[g];
             const float* __restrict gV = job.gV[g] + 3 * v0;
-            double* __restrict gA = job.gA[g];
+            float* __restrict gA = job.gA_block + g * job.gA_floats;
             double gt0 = 0, gt1 = 0, gt2 = 0;
             for (std::size_t l = 0; l < lanes; ++l) {
                 const float g0 = gV[3 * l], g1 = gV[3 * l + 1], g2 = gV[3 * l + 2];
-                const double q[4] = {p[g][0][l], p[g][1][l], p[g][2][l], 1.0};
+                const float4_t q{p[g][0][l], p[g][1][l], p[g][2][l], 1.0f};
                 gt0 += g0, gt1 += g1, gt2 += g2;
                 float B[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
                 for (std::uint32_t k = job.start[v0 + l], end = job.start[v0 + l + 1]; k < end; ++k) {
@@ -128,14 +131,17 @@ PYSKIN_INLINE void vjp_block(const VjpJob& job, std::size_t c0, std::size_t c1) 
                     const std::size_t j = static_cast<std::size_t>(job.joint[k]);
                     const float* M = Rw + 9 * j;
                     for (int e = 0; e < 9; ++e) B[e] += w * M[e];
-                    double* a = gA + 12 * j;
-                    const double w0 = static_cast<double>(w * g0), w1 = static_cast<double>(w * g1),
-                                 w2 = static_cast<double>(w * g2);
-                    for (int c = 0; c < 4; ++c) {
-                        a[c] += w0 * q[c];
-                        a[4 + c] += w1 * q[c];
-                        a[8 + c] += w2 * q[c];
-                    }
+                    float* a = gA + 12 * j;
+                    float4_t r0, r1, r2;
+                    std::memcpy(&r0, a, sizeof r0);
+                    std::memcpy(&r1, a + 4, sizeof r1);
+                    std::memcpy(&r2, a + 8, sizeof r2);
+                    r0 += (w * g0) * q;
+                    r1 += (w * g1) * q;
+                    r2 += (w * g2) * q;
+                    std::memcpy(a, &r0, sizeof r0);
+                    std::memcpy(a + 4, &r1, sizeof r1);
+                    std::memcpy(a + 8, &r2, sizeof r2);
                 }
                 for (int c = 0; c < 3; ++c) gvp[g][at][c][l] = B[c] * g0 + B[3 + c] * g1 + B[6 + c] * g2;
             }
@@ -144,7 +150,12 @@ PYSKIN_INLINE void vjp_block(const VjpJob& job, std::size_t c0, std::size_t c1) 
             job.gt[g][2] += gt2;
         }
     }
-    for (std::size_t k = 0; k < job.dirs; ++k) {
+    for (std::size_t g = 0; g < G; ++g) {  // the block's float sums (128 vertices) into the share's double ones
+        const float* a = job.gA_block + g * job.gA_floats;
+        double* sums = job.gA[g];
+        for (std::size_t e = 0; e < job.gA_floats; ++e) sums[e] += a[e];
+    }
+    for (std::size_t k = 0; k < job.dirs; ++k) {  // dirs^T g v_posed over the block
         vec acc[G];
         for (std::size_t g = 0; g < G; ++g) acc[g] = vec{};
         for (std::size_t chunk = c0; chunk < c1; ++chunk) {
@@ -230,12 +241,13 @@ void SmplBody::vjp(std::size_t N, const double* coeffs, const double* pose, cons
     std::vector<double> sA(shares * N * 12 * J_, 0.0), sdirs(shares * N * D, 0.0), st(shares * N * 3, 0.0);
     run_parallel(shares, workers, [&](std::size_t share, int) {
         const std::size_t b0 = share * blocks / shares, b1 = (share + 1) * blocks / shares;
+        std::vector<float> scratch(kMaxGroup * 12 * J_);
         for (std::size_t b = b0; b < b1; ++b) {
             const std::size_t c0 = b * block_chunks, c1 = std::min(chunks_, c0 + block_chunks);
             for (std::size_t group = 0; group < groups; ++group) {
                 const std::size_t g0 = group * per_group, G = std::min(per_group, N - g0);
-                VjpJob job{tiles_.data(), stride, D, V_, {}, {}, {}, {}, {}, {}, influence_start_.data(),
-                           influence_joint_.data(), influence_weight_.data()};
+                VjpJob job{tiles_.data(), stride, D, V_, {}, {}, {}, {}, {}, {}, scratch.data(), 12 * J_,
+                           influence_start_.data(), influence_joint_.data(), influence_weight_.data()};
                 for (std::size_t g = 0; g < G; ++g) {
                     const std::size_t n = g0 + g;
                     job.coef[g] = coef.data() + n * D;
