@@ -120,3 +120,33 @@ def test_matches_torch_autograd_through_smplx(files, capsys):
         want = leaves[name].grad.numpy() if leaves[name].grad is not None else np.zeros_like(x[name])
         scale = max(float(np.abs(want).max()), 1e-12) if want.size else 1.0
         assert_allclose(ours[name], want, rtol=0, atol=1e-4 * scale, err_msg=name)
+
+
+def test_lbfgs_fits_joints_from_the_rest_pose(tmp_path):
+    """docs/smpl_fitting.md's loop: L-BFGS with vjp's gradient reaches random targets' joints."""
+    import scipy.optimize
+
+    body = pyskin.smpl.load(smpl_files.write_npz(tmp_path / "m.npz", smpl_files.make_arrays("SMPL", seed=21)))
+    rng = np.random.default_rng(0)
+    true = {"betas": rng.normal(size=(1, body.num_betas)), "pose": rng.normal(scale=0.3, size=(1, 24, 3)),
+            "transl": rng.normal(scale=0.1, size=(1, 3))}
+    target = body(**true).joints
+    B, J = body.num_betas, body.num_joints
+    no_vertex_loss = np.zeros((1, body.num_vertices, 3), np.float32)
+
+    def unpack(x):
+        return {"betas": x[:B][None], "pose": x[B:B + 3 * J].reshape(1, J, 3), "transl": x[B + 3 * J:][None]}
+
+    def loss_and_gradient(x):
+        a = unpack(x)
+        residual = body(**a).joints - target
+        g = pyskin.smpl.vjp(body, **a, grad_vertices=no_vertex_loss, grad_joints=2 * residual)
+        return float(np.sum(residual**2)), np.concatenate([g["betas"].ravel(), g["pose"].ravel(),
+                                                           g["transl"].ravel()])
+
+    start = loss_and_gradient(np.zeros(B + 3 * J + 3))[0]
+    fit = scipy.optimize.minimize(loss_and_gradient, np.zeros(B + 3 * J + 3), jac=True, method="L-BFGS-B",
+                                  options={"maxiter": 2000})
+    size = float(np.linalg.norm(np.ptp(body.v_template, axis=0)))
+    assert fit.fun < 1e-5 * start
+    assert np.abs(body(**unpack(fit.x)).joints - target).max() < 1e-3 * size
