@@ -38,7 +38,8 @@ from .rotations import (
     nearest_rotation,
     normalize_quaternions,
     quat_to_matrix,
-    slerp,
+    slerp_at,
+    slerp_pairs,
 )
 
 __all__ = ["INTERPOLATIONS", "KEY_TOLERANCE", "REST_TOLERANCE", "PATHS", "Clip", "KeyframeTrack", "WeightsTrack",
@@ -170,6 +171,8 @@ class _TrackGroup:
         self._last = len(self.times) - 1
         self._step = self._last == 0 or self.interpolation == "STEP"
         self._cubic, self._rotation = cubic, rotation
+        if rotation and self.interpolation == "LINEAR" and self._last:  # slerp's half that u leaves alone
+            self._pairs = slerp_pairs(self._by_key[:-1], self._by_key[1:])
         if cubic:  # the Hermite step runs on the keys as stored (rotations too)
             self._stored = by_key(keys) if rotation else self._by_key
             self._in_tangent, self._out_tangent = by_key(self.values[:, :, 0]), by_key(self.values[:, :, 2])
@@ -212,8 +215,10 @@ class _TrackGroup:
         the fraction and the interval broadcast against values (float, or (N, 1, 1))."""
         by_key = self._by_key
         if not self._cubic:
+            if self._rotation:
+                return slerp_at(self._pairs, u_row, at=k0)
             a, b = by_key[k0], by_key[k0 + 1]
-            return slerp(a, b, u_row) if self._rotation else a + u * (b - a)
+            return a + u * (b - a)
         stored = self._stored
         v = _hermite(stored[k0], self._out_tangent[k0], stored[k0 + 1], self._in_tangent[k0 + 1], u, dt)
         return normalize_quaternions(v) if self._rotation else v
@@ -559,10 +564,18 @@ class Clip:
             raise ValueError("times must be finite")
         n = len(ts)
         joints = self.animated_joints
-        parts = {path: np.repeat(self.rest_trs[i][joints][None], n, axis=0) for i, path in enumerate(PATHS)}
-        for group in self._groups:
-            parts[group.path][:, group.rows] = group.sample_many(ts)
-        posed = self.prefix[joints] @ trs_matrix(parts["translation"], parts["rotation"], parts["scale"])
+        rest_parts, prefix, whole = self.__dict__.get("_frame_layout") or self._lay_out_frames()
+        parts: List[Optional[np.ndarray]] = [None, None, None]
+        for group, part, every_row in zip(self._groups, *whole):  # as in sample
+            value = group.sample_many(ts)
+            if every_row:
+                parts[part] = value
+                continue
+            if parts[part] is None:
+                parts[part] = np.repeat(rest_parts[part][None], n, axis=0)
+            parts[part][:, group.rows] = value
+        posed = prefix @ trs_matrix(*(np.broadcast_to(r, (n, *r.shape)) if p is None else p
+                                      for p, r in zip(parts, rest_parts)))
         if len(joints) == self.num_joints:  # every joint animated (joints is 0 .. J-1 then)
             return posed
         out = np.empty((n, *self.rest_local.shape))

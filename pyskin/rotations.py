@@ -18,7 +18,7 @@ import numpy as np
 __all__ = ["GIMBAL_LOCK", "ROTATION_ORDERS", "axis_angle_matrices", "axis_matrices", "axis_quaternions",
            "euler_angles", "euler_matrices", "euler_quaternions", "half_angle_quaternions",
            "matrix_axis_angle", "matrix_to_quat", "matrix_to_quat_many", "nearest_rotation",
-           "normalize_quaternions", "quat_multiply", "quat_to_matrix", "slerp"]
+           "normalize_quaternions", "quat_multiply", "quat_to_matrix", "slerp", "slerp_at", "slerp_pairs"]
 
 ROTATION_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 GIMBAL_LOCK = 1e-7
@@ -113,32 +113,65 @@ def slerp(q0, q1, u) -> np.ndarray:
     """(..., 4) the shortest-path spherical interpolation from unit quaternions q0 to q1 (...,
     4) at u (...) in [0, 1] (broadcast): q1 is negated where q0 . q1 < 0 (q and -q are the
     same rotation); within d = q0 . q1 > 0.9995 of each other the blend is linear. Normalised.
+    slerp_at(slerp_pairs(q0, q1), u), the two halves of this one formula."""
+    return slerp_at(slerp_pairs(q0, q1), u)
 
-    Clip.sample calls this every frame, so it takes few numpy calls: q1's sign rides on the (...)
-    blend weight (w * (s * q1) and (w * s) * q1 are the same numbers for s = +-1), a branch no
-    quaternion takes is not computed, and |q| is np.linalg.norm's, without its checks."""
+
+def slerp_pairs(q0, q1) -> tuple:
+    """The half of slerp(q0, q1, u) that does not depend on u: (q0, q1 on q0's hemisphere,
+    that minus q0, near (...) bool, theta (...), sin(theta) (...)). A clip's sampler takes it
+    once for each pair of neighbouring keys and calls slerp_at at every frame."""
     q0, q1 = np.asarray(q0, np.float64), np.asarray(q1, np.float64)
     d = np.einsum("...c,...c->...", q0, q1)
     flip = d < 0.0
     if np.count_nonzero(flip):
         sign = _SIGNS[flip.view(np.int8)]  # -1 where d < 0, else 1
         d = d * sign
-        q1_near = q1 * sign[..., None]
-    else:  # the usual case (neighbouring keys on one hemisphere): no sign to apply
-        sign, q1_near = None, q1
+        q1 = q1 * sign[..., None]
+    theta = np.arccos(np.minimum(d, 1.0))
+    return q0, q1, q1 - q0, d > 0.9995, theta, np.sin(theta)
+
+
+def slerp_at(pairs: tuple, u, at=None) -> np.ndarray:
+    """(..., 4) slerp at u (...) of slerp_pairs(q0, q1): the linear blend q0 + u (q1 - q0)
+    where near, else (sin((1 - u) theta) q0 + sin(u theta) q1) / sin(theta), normalised.
+    at: None, or an index (int, or (N,) ints) into the pairs' first axis (a sampler's key
+    intervals, one per time) to take the pairs from; u broadcasts against those rows without
+    widening them.
+    The sines are taken only for the pairs that are not near (the keys of a clip mostly are),
+    and |q| is np.linalg.norm's, without its checks."""
+    q0, q1, diff, near, theta, sin_theta = pairs
+    pick = (lambda x: x) if at is None else (lambda x: x[at])
+    q0, diff, near = pick(q0), pick(diff), pick(near)
     u = np.asarray(u, np.float64)
-    near = d > 0.9995
     n_near = np.count_nonzero(near)
-    if n_near == near.size:
-        q = q0 + u[..., None] * (q1_near - q0)
+    if n_near:
+        q = u[..., None] * diff
+        q += q0
+        if n_near == near.size:
+            q /= np.sqrt(np.add.reduce(q * q, axis=-1, keepdims=True))
+            return q
+        shape = q.shape[:-1]
+        rows = np.nonzero(~np.broadcast_to(near, shape))
+        u, q0 = np.broadcast_to(u, shape)[rows], np.broadcast_to(q0, q.shape)[rows]
+        if at is None:
+            theta, sin_theta = (np.broadcast_to(x, shape)[rows] for x in (theta, sin_theta))
+            q1 = np.broadcast_to(q1, q.shape)[rows]
+        else:  # straight from the pairs (near had the rows' shape: u did not widen it)
+            at = np.asarray(at)
+            src = (at, *rows) if at.ndim == 0 else (at[rows[0]], *rows[1:])
+            theta, sin_theta, q1 = theta[src], sin_theta[src], q1[src]
     else:
-        theta = np.arccos(np.minimum(d, 1.0))
-        safe = np.where(near, 1.0, np.sin(theta)) if n_near else np.sin(theta)
-        w1 = np.sin(u * theta) if sign is None else np.sin(u * theta) * sign
-        q = (np.sin((1 - u) * theta)[..., None] * q0 + w1[..., None] * q1) / safe[..., None]
-        if n_near:
-            q = np.where(near[..., None], q0 + u[..., None] * (q1_near - q0), q)
-    return q / np.sqrt(np.add.reduce(q * q, axis=-1, keepdims=True))
+        theta, sin_theta, q1 = pick(theta), pick(sin_theta), pick(q1)
+    far = np.sin((1 - u) * theta)[..., None] * q0
+    far += np.sin(u * theta)[..., None] * q1
+    far /= sin_theta[..., None]
+    if n_near:
+        q[rows] = far
+    else:
+        q = far
+    q /= np.sqrt(np.add.reduce(q * q, axis=-1, keepdims=True))
+    return q
 
 
 # -- one axis, axis-angle ----------------------------------------------------------------------
