@@ -1,5 +1,5 @@
 """python -m benchmarks [--quick] [--json FILE]
-[--only skin,load,frame,threads,gltf,scene,bvh,motion,posing,scale,gui,weights]"""
+[--only skin,load,frame,threads,gltf,scene,bvh,clip,motion,posing,scale,gui,weights]"""
 from __future__ import annotations
 
 import argparse
@@ -55,7 +55,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer batch sizes, for a smoke run")
     ap.add_argument("--json", type=Path, help="also write every figure to this JSON file")
-    ap.add_argument("--only", default="skin,load,frame,threads,gltf,scene,bvh,motion,posing,scale,gui,weights",
+    ap.add_argument("--only", default="skin,load,frame,threads,gltf,scene,bvh,clip,motion,posing,scale,gui,weights",
                     help="comma-separated parts to run")
     ap.add_argument("--threads", type=int, default=2, help="threads for the batch figures (default 2)")
     args = ap.parse_args(argv)
@@ -277,6 +277,19 @@ def main(argv=None) -> int:
                   f"clip.sample {f['bvh_sample_ms']:.2f} ms"
                   + (f"; the shared Mixamo walk {f['mixamo_load_ms']:.1f} ms" if "mixamo_load_ms" in f else ""))
             target("load a 3 MB CMU-sized BVH <= 150 ms", f["bvh_load_ms"] <= 150, f"{f['bvh_load_ms']:.1f} ms")
+
+        if "clip" in parts:
+            from .clip_sampling import sampling_figures
+            f = sampling_figures()
+            results["clip"] = f
+            print("\n== clip sampling: Clip.sample per frame against one set_local_transforms + skin of the same "
+                  "model (measured in the same rounds)")
+            for case in ("fox", "walk"):
+                c = {k[len(f"clip_{case}_"):]: v for k, v in f.items() if k.startswith(f"clip_{case}_")}
+                if c:
+                    print(f"   {case} ({c['tracks']:.0f} tracks, {c['vertices']:.0f} vertices): Clip.sample "
+                          f"{c['sample_us']:.0f} us, baseline {c['frame_us']:.0f} us -> {c['sample_per_frame']:.2f}x; "
+                          f"sample_many {c['sample_many_us_per_frame']:.1f} us a frame")
 
         if "motion" in parts:
             from .motion import bake_figures, export_figures
