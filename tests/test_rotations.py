@@ -105,3 +105,26 @@ def test_slerp_halfway_and_shortest_path():
     assert_allclose(rot.slerp(a, b, np.zeros(30)), a, atol=1e-15)
     assert_allclose(np.abs(np.einsum("nc,nc->n", rot.slerp(a, b, np.ones(30)), b)), 1.0, atol=1e-14)
     assert_allclose(rot.normalize_quaternions([[0, 0, 0, 0], [0, 0, 3, 4]]), [[0, 0, 0, 1], [0, 0, 0.6, 0.8]])
+
+
+def test_slerp_at_pairs_equals_slerp_row_by_row():
+    """slerp_at on slerp_pairs taken once (a clip sampler's key intervals, picked by `at`) gives
+    slerp's numbers exactly, for rows mixing near, far and flipped pairs, one index or many."""
+    rng = np.random.default_rng(11)
+    keys = random_quaternions(20 * 5, 12).reshape(20, 5, 4)
+    close = rng.random((19, 5, 1)) < 0.6  # most neighbours near (d > 0.9995), as in a clip
+    keys[1:] = np.where(close, rot.normalize_quaternions(keys[:-1] + 1e-3 * rng.normal(size=(19, 5, 4))), keys[1:])
+    keys[7] *= -1  # a pair on opposite hemispheres each side of key 7
+    pairs = rot.slerp_pairs(keys[:-1], keys[1:])
+    assert pairs[3].any()  # near rows
+    assert not pairs[3].all()  # and far ones
+    assert (np.einsum("kgc,kgc->kg", keys[:-1], keys[1:]) < 0).any()  # and flipped ones
+    for k in range(19):
+        for u in (0.0, 0.37, 1.0):
+            assert_array_equal(rot.slerp_at(pairs, u, at=k), rot.slerp(keys[k], keys[k + 1], u))
+            assert_array_equal(rot.slerp_at(pairs, u, at=k)[0], rot.slerp(keys[k, 0], keys[k + 1, 0], u))
+    at, u = rng.integers(0, 19, 64), rng.random((64, 1))
+    many = rot.slerp_at(pairs, u, at=at)
+    assert_array_equal(many, rot.slerp(keys[at], keys[at + 1], u))
+    halfway = rot.slerp_at(rot.slerp_pairs([0.0, 0, 0, 1], [0, 0, -H, -H]), 0.5)  # the short way round
+    assert_allclose(halfway, [0, 0, np.sin(np.pi / 8), np.cos(np.pi / 8)], atol=1e-15)
