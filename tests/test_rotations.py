@@ -128,3 +128,20 @@ def test_slerp_at_pairs_equals_slerp_row_by_row():
     assert_array_equal(many, rot.slerp(keys[at], keys[at + 1], u))
     halfway = rot.slerp_at(rot.slerp_pairs([0.0, 0, 0, 1], [0, 0, -H, -H]), 0.5)  # the short way round
     assert_allclose(halfway, [0, 0, np.sin(np.pi / 8), np.cos(np.pi / 8)], atol=1e-15)
+
+
+def test_slerp_against_the_textbook_formula_row_by_row():
+    """Near, far and flipped pairs mixed in one call give each row's textbook slerp (Shoemake):
+    the branches slerp_at takes per row are not mixed up between rows."""
+    rng = np.random.default_rng(12)
+    a = random_quaternions(40, 13)
+    b = np.where(rng.random((40, 1)) < 0.5, rot.normalize_quaternions(a + 1e-3 * rng.normal(size=(40, 4))),
+                 random_quaternions(40, 14)) * np.where(rng.random((40, 1)) < 0.3, -1.0, 1.0)
+    u = rng.random(40)
+    got = rot.slerp(a, b, u)
+    for n in range(40):
+        q1 = b[n] if np.dot(a[n], b[n]) >= 0 else -b[n]
+        theta = np.arccos(min(1.0, float(np.dot(a[n], q1))))
+        want = (a[n] + u[n] * (q1 - a[n]) if theta < 1e-6 else
+                (np.sin((1 - u[n]) * theta) * a[n] + np.sin(u[n] * theta) * q1) / np.sin(theta))
+        assert_allclose(got[n], want / np.linalg.norm(want), atol=1e-12)
