@@ -198,7 +198,7 @@ GLTF_MALFORMED = CATALOGUE.get("gltf", {}).get("malformed", [])
 
 def test_gltf_catalogue_is_complete():
     listed = {e["file"] for e in GLTF_MALFORMED}
-    assert listed == {p.name for p in GLTF_DIR.iterdir()} - {"generate.py"}
+    assert listed == {p.name for p in GLTF_DIR.iterdir() if p.is_file()} - {"generate.py"}
     assert len(GLTF_MALFORMED) >= 40
 
 
@@ -224,7 +224,7 @@ BVH_MALFORMED = CATALOGUE.get("bvh", {}).get("malformed", [])
 
 def test_bvh_catalogue_is_complete():
     listed = {e["file"] for e in BVH_MALFORMED}
-    assert listed == {p.name for p in BVH_DIR.iterdir()} - {"generate.py"}
+    assert listed == {p.name for p in BVH_DIR.iterdir() if p.is_file()} - {"generate.py"}
     assert len(BVH_MALFORMED) >= 40
 
 
