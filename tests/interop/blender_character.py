@@ -15,11 +15,15 @@ space converted to glTF's Y-up axes ((X, Y, Z) in Blender is (X, Z, -Y) in glTF)
 """
 import argparse
 import math
+import os
 import sys
 
 import bpy  # only inside Blender
 import numpy as np
 from mathutils import Euler, Matrix
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from blender_eval import evaluated_vertices  # world space in glTF's axes
 
 BONES = {  # name: (head, tail, parent)
     "root": ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), None),
@@ -151,20 +155,6 @@ def build():
     return scene
 
 
-def evaluated(obj, depsgraph):
-    ev = obj.evaluated_get(depsgraph)
-    mesh = ev.to_mesh()
-    try:
-        co = np.empty(3 * len(mesh.vertices), np.float64)
-        mesh.vertices.foreach_get("co", co)
-        co = co.reshape(-1, 3)
-        mw = np.array(ev.matrix_world, np.float64)
-        world = co @ mw[:3, :3].T + mw[:3, 3]
-    finally:
-        ev.to_mesh_clear()
-    return np.stack([world[:, 0], world[:, 2], -world[:, 1]], axis=1)
-
-
 def main():
     args = parse_args()
     frames = [int(f) for f in args.frames.split(",") if f.strip()]
@@ -181,7 +171,7 @@ def main():
         scene.frame_set(f)
         depsgraph = bpy.context.evaluated_depsgraph_get()
         for o in objs:
-            out[o.name].append(evaluated(o, depsgraph))
+            out[o.name].append(evaluated_vertices(o, depsgraph))
     np.savez(args.out, fps=scene.render.fps / scene.render.fps_base, frames=np.array(frames),
              **{name: np.stack(v) for name, v in out.items()})
 
